@@ -1,0 +1,4 @@
+//! Closed-form solutions: pure functions of parameters, independent of the engine.
+
+pub mod hertz;
+pub mod incline;

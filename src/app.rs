@@ -1,0 +1,199 @@
+//! The commands behind the CLI.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use crate::cases;
+use crate::results::{CaseHead, CaseResult, Machine, Results, Status, Tool, SCHEMA};
+use crate::spec::{self, CaseFile, CaseSpec};
+
+/// Exit codes: every check passed, some check failed, bad input or usage.
+pub const EXIT_PASS: u8 = 0;
+pub const EXIT_FAIL: u8 = 1;
+pub const EXIT_INPUT: u8 = 2;
+
+fn progress_bar(total: u64) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// `demverify run`: loads every case first (bad input writes nothing), runs them, writes the
+/// output folder whole.
+pub fn run(paths: &[PathBuf], out: &Path, command: String) -> u8 {
+    let files = match spec::load_all(paths) {
+        Ok(files) => files,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let total: u64 = files.iter().map(|f| cases::planned_steps(&f.spec)).sum();
+    let bar = progress_bar(total);
+    let mut results = Vec::new();
+    let mut artifacts: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    for file in &files {
+        bar.set_message(file.spec.common().id.clone());
+        let started = Instant::now();
+        let (result, outcome) = run_case(file, &bar);
+        if let Some(outcome) = outcome {
+            for r in &outcome.runs {
+                let path = CaseResult::series_path(&result.id, &r.label);
+                artifacts.push((path.into(), r.series.to_csv().into_bytes()));
+            }
+        }
+        let line = format!(
+            "{:<40} {:<5} {}  ({:.1} s)",
+            result.id,
+            match result.status {
+                Status::Pass => "pass",
+                Status::Fail => "FAIL",
+                Status::Error => "ERROR",
+            },
+            summary_line(&result),
+            started.elapsed().as_secs_f64()
+        );
+        if bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            bar.println(line);
+        }
+        results.push(result);
+    }
+    bar.finish_and_clear();
+    let results = Results {
+        schema: SCHEMA,
+        tool: Tool::this(),
+        generated_utc: crate::results::utc_now(),
+        command,
+        machine: Machine::this(rayon::current_num_threads()),
+        cases: results,
+    };
+    let json = match serde_json::to_vec_pretty(&results) {
+        Ok(j) => j,
+        Err(e) => {
+            eprintln!("error: cannot encode results: {e}");
+            return EXIT_FAIL;
+        }
+    };
+    artifacts.push(("results.json".into(), json));
+    if let Err(e) = crate::output::write_folder(out, &artifacts) {
+        eprintln!("error: {}: cannot write the output folder: {e}", out.display());
+        return EXIT_FAIL;
+    }
+    println!("wrote {}", out.join("results.json").display());
+    if results.cases.iter().all(|c| c.status == Status::Pass) {
+        EXIT_PASS
+    } else {
+        EXIT_FAIL
+    }
+}
+
+fn run_case(file: &CaseFile, bar: &ProgressBar) -> (CaseResult, Option<crate::outcome::Outcome>) {
+    let common = file.spec.common();
+    let head = CaseHead {
+        id: common.id.clone(),
+        kind: common.kind.clone(),
+        title: common.title.clone(),
+        reference: common.reference.clone(),
+        file: file.path.display().to_string(),
+        sha256: file.sha256.clone(),
+    };
+    match cases::run(&file.spec, bar) {
+        Ok(outcome) => match cases::judge(&file.spec, &outcome) {
+            Ok(checks) => (CaseResult::from_outcome(head, &outcome, checks), Some(outcome)),
+            Err(e) => (CaseResult::from_error(head, e), None),
+        },
+        Err(e) => (CaseResult::from_error(head, e.to_string()), None),
+    }
+}
+
+fn summary_line(result: &CaseResult) -> String {
+    if let Some(e) = &result.error {
+        return e.clone();
+    }
+    let passed = result.checks.iter().filter(|c| c.passed).count();
+    let worst = result
+        .checks
+        .iter()
+        .map(|c| c.error() / c.tolerance)
+        .fold(0.0f64, f64::max);
+    format!(
+        "{passed}/{} checks, worst error {:.2e} of its tolerance",
+        result.checks.len(),
+        worst
+    )
+}
+
+/// `demverify list`.
+pub fn list(paths: &[PathBuf]) -> u8 {
+    match spec::load_all(paths) {
+        Ok(files) => {
+            for f in files {
+                let c = f.spec.common();
+                println!("{:<40} {:<14} {}", c.id, c.kind, c.title);
+            }
+            EXIT_PASS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            EXIT_INPUT
+        }
+    }
+}
+
+/// The Table 1 sphere of the seed, rolling at φ = 20°, for the incline benchmark.
+const BENCH_INCLINE: &str = include_str!("../cases/incline-sphere-artigaut2019.toml");
+
+/// `demverify bench incline`: steps of one sphere on one wall, one thread.
+pub fn bench_incline(steps: u64) -> u8 {
+    let spec = match spec::parse(Path::new("cases/incline-sphere-artigaut2019.toml"), BENCH_INCLINE) {
+        Ok(CaseSpec::Incline(s)) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    struct Bench(u64);
+    impl cases::incline::WithLaw for Bench {
+        type Output = f64;
+        fn call<L: crate::engine::ContactLaw + cases::incline::InverseNormal + Copy>(
+            self,
+            spec: &cases::incline::InclineSpec,
+            law: L,
+        ) -> f64 {
+            let mut world = cases::incline::build_world(spec, law);
+            world.prepare();
+            let start = Instant::now();
+            for _ in 0..self.0 {
+                world.step();
+            }
+            let wall = start.elapsed().as_secs_f64();
+            std::hint::black_box(world.particles.position[0]);
+            wall
+        }
+    }
+    let wall = cases::incline::with_law(&spec, 20.0, Bench(steps));
+    println!(
+        "{}",
+        json!({
+            "bench": "incline",
+            "particles": 1,
+            "steps": steps,
+            "threads": 1,
+            "wall_s": wall,
+            "particle_steps_per_s": steps as f64 / wall,
+        })
+    );
+    EXIT_PASS
+}

@@ -1,0 +1,30 @@
+//! Verification cases: each builds its scene from a spec, runs it and states its checks.
+
+pub mod incline;
+
+use indicatif::ProgressBar;
+
+use crate::check::Check;
+use crate::outcome::Outcome;
+use crate::spec::CaseSpec;
+
+/// Steps a case will take, for the progress bar.
+pub fn planned_steps(spec: &CaseSpec) -> u64 {
+    match spec {
+        CaseSpec::Incline(s) => s.steps() * s.friction_deg.len() as u64,
+    }
+}
+
+/// Runs a case on our engine.
+pub fn run(spec: &CaseSpec, progress: &ProgressBar) -> anyhow::Result<Outcome> {
+    match spec {
+        CaseSpec::Incline(s) => Ok(incline::run(s, progress)?),
+    }
+}
+
+/// Judges an outcome against the case's analytic solution.
+pub fn judge(spec: &CaseSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
+    match spec {
+        CaseSpec::Incline(s) => incline::judge(s, outcome),
+    }
+}

@@ -1,0 +1,11 @@
+//! demverify: verification of DEM codes against closed-form solutions.
+
+pub mod analytic;
+pub mod app;
+pub mod cases;
+pub mod check;
+pub mod engine;
+pub mod outcome;
+pub mod output;
+pub mod results;
+pub mod spec;

@@ -1,0 +1,74 @@
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use demverify::app;
+
+/// Verification of DEM codes against closed-form solutions.
+#[derive(Parser)]
+#[command(name = "demverify", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run cases and write results.json and the CSV series (the default command).
+    Run {
+        /// Case files or folders of them.
+        #[arg(default_value = "cases")]
+        paths: Vec<PathBuf>,
+        /// Output folder, replaced whole when the run has finished.
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// List the cases found in case files or folders.
+    List {
+        #[arg(default_value = "cases")]
+        paths: Vec<PathBuf>,
+    },
+    /// Measure engine throughput.
+    Bench {
+        #[command(subcommand)]
+        which: Bench,
+    },
+}
+
+#[derive(Subcommand)]
+enum Bench {
+    /// One sphere on one wall (Table 1, rolling).
+    Incline {
+        #[arg(long, default_value_t = 20_000_000)]
+        steps: u64,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let command_line = std::env::args().collect::<Vec<_>>().join(" ");
+    let code = match cli.command.unwrap_or(Command::Run {
+        paths: vec![PathBuf::from("cases")],
+        out: PathBuf::from("report"),
+        threads: None,
+    }) {
+        Command::Run { paths, out, threads } => {
+            if let Some(n) = threads {
+                if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+                    eprintln!("error: --threads {n}: {e}");
+                    return ExitCode::from(app::EXIT_INPUT);
+                }
+            }
+            app::run(&paths, &out, command_line)
+        }
+        Command::List { paths } => app::list(&paths),
+        Command::Bench {
+            which: Bench::Incline { steps },
+        } => app::bench_incline(steps),
+    };
+    ExitCode::from(code)
+}

@@ -1,0 +1,187 @@
+//! `results.json`: the machine-readable record of a run (schema `demverify.results/1`).
+
+use serde::Serialize;
+
+use crate::check::Check;
+use crate::outcome::{Column, Outcome, Params, Scalar};
+
+pub const SCHEMA: &str = "demverify.results/1";
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Results {
+    pub schema: &'static str,
+    pub tool: Tool,
+    pub generated_utc: String,
+    pub command: String,
+    pub machine: Machine,
+    pub cases: Vec<CaseResult>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Tool {
+    pub name: &'static str,
+    pub version: &'static str,
+    pub commit: &'static str,
+}
+
+impl Tool {
+    pub fn this() -> Tool {
+        Tool {
+            name: env!("CARGO_PKG_NAME"),
+            version: env!("CARGO_PKG_VERSION"),
+            commit: env!("DEMVERIFY_COMMIT"),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Machine {
+    pub cpu: String,
+    pub cores: usize,
+    pub threads_used: usize,
+}
+
+impl Machine {
+    pub fn this(threads_used: usize) -> Machine {
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|info| {
+                info.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .and_then(|l| l.split(':').nth(1))
+                    .map(|s| s.trim().to_string())
+            })
+            .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+        Machine {
+            cpu,
+            cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+            threads_used,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    Pass,
+    Fail,
+    /// The case produced no result (an unstable run, say): nothing of it is judged or drawn.
+    Error,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SeriesRef {
+    pub params: Params,
+    pub summary: Params,
+    pub columns: Vec<Column>,
+    /// Path relative to the output folder.
+    pub file: String,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct CaseResult {
+    pub id: String,
+    pub kind: String,
+    pub title: String,
+    pub reference: String,
+    pub file: String,
+    pub sha256: String,
+    pub status: Status,
+    pub error: Option<String>,
+    pub parameters: Params,
+    pub checks: Vec<Check>,
+    pub scalars: Vec<Scalar>,
+    pub series: Vec<SeriesRef>,
+}
+
+impl CaseResult {
+    /// Path of a run's CSV inside the output folder.
+    pub fn series_path(case_id: &str, label: &str) -> String {
+        format!("data/{case_id}/{label}.csv")
+    }
+
+    pub fn from_outcome(head: CaseHead, outcome: &Outcome, checks: Vec<Check>) -> CaseResult {
+        let status = if checks.iter().all(|c| c.passed) {
+            Status::Pass
+        } else {
+            Status::Fail
+        };
+        let series = outcome
+            .runs
+            .iter()
+            .map(|run| SeriesRef {
+                params: run.params.clone(),
+                summary: run.summary.clone(),
+                columns: run.series.columns.clone(),
+                file: Self::series_path(&head.id, &run.label),
+            })
+            .collect();
+        CaseResult {
+            id: head.id,
+            kind: head.kind,
+            title: head.title,
+            reference: head.reference,
+            file: head.file,
+            sha256: head.sha256,
+            status,
+            error: None,
+            parameters: outcome.parameters.clone(),
+            checks,
+            scalars: outcome.scalars.clone(),
+            series,
+        }
+    }
+
+    pub fn from_error(head: CaseHead, error: String) -> CaseResult {
+        CaseResult {
+            id: head.id,
+            kind: head.kind,
+            title: head.title,
+            reference: head.reference,
+            file: head.file,
+            sha256: head.sha256,
+            status: Status::Error,
+            error: Some(error),
+            parameters: Params::new(),
+            checks: Vec::new(),
+            scalars: Vec::new(),
+            series: Vec::new(),
+        }
+    }
+}
+
+/// What identifies a case in the results, from its file.
+#[derive(Clone, Debug)]
+pub struct CaseHead {
+    pub id: String,
+    pub kind: String,
+    pub title: String,
+    pub reference: String,
+    pub file: String,
+    pub sha256: String,
+}
+
+/// Current UTC time as `YYYY-MM-DDTHH:MM:SSZ`.
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}

@@ -1,0 +1,72 @@
+//! The incline case files run on our engine: every check of the case passes, and the engine
+//! reaches the accuracy it is held to (tighter than the case files, which also grade other codes).
+
+use std::path::Path;
+
+use demverify::cases;
+use demverify::check::Check;
+use demverify::spec::{self, CaseSpec};
+use indicatif::ProgressBar;
+
+fn run(path: &str) -> (CaseSpec, Vec<Check>) {
+    let file = spec::load(Path::new(path)).unwrap();
+    let outcome = cases::run(&file.spec, &ProgressBar::hidden()).unwrap();
+    let checks = cases::judge(&file.spec, &outcome).unwrap();
+    (file.spec, checks)
+}
+
+fn failures(checks: &[Check]) -> Vec<String> {
+    checks
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| {
+            format!(
+                "{} {:?}: {} vs {} (tol {})",
+                c.quantity, c.params, c.simulated, c.analytic, c.tolerance
+            )
+        })
+        .collect()
+}
+
+fn friction(c: &Check) -> f64 {
+    c.params["friction_deg"].as_f64().unwrap()
+}
+
+#[test]
+fn sphere_case_passes_and_meets_the_engine_targets() {
+    let (spec, checks) = run("cases/incline-sphere-artigaut2019.toml");
+    assert!(failures(&checks).is_empty(), "{:#?}", failures(&checks));
+    let CaseSpec::Incline(spec) = spec;
+    let phi_l = spec.analytic(0.0).limiting_friction_angle().to_degrees();
+    for c in &checks {
+        let err = c.error();
+        match c.quantity.as_str() {
+            // Rolling, against the rigid body: the contact compliance leaves ~1e-9.
+            "rotation_at_end" if friction(c) > phi_l + 1.0 => assert!(err < 1e-7, "{c:?}"),
+            // Sliding, against the compliant start-up (against the rigid body the friction's own
+            // rise time leaves 3e-6 to 1e-5, which the *_compliant checks account for).
+            "rotation_at_end_compliant" if (friction(c) - phi_l).abs() > 1.0 => assert!(err < 1e-7, "{c:?}"),
+            "torque_plateau" => assert!(err < 1e-8, "{c:?}"),
+            "transition_friction_deg" => assert!(err < 0.05, "{c:?}"),
+            _ => {}
+        }
+    }
+    assert!(checks.iter().any(|c| c.quantity == "transition_friction_deg"));
+    assert_eq!(
+        checks.iter().filter(|c| c.quantity == "rotation_at_end").count(),
+        7
+    );
+}
+
+#[test]
+fn disk_case_passes_and_finds_the_corrected_transition() {
+    let (_, checks) = run("cases/incline-disk-kebray1995.toml");
+    assert!(failures(&checks).is_empty(), "{:#?}", failures(&checks));
+    let found = checks
+        .iter()
+        .find(|c| c.quantity == "transition_friction_deg")
+        .unwrap();
+    // The seed's eq. (2.1) gives 14.51°; the simulation must land near 18.43° and far from it.
+    assert!((found.simulated - 18.435).abs() < 0.05);
+    assert!((found.simulated - 14.51).abs() > 3.0);
+}
