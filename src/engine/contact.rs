@@ -68,15 +68,22 @@ pub struct HertzMindlin {
     /// -2√(5/6) β ≥ 0.
     pub damping_factor: f64,
     pub friction: f64,
+    /// -2√(5/6) β √(2E*) and -2√(5/6) β √(8G*): the viscous coefficients then need one square
+    /// root per contact, √(a m*) with a = √(R* δ).
+    normal_damping_scale: f64,
+    tangential_damping_scale: f64,
 }
 
 impl HertzMindlin {
     pub fn new(e_star: f64, g_star: f64, restitution_beta: f64, friction: f64) -> Self {
+        let damping_factor = -2.0 * (5.0f64 / 6.0).sqrt() * restitution_beta;
         HertzMindlin {
             e_star,
             g_star,
-            damping_factor: -2.0 * (5.0f64 / 6.0).sqrt() * restitution_beta,
+            damping_factor,
             friction,
+            normal_damping_scale: damping_factor * (2.0 * e_star).sqrt(),
+            tangential_damping_scale: damping_factor * (8.0 * g_star).sqrt(),
         }
     }
 }
@@ -87,13 +94,14 @@ impl ContactLaw for HertzMindlin {
         let contact_radius = (eff_radius * overlap).sqrt();
         let sn = 2.0 * self.e_star * contact_radius;
         let st = 8.0 * self.g_star * contact_radius;
+        let root = (contact_radius * eff_mass).sqrt();
         ContactCoefficients {
             // 4/3 E* √R* δ^(3/2) = 2/3 Sn δ.
             normal_force: 2.0 / 3.0 * sn * overlap,
             normal_stiffness: sn,
             tangential_stiffness: st,
-            normal_damping: self.damping_factor * (sn * eff_mass).sqrt(),
-            tangential_damping: self.damping_factor * (st * eff_mass).sqrt(),
+            normal_damping: self.normal_damping_scale * root,
+            tangential_damping: self.tangential_damping_scale * root,
         }
     }
 
@@ -135,7 +143,7 @@ impl ContactLaw for LinearSpring {
 /// spring), then advanced by the tangential relative velocity times `dt`. The tangential force is
 /// -kt ξ - γt vt, capped at μ Fn; when capped, ξ is set back to the displacement that the capped
 /// force implies, so the spring holds exactly the sliding force when the slip reverses.
-#[inline]
+#[inline(always)]
 pub fn resolve<L: ContactLaw>(
     law: &L,
     geo: &ContactGeometry,

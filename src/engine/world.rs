@@ -27,6 +27,9 @@ pub struct Particles {
     pub radius: Vec<f64>,
     pub mass: Vec<f64>,
     pub inertia: Vec<f64>,
+    /// 1/m and 1/I: the kicks multiply, a division costs as much as the rest of a kick.
+    pub inv_mass: Vec<f64>,
+    pub inv_inertia: Vec<f64>,
 }
 
 impl Particles {
@@ -51,6 +54,8 @@ impl Particles {
         self.radius.push(radius);
         self.mass.push(mass);
         self.inertia.push(inertia);
+        self.inv_mass.push(1.0 / mass);
+        self.inv_inertia.push(1.0 / inertia);
         self.len() - 1
     }
 }
@@ -168,11 +173,7 @@ impl<L: ContactLaw> World<L> {
         }
         let dt = self.dt;
         self.kick(0.5 * dt);
-        let p = &mut self.particles;
-        for i in 0..p.position.len() {
-            p.position[i] += p.velocity[i] * dt;
-            p.rotation[i] += p.angular_velocity[i] * dt;
-        }
+        self.drift();
         self.compute_forces(dt);
         self.kick(0.5 * dt);
         self.steps += 1;
@@ -186,13 +187,28 @@ impl<L: ContactLaw> World<L> {
         }
     }
 
+    #[inline]
     fn kick(&mut self, h: f64) {
         let p = &mut self.particles;
-        for i in 0..p.position.len() {
-            p.velocity[i] += p.force[i] * (h / p.mass[i]);
-            if !self.rotations_blocked {
-                p.angular_velocity[i] += p.torque[i] * (h / p.inertia[i]);
+        for ((v, f), im) in p.velocity.iter_mut().zip(&p.force).zip(&p.inv_mass) {
+            *v += f * (h * im);
+        }
+        if !self.rotations_blocked {
+            for ((w, t), ii) in p.angular_velocity.iter_mut().zip(&p.torque).zip(&p.inv_inertia) {
+                *w += t * (h * ii);
             }
+        }
+    }
+
+    #[inline]
+    fn drift(&mut self) {
+        let dt = self.dt;
+        let p = &mut self.particles;
+        for (x, v) in p.position.iter_mut().zip(&p.velocity) {
+            *x += v * dt;
+        }
+        for (a, w) in p.rotation.iter_mut().zip(&p.angular_velocity) {
+            *a += w * dt;
         }
     }
 
@@ -202,17 +218,30 @@ impl<L: ContactLaw> World<L> {
         // they are predicted with the last forces (a first-order lag in every damped contact
         // otherwise: Δt/2 in the rise of a damped friction force).
         let h = 0.5 * dt;
-        for i in 0..p.position.len() {
-            p.contact_velocity[i] = p.velocity[i] + p.force[i] * (h / p.mass[i]);
-            p.contact_angular_velocity[i] = if self.rotations_blocked {
+        for ((((cv, v), f), im), m) in p
+            .contact_velocity
+            .iter_mut()
+            .zip(&p.velocity)
+            .zip(p.force.iter_mut())
+            .zip(&p.inv_mass)
+            .zip(&p.mass)
+        {
+            *cv = v + *f * (h * im);
+            *f = self.gravity * *m;
+        }
+        for (((cw, w), t), ii) in p
+            .contact_angular_velocity
+            .iter_mut()
+            .zip(&p.angular_velocity)
+            .zip(p.torque.iter_mut())
+            .zip(&p.inv_inertia)
+        {
+            *cw = if self.rotations_blocked {
                 Vector3::zeros()
             } else {
-                p.angular_velocity[i] + p.torque[i] * (h / p.inertia[i])
+                w + *t * (h * ii)
             };
-        }
-        for i in 0..p.position.len() {
-            p.force[i] = self.gravity * p.mass[i];
-            p.torque[i] = Vector3::zeros();
+            *t = Vector3::zeros();
         }
         let mut worst = self.max_overlap_ratio;
         let n_walls = self.walls.len();
