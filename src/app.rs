@@ -41,11 +41,17 @@ pub fn run(paths: &[PathBuf], out: &Path, command: String) -> u8 {
     let total: u64 = files.iter().map(|f| cases::planned_steps(&f.spec)).sum();
     let bar = progress_bar(total);
     let mut results = Vec::new();
+    let mut presentations = Vec::new();
     let mut artifacts: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     for file in &files {
         bar.set_message(file.spec.common().id.clone());
         let started = Instant::now();
         let (result, outcome) = run_case(file, &bar);
+        presentations.push(
+            outcome
+                .as_ref()
+                .map(|o| cases::present(&file.spec, o, &result.checks)),
+        );
         if let Some(outcome) = outcome {
             for r in &outcome.runs {
                 let path = CaseResult::series_path(&result.id, &r.label);
@@ -87,11 +93,22 @@ pub fn run(paths: &[PathBuf], out: &Path, command: String) -> u8 {
         }
     };
     artifacts.push(("results.json".into(), json));
+    match crate::report::render(&results, &presentations) {
+        Ok(files) => artifacts.extend(files),
+        Err(e) => {
+            eprintln!("error: cannot render the report: {e}");
+            return EXIT_FAIL;
+        }
+    }
     if let Err(e) = crate::output::write_folder(out, &artifacts) {
         eprintln!("error: {}: cannot write the output folder: {e}", out.display());
         return EXIT_FAIL;
     }
-    println!("wrote {}", out.join("results.json").display());
+    println!(
+        "wrote {} and {}",
+        out.join("index.html").display(),
+        out.join("results.json").display()
+    );
     if results.cases.iter().all(|c| c.status == Status::Pass) {
         EXIT_PASS
     } else {

@@ -7,5 +7,6 @@ pub mod check;
 pub mod engine;
 pub mod outcome;
 pub mod output;
+pub mod report;
 pub mod results;
 pub mod spec;

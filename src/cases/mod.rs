@@ -1,6 +1,7 @@
 //! Verification cases: each builds its scene from a spec, runs it and states its checks.
 
 pub mod incline;
+pub mod incline_report;
 
 use indicatif::ProgressBar;
 
@@ -19,6 +20,13 @@ pub fn planned_steps(spec: &CaseSpec) -> u64 {
 pub fn run(spec: &CaseSpec, progress: &ProgressBar) -> anyhow::Result<Outcome> {
     match spec {
         CaseSpec::Incline(s) => Ok(incline::run(s, progress)?),
+    }
+}
+
+/// What the report shows of a case.
+pub fn present(spec: &CaseSpec, outcome: &Outcome, checks: &[Check]) -> crate::report::Presentation {
+    match spec {
+        CaseSpec::Incline(s) => incline_report::present(s, outcome, checks),
     }
 }
 

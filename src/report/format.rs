@@ -1,0 +1,62 @@
+//! Numbers as the report prints them; templates receive strings, never raw floats.
+
+/// `digits` significant digits, plain or in 1.23e-4 form.
+pub fn sig(v: f64, digits: usize) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e6).contains(&a) {
+        let decimals = (digits as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        let s = format!("{v:.prec$e}", prec = digits.saturating_sub(1));
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            m
+        };
+        format!("{m}e{e}")
+    }
+}
+
+/// Two significant digits in exponent form, for errors and tolerances.
+pub fn sci(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let s = format!("{v:.1e}");
+    s.replace(".0e", "e")
+}
+
+/// A fraction as a percentage with two significant digits.
+pub fn percent(fraction: f64) -> String {
+    format!("{} %", sig(100.0 * fraction, 2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats() {
+        assert_eq!(sig(198.19192924, 6), "198.192");
+        assert_eq!(sig(4.2103702897e-10, 4), "4.21e-10");
+        assert_eq!(sig(20.0, 6), "20");
+        assert_eq!(sci(7.2e-10), "7.2e-10");
+        assert_eq!(sci(1e-3), "1e-3");
+        assert_eq!(percent(0.0602), "6 %");
+    }
+}

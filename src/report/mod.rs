@@ -1,0 +1,314 @@
+//! The literate report: `index.html` (self-contained: inline CSS and SVG, MathML equations, no
+//! script) and every figure as `figures/<case>/<figure>.svg`. Generic over what the cases present:
+//! figures, tables and a narrative context for the case kind's template.
+
+pub mod figure;
+pub mod format;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use serde::Serialize;
+use serde_json::{json, Value};
+use tera::Tera;
+
+use crate::check::Check;
+use crate::results::{CaseResult, Results, Status};
+use figure::Figure;
+use format::{sci, sig};
+
+/// A table of preformatted cells.
+#[derive(Clone, Debug, Serialize)]
+pub struct Table {
+    pub caption: String,
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+    /// Columns whose cells are LaTeX, set as MathML.
+    pub math_columns: Vec<usize>,
+}
+
+/// What a case hands the renderer.
+#[derive(Clone, Debug, Serialize)]
+pub struct Presentation {
+    /// An inline SVG drawing of the problem.
+    pub schematic: String,
+    pub figures: Vec<Figure>,
+    pub tables: BTreeMap<String, Table>,
+    /// What each check quantity means, in words, for the verdict sentences.
+    pub quantities: BTreeMap<String, String>,
+    /// Anything else the case kind's template reads (numbers already formatted).
+    pub context: Value,
+}
+
+const TEMPLATES: [(&str, &str); 5] = [
+    ("base.html", include_str!("../../templates/base.html")),
+    ("style.css", include_str!("../../templates/style.css")),
+    (
+        "partials/checks.html",
+        include_str!("../../templates/partials/checks.html"),
+    ),
+    (
+        "partials/table.html",
+        include_str!("../../templates/partials/table.html"),
+    ),
+    (
+        "cases/incline.html",
+        include_str!("../../templates/cases/incline.html"),
+    ),
+];
+
+/// LaTeX to MathML, for `{{ "..." | math }}` (inline) and `{{ "..." | math(display=true) }}`.
+struct MathFilter;
+
+impl tera::Filter for MathFilter {
+    fn filter(&self, value: &Value, args: &std::collections::HashMap<String, Value>) -> tera::Result<Value> {
+        let latex = value
+            .as_str()
+            .ok_or_else(|| tera::Error::msg("math: needs a string"))?;
+        let display = args.get("display").and_then(Value::as_bool).unwrap_or(false);
+        Ok(Value::String(
+            latex_to_mathml(latex, display).map_err(tera::Error::msg)?,
+        ))
+    }
+
+    fn is_safe(&self) -> bool {
+        true
+    }
+}
+
+pub fn latex_to_mathml(latex: &str, display: bool) -> Result<String, String> {
+    use pulldown_latex::config::DisplayMode;
+    let storage = pulldown_latex::Storage::new();
+    let parser = pulldown_latex::Parser::new(latex, &storage);
+    let config = pulldown_latex::RenderConfig {
+        display_mode: if display {
+            DisplayMode::Block
+        } else {
+            DisplayMode::Inline
+        },
+        ..Default::default()
+    };
+    let mut out = String::new();
+    pulldown_latex::push_mathml(&mut out, parser, config).map_err(|e| format!("{latex}: {e}"))?;
+    // The renderer marks bad input in the output rather than failing: treat it as an error.
+    if out.contains("<merror") {
+        return Err(format!("LaTeX not understood: {latex}"));
+    }
+    Ok(out)
+}
+
+fn engine() -> Result<Tera, String> {
+    let mut tera = Tera::default();
+    tera.add_raw_templates(TEMPLATES.to_vec())
+        .map_err(|e| format!("templates: {e:?}"))?;
+    tera.autoescape_on(vec![".html"]);
+    tera.register_filter("math", MathFilter);
+    Ok(tera)
+}
+
+fn render_error(e: tera::Error) -> String {
+    let mut msg = e.to_string();
+    let mut source = std::error::Error::source(&e);
+    while let Some(s) = source {
+        msg.push_str(": ");
+        msg.push_str(&s.to_string());
+        source = s.source();
+    }
+    msg
+}
+
+/// `k = v` for a check's parameters.
+pub fn params_text(params: &BTreeMap<String, Value>) -> String {
+    params
+        .iter()
+        .filter(|(k, _)| !k.ends_with("_s"))
+        .map(|(k, v)| match (k.as_str(), v.as_f64()) {
+            ("friction_deg", Some(x)) => format!("φ = {}°", sig(x, 6)),
+            ("mu", Some(x)) => format!("μ = {}", sig(x, 6)),
+            (_, Some(x)) => format!("{k} = {}", sig(x, 6)),
+            _ => format!(
+                "{k} = {}",
+                v.as_str().map(str::to_string).unwrap_or_else(|| v.to_string())
+            ),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// One plain sentence on what a check's outcome means.
+pub fn verdict(check: &Check, meaning: &str) -> String {
+    let measure = match check.tolerance_kind {
+        crate::check::ToleranceKind::Relative => "relative error",
+        crate::check::ToleranceKind::Absolute => "error",
+    };
+    let ratio = check.error() / check.tolerance;
+    if check.passed {
+        if ratio > 0.0 {
+            format!(
+                "Passes: the {measure} {} is {} of the tolerance ({}× inside).",
+                sci(check.error()),
+                format::percent(ratio),
+                sig(1.0 / ratio, 2)
+            )
+        } else {
+            "Passes: simulated and analytic values agree to the last digit.".into()
+        }
+    } else if !check.simulated.is_finite() {
+        format!("Fails: {meaning} came out non-finite.")
+    } else {
+        format!(
+            "Fails: {meaning} is off by a {measure} of {}, {}× the tolerance {}; the code does not reproduce the analytic value here.",
+            sci(check.error()),
+            sig(ratio, 3),
+            sci(check.tolerance)
+        )
+    }
+}
+
+fn check_rows(case: &CaseResult, quantities: &BTreeMap<String, String>) -> Vec<Value> {
+    case.checks
+        .iter()
+        .map(|c| {
+            let meaning = quantities.get(&c.quantity).map(String::as_str).unwrap_or(c.quantity.as_str());
+            json!({
+                "quantity": c.quantity,
+                "unit": c.unit,
+                "params": params_text(&c.params),
+                "simulated": sig(c.simulated, 10),
+                "analytic": sig(c.analytic, 10),
+                "error": sci(c.error()),
+                "measure": match c.tolerance_kind { crate::check::ToleranceKind::Relative => "rel", _ => "abs" },
+                "tolerance": sci(c.tolerance),
+                "passed": c.passed,
+                "verdict": verdict(c, meaning),
+                "basis": c.basis,
+            })
+        })
+        .collect()
+}
+
+/// Rows of the front page: one per case and quantity, with the worst check of that quantity.
+fn summary_rows(case: &CaseResult) -> Vec<Value> {
+    let mut groups: Vec<(&str, Vec<&Check>)> = Vec::new();
+    for c in &case.checks {
+        match groups.iter_mut().find(|(q, _)| *q == c.quantity) {
+            Some((_, list)) => list.push(c),
+            None => groups.push((&c.quantity, vec![c])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(q, list)| {
+            let worst = list
+                .iter()
+                .max_by(|a, b| (a.error() / a.tolerance).total_cmp(&(b.error() / b.tolerance)))
+                .copied();
+            let passed = list.iter().filter(|c| c.passed).count();
+            let w = worst.expect("a group has a check");
+            json!({
+                "quantity": q,
+                "count": list.len(),
+                "passed": passed,
+                "all_passed": passed == list.len(),
+                "worst_error": sci(w.error()),
+                "worst_at": params_text(&w.params),
+                "tolerance": sci(w.tolerance),
+                "measure": match w.tolerance_kind { crate::check::ToleranceKind::Relative => "rel", _ => "abs" },
+                "margin": if w.error() > 0.0 { format::percent(w.error() / w.tolerance) } else { "0 %".into() },
+            })
+        })
+        .collect()
+}
+
+fn status_name(s: Status) -> &'static str {
+    match s {
+        Status::Pass => "pass",
+        Status::Fail => "fail",
+        Status::Error => "error",
+    }
+}
+
+/// Renders the report files (paths relative to the output folder).
+pub fn render(
+    results: &Results,
+    presentations: &[Option<Presentation>],
+) -> Result<Vec<(PathBuf, Vec<u8>)>, String> {
+    let tera = engine()?;
+    let mut files = Vec::new();
+    let mut sections = Vec::new();
+    let mut summary = Vec::new();
+    let mut figure_number = 0;
+    for (number, (case, presentation)) in results.cases.iter().zip(presentations).enumerate() {
+        let mut figures = Vec::new();
+        let body = match presentation {
+            Some(p) => {
+                for fig in &p.figures {
+                    figure_number += 1;
+                    let svg = figure::draw(fig).map_err(|e| format!("figure {}/{}: {e}", case.id, fig.id))?;
+                    let file = format!("figures/{}/{}.svg", case.id, fig.id);
+                    files.push((PathBuf::from(&file), svg.clone().into_bytes()));
+                    figures.push(json!({
+                        "id": fig.id, "number": figure_number, "title": fig.title, "caption": fig.caption,
+                        "svg": strip_xml_declaration(&svg), "file": file,
+                    }));
+                }
+                let mut ctx = tera::Context::new();
+                ctx.insert("case", case);
+                ctx.insert("number", &(number + 1));
+                ctx.insert("status", status_name(case.status));
+                ctx.insert("p", &p.context);
+                ctx.insert("schematic", &p.schematic);
+                ctx.insert("tables", &p.tables);
+                ctx.insert("figures", &figures);
+                ctx.insert("checks", &check_rows(case, &p.quantities));
+                ctx.insert("failed", &case.checks.iter().filter(|c| !c.passed).count());
+                tera.render(&format!("cases/{}.html", case.kind), &ctx)
+                    .map_err(render_error)?
+            }
+            None => String::new(),
+        };
+        summary.push(json!({
+            "id": case.id, "title": case.title, "status": status_name(case.status), "number": number + 1,
+            "error": case.error, "rows": summary_rows(case),
+            "file": case.file, "sha256": case.sha256,
+        }));
+        sections.push(json!({"id": case.id, "number": number + 1, "title": case.title,
+            "status": status_name(case.status), "error": case.error, "body": body}));
+    }
+    let mut ctx = tera::Context::new();
+    ctx.insert("results", results);
+    ctx.insert("summary", &summary);
+    ctx.insert("sections", &sections);
+    ctx.insert(
+        "all_passed",
+        &results.cases.iter().all(|c| c.status == Status::Pass),
+    );
+    ctx.insert("css", TEMPLATES[1].1);
+    let html = tera.render("base.html", &ctx).map_err(render_error)?;
+    files.push((PathBuf::from("index.html"), html.into_bytes()));
+    Ok(files)
+}
+
+fn strip_xml_declaration(svg: &str) -> String {
+    match svg.strip_prefix("<?xml") {
+        Some(rest) => rest
+            .split_once("?>")
+            .map(|(_, s)| s.trim_start().to_string())
+            .unwrap_or_default(),
+        None => svg.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn latex_becomes_mathml_and_bad_latex_is_an_error() {
+        let m = latex_to_mathml(r"\tan\phi_L = \frac{2}{7}\tan\beta", true).unwrap();
+        assert!(m.starts_with("<math") && m.contains("<mfrac>"));
+        assert!(
+            latex_to_mathml(r"\frac{1}{", false).is_err() || latex_to_mathml(r"\nocommand", false).is_err()
+        );
+    }
+}

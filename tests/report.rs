@@ -1,0 +1,102 @@
+//! The HTML report of a small run: every case and check in it, every figure a well-formed SVG with
+//! axis text, and strings from case files escaped.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+mod common;
+
+/// The shared small case with markup in its strings and a tolerance no run can meet.
+fn case() -> String {
+    common::SMALL
+        .replace(
+            "title = \"Small disk\"",
+            "title = \"Small disk <script>alert(1)</script>\"",
+        )
+        .replace("reference = \"test\"", "reference = \"test & check\"")
+        .replace("slip_ratio = 5e-3", "slip_ratio = 5e-3\ncompliant = 1e-9")
+        + "\n[notes]\ndoubt = \"<b>not bold</b>\"\n"
+}
+
+fn render(dir: &Path) -> PathBuf {
+    let file = dir.join("case.toml");
+    std::fs::write(&file, case()).unwrap();
+    let out = dir.join("report");
+    let status = Command::new(env!("CARGO_BIN_EXE_demverify"))
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    // compliant = 1e-9 makes some checks fail on purpose: exit 1, and the report still complete.
+    assert_eq!(
+        status.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    out
+}
+
+#[test]
+fn report_has_every_case_check_and_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = render(dir.path());
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    for case in results["cases"].as_array().unwrap() {
+        let id = case["id"].as_str().unwrap();
+        assert!(html.contains(&format!("id=\"{id}\"")), "case {id} missing");
+        let checks = case["checks"].as_array().unwrap();
+        assert!(!checks.is_empty());
+        // Every check has a row: count the rows of the case's check table.
+        let rows = html.matches("<tr class=\"pass\">\n    <td><code>").count()
+            + html.matches("<tr class=\"fail\">\n    <td><code>").count();
+        assert_eq!(rows, checks.len(), "check rows");
+        for check in checks {
+            assert!(html.contains(&format!("<code>{}</code>", check["quantity"].as_str().unwrap())));
+        }
+    }
+    // A failed check is marked and explained.
+    assert!(html.contains("class=\"fail\"") && html.contains("Fails: "));
+    // Every figure file the page links exists, parses as XML and has axis text.
+    let mut figures = 0;
+    for part in html.split("href=\"figures/").skip(1) {
+        let rel = &part[..part.find('"').unwrap()];
+        let svg = std::fs::read_to_string(out.join("figures").join(rel)).unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{rel}: {e}"));
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        let texts: Vec<&str> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .filter_map(|n| n.text())
+            .collect();
+        assert!(
+            texts
+                .iter()
+                .any(|t| t.contains("time (s)") || t.contains("(deg)")),
+            "{rel}: no x-axis title"
+        );
+        assert!(texts.len() > 10, "{rel}: no tick labels");
+        figures += 1;
+    }
+    assert_eq!(figures, 8);
+    // Equations are MathML, with no renderer error inside.
+    assert!(html.contains("<math") && !html.contains("<merror"));
+}
+
+#[test]
+fn strings_from_case_files_are_escaped() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = render(dir.path());
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        !html.contains("<script>"),
+        "a case-file string reached the page unescaped"
+    );
+    assert!(html.contains("&lt;script&gt;alert(1)&lt;&#x2F;script&gt;") || html.contains("&lt;script&gt;"));
+    assert!(!html.contains("<b>not bold</b>"));
+    assert!(html.contains("test &amp; check"));
+}
