@@ -113,7 +113,7 @@ fn two_spheres_collide_head_on_like_a_sphere_on_a_wall() {
     let (mut first, mut last) = (None, None);
     while world.time < 3.0 * tc {
         world.step();
-        if !world.pair_contacts.is_empty() {
+        if world.touching_pairs().next().is_some() {
             first.get_or_insert(world.time);
             last = Some(world.time);
         }

@@ -1,9 +1,12 @@
 //! The DEM engine: particles, walls, contact laws and time integration. It knows nothing of
 //! cases, tolerances or reports.
 
+pub mod cell;
 pub mod contact;
+pub mod neighbors;
 pub mod stability;
 pub mod world;
 
 pub use contact::{ContactLaw, HertzMindlin, LinearSpring};
-pub use world::{Dimension, Instability, Particles, Wall, World};
+pub use cell::Cell;
+pub use world::{Dimension, Instability, PairOut, Particles, Wall, World};

@@ -1,8 +1,11 @@
 //! Particles, walls and the time integration.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
 
+use super::cell::Cell;
 use super::contact::{resolve, ContactForce, ContactGeometry, ContactLaw};
+use super::neighbors::NeighborList;
 
 /// Spheres move in 3D; disks move in the xy plane and turn about z only.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -78,16 +81,23 @@ pub struct WallContact {
     pub overlap: f64,
 }
 
-/// State of one particle–particle contact.
-#[derive(Clone, Copy, Debug)]
-pub struct PairContact {
-    pub i: usize,
-    pub j: usize,
-    pub history: Vector3<f64>,
-    /// Force on i (j gets the opposite).
-    pub force: ContactForce,
+/// What one listed pair did at the last force evaluation.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairOut {
+    pub touching: bool,
     pub overlap: f64,
+    /// Minimum-image vector from j to i.
+    pub branch: Vector3<f64>,
+    /// Total contact force on i (j gets the opposite).
+    pub force: Vector3<f64>,
+    pub normal_force: f64,
+    pub torque_i: Vector3<f64>,
+    pub torque_j: Vector3<f64>,
 }
+
+/// Pairs per work unit of the parallel force loop. Fixed, so that partial sums (stress) are the same
+/// whatever the number of threads.
+const PAIR_CHUNK: usize = 1024;
 
 /// Why a run was stopped.
 #[derive(Clone, Debug, PartialEq)]
@@ -130,7 +140,16 @@ pub struct World<L: ContactLaw> {
     pub rotations_blocked: bool,
     /// Particle-major: index `particle * walls.len() + wall`.
     pub wall_contacts: Vec<WallContact>,
-    pub pair_contacts: Vec<PairContact>,
+    /// The periodic cell, if any.
+    pub cell: Option<Cell>,
+    /// Cundall's non-viscous damping: each force component is reduced by this fraction of its
+    /// magnitude against the particle's velocity. It acts on out-of-balance forces only.
+    pub local_damping: f64,
+    pub neighbors: NeighborList,
+    /// One entry per listed pair, in the list's order.
+    pub pair_out: Vec<PairOut>,
+    /// Σ f ⊗ l over pair contacts and Σ f ⊗ (r n) over wall contacts at the last force evaluation (N m).
+    pub contact_virial: Matrix3<f64>,
     max_overlap_ratio: (f64, usize),
     forces_ready: bool,
 }
@@ -148,7 +167,11 @@ impl<L: ContactLaw> World<L> {
             steps: 0,
             rotations_blocked: false,
             wall_contacts: Vec::new(),
-            pair_contacts: Vec::new(),
+            cell: None,
+            local_damping: 0.0,
+            neighbors: NeighborList::new(0.0),
+            pair_out: Vec::new(),
+            contact_virial: Matrix3::zeros(),
             max_overlap_ratio: (0.0, 0),
             forces_ready: false,
         }
@@ -210,6 +233,12 @@ impl<L: ContactLaw> World<L> {
         for (a, w) in p.rotation.iter_mut().zip(&p.angular_velocity) {
             *a += w * dt;
         }
+        if let Some(cell) = self.cell.as_mut() {
+            cell.deform(dt, &mut p.position);
+            for x in p.position.iter_mut() {
+                cell.wrap(x);
+            }
+        }
     }
 
     fn compute_forces(&mut self, dt: f64) {
@@ -244,6 +273,7 @@ impl<L: ContactLaw> World<L> {
             *t = Vector3::zeros();
         }
         let mut worst = self.max_overlap_ratio;
+        let mut virial = Matrix3::zeros();
         let n_walls = self.walls.len();
         for i in 0..p.position.len() {
             let (x, r) = (p.position[i], p.radius[i]);
@@ -269,16 +299,30 @@ impl<L: ContactLaw> World<L> {
                 slot.active = true;
                 slot.force = force;
                 slot.overlap = overlap;
-                p.force[i] += force.total(&wall.normal);
+                let total = force.total(&wall.normal);
+                p.force[i] += total;
                 p.torque[i] += lever.cross(&force.tangential);
+                // The contact point is at -r n from the centre: -f ⊗ (x_c - x) = f ⊗ (r n).
+                virial += total * (wall.normal * r).transpose();
                 if overlap > worst.0 * r {
                     worst = (overlap / r, i);
                 }
             }
         }
+        self.contact_virial = virial;
         self.compute_pair_forces(dt, &mut worst);
         self.max_overlap_ratio = worst;
         let p = &mut self.particles;
+        if self.local_damping > 0.0 {
+            let alpha = self.local_damping;
+            for (f, v) in p.force.iter_mut().zip(&p.contact_velocity) {
+                for k in 0..3 {
+                    if v[k] != 0.0 {
+                        f[k] -= alpha * f[k].abs() * v[k].signum();
+                    }
+                }
+            }
+        }
         if self.dimension == Dimension::Two {
             for i in 0..p.position.len() {
                 p.force[i].z = 0.0;
@@ -288,63 +332,132 @@ impl<L: ContactLaw> World<L> {
         }
     }
 
-    /// Particle pairs by direct search, keeping the history of pairs that stay in contact.
+    /// Pair forces from the neighbour list: each pair in parallel into its own slot, then each
+    /// particle sums its slots in list order, so the result does not depend on the thread count.
     /// The lever arm is the full radius on each side (as in LAMMPS' granular pair styles).
     fn compute_pair_forces(&mut self, dt: f64, worst: &mut (f64, usize)) {
-        let p = &mut self.particles;
-        let n = p.position.len();
+        let n = self.particles.len();
         if n < 2 {
             return;
         }
-        let previous = std::mem::take(&mut self.pair_contacts);
-        let mut k = 0;
-        for i in 0..n {
-            for j in i + 1..n {
-                let branch = p.position[i] - p.position[j];
-                let reach = p.radius[i] + p.radius[j];
-                let dist2 = branch.norm_squared();
-                if dist2 >= reach * reach {
-                    continue;
+        let max_radius = self.particles.radius.iter().copied().fold(0.0, f64::max);
+        if self.neighbors.skin == 0.0 {
+            self.neighbors.skin = 0.2 * max_radius;
+        }
+        let cell = self.cell.as_ref();
+        if self.neighbors.needs_rebuild(&self.particles.position, max_radius, cell) {
+            self.neighbors.build(&self.particles.position, &self.particles.radius, cell);
+            self.pair_out = vec![PairOut::default(); self.neighbors.pairs.len()];
+        }
+        let p = &self.particles;
+        let law = &self.law;
+        let blocked = self.rotations_blocked;
+        let partials: Vec<(Matrix3<f64>, (f64, usize))> = self
+            .neighbors
+            .pairs
+            .par_chunks(PAIR_CHUNK)
+            .zip(self.neighbors.history.par_chunks_mut(PAIR_CHUNK))
+            .zip(self.pair_out.par_chunks_mut(PAIR_CHUNK))
+            .map(|((pairs, history), out)| {
+                let mut virial = Matrix3::zeros();
+                let mut worst = (0.0f64, 0usize);
+                for ((pair, h), o) in pairs.iter().zip(history.iter_mut()).zip(out.iter_mut()) {
+                    let (i, j) = (pair[0] as usize, pair[1] as usize);
+                    let branch = match cell {
+                        Some(c) => c.branch(&p.position[i], &p.position[j]),
+                        None => p.position[i] - p.position[j],
+                    };
+                    let (ri, rj) = (p.radius[i], p.radius[j]);
+                    let reach = ri + rj;
+                    let dist2 = branch.norm_squared();
+                    if dist2 >= reach * reach {
+                        *h = Vector3::zeros();
+                        o.touching = false;
+                        continue;
+                    }
+                    let dist = dist2.sqrt();
+                    let normal = branch / dist;
+                    let overlap = reach - dist;
+                    let mut rel = p.contact_velocity[i] - p.contact_velocity[j];
+                    if !blocked {
+                        rel += p.contact_angular_velocity[i].cross(&(normal * -ri))
+                            - p.contact_angular_velocity[j].cross(&(normal * rj));
+                    }
+                    if let Some(c) = cell {
+                        rel += c.affine_velocity(&branch);
+                    }
+                    let geo = ContactGeometry {
+                        overlap,
+                        normal,
+                        rel_velocity: rel,
+                        eff_radius: ri * rj / reach,
+                        eff_mass: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
+                    };
+                    let f = resolve(law, &geo, h, dt);
+                    let total = f.total(&normal);
+                    *o = PairOut {
+                        touching: true,
+                        overlap,
+                        branch,
+                        force: total,
+                        normal_force: f.normal,
+                        torque_i: if blocked { Vector3::zeros() } else { (normal * -ri).cross(&f.tangential) },
+                        torque_j: if blocked { Vector3::zeros() } else { (normal * -rj).cross(&f.tangential) },
+                    };
+                    virial += total * branch.transpose();
+                    let ratio = overlap / ri.min(rj);
+                    if ratio > worst.0 {
+                        worst = (ratio, i);
+                    }
                 }
-                while k < previous.len() && (previous[k].i, previous[k].j) < (i, j) {
-                    k += 1;
-                }
-                let mut history = match previous.get(k) {
-                    Some(c) if (c.i, c.j) == (i, j) => c.history,
-                    _ => Vector3::zeros(),
-                };
-                let dist = dist2.sqrt();
-                let normal = branch / dist;
-                let overlap = reach - dist;
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let vi = p.contact_velocity[i] + p.contact_angular_velocity[i].cross(&(normal * -ri));
-                let vj = p.contact_velocity[j] + p.contact_angular_velocity[j].cross(&(normal * rj));
-                let geo = ContactGeometry {
-                    overlap,
-                    normal,
-                    rel_velocity: vi - vj,
-                    eff_radius: ri * rj / reach,
-                    eff_mass: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
-                };
-                let force = resolve(&self.law, &geo, &mut history, dt);
-                let total = force.total(&normal);
-                p.force[i] += total;
-                p.force[j] -= total;
-                p.torque[i] += (normal * -ri).cross(&force.tangential);
-                p.torque[j] += (normal * -rj).cross(&force.tangential);
-                let ratio = overlap / ri.min(rj);
-                if ratio > worst.0 {
-                    *worst = (ratio, i);
-                }
-                self.pair_contacts.push(PairContact {
-                    i,
-                    j,
-                    history,
-                    force,
-                    overlap,
-                });
+                (virial, worst)
+            })
+            .collect();
+        for (virial, w) in partials {
+            self.contact_virial += virial;
+            if w.0 > worst.0 {
+                *worst = w;
             }
         }
+        let out = &self.pair_out;
+        let (offsets, entries) = (&self.neighbors.offsets, &self.neighbors.entries);
+        let p = &mut self.particles;
+        p.force
+            .par_iter_mut()
+            .zip(p.torque.par_iter_mut())
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(i, (f, t))| {
+                for &e in &entries[offsets[i] as usize..offsets[i + 1] as usize] {
+                    let o = &out[(e >> 1) as usize];
+                    if !o.touching {
+                        continue;
+                    }
+                    if e & 1 == 0 {
+                        *f += o.force;
+                        *t += o.torque_i;
+                    } else {
+                        *f -= o.force;
+                        *t += o.torque_j;
+                    }
+                }
+            });
+    }
+
+    /// Average stress of the cell (Pa), compression positive: (Σ_c f ⊗ l + Σ_p m u ⊗ u) / V, with u the
+    /// velocity about the affine field. Needs the cell (or a volume for wall-bounded samples).
+    pub fn stress(&self, volume: f64) -> Matrix3<f64> {
+        let p = &self.particles;
+        let mut kinetic = Matrix3::zeros();
+        for (v, m) in p.velocity.iter().zip(&p.mass) {
+            kinetic += *m * v * v.transpose();
+        }
+        (self.contact_virial + kinetic) / volume
+    }
+
+    /// Contacts touching at the last force evaluation.
+    pub fn touching_pairs(&self) -> impl Iterator<Item = ([u32; 2], &PairOut)> {
+        self.neighbors.pairs.iter().copied().zip(&self.pair_out).filter(|(_, o)| o.touching)
     }
 
     /// Detects a run that has left the physics: non-finite state or absurd overlap since the last
