@@ -30,14 +30,19 @@ fn progress_bar(total: u64) -> ProgressBar {
 
 /// `demverify run`: loads every case first (bad input writes nothing), runs them, writes the
 /// output folder whole.
-pub fn run(paths: &[PathBuf], out: &Path, command: String) -> u8 {
-    let files = match spec::load_all(paths) {
+pub fn run(paths: &[PathBuf], out: &Path, full: bool, command: String) -> u8 {
+    let mut files = match spec::load_all(paths) {
         Ok(files) => files,
         Err(e) => {
             eprintln!("error: {e}");
             return EXIT_INPUT;
         }
     };
+    for file in files.iter_mut() {
+        if let CaseSpec::Fcc(s) = &mut file.spec {
+            s.full = full;
+        }
+    }
     let total: u64 = files.iter().map(|f| cases::planned_steps(&f.spec)).sum();
     let bar = progress_bar(total);
     let mut results = Vec::new();
@@ -176,6 +181,7 @@ const BENCH_INCLINE: &str = include_str!("../cases/incline-sphere-artigaut2019.t
 pub fn bench_incline(steps: u64) -> u8 {
     let spec = match spec::parse(Path::new("cases/incline-sphere-artigaut2019.toml"), BENCH_INCLINE) {
         Ok(CaseSpec::Incline(s)) => s,
+        Ok(_) => return EXIT_INPUT,
         Err(e) => {
             eprintln!("error: {e}");
             return EXIT_INPUT;

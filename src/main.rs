@@ -26,6 +26,10 @@ enum Command {
         /// Worker threads (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
+        /// Run the FCC cases at the studies' full sample sizes (the default uses reduced samples of
+        /// the same lattice).
+        #[arg(long)]
+        full: bool,
     },
     /// List the cases found in case files or folders.
     List {
@@ -55,15 +59,21 @@ fn main() -> ExitCode {
         paths: vec![PathBuf::from("cases")],
         out: PathBuf::from("report"),
         threads: None,
+        full: false,
     }) {
-        Command::Run { paths, out, threads } => {
+        Command::Run {
+            paths,
+            out,
+            threads,
+            full,
+        } => {
             if let Some(n) = threads {
                 if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
                     eprintln!("error: --threads {n}: {e}");
                     return ExitCode::from(app::EXIT_INPUT);
                 }
             }
-            app::run(&paths, &out, command_line)
+            app::run(&paths, &out, full, command_line)
         }
         Command::List { paths } => app::list(&paths),
         Command::Bench {

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 
+use crate::cases::fcc::{FccSpec, RawFccSpec};
 use crate::cases::incline::{InclineSpec, RawInclineSpec};
 
 /// A bad case file or path: which file, which field, what is allowed.
@@ -30,12 +31,14 @@ impl SpecError {
 #[derive(Clone, Debug)]
 pub enum CaseSpec {
     Incline(InclineSpec),
+    Fcc(FccSpec),
 }
 
 impl CaseSpec {
     pub fn common(&self) -> &Common {
         match self {
             CaseSpec::Incline(s) => &s.common,
+            CaseSpec::Fcc(s) => &s.common,
         }
     }
 }
@@ -121,17 +124,27 @@ pub fn parse(path: &Path, text: &str) -> Result<CaseSpec, SpecError> {
     let kind = match value.get("kind") {
         Some(toml::Value::String(k)) => k.clone(),
         Some(_) => return Err(SpecError::new(path, "kind", "must be a string")),
-        None => return Err(SpecError::new(path, "kind", "missing (allowed: \"incline\")")),
+        None => {
+            return Err(SpecError::new(
+                path,
+                "kind",
+                "missing (allowed: \"incline\", \"fcc-triaxial\")",
+            ))
+        }
     };
     match kind.as_str() {
         "incline" => {
             let raw = toml::from_str::<RawInclineSpec>(text).map_err(|e| toml_error(path, text, &e))?;
             Ok(CaseSpec::Incline(InclineSpec::from_raw(path, raw)?))
         }
+        "fcc-triaxial" => {
+            let raw = toml::from_str::<RawFccSpec>(text).map_err(|e| toml_error(path, text, &e))?;
+            Ok(CaseSpec::Fcc(FccSpec::from_raw(path, raw)?))
+        }
         other => Err(SpecError::new(
             path,
             "kind",
-            format!("`{other}` is not a case kind (allowed: \"incline\")"),
+            format!("`{other}` is not a case kind (allowed: \"incline\", \"fcc-triaxial\")"),
         )),
     }
 }

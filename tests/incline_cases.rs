@@ -36,7 +36,9 @@ fn friction(c: &Check) -> f64 {
 fn sphere_case_passes_and_meets_the_engine_targets() {
     let (spec, checks) = run("cases/incline-sphere-artigaut2019.toml");
     assert!(failures(&checks).is_empty(), "{:#?}", failures(&checks));
-    let CaseSpec::Incline(spec) = spec;
+    let CaseSpec::Incline(spec) = spec else {
+        panic!("not an incline case")
+    };
     let phi_l = spec.analytic(0.0).limiting_friction_angle().to_degrees();
     for c in &checks {
         let err = c.error();

@@ -2,3 +2,4 @@
 
 pub mod hertz;
 pub mod incline;
+pub mod thornton;

@@ -1,5 +1,6 @@
 //! Verification cases: each builds its scene from a spec, runs it and states its checks.
 
+pub mod fcc;
 pub mod incline;
 pub mod incline_report;
 
@@ -13,6 +14,7 @@ use crate::spec::CaseSpec;
 pub fn planned_steps(spec: &CaseSpec) -> u64 {
     match spec {
         CaseSpec::Incline(s) => s.steps() * s.friction_deg.len() as u64,
+        CaseSpec::Fcc(s) => s.steps() * s.runs().len() as u64,
     }
 }
 
@@ -20,6 +22,7 @@ pub fn planned_steps(spec: &CaseSpec) -> u64 {
 pub fn run(spec: &CaseSpec, progress: &ProgressBar) -> anyhow::Result<Outcome> {
     match spec {
         CaseSpec::Incline(s) => Ok(incline::run(s, progress)?),
+        CaseSpec::Fcc(s) => Ok(fcc::run(s, progress)?),
     }
 }
 
@@ -27,6 +30,7 @@ pub fn run(spec: &CaseSpec, progress: &ProgressBar) -> anyhow::Result<Outcome> {
 pub fn present(spec: &CaseSpec, outcome: &Outcome, checks: &[Check]) -> crate::report::Presentation {
     match spec {
         CaseSpec::Incline(s) => incline_report::present(s, outcome, checks),
+        CaseSpec::Fcc(_) => crate::report::Presentation::placeholder(),
     }
 }
 
@@ -34,5 +38,6 @@ pub fn present(spec: &CaseSpec, outcome: &Outcome, checks: &[Check]) -> crate::r
 pub fn judge(spec: &CaseSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
     match spec {
         CaseSpec::Incline(s) => incline::judge(s, outcome),
+        CaseSpec::Fcc(s) => fcc::judge(s, outcome),
     }
 }

@@ -43,6 +43,10 @@ pub struct ContactForce {
     pub tangential: Vector3<f64>,
     /// Whether the Coulomb cap was active.
     pub sliding: bool,
+    /// Stiffnesses at this overlap (N/m). The tangential one is the spring's, also while sliding: a
+    /// servo built on it then never overestimates how far a strain moves the stress.
+    pub normal_stiffness: f64,
+    pub tangential_stiffness: f64,
 }
 
 impl ContactForce {
@@ -185,6 +189,8 @@ pub fn resolve<L: ContactLaw>(
         normal,
         tangential,
         sliding,
+        normal_stiffness: c.normal_stiffness,
+        tangential_stiffness: kt,
     }
 }
 

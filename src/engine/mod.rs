@@ -7,6 +7,6 @@ pub mod neighbors;
 pub mod stability;
 pub mod world;
 
-pub use contact::{ContactLaw, HertzMindlin, LinearSpring};
 pub use cell::Cell;
+pub use contact::{ContactLaw, HertzMindlin, LinearSpring};
 pub use world::{Dimension, Instability, PairOut, Particles, Wall, World};

@@ -162,8 +162,8 @@ impl NeighborList {
         let mut fill = counts.clone();
         let mut entries = vec![0u32; 2 * pairs.len()];
         for (k, p) in pairs.iter().enumerate() {
-            for side in 0..2 {
-                let owner = p[side] as usize;
+            for (side, &owner) in p.iter().enumerate() {
+                let owner = owner as usize;
                 entries[fill[owner] as usize] = 2 * k as u32 + side as u32;
                 fill[owner] += 1;
             }
@@ -182,12 +182,15 @@ impl NeighborList {
 /// Bins per axis, each at least `reach` wide; a periodic axis with fewer than three bins is one bin
 /// (the neighbour bins would alias onto each other).
 fn bin_counts(cell: &Cell, reach: f64) -> [usize; 3] {
-    let mut bins = [1usize; 3];
-    for k in 0..3 {
-        let m = (cell.lengths[k] / reach).floor() as usize;
-        bins[k] = if m >= 3 { m } else { 1 };
-    }
-    bins
+    // Capped: a cell that has run away must not ask for more bins than memory holds.
+    std::array::from_fn(|k| {
+        let m = ((cell.lengths[k] / reach).floor().max(0.0) as usize).min(1 << 10);
+        if m >= 3 {
+            m
+        } else {
+            1
+        }
+    })
 }
 
 #[cfg(test)]
@@ -199,7 +202,9 @@ mod tests {
         let mut positions = Vec::new();
         let mut seed = 12345u64;
         let mut rand = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         for z in 0..n {

@@ -91,6 +91,7 @@ pub struct PairOut {
     /// Total contact force on i (j gets the opposite).
     pub force: Vector3<f64>,
     pub normal_force: f64,
+    pub sliding: bool,
     pub torque_i: Vector3<f64>,
     pub torque_j: Vector3<f64>,
 }
@@ -98,6 +99,9 @@ pub struct PairOut {
 /// Pairs per work unit of the parallel force loop. Fixed, so that partial sums (stress) are the same
 /// whatever the number of threads.
 const PAIR_CHUNK: usize = 1024;
+
+/// What one chunk of pairs adds up: virial, affine stiffness, worst overlap (ratio, particle).
+type ChunkSums = (Matrix3<f64>, Matrix3<f64>, (f64, usize));
 
 /// Why a run was stopped.
 #[derive(Clone, Debug, PartialEq)]
@@ -150,6 +154,11 @@ pub struct World<L: ContactLaw> {
     pub pair_out: Vec<PairOut>,
     /// Σ f ⊗ l over pair contacts and Σ f ⊗ (r n) over wall contacts at the last force evaluation (N m).
     pub contact_virial: Matrix3<f64>,
+    /// Affine tangent stiffness of the pair contacts times the volume (N m): the change of V σ_ii
+    /// per unit (extension) strain along j is −Σ l² ((k_n − k_t) n_i² n_j² + k_t δ_ij n_i²), the
+    /// elastic (sticking) value even for sliding contacts, an upper bound on the true tangent.
+    /// What a stress servo needs to turn a stress error into a strain.
+    pub affine_stiffness: Matrix3<f64>,
     max_overlap_ratio: (f64, usize),
     forces_ready: bool,
 }
@@ -172,6 +181,7 @@ impl<L: ContactLaw> World<L> {
             neighbors: NeighborList::new(0.0),
             pair_out: Vec::new(),
             contact_virial: Matrix3::zeros(),
+            affine_stiffness: Matrix3::zeros(),
             max_overlap_ratio: (0.0, 0),
             forces_ready: false,
         }
@@ -345,14 +355,18 @@ impl<L: ContactLaw> World<L> {
             self.neighbors.skin = 0.2 * max_radius;
         }
         let cell = self.cell.as_ref();
-        if self.neighbors.needs_rebuild(&self.particles.position, max_radius, cell) {
-            self.neighbors.build(&self.particles.position, &self.particles.radius, cell);
+        if self
+            .neighbors
+            .needs_rebuild(&self.particles.position, max_radius, cell)
+        {
+            self.neighbors
+                .build(&self.particles.position, &self.particles.radius, cell);
             self.pair_out = vec![PairOut::default(); self.neighbors.pairs.len()];
         }
         let p = &self.particles;
         let law = &self.law;
         let blocked = self.rotations_blocked;
-        let partials: Vec<(Matrix3<f64>, (f64, usize))> = self
+        let partials: Vec<ChunkSums> = self
             .neighbors
             .pairs
             .par_chunks(PAIR_CHUNK)
@@ -360,6 +374,7 @@ impl<L: ContactLaw> World<L> {
             .zip(self.pair_out.par_chunks_mut(PAIR_CHUNK))
             .map(|((pairs, history), out)| {
                 let mut virial = Matrix3::zeros();
+                let mut stiffness = Matrix3::zeros();
                 let mut worst = (0.0f64, 0usize);
                 for ((pair, h), o) in pairs.iter().zip(history.iter_mut()).zip(out.iter_mut()) {
                     let (i, j) = (pair[0] as usize, pair[1] as usize);
@@ -401,20 +416,34 @@ impl<L: ContactLaw> World<L> {
                         branch,
                         force: total,
                         normal_force: f.normal,
-                        torque_i: if blocked { Vector3::zeros() } else { (normal * -ri).cross(&f.tangential) },
-                        torque_j: if blocked { Vector3::zeros() } else { (normal * -rj).cross(&f.tangential) },
+                        sliding: f.sliding,
+                        torque_i: if blocked {
+                            Vector3::zeros()
+                        } else {
+                            (normal * -ri).cross(&f.tangential)
+                        },
+                        torque_j: if blocked {
+                            Vector3::zeros()
+                        } else {
+                            (normal * -rj).cross(&f.tangential)
+                        },
                     };
                     virial += total * branch.transpose();
+                    let n2 = normal.component_mul(&normal) * dist2.sqrt();
+                    stiffness += (f.normal_stiffness - f.tangential_stiffness) * n2 * n2.transpose()
+                        + Matrix3::from_diagonal(&(n2 * (f.tangential_stiffness * dist2.sqrt())));
                     let ratio = overlap / ri.min(rj);
                     if ratio > worst.0 {
                         worst = (ratio, i);
                     }
                 }
-                (virial, worst)
+                (virial, stiffness, worst)
             })
             .collect();
-        for (virial, w) in partials {
+        self.affine_stiffness = Matrix3::zeros();
+        for (virial, stiffness, w) in partials {
             self.contact_virial += virial;
+            self.affine_stiffness += stiffness;
             if w.0 > worst.0 {
                 *worst = w;
             }
@@ -457,7 +486,12 @@ impl<L: ContactLaw> World<L> {
 
     /// Contacts touching at the last force evaluation.
     pub fn touching_pairs(&self) -> impl Iterator<Item = ([u32; 2], &PairOut)> {
-        self.neighbors.pairs.iter().copied().zip(&self.pair_out).filter(|(_, o)| o.touching)
+        self.neighbors
+            .pairs
+            .iter()
+            .copied()
+            .zip(&self.pair_out)
+            .filter(|(_, o)| o.touching)
     }
 
     /// Detects a run that has left the physics: non-finite state or absurd overlap since the last

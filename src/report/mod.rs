@@ -40,7 +40,20 @@ pub struct Presentation {
     pub context: Value,
 }
 
-const TEMPLATES: [(&str, &str); 5] = [
+impl Presentation {
+    /// A presentation with the checks only, for a case kind without its own figures yet.
+    pub fn placeholder() -> Presentation {
+        Presentation {
+            schematic: String::new(),
+            figures: Vec::new(),
+            tables: BTreeMap::new(),
+            quantities: BTreeMap::new(),
+            context: Value::Null,
+        }
+    }
+}
+
+const TEMPLATES: [(&str, &str); 6] = [
     ("base.html", include_str!("../../templates/base.html")),
     ("style.css", include_str!("../../templates/style.css")),
     (
@@ -54,6 +67,10 @@ const TEMPLATES: [(&str, &str); 5] = [
     (
         "cases/incline.html",
         include_str!("../../templates/cases/incline.html"),
+    ),
+    (
+        "cases/fcc-triaxial.html",
+        include_str!("../../templates/cases/fcc-triaxial.html"),
     ),
 ];
 

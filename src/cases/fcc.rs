@@ -1,0 +1,1034 @@
+//! Case `fcc-triaxial`: a face-centred-cubic array of equal spheres in a deformable periodic cell,
+//! rotations blocked, compressed normal to its square layers (z) while the lateral stresses are
+//! servo-controlled (seed section 3), against Thornton (1979).
+//!
+//! The lattice: square layers of k × k spheres at in-layer spacing a, layers a/√2 apart, odd layers
+//! shifted by (a/2, a/2); each sphere touches 4 neighbours in its layer and 4 above and 4 below.
+//! Every sphere of a perfect lattice under homogeneous strain sees the same surroundings, with a
+//! neighbour at −l for each one at +l: the contact forces on it cancel, so the particles stay on the
+//! affine field and the stress is an algebraic function of the cell's strain history. The response
+//! is therefore rate-independent but for viscous contact damping (none unless a restitution is
+//! given); the inertial number is recorded all the same.
+
+use std::path::Path;
+
+use indicatif::ProgressBar;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::Deserialize;
+use serde_json::{json, Value};
+
+use crate::analytic::{hertz, thornton};
+use crate::check::{Check, Tolerance};
+use crate::engine::{Cell, Dimension, HertzMindlin, World};
+use crate::outcome::{Column, Outcome, Params, Run, Series};
+use crate::spec::{Common, SpecError, Validator};
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// σxx = σyy = p0.
+    Axisymmetric,
+    /// εyy fixed, σxx = p0.
+    PlaneStrain,
+    /// σxx = p0, σyy such that b = (σyy − σxx)/(σzz − σxx) holds its target.
+    TrueTriaxial,
+}
+
+impl Mode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Axisymmetric => "axisymmetric",
+            Mode::PlaneStrain => "plane_strain",
+            Mode::TrueTriaxial => "true_triaxial",
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParticle {
+    diameter: f64,
+    density: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, tag = "model")]
+enum RawContact {
+    #[serde(rename = "hertz-mindlin")]
+    HertzMindlin {
+        youngs_modulus: Option<f64>,
+        shear_modulus: Option<f64>,
+        poisson_ratio: f64,
+        restitution: Option<f64>,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSample {
+    per_layer: usize,
+    layers: usize,
+    boundary: String,
+    reduced_per_layer: Option<usize>,
+    reduced_layers: Option<usize>,
+    /// A sample-size study: several [per_layer, layers] at the study's full sizes, and the
+    /// reduced list the default run uses.
+    sizes: Option<Vec<[usize; 2]>>,
+    reduced_sizes: Option<Vec<[usize; 2]>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLoading {
+    confining_stress: f64,
+    strain_rate: f64,
+    axial_strain: f64,
+    modes: Vec<Mode>,
+    #[serde(default)]
+    b: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    friction: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNumerics {
+    rayleigh_fraction: Option<f64>,
+    timestep: Option<f64>,
+    #[serde(default)]
+    local_damping: f64,
+    output_points: Option<usize>,
+}
+
+/// Pass/fail tolerances, set to grade any correct code (see the BASIS texts).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FccTolerances {
+    /// Relative, peak σzz/σxx against the rigid-sphere value.
+    pub peak_rigid: f64,
+    /// Relative, peak σzz/σxx against the geometry-corrected value (axisymmetric).
+    pub peak_corrected: f64,
+    /// Relative, σyy/σxx at the peak in plane strain.
+    pub intermediate: f64,
+    /// Absolute, max |σxx/p0 − 1| during shear.
+    pub servo: f64,
+    /// Absolute, rms relative deviation from the geometry-corrected value over the sliding plateau.
+    pub plateau: f64,
+}
+
+impl Default for FccTolerances {
+    fn default() -> Self {
+        FccTolerances {
+            peak_rigid: 2e-3,
+            peak_corrected: 2e-4,
+            intermediate: 2e-3,
+            servo: 5e-4,
+            plateau: 1e-4,
+        }
+    }
+}
+
+pub const BASIS_RIGID: &str = "Thornton's value is for rigid spheres; compliant contacts tilt the \
+inter-layer normals away from 45° by an angle of order δ/d, which moves the peak by about \
+2δ/d relative (1e-4 to 2e-3 for these samples and stresses). 2e-3 admits that and nothing else.";
+pub const BASIS_CORRECTED: &str = "Against the same failure mechanism evaluated for the deformed \
+cell at the peak (inter-layer normals from the actual spacings, sliding directions from the \
+actual strain rates, in-layer x contacts open), only the discretisation of the loading and the \
+servo remain: 2e-4 leaves room for a servo error of 5e-4 in the lateral stresses. Where the \
+sliding direction differs from the elastic one (plane strain, true triaxial) the friction force \
+turns into it over a slip of about μ f / k_t after sliding starts and the peak falls inside that \
+turn, about 1e-3 below the aligned value: such cases state a looser tolerance.";
+pub const BASIS_INTERMEDIATE: &str = "In plane strain the in-layer y contacts neither open nor \
+slide: they keep the force of their fixed overlap (the isotropic one), which adds about p0/2 to \
+σyy beyond the rigid-sphere value √3/(√3 − 2√2μ) of the PFC manual. Compared with the inter-layer \
+part at the cell's geometry plus that contact force; 2e-3 as for the peak.";
+pub const BASIS_SERVO: &str = "The seed asks for σxx held at p0; 5e-4 is the tolerance the peak \
+checks can afford, since a σxx error enters σzz/σxx directly.";
+pub const BASIS_PLATEAU: &str = "Once every inter-layer contact slides, the ratio is fixed by \
+μ and the contact angle alone; what it deviates by measures the engine's tangential history \
+under deformation (a code whose springs miss the cell's deformation stays at the frictionless 2).";
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFccSpec {
+    id: String,
+    kind: String,
+    title: String,
+    reference: String,
+    particle: RawParticle,
+    contact: RawContact,
+    sample: RawSample,
+    loading: RawLoading,
+    sweep: RawSweep,
+    numerics: RawNumerics,
+    #[serde(default)]
+    tolerances: FccTolerances,
+    #[serde(default)]
+    notes: std::collections::BTreeMap<String, String>,
+}
+
+#[derive(Clone, Debug)]
+pub struct FccSpec {
+    pub common: Common,
+    pub diameter: f64,
+    pub density: f64,
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+    pub restitution: f64,
+    /// Full size from the study, and the reduced default.
+    pub per_layer: usize,
+    pub layers: usize,
+    pub reduced: (usize, usize),
+    /// Sample sizes (per_layer, layers) run at full size and by default.
+    pub sizes_full: Vec<(usize, usize)>,
+    pub sizes_reduced: Vec<(usize, usize)>,
+    pub confining_stress: f64,
+    pub strain_rate: f64,
+    pub axial_strain: f64,
+    pub modes: Vec<Mode>,
+    pub b: Vec<f64>,
+    pub friction: Vec<f64>,
+    pub rayleigh_fraction: Option<f64>,
+    pub timestep: f64,
+    pub local_damping: f64,
+    pub output_points: usize,
+    pub tolerances: FccTolerances,
+    pub notes: std::collections::BTreeMap<String, String>,
+    /// Run the study's full sample rather than the reduced one.
+    pub full: bool,
+}
+
+impl FccSpec {
+    pub fn from_raw(file: &Path, raw: RawFccSpec) -> Result<Self, SpecError> {
+        let v = Validator { file };
+        v.identifier("id", &raw.id)?;
+        v.text("title", &raw.title)?;
+        v.text("reference", &raw.reference)?;
+        v.positive("particle.diameter", raw.particle.diameter, "m")?;
+        v.positive("particle.density", raw.particle.density, "kg/m³")?;
+        let RawContact::HertzMindlin {
+            youngs_modulus,
+            shear_modulus,
+            poisson_ratio,
+            restitution,
+        } = raw.contact;
+        v.within(
+            "contact.poisson_ratio",
+            poisson_ratio,
+            (-1.0, false),
+            (0.5, false),
+            "",
+        )?;
+        let e = match (youngs_modulus, shear_modulus) {
+            (Some(e), None) => v.positive("contact.youngs_modulus", e, "Pa")?,
+            (None, Some(g)) => 2.0 * v.positive("contact.shear_modulus", g, "Pa")? * (1.0 + poisson_ratio),
+            _ => {
+                return Err(v.err(
+                    "contact.youngs_modulus",
+                    "give exactly one of youngs_modulus and shear_modulus",
+                ))
+            }
+        };
+        let restitution = match restitution {
+            Some(r) => v.within("contact.restitution", r, (0.0, false), (1.0, true), "")?,
+            None => 1.0,
+        };
+        let s = &raw.sample;
+        if s.boundary != "periodic" {
+            return Err(v.err(
+                "sample.boundary",
+                format!("`{}`: only \"periodic\" is available", s.boundary),
+            ));
+        }
+        let check_size = |field: &str, k: usize, layers: usize| -> Result<(), SpecError> {
+            if k < 3 {
+                return Err(v.err(
+                    field,
+                    format!("per_layer = {k}: needs at least 3 spheres per row"),
+                ));
+            }
+            if layers < 4 || !layers.is_multiple_of(2) {
+                return Err(v.err(
+                    field,
+                    format!(
+                        "layers = {layers}: needs an even number ≥ 4 (the stacking repeats every 2 layers)"
+                    ),
+                ));
+            }
+            Ok(())
+        };
+        check_size("sample.per_layer", s.per_layer, s.layers)?;
+        let reduced = (
+            s.reduced_per_layer.unwrap_or(s.per_layer),
+            s.reduced_layers.unwrap_or(s.layers),
+        );
+        check_size("sample.reduced_per_layer", reduced.0, reduced.1)?;
+        let size_list = |field: &str, list: &Option<Vec<[usize; 2]>>, default: (usize, usize)| match list {
+            None => Ok(vec![default]),
+            Some(l) if l.is_empty() => Err(v.err(field, "needs at least one [per_layer, layers]")),
+            Some(l) => l
+                .iter()
+                .map(|&[k, layers]| check_size(field, k, layers).map(|_| (k, layers)))
+                .collect(),
+        };
+        let sizes_full = size_list("sample.sizes", &s.sizes, (s.per_layer, s.layers))?;
+        let sizes_reduced = size_list("sample.reduced_sizes", &s.reduced_sizes, reduced)?;
+        let l = &raw.loading;
+        v.positive("loading.confining_stress", l.confining_stress, "Pa")?;
+        v.positive("loading.strain_rate", l.strain_rate, "1/s")?;
+        v.within(
+            "loading.axial_strain",
+            l.axial_strain,
+            (0.0, false),
+            (0.2, true),
+            "",
+        )?;
+        if l.modes.is_empty() {
+            return Err(v.err("loading.modes", "needs at least one mode"));
+        }
+        if l.modes.contains(&Mode::TrueTriaxial) && l.b.is_empty() {
+            return Err(v.err("loading.b", "true_triaxial needs at least one b"));
+        }
+        for (k, &b) in l.b.iter().enumerate() {
+            v.within(&format!("loading.b[{k}]"), b, (0.0, true), (1.0, true), "")?;
+        }
+        if raw.sweep.friction.is_empty() {
+            return Err(v.err("sweep.friction", "needs at least one friction coefficient"));
+        }
+        for (k, &mu) in raw.sweep.friction.iter().enumerate() {
+            // Above μ = √3/(2√2) ≈ 0.61 the plane-strain mode never fails (σxx → 0).
+            v.within(&format!("sweep.friction[{k}]"), mu, (0.0, true), (0.6, true), "")?;
+        }
+        let n = &raw.numerics;
+        v.within(
+            "numerics.local_damping",
+            n.local_damping,
+            (0.0, true),
+            (1.0, false),
+            "",
+        )?;
+        let radius = 0.5 * raw.particle.diameter;
+        let g = e / (2.0 * (1.0 + poisson_ratio));
+        let rayleigh = hertz::rayleigh_timestep(radius, raw.particle.density, g, poisson_ratio);
+        let timestep = match (n.timestep, n.rayleigh_fraction) {
+            (Some(dt), None) => v.positive("numerics.timestep", dt, "s")?,
+            (None, Some(f)) => v.positive("numerics.rayleigh_fraction", f, "")? * rayleigh,
+            _ => {
+                return Err(v.err(
+                    "numerics.rayleigh_fraction",
+                    "give exactly one of rayleigh_fraction and timestep",
+                ))
+            }
+        };
+        let output_points = n.output_points.unwrap_or(200);
+        if !(10..=100_000).contains(&output_points) {
+            return Err(v.err(
+                "numerics.output_points",
+                format!("{output_points}: allowed 10 to 100000"),
+            ));
+        }
+        let spec = FccSpec {
+            common: Common {
+                id: raw.id,
+                kind: raw.kind,
+                title: raw.title,
+                reference: raw.reference,
+            },
+            diameter: raw.particle.diameter,
+            density: raw.particle.density,
+            youngs_modulus: e,
+            poisson_ratio,
+            restitution,
+            per_layer: s.per_layer,
+            layers: s.layers,
+            reduced,
+            sizes_full,
+            sizes_reduced,
+            confining_stress: l.confining_stress,
+            strain_rate: l.strain_rate,
+            axial_strain: l.axial_strain,
+            modes: l.modes.clone(),
+            b: l.b.clone(),
+            friction: raw.sweep.friction,
+            rayleigh_fraction: n.rayleigh_fraction,
+            timestep,
+            local_damping: n.local_damping,
+            output_points,
+            tolerances: raw.tolerances,
+            notes: raw.notes,
+            full: false,
+        };
+        let limit = spec.critical_step();
+        if spec.timestep > limit {
+            return Err(v.err(
+                if n.timestep.is_some() { "numerics.timestep" } else { "numerics.rayleigh_fraction" },
+                format!(
+                    "time step {:.4e} s is above the critical step {:.4e} s of the lattice (2/ω_max, ω_max² = 8(k_n + k_t)/m with rotations blocked, stiffness at 3× the isotropic contact force)",
+                    spec.timestep, limit
+                ),
+            ));
+        }
+        Ok(spec)
+    }
+
+    pub fn radius(&self) -> f64 {
+        0.5 * self.diameter
+    }
+
+    pub fn mass(&self) -> f64 {
+        self.density * 4.0 / 3.0 * std::f64::consts::PI * self.radius().powi(3)
+    }
+
+    pub fn shear_modulus(&self) -> f64 {
+        self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+    }
+
+    pub fn rayleigh_step(&self) -> f64 {
+        hertz::rayleigh_timestep(
+            self.radius(),
+            self.density,
+            self.shear_modulus(),
+            self.poisson_ratio,
+        )
+    }
+
+    pub fn law(&self, mu: f64) -> HertzMindlin {
+        let (e, nu) = (self.youngs_modulus, self.poisson_ratio);
+        HertzMindlin::new(
+            hertz::effective_modulus(e, nu, e, nu),
+            hertz::effective_shear_modulus(e, nu, e, nu),
+            hertz::restitution_beta(self.restitution),
+            mu,
+        )
+    }
+
+    /// Sample sizes in use: (spheres per row, layers).
+    pub fn sizes(&self) -> &[(usize, usize)] {
+        if self.full {
+            &self.sizes_full
+        } else {
+            &self.sizes_reduced
+        }
+    }
+
+    /// Contact force and overlap of the isotropic state: σ = 2√2 f / l² with l = d − δ.
+    pub fn isotropic_contact(&self) -> (f64, f64) {
+        let law = self.law(0.0);
+        let r_star = self.diameter / 4.0;
+        let mut delta = 0.0;
+        for _ in 0..100 {
+            let l = self.diameter - delta;
+            let f = self.confining_stress * l * l / (2.0 * 2f64.sqrt());
+            delta = hertz::static_overlap(f, law.e_star, r_star);
+        }
+        let l = self.diameter - delta;
+        (self.confining_stress * l * l / (2.0 * 2f64.sqrt()), delta)
+    }
+
+    /// Critical step of the lattice with rotations blocked: 2/ω_max, ω_max² = 8(k_n + k_t)/m, with
+    /// the stiffnesses at three times the isotropic contact force (the axial contacts load up in shear).
+    pub fn critical_step(&self) -> f64 {
+        let (f, _) = self.isotropic_contact();
+        let law = self.law(0.0);
+        let delta = hertz::static_overlap(3.0 * f, law.e_star, self.diameter / 4.0);
+        let c = crate::engine::ContactLaw::coefficients(&law, delta, self.diameter / 4.0, self.mass() / 2.0);
+        2.0 / (8.0 * (c.normal_stiffness + c.tangential_stiffness) / self.mass()).sqrt()
+    }
+
+    pub fn steps(&self) -> u64 {
+        (self.axial_strain / (self.strain_rate * self.timestep)).ceil() as u64
+    }
+
+    /// The runs: every size, mode and friction (true triaxial once per b).
+    pub fn runs(&self) -> Vec<RunSpec> {
+        let mut out = Vec::new();
+        for &size in self.sizes() {
+            for &mode in &self.modes {
+                for &mu in &self.friction {
+                    let bs: Vec<Option<f64>> = match mode {
+                        Mode::TrueTriaxial => self.b.iter().map(|&b| Some(b)).collect(),
+                        _ => vec![None],
+                    };
+                    out.extend(bs.into_iter().map(|b| RunSpec { mu, mode, b, size }));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// One test of a case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSpec {
+    pub mu: f64,
+    pub mode: Mode,
+    pub b: Option<f64>,
+    /// (spheres per row, layers).
+    pub size: (usize, usize),
+}
+
+impl FccSpec {
+    /// Largest sample of the run list.
+    pub fn largest(&self) -> (usize, usize) {
+        self.sizes()
+            .iter()
+            .copied()
+            .max_by_key(|(k, l)| k * k * l)
+            .unwrap_or(self.reduced)
+    }
+}
+
+/// Builds the lattice at the isotropic overlap: positions, and the periodic cell.
+pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize)) -> World<HertzMindlin> {
+    let (k, layers) = size;
+    let (_, delta) = spec.isotropic_contact();
+    let a = spec.diameter - delta;
+    let h = a / 2f64.sqrt();
+    let mut world = World::new(Dimension::Three, spec.law(mu), spec.timestep);
+    world.rotations_blocked = true;
+    world.local_damping = spec.local_damping;
+    world.cell = Some(Cell::periodic(Vector3::new(
+        k as f64 * a,
+        k as f64 * a,
+        layers as f64 * h,
+    )));
+    let (m, r) = (spec.mass(), spec.radius());
+    for layer in 0..layers {
+        let shift = if layer % 2 == 1 { 0.5 * a } else { 0.0 };
+        for iy in 0..k {
+            for ix in 0..k {
+                let x = Vector3::new(
+                    (ix as f64 + 0.25) * a + shift,
+                    (iy as f64 + 0.25) * a + shift,
+                    (layer as f64 + 0.5) * h,
+                );
+                world.particles.push(x, r, m, 0.4 * m * r * r);
+            }
+        }
+    }
+    world.neighbors.skin = 0.1 * spec.diameter;
+    world
+}
+
+/// The stress servo: a Newton step on the cell's strain. With C the cell's affine tangent
+/// stiffness (from the contacts, sliding ones without their tangential spring), the strain
+/// increments Δε of the controlled axes solve C_cc Δε_c = g_p e_c + g_i Σ e_c − C_cf Δε_f, where e is
+/// the stress error (σ − target, compression positive) and Δε_f the prescribed increments of the
+/// other axes (the axial loading, a fixed plane-strain axis). The lattice's stress follows the cell
+/// within the step, so the feed-forward term removes the lag of a steady loading and g_p = 0.9
+/// removes most of what error is left each step; the integral (0.3) takes out what the tangent
+/// misses. C is the sticking stiffness even for sliding contacts, an upper bound of the true
+/// tangent, so the step never overshoots; the price is a transient error when the contacts start
+/// to slide, proportional to the strain increment per step.
+#[derive(Clone, Debug, Default)]
+struct Servo {
+    integral: Vector3<f64>,
+}
+
+const SERVO_PROPORTIONAL: f64 = 0.9;
+const SERVO_INTEGRAL: f64 = 0.3;
+/// Steps over which the axial strain rate rises from zero to its value.
+const RAMP_STEPS: u64 = 100;
+
+impl Servo {
+    /// Strain rates of the three axes: `target[k]` Some for a stress-controlled axis, None for an
+    /// axis whose rate `fixed[k]` is prescribed.
+    /// With `tie_xy` the two lateral axes move together (axisymmetric loading: by the lattice's
+    /// symmetry one rate serves both, and the antisymmetric mode, which sliding contacts make
+    /// ill-conditioned, is never excited).
+    fn rates(
+        &mut self,
+        sigma: &nalgebra::Matrix3<f64>,
+        stiffness: &nalgebra::Matrix3<f64>,
+        target: [Option<f64>; 3],
+        fixed: Vector3<f64>,
+        tie_xy: bool,
+        dt: f64,
+    ) -> Vector3<f64> {
+        let mut a = nalgebra::Matrix3::<f64>::zeros();
+        let mut rhs = Vector3::zeros();
+        for i in 0..3 {
+            match target[i] {
+                Some(t) => {
+                    let e = sigma[(i, i)] - t;
+                    self.integral[i] += SERVO_INTEGRAL * e;
+                    for j in 0..3 {
+                        a[(i, j)] = stiffness[(i, j)];
+                    }
+                    rhs[i] = SERVO_PROPORTIONAL * e + self.integral[i];
+                }
+                None => {
+                    a[(i, i)] = 1.0;
+                    rhs[i] = fixed[i] * dt;
+                }
+            }
+        }
+        if tie_xy {
+            for j in 0..3 {
+                a[(0, j)] = 0.5 * (a[(0, j)] + a[(1, j)]);
+                a[(1, j)] = 0.0;
+            }
+            a[(0, 0)] += a[(0, 1)];
+            a[(0, 1)] = 0.0;
+            a[(1, 0)] = -1.0;
+            a[(1, 1)] = 1.0;
+            rhs[0] = 0.5 * (rhs[0] + rhs[1]);
+            rhs[1] = 0.0;
+        }
+        match a.lu().solve(&rhs) {
+            Some(step) if step.iter().all(|v| v.is_finite()) => step / dt,
+            _ => fixed,
+        }
+    }
+}
+
+/// Columns of an FCC series.
+pub fn columns() -> Vec<Column> {
+    [
+        ("axial_strain", "1"),
+        ("stress_ratio", "1"),
+        ("intermediate_ratio", "1"),
+        ("b", "1"),
+        ("sxx", "Pa"),
+        ("syy", "Pa"),
+        ("szz", "Pa"),
+        ("servo_error", "1"),
+        ("servo_error_max", "1"),
+        ("contacts_per_sphere", "1"),
+        ("sliding_fraction", "1"),
+        ("contact_angle", "deg"),
+        ("corrected_ratio", "1"),
+        ("corrected_intermediate", "1"),
+        ("kinetic_energy", "J"),
+        ("elastic_energy", "J"),
+    ]
+    .iter()
+    .map(|(n, u)| Column::new(n, u))
+    .collect()
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("case {case}, μ = {mu}, {mode}: {reason}")]
+pub struct FccError {
+    pub case: String,
+    pub mu: f64,
+    pub mode: &'static str,
+    pub reason: String,
+}
+
+/// One test: isotropic consolidation to p0, then shear to the axial strain.
+pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result<Run, FccError> {
+    let RunSpec { mu, mode, b, size } = *run;
+    let fail = |reason: String| FccError {
+        case: spec.common.id.clone(),
+        mu,
+        mode: mode.name(),
+        reason,
+    };
+    let mut world = lattice(spec, mu, size);
+    let p0 = spec.confining_stress;
+    let dt = spec.timestep;
+    world.prepare();
+    let (k, layers) = size;
+    let n = world.particles.len() as f64;
+    let volume = |w: &World<HertzMindlin>| w.cell.as_ref().map(Cell::volume).unwrap_or(1.0);
+    let mut servo = Servo::default();
+
+    // (i) Isotropic: servo on all axes until every diagonal stress is within 1e-9 of p0 for 50 steps.
+    let mut settled = 0;
+    let mut consolidation_steps = 0u64;
+    while settled < 50 {
+        let sigma = world.stress(volume(&world));
+        let stiffness = world.affine_stiffness / volume(&world);
+        let worst = (0..3)
+            .map(|a| (sigma[(a, a)] / p0 - 1.0).abs())
+            .fold(0.0, f64::max);
+        settled = if worst < 1e-9 { settled + 1 } else { 0 };
+        let rates = servo.rates(&sigma, &stiffness, [Some(p0); 3], Vector3::zeros(), false, dt);
+        world.cell.as_mut().expect("periodic").strain_rate = rates;
+        world.step();
+        consolidation_steps += 1;
+        if consolidation_steps > 20_000 {
+            return Err(fail(format!(
+                "isotropic consolidation did not settle (worst |σ/p0 − 1| = {worst:.2e})"
+            )));
+        }
+    }
+    let initial_lengths = world.cell.as_ref().expect("periodic").lengths;
+    let lz0 = initial_lengths.z;
+
+    // (ii) Shear.
+    let steps = spec.steps();
+    let every = (steps / spec.output_points as u64).max(1);
+    let mut series = Series::new(columns());
+    let mut servo = Servo::default();
+    let mut max_servo_error = 0.0f64;
+    let mut interval_servo_error = 0.0f64;
+    let mut max_dt_ratio = 0.0f64;
+    for step in 0..=steps {
+        let v = volume(&world);
+        let sigma = world.stress(v);
+        let stiffness = world.affine_stiffness / v;
+        let (sxx, syy, szz) = (sigma[(0, 0)], sigma[(1, 1)], sigma[(2, 2)]);
+        if !(sxx.is_finite() && szz.is_finite()) || sxx <= 0.0 {
+            return Err(fail(format!(
+                "the cell lost its lateral stress at step {step} (σxx = {sxx:.3e} Pa)"
+            )));
+        }
+        let servo_error = sxx / p0 - 1.0;
+        if step > 0 {
+            max_servo_error = max_servo_error.max(servo_error.abs());
+            interval_servo_error = interval_servo_error.max(servo_error.abs());
+        }
+        if step % every == 0 || step == steps {
+            let cell = world.cell.as_ref().expect("periodic");
+            let strain = 1.0 - cell.lengths.z / lz0;
+            let (ax, ay, h) = (
+                cell.lengths.x / k as f64,
+                cell.lengths.y / k as f64,
+                cell.lengths.z / layers as f64,
+            );
+            let theta = thornton::interlayer_angle(ax, ay, h);
+            let rate = cell.strain_rate;
+            let (corrected, inter_layer_yy) =
+                thornton::sliding_ratios(mu, [ax, ay, h], [rate.x, rate.y, rate.z]);
+            // The in-layer y contacts add their own force to σyy (plane strain keeps them loaded).
+            let y_overlap = spec.diameter - ay;
+            let y_force = if y_overlap > 0.0 {
+                crate::engine::ContactLaw::coefficients(
+                    &world.law,
+                    y_overlap,
+                    spec.diameter / 4.0,
+                    spec.mass() / 2.0,
+                )
+                .normal_force
+            } else {
+                0.0
+            };
+            let corrected_intermediate = inter_layer_yy + y_force / (ax * h * sxx);
+            let (touching, sliding) = world.touching_pairs().fold((0usize, 0usize), |acc, (_, o)| {
+                (acc.0 + 1, acc.1 + usize::from(o.sliding))
+            });
+            series.rows.push(vec![
+                strain,
+                szz / sxx,
+                syy / sxx,
+                if szz != sxx {
+                    (syy - sxx) / (szz - sxx)
+                } else {
+                    0.0
+                },
+                sxx,
+                syy,
+                szz,
+                servo_error,
+                std::mem::take(&mut interval_servo_error),
+                2.0 * touching as f64 / n,
+                if touching > 0 {
+                    sliding as f64 / touching as f64
+                } else {
+                    0.0
+                },
+                theta.to_degrees(),
+                corrected,
+                corrected_intermediate,
+                world.kinetic_energy(),
+                world
+                    .touching_pairs()
+                    .map(|(_, o)| 0.4 * o.normal_force * o.overlap)
+                    .sum::<f64>(),
+            ]);
+            world
+                .check_health()
+                .map_err(|e| fail(format!("unstable at axial strain {strain:.3e}: {e}")))?;
+            progress.inc(every);
+        }
+        if step == steps {
+            break;
+        }
+        // The axial rate ramps up over the first steps so the servo can follow it from rest.
+        let axial = -spec.strain_rate * ((step + 1) as f64 / RAMP_STEPS as f64).min(1.0);
+        let lateral = match mode {
+            Mode::Axisymmetric => Some(p0),
+            Mode::PlaneStrain => None,
+            Mode::TrueTriaxial => Some(p0 + b.unwrap_or(0.0) * (szz - p0)),
+        };
+        let tie = mode == Mode::Axisymmetric;
+        let rates = servo.rates(
+            &sigma,
+            &stiffness,
+            [Some(p0), lateral, None],
+            Vector3::new(0.0, 0.0, axial),
+            tie,
+            dt,
+        );
+        world.cell.as_mut().expect("periodic").strain_rate = rates;
+        world.step();
+        let lengths = world.cell.as_ref().expect("periodic").lengths;
+        if lengths
+            .iter()
+            .zip(initial_lengths.iter())
+            .any(|(l, l0)| !(l / l0 - 1.0).abs().le(&0.5))
+        {
+            return Err(fail(format!(
+                "the servo lost control of the cell at step {step} (lengths {:?} m)",
+                lengths.as_slice()
+            )));
+        }
+        // Largest contact stiffness seen against the lattice's limit.
+        if step % every == 0 {
+            let kn = world
+                .touching_pairs()
+                .map(|(_, o)| o.overlap)
+                .fold(0.0f64, f64::max);
+            let c = crate::engine::ContactLaw::coefficients(
+                &world.law,
+                kn,
+                spec.diameter / 4.0,
+                spec.mass() / 2.0,
+            );
+            let omega = (8.0 * (c.normal_stiffness + c.tangential_stiffness) / spec.mass()).sqrt();
+            max_dt_ratio = max_dt_ratio.max(dt * omega / 2.0);
+        }
+    }
+    let mut params = Params::new();
+    params.insert("mu".into(), json!(mu));
+    params.insert("mode".into(), json!(mode.name()));
+    if let Some(b) = b {
+        params.insert("b".into(), json!(b));
+    }
+    if spec.sizes().len() > 1 {
+        params.insert("particles".into(), json!(world.particles.len()));
+    }
+    let mut summary = Params::new();
+    summary.insert("particles".into(), json!(world.particles.len()));
+    summary.insert("consolidation_steps".into(), json!(consolidation_steps));
+    summary.insert("shear_steps".into(), json!(steps));
+    summary.insert("max_servo_error".into(), json!(max_servo_error));
+    summary.insert("max_timestep_over_critical".into(), json!(max_dt_ratio));
+    summary.insert("neighbor_builds".into(), json!(world.neighbors.builds));
+    let mut label = match b {
+        Some(b) => format!("{}_mu{}_b{}", mode.name(), mu, b),
+        None => format!("{}_mu{}", mode.name(), mu),
+    }
+    .replace('.', "p");
+    if spec.sizes().len() > 1 {
+        label.push_str(&format!("_n{}", world.particles.len()));
+    }
+    Ok(Run {
+        label,
+        params,
+        series,
+        summary,
+    })
+}
+
+pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, FccError> {
+    let runs: Vec<Run> = spec
+        .runs()
+        .par_iter()
+        .map(|run| simulate(spec, run, progress))
+        .collect::<Result<_, _>>()?;
+    Ok(Outcome {
+        parameters: parameters(spec),
+        runs,
+        scalars: Vec::new(),
+    })
+}
+
+pub fn parameters(spec: &FccSpec) -> Params {
+    let (k, layers) = spec.largest();
+    let (f0, delta0) = spec.isotropic_contact();
+    let mut p = Params::new();
+    let mut put = |key: &str, v: Value| {
+        p.insert(key.into(), v);
+    };
+    put("diameter_m", json!(spec.diameter));
+    put("density_kg_m3", json!(spec.density));
+    put("youngs_modulus_pa", json!(spec.youngs_modulus));
+    put("shear_modulus_pa", json!(spec.shear_modulus()));
+    put("poisson_ratio", json!(spec.poisson_ratio));
+    put("restitution", json!(spec.restitution));
+    put("per_layer", json!(k));
+    put("layers", json!(layers));
+    put("particles", json!(k * k * layers));
+    put(
+        "sizes",
+        json!(spec
+            .sizes()
+            .iter()
+            .map(|(k, l)| json!({"per_layer": k, "layers": l, "particles": k * k * l}))
+            .collect::<Vec<_>>()),
+    );
+    put("full_size", json!(spec.full));
+    put(
+        "study_size",
+        json!([
+            spec.per_layer,
+            spec.layers,
+            spec.per_layer * spec.per_layer * spec.layers
+        ]),
+    );
+    put("confining_stress_pa", json!(spec.confining_stress));
+    put("isotropic_contact_force_n", json!(f0));
+    put("isotropic_overlap_m", json!(delta0));
+    put("strain_rate_per_s", json!(spec.strain_rate));
+    put(
+        "inertial_number",
+        json!(spec.strain_rate * spec.diameter * (spec.density / spec.confining_stress).sqrt()),
+    );
+    put("axial_strain", json!(spec.axial_strain));
+    put("timestep_s", json!(spec.timestep));
+    put("rayleigh_step_s", json!(spec.rayleigh_step()));
+    put(
+        "timestep_over_rayleigh",
+        json!(spec.timestep / spec.rayleigh_step()),
+    );
+    put("critical_step_s", json!(spec.critical_step()));
+    put(
+        "timestep_over_critical",
+        json!(spec.timestep / spec.critical_step()),
+    );
+    put("local_damping", json!(spec.local_damping));
+    put("shear_steps", json!(spec.steps()));
+    put(
+        "servo",
+        json!({"proportional": SERVO_PROPORTIONAL, "integral": SERVO_INTEGRAL}),
+    );
+    put("notes", json!(spec.notes));
+    p
+}
+
+/// A perfect lattice under homogeneous strain has no fluctuating motion; once its kinetic energy
+/// exceeds this fraction of the elastic energy stored in its contacts, the homogeneous solution has
+/// been left (plane strain and high-b true triaxial tests bifurcate after the peak).
+pub const HOMOGENEOUS: f64 = 1e-9;
+
+/// Number of leading samples during which the lattice stays homogeneous.
+pub fn homogeneous_until(kinetic: &[f64], elastic: &[f64]) -> usize {
+    kinetic
+        .iter()
+        .zip(elastic)
+        .position(|(k, e)| *k > HOMOGENEOUS * e)
+        .unwrap_or(kinetic.len())
+}
+
+/// Judges the runs against Thornton.
+pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
+    let tol = &spec.tolerances;
+    let mut checks = Vec::new();
+    for run in &outcome.runs {
+        let mu = run
+            .params
+            .get("mu")
+            .and_then(Value::as_f64)
+            .ok_or("run without mu")?;
+        let mode = run
+            .params
+            .get("mode")
+            .and_then(Value::as_str)
+            .ok_or("run without mode")?;
+        let b = run.params.get("b").and_then(Value::as_f64);
+        let col = |name: &str| {
+            run.series
+                .column(name)
+                .ok_or_else(|| format!("run `{}` has no `{name}`", run.label))
+        };
+        let (kinetic, elastic) = (col("kinetic_energy")?, col("elastic_energy")?);
+        let (ratio, inter, servo, sliding, corrected, corrected_inter, b_col) = (
+            col("stress_ratio")?,
+            col("intermediate_ratio")?,
+            col("servo_error_max")?,
+            col("sliding_fraction")?,
+            col("corrected_ratio")?,
+            col("corrected_intermediate")?,
+            col("b")?,
+        );
+        let peak = (0..homogeneous_until(&kinetic, &elastic).max(1))
+            .max_by(|&a, &b| ratio[a].total_cmp(&ratio[b]))
+            .ok_or_else(|| format!("run `{}` has no samples", run.label))?;
+        let params = run.params.clone();
+        let rel = Tolerance::relative;
+        let rigid = match mode {
+            "axisymmetric" => thornton::axisymmetric_ratio(mu),
+            "plane_strain" => thornton::plane_strain_ratios(mu).0,
+            _ => thornton::true_triaxial_ratio(mu, b.unwrap_or(0.0)),
+        };
+        checks.push(Check::compare(
+            "peak_stress_ratio",
+            "1",
+            params.clone(),
+            ratio[peak],
+            rigid,
+            rel(tol.peak_rigid),
+            BASIS_RIGID,
+        ));
+        checks.push(Check::compare(
+            "peak_stress_ratio_corrected",
+            "1",
+            params.clone(),
+            ratio[peak],
+            corrected[peak],
+            rel(tol.peak_corrected),
+            BASIS_CORRECTED,
+        ));
+        // The sliding plateau: the samples after the peak with every inter-layer contact sliding,
+        // while the lattice is still homogeneous (one that has bifurcated carries kinetic energy).
+        let homogeneous = homogeneous_until(&kinetic, &elastic);
+        let most = sliding[..homogeneous].iter().copied().fold(0.0, f64::max);
+        let plateau: Vec<f64> = (peak..homogeneous)
+            .filter(|&i| most > 0.0 && sliding[i] >= most - 1e-12)
+            .map(|i| ratio[i] / corrected[i] - 1.0)
+            .collect();
+        if !plateau.is_empty() {
+            let rms = (plateau.iter().map(|d| d * d).sum::<f64>() / plateau.len() as f64).sqrt();
+            checks.push(Check::compare(
+                "plateau_deviation",
+                "1",
+                params.clone(),
+                rms,
+                0.0,
+                Tolerance::absolute(tol.plateau),
+                BASIS_PLATEAU,
+            ));
+        }
+        if mode == "plane_strain" {
+            checks.push(Check::compare(
+                "intermediate_stress_ratio",
+                "1",
+                params.clone(),
+                inter[peak],
+                corrected_inter[peak],
+                rel(tol.intermediate),
+                BASIS_INTERMEDIATE,
+            ));
+        }
+        if let Some(target) = b {
+            checks.push(Check::compare(
+                "b_at_peak",
+                "1",
+                params.clone(),
+                b_col[peak],
+                target,
+                Tolerance::absolute(tol.servo * 2.0),
+                BASIS_SERVO,
+            ));
+        }
+        let worst = servo.iter().map(|e| e.abs()).fold(0.0, f64::max);
+        checks.push(Check::compare(
+            "servo_stress_error",
+            "1",
+            params,
+            worst,
+            0.0,
+            Tolerance::absolute(tol.servo),
+            BASIS_SERVO,
+        ));
+    }
+    Ok(checks)
+}

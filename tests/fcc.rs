@@ -1,0 +1,222 @@
+//! The periodic cell, the FCC lattice and the triaxial servo.
+
+use std::path::Path;
+use std::process::Command;
+
+use demverify::analytic::{hertz, thornton};
+use demverify::cases::fcc::{self, lattice, FccSpec, Mode, RunSpec};
+use demverify::engine::{Cell, Dimension, HertzMindlin, World};
+use demverify::spec::{self, CaseSpec};
+use indicatif::ProgressBar;
+use nalgebra::Vector3;
+
+const SMALL: &str = r#"
+id = "fcc-small"
+kind = "fcc-triaxial"
+title = "small FCC"
+reference = "test"
+
+[particle]
+diameter = 2.0
+density = 1e4
+
+[contact]
+model = "hertz-mindlin"
+shear_modulus = 2.92e10
+poisson_ratio = 0.20
+
+[sample]
+per_layer = 4
+layers = 4
+boundary = "periodic"
+
+[loading]
+confining_stress = 1e5
+strain_rate = 2.5e-4
+axial_strain = 0.002
+modes = ["axisymmetric"]
+
+[sweep]
+friction = [0.2, 0.4]
+
+[numerics]
+rayleigh_fraction = 0.2
+local_damping = 0.2
+"#;
+
+fn small(text: &str) -> FccSpec {
+    match spec::parse(Path::new("fcc-small.toml"), text).unwrap() {
+        CaseSpec::Fcc(s) => s,
+        _ => unreachable!(),
+    }
+}
+
+fn law() -> HertzMindlin {
+    let (e, nu) = (7e10, 0.2);
+    HertzMindlin::new(
+        hertz::effective_modulus(e, nu, e, nu),
+        hertz::effective_shear_modulus(e, nu, e, nu),
+        hertz::restitution_beta(0.5),
+        0.3,
+    )
+}
+
+/// Two spheres at a given place in a deforming periodic cell; returns the force on the first
+/// after some steps.
+fn pair_force(first: Vector3<f64>, offset: Vector3<f64>) -> Vector3<f64> {
+    let mut world = World::new(Dimension::Three, law(), 1e-5);
+    let mut cell = Cell::periodic(Vector3::new(10.0, 10.0, 10.0));
+    cell.strain_rate = Vector3::new(0.003, -0.002, -0.005);
+    let mut second = first + offset;
+    cell.wrap(&mut second);
+    world.cell = Some(cell);
+    let m = 1e4 * 4.0 / 3.0 * std::f64::consts::PI;
+    for (x, v) in [
+        (first, Vector3::new(0.01, 0.02, 0.0)),
+        (second, Vector3::new(-0.01, 0.0, 0.03)),
+    ] {
+        let i = world.particles.push(x, 1.0, m, 0.4 * m);
+        world.particles.velocity[i] = v;
+        world.particles.angular_velocity[i] = Vector3::new(0.0, 0.1, 0.0);
+    }
+    for _ in 0..200 {
+        world.step();
+    }
+    world.particles.force[0]
+}
+
+#[test]
+fn a_pair_across_the_boundary_feels_what_it_feels_inside() {
+    let offset = Vector3::new(1.999, 0.05, -0.02);
+    let inside = pair_force(Vector3::new(5.0, 5.0, 5.0), offset);
+    let across = pair_force(Vector3::new(9.2, 9.98, 0.01), offset);
+    assert!(inside.norm() > 0.0);
+    assert!(
+        (inside - across).norm() <= 1e-9 * inside.norm(),
+        "{inside:?} vs {across:?}"
+    );
+}
+
+#[test]
+fn isotropic_lattice_has_equal_diagonal_stress_and_hertz_contacts() {
+    let spec = small(SMALL);
+    let mut world = lattice(&spec, 0.3, (4, 4));
+    world.prepare();
+    let volume = world.cell.as_ref().unwrap().volume();
+    let sigma = world.stress(volume);
+    let p0 = spec.confining_stress;
+    for a in 0..3 {
+        assert!(
+            (sigma[(a, a)] / p0 - 1.0).abs() < 1e-9,
+            "σ_{a}{a} = {}",
+            sigma[(a, a)]
+        );
+        for b in 0..3 {
+            if a != b {
+                assert!(sigma[(a, b)].abs() < 1e-9 * p0, "σ_{a}{b} = {}", sigma[(a, b)]);
+            }
+        }
+    }
+    let e_star = world.law.e_star;
+    let mut contacts = 0;
+    for (_, o) in world.touching_pairs() {
+        let hertz = 4.0 / 3.0 * e_star * (0.5f64).sqrt() * o.overlap.powf(1.5);
+        assert!((o.normal_force / hertz - 1.0).abs() < 1e-12);
+        contacts += 1;
+    }
+    assert_eq!(contacts, 6 * world.particles.len(), "12 contacts per sphere");
+}
+
+#[test]
+fn triaxial_peaks_and_servo_and_blocked_rotations() {
+    let spec = small(SMALL);
+    let progress = ProgressBar::hidden();
+    for mu in [0.2, 0.4] {
+        let run = fcc::simulate(
+            &spec,
+            &RunSpec {
+                mu,
+                mode: Mode::Axisymmetric,
+                b: None,
+                size: (4, 4),
+            },
+            &progress,
+        )
+        .unwrap();
+        let ratio = run.series.column("stress_ratio").unwrap();
+        let corrected = run.series.column("corrected_ratio").unwrap();
+        let (peak, at) = ratio
+            .iter()
+            .enumerate()
+            .fold((0.0, 0), |acc, (i, &r)| if r > acc.0 { (r, i) } else { acc });
+        let rigid = thornton::axisymmetric_ratio(mu);
+        assert!(
+            (peak / rigid - 1.0).abs() < 3e-3,
+            "μ {mu}: peak {peak} vs rigid {rigid}"
+        );
+        assert!(
+            (peak / corrected[at] - 1.0).abs() < 1e-6,
+            "μ {mu}: {peak} vs corrected {}",
+            corrected[at]
+        );
+        let servo = run.series.column("servo_error_max").unwrap();
+        assert!(
+            servo.iter().all(|e| e.abs() < 5e-3),
+            "the servo lost σxx by more than 0.5 %"
+        );
+        assert!(run.summary["max_servo_error"].as_f64().unwrap() < 5e-3);
+    }
+    // Rotations blocked: angular velocities stay exactly zero.
+    let mut world = lattice(&spec, 0.3, (4, 4));
+    world.cell.as_mut().unwrap().strain_rate = Vector3::new(1e-3, 1e-3, -2e-3);
+    for _ in 0..500 {
+        world.step();
+    }
+    assert!(world
+        .particles
+        .angular_velocity
+        .iter()
+        .all(|w| *w == Vector3::zeros()));
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    // 6 × 6 × 8 = 288 spheres: over 1,000 listed pairs, so the force loop runs in several chunks.
+    let dir = tempfile::tempdir().unwrap();
+    let text = SMALL
+        .replace("per_layer = 4\nlayers = 4", "per_layer = 6\nlayers = 8")
+        .replace("axial_strain = 0.002", "axial_strain = 0.0005")
+        .replace("friction = [0.2, 0.4]", "friction = [0.3]");
+    let file = dir.path().join("case.toml");
+    std::fs::write(&file, text).unwrap();
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("out{threads}"));
+        let status = Command::new(env!("CARGO_BIN_EXE_demverify"))
+            .args(["run", "--threads", threads])
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            status.status.code().is_some(),
+            "{}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+        let results: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+        let checks = results["cases"][0]["checks"].clone();
+        let csv = std::fs::read(out.join("data/fcc-small/axisymmetric_mu0p3.csv")).unwrap();
+        outputs.push((checks, csv));
+    }
+    assert!(outputs[0].0.as_array().is_some_and(|c| !c.is_empty()));
+    assert_eq!(
+        outputs[0].0, outputs[1].0,
+        "checks differ between 1 and 2 threads"
+    );
+    assert!(
+        outputs[0].1 == outputs[1].1,
+        "series differ between 1 and 2 threads"
+    );
+}
