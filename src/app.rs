@@ -220,3 +220,66 @@ pub fn bench_incline(steps: u64) -> u8 {
     );
     EXIT_PASS
 }
+
+const BENCH_FCC: &str = include_str!("../cases/fcc-triaxial-knight2014.toml");
+
+/// `demverify bench fcc`: one axisymmetric test of Knight's material at μ = 0.3 (consolidation and
+/// shear, the stress and the servo every step, sampling every 1/10 of the run), timed whole.
+pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<usize>) -> u8 {
+    let mut spec = match spec::parse(Path::new("cases/fcc-triaxial-knight2014.toml"), BENCH_FCC) {
+        Ok(CaseSpec::Fcc(s)) => s,
+        Ok(_) => return EXIT_INPUT,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    if per_layer < 3 || layers < 4 || !layers.is_multiple_of(2) || steps == 0 {
+        eprintln!("error: bench fcc: needs --per-layer ≥ 3, an even --layers ≥ 4 and --steps ≥ 1");
+        return EXIT_INPUT;
+    }
+    spec.output_points = 10;
+    spec.axial_strain = steps as f64 * spec.strain_rate * spec.timestep;
+    let pool = match rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+    {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: --threads: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let run = cases::fcc::RunSpec {
+        mu: 0.3,
+        mode: cases::fcc::Mode::Axisymmetric,
+        b: None,
+        size: (per_layer, layers),
+    };
+    let start = Instant::now();
+    let result = pool.install(|| cases::fcc::simulate(&spec, &run, &ProgressBar::hidden()));
+    let wall = start.elapsed().as_secs_f64();
+    match result {
+        Ok(r) => {
+            let particles = r.summary["particles"].as_u64().unwrap_or(0);
+            let total = r.summary["shear_steps"].as_u64().unwrap_or(0)
+                + r.summary["consolidation_steps"].as_u64().unwrap_or(0);
+            println!(
+                "{}",
+                json!({
+                    "bench": "fcc",
+                    "particles": particles,
+                    "steps": total,
+                    "threads": pool.current_num_threads(),
+                    "wall_s": wall,
+                    "particle_steps_per_s": (particles * total) as f64 / wall,
+                })
+            );
+            EXIT_PASS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            EXIT_FAIL
+        }
+    }
+}

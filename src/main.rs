@@ -50,6 +50,18 @@ enum Bench {
         #[arg(long, default_value_t = 20_000_000)]
         steps: u64,
     },
+    /// The shear phase of Knight's FCC material (servo, stress every step), k × k × L spheres.
+    Fcc {
+        #[arg(long, default_value_t = 8)]
+        per_layer: usize,
+        #[arg(long, default_value_t = 8)]
+        layers: usize,
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Threads of the force loop (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -79,6 +91,15 @@ fn main() -> ExitCode {
         Command::Bench {
             which: Bench::Incline { steps },
         } => app::bench_incline(steps),
+        Command::Bench {
+            which:
+                Bench::Fcc {
+                    per_layer,
+                    layers,
+                    steps,
+                    threads,
+                },
+        } => app::bench_fcc(per_layer, layers, steps, threads),
     };
     ExitCode::from(code)
 }

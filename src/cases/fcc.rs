@@ -532,6 +532,8 @@ struct Servo {
 
 const SERVO_PROPORTIONAL: f64 = 0.9;
 const SERVO_INTEGRAL: f64 = 0.3;
+/// Steps between refreshes of the servo's stiffness during shear.
+const STIFFNESS_EVERY: u64 = 8;
 /// Steps over which the axial strain rate rises from zero to its value.
 const RAMP_STEPS: u64 = 100;
 
@@ -768,6 +770,8 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
             dt,
         );
         world.cell.as_mut().expect("periodic").strain_rate = rates;
+        // The servo's stiffness changes slowly: refresh it every few steps (and at every sample).
+        world.want_stiffness = step % STIFFNESS_EVERY == 0 || (step + 1) % every == 0;
         world.step();
         let lengths = world.cell.as_ref().expect("periodic").lengths;
         if lengths

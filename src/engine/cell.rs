@@ -28,15 +28,14 @@ impl Cell {
         self.lengths.x * self.lengths.y * self.lengths.z
     }
 
-    /// Minimum-image vector from `b` to `a`.
+    /// Minimum-image vector from `b` to `a`, for positions wrapped into the cell (|a − b| < L per
+    /// axis, so one shift suffices; `round` would be a libm call on baseline x86-64).
     #[inline(always)]
     pub fn branch(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
         let mut d = a - b;
         for k in 0..3 {
-            if self.periodic[k] {
-                let l = self.lengths[k];
-                d[k] -= l * (d[k] / l).round();
-            }
+            let l = if self.periodic[k] { self.lengths[k] } else { 0.0 };
+            d[k] -= l * (f64::from(u8::from(d[k] > 0.5 * l)) - f64::from(u8::from(d[k] < -0.5 * l)));
         }
         d
     }
@@ -44,13 +43,13 @@ impl Cell {
     /// The affine part of the relative velocity across `branch`.
     #[inline(always)]
     pub fn affine_velocity(&self, branch: &Vector3<f64>) -> Vector3<f64> {
-        let mut v = Vector3::zeros();
-        for k in 0..3 {
+        Vector3::from_fn(|k, _| {
             if self.periodic[k] {
-                v[k] = self.strain_rate[k] * branch[k];
+                self.strain_rate[k] * branch[k]
+            } else {
+                0.0
             }
-        }
-        v
+        })
     }
 
     /// Stretches the cell and the positions with it over one step, then wraps them back in.

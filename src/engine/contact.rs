@@ -162,11 +162,17 @@ pub fn resolve<L: ContactLaw>(
 
     let off_plane = history.dot(&n);
     if off_plane != 0.0 {
-        let length2 = history.norm_squared();
         let mut projected = *history - n * off_plane;
         let projected2 = projected.norm_squared();
         if projected2 > 0.0 {
-            projected *= (length2 / projected2).sqrt();
+            // Keep the length: factor √(1 + q), q = off²/proj²; for the tiny turns of a contact
+            // in one step, 1 + q/2 − q²/8 is that root to 1e-16 without a square root.
+            let q = off_plane * off_plane / projected2;
+            projected *= if q < 1e-5 {
+                1.0 + q * (0.5 - 0.125 * q)
+            } else {
+                (1.0 + q).sqrt()
+            };
         }
         *history = projected;
     }

@@ -24,9 +24,10 @@ pub struct Particles {
     pub rotation: Vec<Vector3<f64>>,
     pub force: Vec<Vector3<f64>>,
     pub torque: Vec<Vector3<f64>>,
-    /// Velocities predicted at the force evaluation time, seen by the viscous terms.
-    pub contact_velocity: Vec<Vector3<f64>>,
-    pub contact_angular_velocity: Vec<Vector3<f64>>,
+    /// What the contact loops read of each particle, in one record (one cache line per lookup):
+    /// position, and the velocities predicted at the force evaluation time that the viscous
+    /// terms see.
+    pub at_contact: Vec<PointState>,
     pub radius: Vec<f64>,
     pub mass: Vec<f64>,
     pub inertia: Vec<f64>,
@@ -52,8 +53,13 @@ impl Particles {
         self.rotation.push(Vector3::zeros());
         self.force.push(Vector3::zeros());
         self.torque.push(Vector3::zeros());
-        self.contact_velocity.push(Vector3::zeros());
-        self.contact_angular_velocity.push(Vector3::zeros());
+        self.at_contact.push(PointState {
+            position,
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+            radius,
+            mass,
+        });
         self.radius.push(radius);
         self.mass.push(mass);
         self.inertia.push(inertia);
@@ -61,6 +67,16 @@ impl Particles {
         self.inv_inertia.push(1.0 / inertia);
         self.len() - 1
     }
+}
+
+/// A particle as the contact loops see it.
+#[derive(Clone, Copy, Debug)]
+pub struct PointState {
+    pub position: Vector3<f64>,
+    pub velocity: Vector3<f64>,
+    pub angular_velocity: Vector3<f64>,
+    pub radius: f64,
+    pub mass: f64,
 }
 
 /// An infinite plane; particles stay on the side its normal points to.
@@ -86,8 +102,6 @@ pub struct WallContact {
 pub struct PairOut {
     pub touching: bool,
     pub overlap: f64,
-    /// Minimum-image vector from j to i.
-    pub branch: Vector3<f64>,
     /// Total contact force on i (j gets the opposite).
     pub force: Vector3<f64>,
     pub normal_force: f64,
@@ -157,8 +171,10 @@ pub struct World<L: ContactLaw> {
     /// Affine tangent stiffness of the pair contacts times the volume (N m): the change of V σ_ii
     /// per unit (extension) strain along j is −Σ l² ((k_n − k_t) n_i² n_j² + k_t δ_ij n_i²), the
     /// elastic (sticking) value even for sliding contacts, an upper bound on the true tangent.
-    /// What a stress servo needs to turn a stress error into a strain.
+    /// What a stress servo needs to turn a stress error into a strain. Computed only at force
+    /// evaluations where `want_stiffness` is set (it costs a quarter of the pair loop).
     pub affine_stiffness: Matrix3<f64>,
+    pub want_stiffness: bool,
     max_overlap_ratio: (f64, usize),
     forces_ready: bool,
 }
@@ -182,6 +198,7 @@ impl<L: ContactLaw> World<L> {
             pair_out: Vec::new(),
             contact_virial: Matrix3::zeros(),
             affine_stiffness: Matrix3::zeros(),
+            want_stiffness: true,
             max_overlap_ratio: (0.0, 0),
             forces_ready: false,
         }
@@ -257,25 +274,26 @@ impl<L: ContactLaw> World<L> {
         // they are predicted with the last forces (a first-order lag in every damped contact
         // otherwise: Δt/2 in the rise of a damped friction force).
         let h = 0.5 * dt;
-        for ((((cv, v), f), im), m) in p
-            .contact_velocity
+        for ((((s, x), v), f), im) in p
+            .at_contact
             .iter_mut()
+            .zip(&p.position)
             .zip(&p.velocity)
             .zip(p.force.iter_mut())
             .zip(&p.inv_mass)
-            .zip(&p.mass)
         {
-            *cv = v + *f * (h * im);
-            *f = self.gravity * *m;
+            s.position = *x;
+            s.velocity = v + *f * (h * im);
+            *f = self.gravity * s.mass;
         }
-        for (((cw, w), t), ii) in p
-            .contact_angular_velocity
+        for (((s, w), t), ii) in p
+            .at_contact
             .iter_mut()
             .zip(&p.angular_velocity)
             .zip(p.torque.iter_mut())
             .zip(&p.inv_inertia)
         {
-            *cw = if self.rotations_blocked {
+            s.angular_velocity = if self.rotations_blocked {
                 Vector3::zeros()
             } else {
                 w + *t * (h * ii)
@@ -300,7 +318,7 @@ impl<L: ContactLaw> World<L> {
                 let geo = ContactGeometry {
                     overlap,
                     normal: wall.normal,
-                    rel_velocity: p.contact_velocity[i] + p.contact_angular_velocity[i].cross(&lever)
+                    rel_velocity: p.at_contact[i].velocity + p.at_contact[i].angular_velocity.cross(&lever)
                         - wall.velocity,
                     eff_radius: r,
                     eff_mass: p.mass[i],
@@ -325,7 +343,8 @@ impl<L: ContactLaw> World<L> {
         let p = &mut self.particles;
         if self.local_damping > 0.0 {
             let alpha = self.local_damping;
-            for (f, v) in p.force.iter_mut().zip(&p.contact_velocity) {
+            for (f, s) in p.force.iter_mut().zip(&p.at_contact) {
+                let v = s.velocity;
                 for k in 0..3 {
                     if v[k] != 0.0 {
                         f[k] -= alpha * f[k].abs() * v[k].signum();
@@ -366,6 +385,7 @@ impl<L: ContactLaw> World<L> {
         let p = &self.particles;
         let law = &self.law;
         let blocked = self.rotations_blocked;
+        let want_stiffness = self.want_stiffness;
         let partials: Vec<ChunkSums> = self
             .neighbors
             .pairs
@@ -378,11 +398,12 @@ impl<L: ContactLaw> World<L> {
                 let mut worst = (0.0f64, 0usize);
                 for ((pair, h), o) in pairs.iter().zip(history.iter_mut()).zip(out.iter_mut()) {
                     let (i, j) = (pair[0] as usize, pair[1] as usize);
+                    let (a, b) = (&p.at_contact[i], &p.at_contact[j]);
                     let branch = match cell {
-                        Some(c) => c.branch(&p.position[i], &p.position[j]),
-                        None => p.position[i] - p.position[j],
+                        Some(c) => c.branch(&a.position, &b.position),
+                        None => a.position - b.position,
                     };
-                    let (ri, rj) = (p.radius[i], p.radius[j]);
+                    let (ri, rj) = (a.radius, b.radius);
                     let reach = ri + rj;
                     let dist2 = branch.norm_squared();
                     if dist2 >= reach * reach {
@@ -393,10 +414,10 @@ impl<L: ContactLaw> World<L> {
                     let dist = dist2.sqrt();
                     let normal = branch / dist;
                     let overlap = reach - dist;
-                    let mut rel = p.contact_velocity[i] - p.contact_velocity[j];
+                    let mut rel = a.velocity - b.velocity;
                     if !blocked {
-                        rel += p.contact_angular_velocity[i].cross(&(normal * -ri))
-                            - p.contact_angular_velocity[j].cross(&(normal * rj));
+                        rel += a.angular_velocity.cross(&(normal * -ri))
+                            - b.angular_velocity.cross(&(normal * rj));
                     }
                     if let Some(c) = cell {
                         rel += c.affine_velocity(&branch);
@@ -406,32 +427,25 @@ impl<L: ContactLaw> World<L> {
                         normal,
                         rel_velocity: rel,
                         eff_radius: ri * rj / reach,
-                        eff_mass: p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]),
+                        eff_mass: a.mass * b.mass / (a.mass + b.mass),
                     };
                     let f = resolve(law, &geo, h, dt);
                     let total = f.total(&normal);
-                    *o = PairOut {
-                        touching: true,
-                        overlap,
-                        branch,
-                        force: total,
-                        normal_force: f.normal,
-                        sliding: f.sliding,
-                        torque_i: if blocked {
-                            Vector3::zeros()
-                        } else {
-                            (normal * -ri).cross(&f.tangential)
-                        },
-                        torque_j: if blocked {
-                            Vector3::zeros()
-                        } else {
-                            (normal * -rj).cross(&f.tangential)
-                        },
-                    };
+                    o.touching = true;
+                    o.overlap = overlap;
+                    o.force = total;
+                    o.normal_force = f.normal;
+                    o.sliding = f.sliding;
+                    if !blocked {
+                        o.torque_i = (normal * -ri).cross(&f.tangential);
+                        o.torque_j = (normal * -rj).cross(&f.tangential);
+                    }
                     virial += total * branch.transpose();
-                    let n2 = normal.component_mul(&normal) * dist2.sqrt();
-                    stiffness += (f.normal_stiffness - f.tangential_stiffness) * n2 * n2.transpose()
-                        + Matrix3::from_diagonal(&(n2 * (f.tangential_stiffness * dist2.sqrt())));
+                    if want_stiffness {
+                        let n2 = normal.component_mul(&normal) * dist;
+                        stiffness += (f.normal_stiffness - f.tangential_stiffness) * n2 * n2.transpose()
+                            + Matrix3::from_diagonal(&(n2 * (f.tangential_stiffness * dist)));
+                    }
                     let ratio = overlap / ri.min(rj);
                     if ratio > worst.0 {
                         worst = (ratio, i);
@@ -440,10 +454,14 @@ impl<L: ContactLaw> World<L> {
                 (virial, stiffness, worst)
             })
             .collect();
-        self.affine_stiffness = Matrix3::zeros();
+        if want_stiffness {
+            self.affine_stiffness = Matrix3::zeros();
+        }
         for (virial, stiffness, w) in partials {
             self.contact_virial += virial;
-            self.affine_stiffness += stiffness;
+            if want_stiffness {
+                self.affine_stiffness += stiffness;
+            }
             if w.0 > worst.0 {
                 *worst = w;
             }
