@@ -220,3 +220,27 @@ fn results_do_not_depend_on_the_thread_count() {
         "series differ between 1 and 2 threads"
     );
 }
+
+#[test]
+fn fcc_case_files_pass_every_check() {
+    for path in [
+        "cases/fcc-triaxial-knight2014.toml",
+        "cases/fcc-triaxial-huang2014.toml",
+        "cases/fcc-truetriaxial-barreto2009.toml",
+    ] {
+        let file = spec::load(Path::new(path)).unwrap();
+        let outcome = demverify::cases::run(&file.spec, &ProgressBar::hidden()).unwrap();
+        let checks = demverify::cases::judge(&file.spec, &outcome).unwrap();
+        let failed: Vec<String> = checks
+            .iter()
+            .filter(|c| !c.passed)
+            .map(|c| {
+                format!(
+                    "{} {:?}: {} vs {} (tol {})",
+                    c.quantity, c.params, c.simulated, c.analytic, c.tolerance
+                )
+            })
+            .collect();
+        assert!(!checks.is_empty() && failed.is_empty(), "{path}: {failed:#?}");
+    }
+}

@@ -963,15 +963,19 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             "plane_strain" => thornton::plane_strain_ratios(mu).0,
             _ => thornton::true_triaxial_ratio(mu, b.unwrap_or(0.0)),
         };
-        checks.push(Check::compare(
-            "peak_stress_ratio",
-            "1",
-            params.clone(),
-            ratio[peak],
-            rigid,
-            rel(tol.peak_rigid),
-            BASIS_RIGID,
-        ));
+        // Beyond b_max no rigid failure mode exists: the plane-strain value there is a reading the
+        // report tests, not a value to grade against.
+        if b.is_none_or(|b| b < thornton::b_max(mu)) {
+            checks.push(Check::compare(
+                "peak_stress_ratio",
+                "1",
+                params.clone(),
+                ratio[peak],
+                rigid,
+                rel(tol.peak_rigid),
+                BASIS_RIGID,
+            ));
+        }
         checks.push(Check::compare(
             "peak_stress_ratio_corrected",
             "1",

@@ -1,6 +1,7 @@
 //! Verification cases: each builds its scene from a spec, runs it and states its checks.
 
 pub mod fcc;
+pub mod fcc_report;
 pub mod incline;
 pub mod incline_report;
 
@@ -30,7 +31,7 @@ pub fn run(spec: &CaseSpec, progress: &ProgressBar) -> anyhow::Result<Outcome> {
 pub fn present(spec: &CaseSpec, outcome: &Outcome, checks: &[Check]) -> crate::report::Presentation {
     match spec {
         CaseSpec::Incline(s) => incline_report::present(s, outcome, checks),
-        CaseSpec::Fcc(_) => crate::report::Presentation::placeholder(),
+        CaseSpec::Fcc(s) => fcc_report::present(s, outcome, checks),
     }
 }
 

@@ -158,7 +158,8 @@ fn legend_entries(fig: &Figure) -> Vec<(Option<(usize, Style)>, String)> {
 /// Draws a figure to a standalone SVG document.
 pub fn draw(fig: &Figure) -> Result<String, String> {
     let entries = legend_entries(fig);
-    let rows = entries.len().div_ceil(LEGEND_COLUMNS) as u32;
+    let swatches = entries.iter().filter(|e| e.0.is_some()).count();
+    let rows = (swatches.div_ceil(LEGEND_COLUMNS) + (entries.len() - swatches)) as u32;
     let height = PLOT_HEIGHT + rows * LEGEND_ROW + if rows > 0 { 12 } else { 0 };
     let mut svg = String::new();
     {
@@ -277,9 +278,19 @@ fn draw_legend(
 ) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<_>| e.to_string();
     let column = (WIDTH as i32 - 100) / LEGEND_COLUMNS as i32;
+    // Curves fill the columns row by row; key lines (no swatch) follow, one full-width row each.
+    let swatches = entries.iter().filter(|e| e.0.is_some()).count();
+    let first_key_row = swatches.div_ceil(LEGEND_COLUMNS);
+    let mut keys = 0;
     for (k, (swatch, label)) in entries.iter().enumerate() {
-        let x0 = 94 + column * (k % LEGEND_COLUMNS) as i32;
-        let y0 = 10 + LEGEND_ROW as i32 * (k / LEGEND_COLUMNS) as i32;
+        let (col, row) = if swatch.is_some() {
+            (k % LEGEND_COLUMNS, k / LEGEND_COLUMNS)
+        } else {
+            keys += 1;
+            (0, first_key_row + keys - 1)
+        };
+        let x0 = 94 + column * col as i32;
+        let y0 = 10 + LEGEND_ROW as i32 * row as i32;
         let mut text_x = x0;
         if let Some((c, style)) = swatch {
             let c = colour(*c);

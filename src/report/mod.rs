@@ -40,19 +40,6 @@ pub struct Presentation {
     pub context: Value,
 }
 
-impl Presentation {
-    /// A presentation with the checks only, for a case kind without its own figures yet.
-    pub fn placeholder() -> Presentation {
-        Presentation {
-            schematic: String::new(),
-            figures: Vec::new(),
-            tables: BTreeMap::new(),
-            quantities: BTreeMap::new(),
-            context: Value::Null,
-        }
-    }
-}
-
 const TEMPLATES: [(&str, &str); 6] = [
     ("base.html", include_str!("../../templates/base.html")),
     ("style.css", include_str!("../../templates/style.css")),
@@ -148,6 +135,7 @@ pub fn params_text(params: &BTreeMap<String, Value>) -> String {
                 v.as_str().map(str::to_string).unwrap_or_else(|| v.to_string())
             ),
         })
+        .map(|s| s.replace(" = ", "\u{a0}=\u{a0}"))
         .collect::<Vec<_>>()
         .join(", ")
 }
