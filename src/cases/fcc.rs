@@ -771,7 +771,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         );
         world.cell.as_mut().expect("periodic").strain_rate = rates;
         // The servo's stiffness changes slowly: refresh it every few steps (and at every sample).
-        world.want_stiffness = step % STIFFNESS_EVERY == 0 || (step + 1) % every == 0;
+        let sample_next = (step + 1) % every == 0 || step + 1 == steps;
+        world.want_stiffness = step % STIFFNESS_EVERY == 0 || sample_next;
+        world.want_diagnostics = sample_next || step % every == 0;
         world.step();
         let lengths = world.cell.as_ref().expect("periodic").lengths;
         if lengths

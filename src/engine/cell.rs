@@ -34,8 +34,15 @@ impl Cell {
     pub fn branch(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
         let mut d = a - b;
         for k in 0..3 {
-            let l = if self.periodic[k] { self.lengths[k] } else { 0.0 };
-            d[k] -= l * (f64::from(u8::from(d[k] > 0.5 * l)) - f64::from(u8::from(d[k] < -0.5 * l)));
+            if self.periodic[k] {
+                let l = self.lengths[k];
+                let half = 0.5 * l;
+                if d[k] > half {
+                    d[k] -= l;
+                } else if d[k] < -half {
+                    d[k] += l;
+                }
+            }
         }
         d
     }

@@ -97,7 +97,7 @@ pub struct WallContact {
     pub overlap: f64,
 }
 
-/// What one listed pair did at the last force evaluation.
+/// What one listed pair did at the last force evaluation with diagnostics on.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PairOut {
     pub touching: bool,
@@ -106,8 +106,6 @@ pub struct PairOut {
     pub force: Vector3<f64>,
     pub normal_force: f64,
     pub sliding: bool,
-    pub torque_i: Vector3<f64>,
-    pub torque_j: Vector3<f64>,
 }
 
 /// Pairs per work unit of the parallel force loop. Fixed, so that partial sums (stress) are the same
@@ -164,8 +162,14 @@ pub struct World<L: ContactLaw> {
     /// magnitude against the particle's velocity. It acts on out-of-balance forces only.
     pub local_damping: f64,
     pub neighbors: NeighborList,
-    /// One entry per listed pair, in the list's order.
+    /// Per listed pair, in the list's order: the force on i (zero when apart) and the torques on i
+    /// and j; what the particles sum.
+    pub pair_force: Vec<Vector3<f64>>,
+    pub pair_torque: Vec<[Vector3<f64>; 2]>,
+    /// Per listed pair, what sampling reads (overlap, normal force, sliding); filled only at force
+    /// evaluations where `want_diagnostics` is set.
     pub pair_out: Vec<PairOut>,
+    pub want_diagnostics: bool,
     /// Σ f ⊗ l over pair contacts and Σ f ⊗ (r n) over wall contacts at the last force evaluation (N m).
     pub contact_virial: Matrix3<f64>,
     /// Affine tangent stiffness of the pair contacts times the volume (N m): the change of V σ_ii
@@ -195,7 +199,10 @@ impl<L: ContactLaw> World<L> {
             cell: None,
             local_damping: 0.0,
             neighbors: NeighborList::new(0.0),
+            pair_force: Vec::new(),
+            pair_torque: Vec::new(),
             pair_out: Vec::new(),
+            want_diagnostics: true,
             contact_virial: Matrix3::zeros(),
             affine_stiffness: Matrix3::zeros(),
             want_stiffness: true,
@@ -380,23 +387,30 @@ impl<L: ContactLaw> World<L> {
         {
             self.neighbors
                 .build(&self.particles.position, &self.particles.radius, cell);
-            self.pair_out = vec![PairOut::default(); self.neighbors.pairs.len()];
+            let n = self.neighbors.pairs.len();
+            self.pair_out = vec![PairOut::default(); n];
+            self.pair_force = vec![Vector3::zeros(); n];
+            self.pair_torque = vec![[Vector3::zeros(); 2]; n];
         }
         let p = &self.particles;
         let law = &self.law;
         let blocked = self.rotations_blocked;
         let want_stiffness = self.want_stiffness;
+        let diagnostics = self.want_diagnostics;
         let partials: Vec<ChunkSums> = self
             .neighbors
             .pairs
             .par_chunks(PAIR_CHUNK)
             .zip(self.neighbors.history.par_chunks_mut(PAIR_CHUNK))
+            .zip(self.pair_force.par_chunks_mut(PAIR_CHUNK))
+            .zip(self.pair_torque.par_chunks_mut(PAIR_CHUNK))
             .zip(self.pair_out.par_chunks_mut(PAIR_CHUNK))
-            .map(|((pairs, history), out)| {
+            .map(|((((pairs, history), forces), torques), out)| {
                 let mut virial = Matrix3::zeros();
                 let mut stiffness = Matrix3::zeros();
                 let mut worst = (0.0f64, 0usize);
-                for ((pair, h), o) in pairs.iter().zip(history.iter_mut()).zip(out.iter_mut()) {
+                let slots = forces.iter_mut().zip(torques.iter_mut()).zip(out.iter_mut());
+                for ((pair, h), ((force, torque), o)) in pairs.iter().zip(history.iter_mut()).zip(slots) {
                     let (i, j) = (pair[0] as usize, pair[1] as usize);
                     let (a, b) = (&p.at_contact[i], &p.at_contact[j]);
                     let branch = match cell {
@@ -408,7 +422,13 @@ impl<L: ContactLaw> World<L> {
                     let dist2 = branch.norm_squared();
                     if dist2 >= reach * reach {
                         *h = Vector3::zeros();
-                        o.touching = false;
+                        *force = Vector3::zeros();
+                        if !blocked {
+                            *torque = [Vector3::zeros(); 2];
+                        }
+                        if diagnostics {
+                            o.touching = false;
+                        }
                         continue;
                     }
                     let dist = dist2.sqrt();
@@ -431,14 +451,21 @@ impl<L: ContactLaw> World<L> {
                     };
                     let f = resolve(law, &geo, h, dt);
                     let total = f.total(&normal);
-                    o.touching = true;
-                    o.overlap = overlap;
-                    o.force = total;
-                    o.normal_force = f.normal;
-                    o.sliding = f.sliding;
+                    *force = total;
                     if !blocked {
-                        o.torque_i = (normal * -ri).cross(&f.tangential);
-                        o.torque_j = (normal * -rj).cross(&f.tangential);
+                        *torque = [
+                            (normal * -ri).cross(&f.tangential),
+                            (normal * -rj).cross(&f.tangential),
+                        ];
+                    }
+                    if diagnostics {
+                        *o = PairOut {
+                            touching: true,
+                            overlap,
+                            force: total,
+                            normal_force: f.normal,
+                            sliding: f.sliding,
+                        };
                     }
                     virial += total * branch.transpose();
                     if want_stiffness {
@@ -466,7 +493,7 @@ impl<L: ContactLaw> World<L> {
                 *worst = w;
             }
         }
-        let out = &self.pair_out;
+        let (forces, torques) = (&self.pair_force, &self.pair_torque);
         let (offsets, entries) = (&self.neighbors.offsets, &self.neighbors.entries);
         let p = &mut self.particles;
         p.force
@@ -476,16 +503,14 @@ impl<L: ContactLaw> World<L> {
             .with_min_len(512)
             .for_each(|(i, (f, t))| {
                 for &e in &entries[offsets[i] as usize..offsets[i + 1] as usize] {
-                    let o = &out[(e >> 1) as usize];
-                    if !o.touching {
-                        continue;
-                    }
-                    if e & 1 == 0 {
-                        *f += o.force;
-                        *t += o.torque_i;
+                    let (k, side) = ((e >> 1) as usize, (e & 1) as usize);
+                    if side == 0 {
+                        *f += forces[k];
                     } else {
-                        *f -= o.force;
-                        *t += o.torque_j;
+                        *f -= forces[k];
+                    }
+                    if !blocked {
+                        *t += torques[k][side];
                     }
                 }
             });
@@ -502,7 +527,7 @@ impl<L: ContactLaw> World<L> {
         (self.contact_virial + kinetic) / volume
     }
 
-    /// Contacts touching at the last force evaluation.
+    /// Contacts touching at the last force evaluation with diagnostics on.
     pub fn touching_pairs(&self) -> impl Iterator<Item = ([u32; 2], &PairOut)> {
         self.neighbors
             .pairs
