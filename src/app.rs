@@ -255,6 +255,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
         mode: cases::fcc::Mode::Axisymmetric,
         b: None,
         size: (per_layer, layers),
+        timestep_fraction: None,
     };
     let start = Instant::now();
     let result = pool.install(|| cases::fcc::simulate(&spec, &run, &ProgressBar::hidden()));

@@ -100,7 +100,7 @@ fn a_pair_across_the_boundary_feels_what_it_feels_inside() {
 #[test]
 fn isotropic_lattice_has_equal_diagonal_stress_and_hertz_contacts() {
     let spec = small(SMALL);
-    let mut world = lattice(&spec, 0.3, (4, 4));
+    let mut world = lattice(&spec, 0.3, (4, 4), spec.timestep);
     world.prepare();
     let volume = world.cell.as_ref().unwrap().volume();
     let sigma = world.stress(volume);
@@ -139,6 +139,7 @@ fn triaxial_peaks_and_servo_and_blocked_rotations() {
                 mode: Mode::Axisymmetric,
                 b: None,
                 size: (4, 4),
+                timestep_fraction: None,
             },
             &progress,
         )
@@ -167,7 +168,7 @@ fn triaxial_peaks_and_servo_and_blocked_rotations() {
         assert!(run.summary["max_servo_error"].as_f64().unwrap() < 5e-3);
     }
     // Rotations blocked: angular velocities stay exactly zero.
-    let mut world = lattice(&spec, 0.3, (4, 4));
+    let mut world = lattice(&spec, 0.3, (4, 4), spec.timestep);
     world.cell.as_mut().unwrap().strain_rate = Vector3::new(1e-3, 1e-3, -2e-3);
     for _ in 0..500 {
         world.step();

@@ -103,6 +103,9 @@ struct RawNumerics {
     #[serde(default)]
     local_damping: f64,
     output_points: Option<usize>,
+    /// Extra runs at these fractions of the critical step (first friction, mode and size).
+    #[serde(default)]
+    timestep_study: Vec<f64>,
 }
 
 /// Pass/fail tolerances, set to grade any correct code (see the BASIS texts).
@@ -147,6 +150,9 @@ pub const BASIS_INTERMEDIATE: &str = "In plane strain the in-layer y contacts ne
 slide: they keep the force of their fixed overlap (the isotropic one), which adds about p0/2 to \
 σyy beyond the rigid-sphere value √3/(√3 − 2√2μ) of the PFC manual. Compared with the inter-layer \
 part at the cell's geometry plus that contact force; 2e-3 as for the peak.";
+pub const BASIS_INSTABILITY: &str = "Velocity Verlet is unstable above 2/ω_max: the lattice's \
+round-off grows by a factor above 2 per step and must be caught (overlap beyond 5 % of the \
+radius, or a non-finite state) and reported, never judged as a result.";
 pub const BASIS_SERVO: &str = "The seed asks for σxx held at p0; 5e-4 is the tolerance the peak \
 checks can afford, since a σxx error enters σzz/σxx directly.";
 pub const BASIS_PLATEAU: &str = "Once every inter-layer contact slides, the ratio is fixed by \
@@ -197,6 +203,7 @@ pub struct FccSpec {
     pub timestep: f64,
     pub local_damping: f64,
     pub output_points: usize,
+    pub timestep_study: Vec<f64>,
     pub tolerances: FccTolerances,
     pub notes: std::collections::BTreeMap<String, String>,
     /// Run the study's full sample rather than the reduced one.
@@ -325,6 +332,15 @@ impl FccSpec {
                 ))
             }
         };
+        for (k, &f) in n.timestep_study.iter().enumerate() {
+            v.within(
+                &format!("numerics.timestep_study[{k}]"),
+                f,
+                (0.0, false),
+                (4.0, true),
+                "of the critical step",
+            )?;
+        }
         let output_points = n.output_points.unwrap_or(200);
         if !(10..=100_000).contains(&output_points) {
             return Err(v.err(
@@ -359,6 +375,7 @@ impl FccSpec {
             timestep,
             local_damping: n.local_damping,
             output_points,
+            timestep_study: n.timestep_study.clone(),
             tolerances: raw.tolerances,
             notes: raw.notes,
             full: false,
@@ -454,9 +471,28 @@ impl FccSpec {
                         Mode::TrueTriaxial => self.b.iter().map(|&b| Some(b)).collect(),
                         _ => vec![None],
                     };
-                    out.extend(bs.into_iter().map(|b| RunSpec { mu, mode, b, size }));
+                    out.extend(bs.into_iter().map(|b| RunSpec {
+                        mu,
+                        mode,
+                        b,
+                        size,
+                        timestep_fraction: None,
+                    }));
                 }
             }
+        }
+        for &f in &self.timestep_study {
+            out.push(RunSpec {
+                mu: self.friction[0],
+                mode: self.modes[0],
+                b: self
+                    .b
+                    .first()
+                    .copied()
+                    .filter(|_| self.modes[0] == Mode::TrueTriaxial),
+                size: self.sizes()[0],
+                timestep_fraction: Some(f),
+            });
         }
         out
     }
@@ -470,6 +506,16 @@ pub struct RunSpec {
     pub b: Option<f64>,
     /// (spheres per row, layers).
     pub size: (usize, usize),
+    /// Time step as a fraction of the critical step, for the time-step study.
+    pub timestep_fraction: Option<f64>,
+}
+
+impl RunSpec {
+    pub fn timestep(&self, spec: &FccSpec) -> f64 {
+        self.timestep_fraction
+            .map(|f| f * spec.critical_step())
+            .unwrap_or(spec.timestep)
+    }
 }
 
 impl FccSpec {
@@ -484,12 +530,12 @@ impl FccSpec {
 }
 
 /// Builds the lattice at the isotropic overlap: positions, and the periodic cell.
-pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize)) -> World<HertzMindlin> {
+pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<HertzMindlin> {
     let (k, layers) = size;
     let (_, delta) = spec.isotropic_contact();
     let a = spec.diameter - delta;
     let h = a / 2f64.sqrt();
-    let mut world = World::new(Dimension::Three, spec.law(mu), spec.timestep);
+    let mut world = World::new(Dimension::Three, spec.law(mu), dt);
     world.rotations_blocked = true;
     world.local_damping = spec.local_damping;
     world.cell = Some(Cell::periodic(Vector3::new(
@@ -532,6 +578,8 @@ struct Servo {
 
 const SERVO_PROPORTIONAL: f64 = 0.9;
 const SERVO_INTEGRAL: f64 = 0.3;
+/// Steps between checks for a run gone unstable (non-finite state, absurd overlap).
+const HEALTH_EVERY: u64 = 10;
 /// Steps between refreshes of the servo's stiffness during shear.
 const STIFFNESS_EVERY: u64 = 8;
 /// Steps over which the axial strain rate rises from zero to its value.
@@ -625,16 +673,18 @@ pub struct FccError {
 
 /// One test: isotropic consolidation to p0, then shear to the axial strain.
 pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result<Run, FccError> {
-    let RunSpec { mu, mode, b, size } = *run;
+    let RunSpec {
+        mu, mode, b, size, ..
+    } = *run;
     let fail = |reason: String| FccError {
         case: spec.common.id.clone(),
         mu,
         mode: mode.name(),
         reason,
     };
-    let mut world = lattice(spec, mu, size);
+    let dt = run.timestep(spec);
+    let mut world = lattice(spec, mu, size, dt);
     let p0 = spec.confining_stress;
-    let dt = spec.timestep;
     world.prepare();
     let (k, layers) = size;
     let n = world.particles.len() as f64;
@@ -655,6 +705,13 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         world.cell.as_mut().expect("periodic").strain_rate = rates;
         world.step();
         consolidation_steps += 1;
+        if consolidation_steps % HEALTH_EVERY == 0 {
+            world.check_health().map_err(|e| {
+                fail(format!(
+                    "unstable during consolidation (step {consolidation_steps}): {e}"
+                ))
+            })?;
+        }
         if consolidation_steps > 20_000 {
             return Err(fail(format!(
                 "isotropic consolidation did not settle (worst |σ/p0 − 1| = {worst:.2e})"
@@ -665,7 +722,10 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     let lz0 = initial_lengths.z;
 
     // (ii) Shear.
-    let steps = spec.steps();
+    // The time-step study keeps the strain per step (what the servo sees) and changes only Δt: the
+    // lattice's response does not depend on the rate.
+    let strain_rate = spec.strain_rate * spec.timestep / dt;
+    let steps = (spec.axial_strain / (strain_rate * dt)).ceil() as u64;
     let every = (steps / spec.output_points as u64).max(1);
     let mut series = Series::new(columns());
     let mut servo = Servo::default();
@@ -754,7 +814,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
             break;
         }
         // The axial rate ramps up over the first steps so the servo can follow it from rest.
-        let axial = -spec.strain_rate * ((step + 1) as f64 / RAMP_STEPS as f64).min(1.0);
+        let axial = -strain_rate * ((step + 1) as f64 / RAMP_STEPS as f64).min(1.0);
         let lateral = match mode {
             Mode::Axisymmetric => Some(p0),
             Mode::PlaneStrain => None,
@@ -775,6 +835,11 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         world.want_stiffness = step % STIFFNESS_EVERY == 0 || sample_next;
         world.want_diagnostics = sample_next || step % every == 0;
         world.step();
+        if step % HEALTH_EVERY == 0 {
+            world
+                .check_health()
+                .map_err(|e| fail(format!("unstable at step {step} of the shear: {e}")))?;
+        }
         let lengths = world.cell.as_ref().expect("periodic").lengths;
         if lengths
             .iter()
@@ -811,6 +876,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     if spec.sizes().len() > 1 {
         params.insert("particles".into(), json!(world.particles.len()));
     }
+    if let Some(f) = run.timestep_fraction {
+        params.insert("dt_over_crit".into(), json!(f));
+    }
     let mut summary = Params::new();
     summary.insert("particles".into(), json!(world.particles.len()));
     summary.insert("consolidation_steps".into(), json!(consolidation_steps));
@@ -826,6 +894,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     if spec.sizes().len() > 1 {
         label.push_str(&format!("_n{}", world.particles.len()));
     }
+    if let Some(f) = run.timestep_fraction {
+        label.push_str(&format!("_dt{f}").replace('.', "p"));
+    }
     Ok(Run {
         label,
         params,
@@ -838,13 +909,41 @@ pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, FccError> 
     let runs: Vec<Run> = spec
         .runs()
         .par_iter()
-        .map(|run| simulate(spec, run, progress))
+        .map(|run| match simulate(spec, run, progress) {
+            // A study run above the critical step is meant to go unstable: record that it did.
+            Err(e) if run.timestep_fraction.is_some_and(|f| f >= 1.0) => Ok(unstable_run(spec, run, &e)),
+            other => other,
+        })
         .collect::<Result<_, _>>()?;
     Ok(Outcome {
         parameters: parameters(spec),
         runs,
         scalars: Vec::new(),
     })
+}
+
+/// A time-step study run that stopped unstable: no series, the reason in its summary.
+fn unstable_run(spec: &FccSpec, run: &RunSpec, error: &FccError) -> Run {
+    let mut params = Params::new();
+    params.insert("mu".into(), json!(run.mu));
+    params.insert("mode".into(), json!(run.mode.name()));
+    params.insert("dt_over_crit".into(), json!(run.timestep_fraction));
+    let mut summary = Params::new();
+    summary.insert("unstable".into(), json!(true));
+    summary.insert("reason".into(), json!(error.reason));
+    summary.insert("timestep_s".into(), json!(run.timestep(spec)));
+    Run {
+        label: format!(
+            "{}_mu{}_dt{}",
+            run.mode.name(),
+            run.mu,
+            run.timestep_fraction.unwrap_or(0.0)
+        )
+        .replace('.', "p"),
+        params,
+        series: Series::new(columns()),
+        summary,
+    }
 }
 
 pub fn parameters(spec: &FccSpec) -> Params {
@@ -940,6 +1039,29 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             .and_then(Value::as_str)
             .ok_or("run without mode")?;
         let b = run.params.get("b").and_then(Value::as_f64);
+        if run
+            .params
+            .get("dt_over_crit")
+            .and_then(Value::as_f64)
+            .is_some_and(|f| f >= 1.0)
+        {
+            // Above the critical step velocity Verlet diverges: the run must be caught, not judged.
+            let caught = run
+                .summary
+                .get("unstable")
+                .and_then(Value::as_bool)
+                .unwrap_or(false);
+            checks.push(Check::compare(
+                "instability_detected",
+                "1",
+                run.params.clone(),
+                if caught { 1.0 } else { 0.0 },
+                1.0,
+                Tolerance::absolute(0.5),
+                BASIS_INSTABILITY,
+            ));
+            continue;
+        }
         let col = |name: &str| {
             run.series
                 .column(name)

@@ -55,6 +55,9 @@ fn thin(p: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
 /// Index of the peak within the homogeneous part of a run.
 fn peak(run: &Run) -> Option<(usize, f64)> {
     let ratio = run.series.column("stress_ratio")?;
+    if ratio.is_empty() {
+        return None;
+    }
     let end = homogeneous_until(
         &run.series.column("kinetic_energy")?,
         &run.series.column("elastic_energy")?,
@@ -132,7 +135,7 @@ fn peak_vs_friction(outcome: &Outcome) -> Option<Figure> {
     let mut any = false;
     let grid: Vec<f64> = (0..=60).map(|k| 0.6 * k as f64 / 60.0).collect();
     let mut seen_modes: Vec<String> = Vec::new();
-    for run in &outcome.runs {
+    for run in outcome.runs.iter().filter(|r| num(r, "dt_over_crit").is_none()) {
         let key = match num(run, "b") {
             Some(b) => format!("true_triaxial b={b}"),
             None => mode(run).to_string(),
@@ -170,6 +173,7 @@ fn peak_vs_friction(outcome: &Outcome) -> Option<Figure> {
         let sims: Vec<(f64, f64)> = outcome
             .runs
             .iter()
+            .filter(|r| num(r, "dt_over_crit").is_none())
             .filter(|r| match num(r, "b") {
                 Some(b) => *key == format!("true_triaxial b={b}"),
                 None => mode(r) == key,
@@ -315,6 +319,49 @@ fn peak_vs_size(outcome: &Outcome) -> Option<Figure> {
             },
         ],
         markers: Vec::new(),
+        key: Vec::new(),
+    })
+}
+
+/// Time-step study: the peak's error against Δt/Δt_crit, with the critical step marked.
+fn timestep_figure(outcome: &Outcome) -> Option<Figure> {
+    let study: Vec<&Run> = outcome
+        .runs
+        .iter()
+        .filter(|r| num(r, "dt_over_crit").is_some())
+        .collect();
+    if study.is_empty() {
+        return None;
+    }
+    let pts: Vec<(f64, f64)> = study
+        .iter()
+        .filter_map(|r| {
+            let (at, p) = peak(r)?;
+            let corrected = r.series.column("corrected_ratio")?[at];
+            Some((num(r, "dt_over_crit")?, (p / corrected - 1.0).abs().max(1e-16)))
+        })
+        .collect();
+    let caught: Vec<String> = study
+        .iter()
+        .filter(|r| {
+            r.summary
+                .get("unstable")
+                .and_then(Value::as_bool)
+                .unwrap_or(false)
+        })
+        .filter_map(|r| num(r, "dt_over_crit").map(|f| sig(f, 2)))
+        .collect();
+    Some(Figure {
+        id: "timestep-study".into(),
+        title: "Peak error against the time step".into(),
+        caption: format!(
+            "|peak / deformed-cell value − 1| for the runs of the time-step study (values under 1e-16 drawn at              1e-16). Runs at Δt/Δt_crit = {} went unstable and were caught: no result is drawn for them.",
+            if caught.is_empty() { "—".to_string() } else { caught.join(", ") }
+        ),
+        x: Axis::linear("Δt / Δt_crit", "1"),
+        y: Axis::log("peak error", "1"),
+        curves: vec![Curve { label: "stable runs".into(), colour: 0, style: Style::Markers, points: pts, legend: true }],
+        markers: vec![Marker { x: 1.0, label: "Δt_crit".into() }],
         key: Vec::new(),
     })
 }
@@ -581,6 +628,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
     figures.extend(peak_vs_friction(outcome));
     figures.extend(peak_vs_b(outcome));
     figures.extend(peak_vs_size(outcome));
+    figures.extend(timestep_figure(outcome));
     figures.push(servo_figure(outcome));
 
     // The b ≥ b_max reading, judged against the simulated plane-strain peaks.
@@ -634,6 +682,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         ("plateau_deviation", BASIS_PLATEAU),
         ("intermediate_stress_ratio", BASIS_INTERMEDIATE),
         ("servo_stress_error, b_at_peak", BASIS_SERVO),
+        ("instability_detected", super::fcc::BASIS_INSTABILITY),
     ]
     .iter()
     .map(|(q, b)| json!({"quantity": q, "basis": b}))
@@ -653,6 +702,10 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
             ("intermediate_stress_ratio", "σyy/σxx at the peak"),
             ("servo_stress_error", "the lateral stress held by the servo"),
             ("b_at_peak", "the b value held at the peak"),
+            (
+                "instability_detected",
+                "the run above the critical step, which was not caught,",
+            ),
         ]
         .map(|(a, b)| (a.to_string(), b.to_string())),
     );
