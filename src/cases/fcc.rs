@@ -705,7 +705,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         world.cell.as_mut().expect("periodic").strain_rate = rates;
         world.step();
         consolidation_steps += 1;
-        if consolidation_steps % HEALTH_EVERY == 0 {
+        if consolidation_steps.is_multiple_of(HEALTH_EVERY) {
             world.check_health().map_err(|e| {
                 fail(format!(
                     "unstable during consolidation (step {consolidation_steps}): {e}"
@@ -835,7 +835,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         world.want_stiffness = step % STIFFNESS_EVERY == 0 || sample_next;
         world.want_diagnostics = sample_next || step % every == 0;
         world.step();
-        if step % HEALTH_EVERY == 0 {
+        if step.is_multiple_of(HEALTH_EVERY) {
             world
                 .check_health()
                 .map_err(|e| fail(format!("unstable at step {step} of the shear: {e}")))?;
