@@ -174,6 +174,9 @@ pub fn list(paths: &[PathBuf]) -> u8 {
     }
 }
 
+/// Repeats of a benchmark; the fastest is reported.
+const BENCH_REPEATS: usize = 5;
+
 /// The Table 1 sphere of the seed, rolling at φ = 20°, for the incline benchmark.
 const BENCH_INCLINE: &str = include_str!("../cases/incline-sphere-artigaut2019.toml");
 
@@ -195,15 +198,18 @@ pub fn bench_incline(steps: u64) -> u8 {
             spec: &cases::incline::InclineSpec,
             law: L,
         ) -> f64 {
-            let mut world = cases::incline::build_world(spec, law);
-            world.prepare();
-            let start = Instant::now();
-            for _ in 0..self.0 {
-                world.step();
+            let mut best = f64::INFINITY;
+            for _ in 0..BENCH_REPEATS {
+                let mut world = cases::incline::build_world(spec, law);
+                world.prepare();
+                let start = Instant::now();
+                for _ in 0..self.0 {
+                    world.step();
+                }
+                best = best.min(start.elapsed().as_secs_f64());
+                std::hint::black_box(world.particles.position[0]);
             }
-            let wall = start.elapsed().as_secs_f64();
-            std::hint::black_box(world.particles.position[0]);
-            wall
+            best
         }
     }
     let wall = cases::incline::with_law(&spec, 20.0, Bench(steps));
@@ -215,6 +221,7 @@ pub fn bench_incline(steps: u64) -> u8 {
             "steps": steps,
             "threads": 1,
             "wall_s": wall,
+            "repeats": BENCH_REPEATS,
             "particle_steps_per_s": steps as f64 / wall,
         })
     );
@@ -257,9 +264,20 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
         size: (per_layer, layers),
         timestep_fraction: None,
     };
-    let start = Instant::now();
-    let result = pool.install(|| cases::fcc::simulate(&spec, &run, &ProgressBar::hidden()));
-    let wall = start.elapsed().as_secs_f64();
+    // The best of five: the machine's other load only ever slows a run down.
+    let mut wall = f64::INFINITY;
+    let mut result = None;
+    for _ in 0..BENCH_REPEATS {
+        let start = Instant::now();
+        let r = pool.install(|| cases::fcc::simulate(&spec, &run, &ProgressBar::hidden()));
+        wall = wall.min(start.elapsed().as_secs_f64());
+        let failed = r.is_err();
+        result = Some(r);
+        if failed {
+            break;
+        }
+    }
+    let result = result.expect("at least one repeat");
     match result {
         Ok(r) => {
             let particles = r.summary["particles"].as_u64().unwrap_or(0);
@@ -273,6 +291,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                     "steps": total,
                     "threads": pool.current_num_threads(),
                     "wall_s": wall,
+                    "repeats": BENCH_REPEATS,
                     "particle_steps_per_s": (particles * total) as f64 / wall,
                 })
             );

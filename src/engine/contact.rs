@@ -186,7 +186,7 @@ pub fn resolve<L: ContactLaw>(
     if sliding {
         tangential *= limit / magnitude2.sqrt();
         *history = if kt > 0.0 {
-            -(tangential + vt * c.tangential_damping) / kt
+            -(tangential + vt * c.tangential_damping) * (1.0 / kt)
         } else {
             Vector3::zeros()
         };

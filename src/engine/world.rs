@@ -432,7 +432,7 @@ impl<L: ContactLaw> World<L> {
                         continue;
                     }
                     let dist = dist2.sqrt();
-                    let normal = branch / dist;
+                    let normal = branch * (1.0 / dist);
                     let overlap = reach - dist;
                     let mut rel = a.velocity - b.velocity;
                     if !blocked {
@@ -473,9 +473,9 @@ impl<L: ContactLaw> World<L> {
                         stiffness += (f.normal_stiffness - f.tangential_stiffness) * n2 * n2.transpose()
                             + Matrix3::from_diagonal(&(n2 * (f.tangential_stiffness * dist)));
                     }
-                    let ratio = overlap / ri.min(rj);
-                    if ratio > worst.0 {
-                        worst = (ratio, i);
+                    let small = ri.min(rj);
+                    if overlap > worst.0 * small {
+                        worst = (overlap / small, i);
                     }
                 }
                 (virial, stiffness, worst)
