@@ -593,37 +593,30 @@ fn schematic() -> String {
 
 pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentation {
     let mut figures = Vec::new();
-    let by_mode = |m: &str| -> Vec<usize> {
-        (0..outcome.runs.len())
-            .filter(|&k| mode(&outcome.runs[k]) == m)
-            .collect()
-    };
-    let axi = by_mode("axisymmetric");
-    if !axi.is_empty() {
-        figures.push(ratio_figure(
-            outcome,
-            &axi,
+    // One stress-strain figure per mode; the time-step study has its own figure.
+    for (m, id, title) in [
+        (
+            "axisymmetric",
             "ratio-axisymmetric",
             "Stress ratio against axial strain, axisymmetric compression (the seed's Figure 3.2)",
-        ));
-    }
-    let ps = by_mode("plane_strain");
-    if !ps.is_empty() {
-        figures.push(ratio_figure(
-            outcome,
-            &ps,
+        ),
+        (
+            "plane_strain",
             "ratio-plane-strain",
             "Stress ratio against axial strain, plane strain",
-        ));
-    }
-    let tt = by_mode("true_triaxial");
-    if !tt.is_empty() {
-        figures.push(ratio_figure(
-            outcome,
-            &tt,
+        ),
+        (
+            "true_triaxial",
             "ratio-true-triaxial",
             "Stress ratio against axial strain, true-triaxial compression",
-        ));
+        ),
+    ] {
+        let runs: Vec<usize> = (0..outcome.runs.len())
+            .filter(|&k| mode(&outcome.runs[k]) == m && num(&outcome.runs[k], "dt_over_crit").is_none())
+            .collect();
+        if !runs.is_empty() {
+            figures.push(ratio_figure(outcome, &runs, id, title));
+        }
     }
     figures.extend(peak_vs_friction(outcome));
     figures.extend(peak_vs_b(outcome));

@@ -26,13 +26,7 @@ fn friction_of(run: &Run) -> f64 {
 }
 
 fn subsample(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
-    if points.len() <= MARKERS {
-        return points;
-    }
-    let step = (points.len() - 1) as f64 / (MARKERS - 1) as f64;
-    (0..MARKERS)
-        .map(|k| points[(k as f64 * step).round() as usize])
-        .collect()
+    crate::report::figure::subsample(points, MARKERS)
 }
 
 fn column_points(run: &Run, y: &str) -> Vec<(f64, f64)> {

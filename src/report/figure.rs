@@ -324,6 +324,18 @@ fn draw_legend(
     Ok(())
 }
 
+/// At most `count` points, evenly spread, first and last kept: enough markers to read a curve
+/// by, few enough to see the line under them.
+pub fn subsample(points: Vec<(f64, f64)>, count: usize) -> Vec<(f64, f64)> {
+    if points.len() <= count || count < 2 {
+        return points;
+    }
+    let step = (points.len() - 1) as f64 / (count - 1) as f64;
+    (0..count)
+        .map(|k| points[(k as f64 * step).round() as usize])
+        .collect()
+}
+
 /// Tick labels: plain for moderate magnitudes, 1e-6 style for small or large ones and log axes.
 pub fn tick(v: f64, log: bool) -> String {
     if v == 0.0 {

@@ -40,7 +40,7 @@ pub struct Presentation {
     pub context: Value,
 }
 
-const TEMPLATES: [(&str, &str); 6] = [
+const TEMPLATES: [(&str, &str); 8] = [
     ("base.html", include_str!("../../templates/base.html")),
     ("style.css", include_str!("../../templates/style.css")),
     (
@@ -50,6 +50,14 @@ const TEMPLATES: [(&str, &str); 6] = [
     (
         "partials/table.html",
         include_str!("../../templates/partials/table.html"),
+    ),
+    (
+        "partials/figures.html",
+        include_str!("../../templates/partials/figures.html"),
+    ),
+    (
+        "partials/verdicts.html",
+        include_str!("../../templates/partials/verdicts.html"),
     ),
     (
         "cases/incline.html",
