@@ -355,7 +355,7 @@ fn timestep_figure(outcome: &Outcome) -> Option<Figure> {
         id: "timestep-study".into(),
         title: "Peak error against the time step".into(),
         caption: format!(
-            "|peak / deformed-cell value − 1| for the runs of the time-step study (values under 1e-16 drawn at              1e-16). Runs at Δt/Δt_crit = {} went unstable and were caught: no result is drawn for them.",
+            "|peak / deformed-cell value − 1| for the runs of the time-step study (values under 1e-16 drawn at 1e-16). Runs at Δt/Δt_crit = {} went unstable and were caught: no result is drawn for them.",
             if caught.is_empty() { "—".to_string() } else { caught.join(", ") }
         ),
         x: Axis::linear("Δt / Δt_crit", "1"),
