@@ -217,6 +217,11 @@ impl Validator<'_> {
         }
     }
 
+    /// Poisson's ratio of an elastic solid: −1 < ν < 0.5 (0.5 is incompressible, outside Hertz–Mindlin).
+    pub fn poisson_ratio(&self, field: &str, value: f64) -> Result<f64, SpecError> {
+        self.within(field, value, (-1.0, false), (0.5, false), "")
+    }
+
     pub fn identifier(&self, field: &str, value: &str) -> Result<(), SpecError> {
         let ok = !value.is_empty()
             && value.len() <= 80
@@ -270,13 +275,7 @@ impl ContactSpec {
                 restitution,
             } => {
                 v.positive("contact.youngs_modulus", youngs_modulus, "Pa")?;
-                v.within(
-                    "contact.poisson_ratio",
-                    poisson_ratio,
-                    (-1.0, false),
-                    (0.5, false),
-                    "",
-                )?;
+                v.poisson_ratio("contact.poisson_ratio", poisson_ratio)?;
                 v.within("contact.restitution", restitution, (0.0, false), (1.0, true), "")?;
             }
             ContactSpec::Linear {

@@ -224,13 +224,7 @@ impl FccSpec {
             poisson_ratio,
             restitution,
         } = raw.contact;
-        v.within(
-            "contact.poisson_ratio",
-            poisson_ratio,
-            (-1.0, false),
-            (0.5, false),
-            "",
-        )?;
+        v.poisson_ratio("contact.poisson_ratio", poisson_ratio)?;
         let e = match (youngs_modulus, shear_modulus) {
             (Some(e), None) => v.positive("contact.youngs_modulus", e, "Pa")?,
             (None, Some(g)) => 2.0 * v.positive("contact.shear_modulus", g, "Pa")? * (1.0 + poisson_ratio),
