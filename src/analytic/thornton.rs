@@ -145,3 +145,54 @@ mod tests {
         assert!((theta - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
     }
 }
+
+/// Largest squared angular frequency of the linear FCC lattice with rotations blocked (contacts
+/// of normal stiffness kn and tangential kt, particle mass m), by scanning the Brillouin zone:
+/// D(q) = (1/m) Σ_c K_c (1 − cos q·l_c), K_c = kn n⊗n + kt (I − n⊗n), over the 12 neighbours.
+/// The scan is what the critical step 2/√(8(kn + kt)/m) is checked against.
+pub fn fcc_max_frequency_squared(kn: f64, kt: f64, mass: f64, grid: usize) -> f64 {
+    use nalgebra::{Matrix3, Vector3};
+    let mut neighbours = Vec::new();
+    for (a, b) in [(0, 1), (0, 2), (1, 2)] {
+        for (sa, sb) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let mut v = Vector3::zeros();
+            v[a] = sa;
+            v[b] = sb;
+            neighbours.push(v / 2f64.sqrt());
+        }
+    }
+    let mut best = 0.0f64;
+    for i in 0..grid {
+        for j in 0..grid {
+            for k in 0..grid {
+                // Neighbour vectors of unit length; the reciprocal cell repeats every 2π√2 per axis.
+                let q = Vector3::new(i as f64, j as f64, k as f64)
+                    * (2.0 * std::f64::consts::PI * 2f64.sqrt() / grid as f64);
+                let mut d = Matrix3::zeros();
+                for l in &neighbours {
+                    let nn = l * l.transpose();
+                    d += (nn * kn + (Matrix3::identity() - nn) * kt) * (1.0 - q.dot(l).cos());
+                }
+                let top = d.symmetric_eigenvalues().max();
+                best = best.max(top / mass);
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod lattice_tests {
+    use super::*;
+
+    #[test]
+    fn critical_frequency_of_the_lattice_is_8_kn_plus_kt_over_m() {
+        for (kn, kt) in [(1.0, 0.889), (1.0, 0.5), (2.0, 0.1)] {
+            let scanned = fcc_max_frequency_squared(kn, kt, 1.0, 24);
+            assert!(
+                (scanned / (8.0 * (kn + kt)) - 1.0).abs() < 1e-9,
+                "{kn} {kt}: {scanned}"
+            );
+        }
+    }
+}
