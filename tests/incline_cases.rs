@@ -43,11 +43,8 @@ fn sphere_case_passes_and_meets_the_engine_targets() {
     for c in &checks {
         let err = c.error();
         match c.quantity.as_str() {
-            // Rolling, against the rigid body: the contact compliance leaves ~1e-9.
-            "rotation_at_end" if friction(c) > phi_l + 1.0 => assert!(err < 1e-7, "{c:?}"),
-            // Sliding, against the compliant start-up (against the rigid body the friction's own
-            // rise time leaves 3e-6 to 1e-5, which the *_compliant checks account for).
-            "rotation_at_end_compliant" if (friction(c) - phi_l).abs() > 1.0 => assert!(err < 1e-7, "{c:?}"),
+            // Released just touching: against the rigid body, every φ at least 1° from φ_L.
+            "rotation_at_end" if (friction(c) - phi_l).abs() >= 1.0 => assert!(err < 1e-7, "{c:?}"),
             "torque_plateau" => assert!(err < 1e-8, "{c:?}"),
             "transition_friction_deg" => assert!(err < 0.05, "{c:?}"),
             _ => {}
@@ -57,6 +54,40 @@ fn sphere_case_passes_and_meets_the_engine_targets() {
     assert_eq!(
         checks.iter().filter(|c| c.quantity == "rotation_at_end").count(),
         7
+    );
+}
+
+#[test]
+fn from_the_static_overlap_sliding_lags_by_the_friction_rise_and_the_closed_form_has_it() {
+    // The same sphere released at the static overlap: the unloaded tangential spring takes about a
+    // microsecond to reach μN, which the rigid body does not, and the compliant solution does.
+    let text = std::fs::read_to_string("cases/incline-sphere-artigaut2019.toml")
+        .unwrap()
+        .replace(
+            "initial_state = \"touching\"",
+            "initial_state = \"static-overlap\"",
+        )
+        .replace(
+            "friction_deg = [5.0, 10.0, 15.0, 17.0, 20.0, 25.0, 30.0]",
+            "friction_deg = [5.0, 10.0, 25.0]",
+        );
+    let spec = spec::parse(Path::new("static.toml"), &text).unwrap();
+    let outcome = cases::run(&spec, &ProgressBar::hidden()).unwrap();
+    let checks = cases::judge(&spec, &outcome).unwrap();
+    assert!(failures(&checks).is_empty(), "{:#?}", failures(&checks));
+    for c in &checks {
+        match c.quantity.as_str() {
+            "rotation_at_end" if friction(c) < 15.0 => assert!(c.error() > 1e-6 && c.error() < 2e-5, "{c:?}"),
+            "rotation_at_end_compliant" => assert!(c.error() < 1e-7, "{c:?}"),
+            _ => {}
+        }
+    }
+    assert_eq!(
+        checks
+            .iter()
+            .filter(|c| c.quantity == "rotation_at_end_compliant")
+            .count(),
+        3
     );
 }
 

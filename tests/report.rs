@@ -14,7 +14,7 @@ fn case() -> String {
             "title = \"Small disk <script>alert(1)</script>\"",
         )
         .replace("reference = \"test\"", "reference = \"test & check\"")
-        .replace("slip_ratio = 5e-3", "slip_ratio = 5e-3\ncompliant = 1e-9")
+        .replace("rotation_at_end = 5e-3", "rotation_at_end = 1e-12")
         + "\n[notes]\ndoubt = \"<b>not bold</b>\"\n"
 }
 
@@ -29,7 +29,7 @@ fn render(dir: &Path) -> PathBuf {
         .arg(&out)
         .output()
         .unwrap();
-    // compliant = 1e-9 makes some checks fail on purpose: exit 1, and the report still complete.
+    // rotation_at_end = 1e-12 makes some checks fail on purpose: exit 1, and the report still complete.
     assert_eq!(
         status.status.code(),
         Some(1),
@@ -82,7 +82,8 @@ fn report_has_every_case_check_and_figure() {
         assert!(texts.len() > 10, "{rel}: no tick labels");
         figures += 1;
     }
-    assert_eq!(figures, 8);
+    // Seven for a release from touching (no compliant start-up figure).
+    assert_eq!(figures, 7);
     // Equations are MathML, with no renderer error inside.
     assert!(html.contains("<math") && !html.contains("<merror"));
 }

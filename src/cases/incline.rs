@@ -32,10 +32,15 @@ use crate::spec::{Common, ContactSpec, SpecError, Validator};
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum InitialState {
-    /// Resting at the overlap where the elastic normal force carries m g cos β: the normal
-    /// contact starts in equilibrium, as the rigid-body problem assumes (the default).
+    /// Resting at the overlap where the elastic normal force carries m g cos β, with the
+    /// tangential spring unloaded: the friction then needs about a microsecond (Table 1) to rise
+    /// to μN, a lag the rigid body does not have (see `CompliantRelease`).
     StaticOverlap,
-    /// Just touching (zero overlap): the normal force has to build up, a start-up transient.
+    /// Just touching (zero overlap), the default: the closest to the rigid-body problem. Once the
+    /// normal motion has settled, ∫N dt = m g cos β t exactly (the normal momentum is zero again),
+    /// and while N builds up the friction sits at its cap μN, so a sliding body receives exactly
+    /// the rigid body's friction impulse. Measured on Table 1: θ(0.2 s) within 4e-9 for every φ,
+    /// against 3e-6 to 1e-5 (sliding) from the static overlap.
     Touching,
 }
 
@@ -73,7 +78,7 @@ fn default_gravity() -> f64 {
 }
 
 fn default_initial_state() -> InitialState {
-    InitialState::StaticOverlap
+    InitialState::Touching
 }
 
 #[derive(Debug, Deserialize)]

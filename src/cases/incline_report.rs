@@ -574,7 +574,7 @@ fn lag_range(spec: &InclineSpec) -> String {
 /// Builds the case's presentation from its outcome and checks.
 pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Presentation {
     let mg = spec.mass_inertia().0 * spec.gravity;
-    let figures = vec![
+    let mut figures = vec![
         time_figure(
             spec,
             outcome,
@@ -632,9 +632,17 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
                 "normal-force",
                 "Normal contact force",
                 &format!(
-                    "Analytic: M g cos β = {} N, the same for every run. Starting at the static overlap, \
-                     the normal contact is in equilibrium from the first step.",
-                    sig(mg * spec.angle().cos(), 5)
+                    "Analytic: M g cos β = {} N, the same for every run. {}",
+                    sig(mg * spec.angle().cos(), 5),
+                    match spec.initial_state {
+                        super::incline::InitialState::StaticOverlap => {
+                            "Starting at the static overlap, the normal contact is in equilibrium from the first step."
+                        }
+                        super::incline::InitialState::Touching => {
+                            "Released just touching, the normal force builds up within microseconds; its impulse \
+                             then equals M g cos β t, since the normal momentum returns to zero."
+                        }
+                    }
                 ),
             ],
             Axis::linear("normal force", "N"),
@@ -642,8 +650,12 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
             |a, _| a.normal_force(),
         ),
         error_figure(spec, outcome, false),
-        error_figure(spec, outcome, true),
     ];
+    // Against the compliant start-up only where that solution applies (a static-overlap release).
+    let compliant = error_figure(spec, outcome, true);
+    if !compliant.curves.is_empty() {
+        figures.push(compliant);
+    }
     let phi_l = spec.analytic(0.0).limiting_friction_angle().to_degrees();
     let k = spec.shape.inertia_factor();
     let (k_frac, limit_frac) = match spec.shape {
@@ -778,6 +790,7 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
     );
     let context = json!({
         "shape": spec.shape.name(),
+        "initial_state": spec.initial_state.name(),
         "angle_deg": sig(spec.angle_deg, 4),
         "beta_latex": format!(r"\beta = {}^\circ", sig(spec.angle_deg, 4)),
         "k_latex": format!("k = {k_frac}"),
