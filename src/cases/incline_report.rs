@@ -123,9 +123,19 @@ fn error_figure(spec: &InclineSpec, outcome: &Outcome, compliant: bool) -> Figur
         (
             "rotation-error",
             "Relative error of the accumulated rotation against the rigid-body solution",
-            "Sliding runs lag the rigid body by the rise time of the friction force (a property of the \
-             compliant contact, see the start-up solution); rolling runs differ only by the contact's \
-             tangential compliance. Values of exactly zero are not drawn on the log axis.",
+            match spec.initial_state {
+                super::incline::InitialState::StaticOverlap => {
+                    "Sliding runs lag the rigid body by the rise time of the friction force (a property of \
+                     the compliant contact, see the start-up solution); rolling runs differ only by the \
+                     contact's tangential compliance. Values of exactly zero are not drawn on the log axis."
+                }
+                super::incline::InitialState::Touching => {
+                    "Released just touching, the body gets the rigid body's normal and (sliding) friction \
+                     impulses once its normal motion has settled; what is left is the short fall through \
+                     the static overlap, the tangential compliance and the time step. Values of exactly \
+                     zero are not drawn on the log axis."
+                }
+            },
         )
     };
     Figure {
