@@ -8,6 +8,8 @@ use demverify::cases::fcc::{self, lattice, FccSpec, Mode, RunSpec};
 use demverify::engine::{Cell, Dimension, HertzMindlin, World};
 use demverify::spec::{self, CaseSpec};
 use indicatif::ProgressBar;
+
+mod common;
 use nalgebra::Vector3;
 
 const SMALL: &str = r#"
@@ -229,19 +231,8 @@ fn fcc_case_files_pass_every_check() {
         "cases/fcc-triaxial-huang2014.toml",
         "cases/fcc-truetriaxial-barreto2009.toml",
     ] {
-        let file = spec::load(Path::new(path)).unwrap();
-        let outcome = demverify::cases::run(&file.spec, &ProgressBar::hidden()).unwrap();
-        let checks = demverify::cases::judge(&file.spec, &outcome).unwrap();
-        let failed: Vec<String> = checks
-            .iter()
-            .filter(|c| !c.passed)
-            .map(|c| {
-                format!(
-                    "{} {:?}: {} vs {} (tol {})",
-                    c.quantity, c.params, c.simulated, c.analytic, c.tolerance
-                )
-            })
-            .collect();
+        let (_, checks) = common::run_case(path);
+        let failed = common::failures(&checks);
         assert!(!checks.is_empty() && failed.is_empty(), "{path}: {failed:#?}");
     }
 }

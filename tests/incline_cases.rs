@@ -8,25 +8,8 @@ use demverify::check::Check;
 use demverify::spec::{self, CaseSpec};
 use indicatif::ProgressBar;
 
-fn run(path: &str) -> (CaseSpec, Vec<Check>) {
-    let file = spec::load(Path::new(path)).unwrap();
-    let outcome = cases::run(&file.spec, &ProgressBar::hidden()).unwrap();
-    let checks = cases::judge(&file.spec, &outcome).unwrap();
-    (file.spec, checks)
-}
-
-fn failures(checks: &[Check]) -> Vec<String> {
-    checks
-        .iter()
-        .filter(|c| !c.passed)
-        .map(|c| {
-            format!(
-                "{} {:?}: {} vs {} (tol {})",
-                c.quantity, c.params, c.simulated, c.analytic, c.tolerance
-            )
-        })
-        .collect()
-}
+mod common;
+use common::{failures, run_case};
 
 fn friction(c: &Check) -> f64 {
     c.params["friction_deg"].as_f64().unwrap()
@@ -34,7 +17,7 @@ fn friction(c: &Check) -> f64 {
 
 #[test]
 fn sphere_case_passes_and_meets_the_engine_targets() {
-    let (spec, checks) = run("cases/incline-sphere-artigaut2019.toml");
+    let (spec, checks) = run_case("cases/incline-sphere-artigaut2019.toml");
     assert!(failures(&checks).is_empty(), "{:#?}", failures(&checks));
     let CaseSpec::Incline(spec) = spec else {
         panic!("not an incline case")
@@ -93,7 +76,7 @@ fn from_the_static_overlap_sliding_lags_by_the_friction_rise_and_the_closed_form
 
 #[test]
 fn disk_case_passes_and_finds_the_corrected_transition() {
-    let (_, checks) = run("cases/incline-disk-kebray1995.toml");
+    let (_, checks) = run_case("cases/incline-disk-kebray1995.toml");
     assert!(failures(&checks).is_empty(), "{:#?}", failures(&checks));
     let found = checks
         .iter()

@@ -1,4 +1,34 @@
-//! A small, quick incline case shared by the CLI and report tests.
+//! What several test files share: a small, quick incline case, and running a case file through the
+//! library. Each test crate uses part of it.
+#![allow(dead_code)]
+
+use std::path::Path;
+
+use demverify::check::Check;
+use demverify::spec::{self, CaseSpec};
+use indicatif::ProgressBar;
+
+/// Loads, runs and judges a case file.
+pub fn run_case(path: &str) -> (CaseSpec, Vec<Check>) {
+    let file = spec::load(Path::new(path)).unwrap();
+    let outcome = demverify::cases::run(&file.spec, &ProgressBar::hidden()).unwrap();
+    let checks = demverify::cases::judge(&file.spec, &outcome).unwrap();
+    (file.spec, checks)
+}
+
+/// One line per failed check, for assertion messages.
+pub fn failures(checks: &[Check]) -> Vec<String> {
+    checks
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| {
+            format!(
+                "{} {:?}: {} vs {} (tol {})",
+                c.quantity, c.params, c.simulated, c.analytic, c.tolerance
+            )
+        })
+        .collect()
+}
 
 /// Disk of Ke & Bray, two friction angles, 1 s; passes every check.
 pub const SMALL: &str = r#"
