@@ -160,3 +160,104 @@ fn a_step_above_the_limit_is_caught_as_unstable() {
     }
     assert!(caught, "an unstable run went unnoticed");
 }
+
+/// The vectorised pair loop (blocks and cross-block pairs, torques on) gives each particle the
+/// forces that one contact at a time through `resolve` gives, on more particles than one block.
+#[test]
+fn pair_loop_matches_one_contact_at_a_time() {
+    use demverify::engine::contact::{resolve, ContactGeometry};
+    use demverify::engine::{neighbors::BLOCK, Cell};
+    let law = table1_law(0.3, 0.3);
+    let n = 17;
+    let spacing = 0.999 * 2.0 * RADIUS;
+    let m = sphere_mass();
+    let inertia = 0.4 * m * RADIUS * RADIUS;
+    let mut world = World::new(Dimension::Three, law, 1e-8);
+    let mut seed = 7u64;
+    let mut rand = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let jitter = Vector3::new(rand(), rand(), rand()) * 2e-4 * spacing;
+                let at = Vector3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5) * spacing + jitter;
+                let i = world.particles.push(at, RADIUS, m, inertia);
+                world.particles.velocity[i] = Vector3::new(rand(), rand(), rand()) * 0.5;
+                world.particles.angular_velocity[i] = Vector3::new(rand(), rand(), rand()) * 4000.0;
+            }
+        }
+    }
+    assert!(world.particles.len() > BLOCK);
+    let mut cell = Cell::periodic(Vector3::repeat(n as f64 * spacing));
+    cell.strain_rate = Vector3::new(0.3, -0.2, 0.1);
+    world.cell = Some(cell.clone());
+    let mut on_two = world.clone();
+    let pool = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    };
+    pool(1).install(|| world.prepare());
+    pool(2).install(|| on_two.prepare());
+    assert!(world.neighbors.cross_start() < world.neighbors.pairs.len());
+    assert_eq!(
+        world.particles.force, on_two.particles.force,
+        "1 and 2 threads, same bits"
+    );
+    assert_eq!(world.particles.torque, on_two.particles.torque);
+
+    let p = &world.particles;
+    let count = p.len();
+    let mut force = vec![Vector3::zeros(); count];
+    let mut torque = vec![Vector3::zeros(); count];
+    let (mut touching, mut sliding) = (0, 0);
+    for i in 0..count {
+        for j in i + 1..count {
+            let branch = cell.branch(&p.position[i], &p.position[j]);
+            let dist = branch.norm();
+            if dist >= 2.0 * RADIUS {
+                continue;
+            }
+            let normal = branch / dist;
+            let rel = p.velocity[i] - p.velocity[j] + p.angular_velocity[i].cross(&(normal * -RADIUS))
+                - p.angular_velocity[j].cross(&(normal * RADIUS))
+                + cell.affine_velocity(&branch);
+            let geo = ContactGeometry {
+                overlap: 2.0 * RADIUS - dist,
+                normal,
+                rel_velocity: rel,
+                eff_radius: RADIUS / 2.0,
+                eff_mass: m / 2.0,
+            };
+            let f = resolve(&world.law, &geo, &mut Vector3::zeros(), 0.0);
+            let total = f.total(&normal);
+            force[i] += total;
+            force[j] -= total;
+            let t = (normal * -RADIUS).cross(&f.tangential);
+            torque[i] += t;
+            torque[j] += t;
+            touching += 1;
+            sliding += usize::from(f.sliding);
+        }
+    }
+    assert!(touching > 5 * count / 2, "{touching} contacts");
+    assert!(
+        sliding > 0 && sliding < touching,
+        "{sliding} of {touching} sliding"
+    );
+    let scale_f = force.iter().map(|f| f.norm()).fold(0.0, f64::max);
+    let scale_t = torque.iter().map(|t| t.norm()).fold(0.0, f64::max);
+    for i in 0..count {
+        let df = (p.force[i] - force[i]).norm() / scale_f;
+        let dt = (p.torque[i] - torque[i]).norm() / scale_t;
+        assert!(
+            df < 1e-12 && dt < 1e-12,
+            "particle {i}: force off by {df:.1e}, torque by {dt:.1e}"
+        );
+    }
+}

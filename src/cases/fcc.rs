@@ -577,6 +577,8 @@ const HEALTH_EVERY: u64 = 10;
 /// Steps between refreshes of the servo's stiffness during shear.
 const STIFFNESS_EVERY: u64 = 8;
 /// Steps over which the axial strain rate rises from zero to its value.
+/// Consecutive steps within 1e-9 of p0 that end the isotropic consolidation.
+const SETTLED_STEPS: u32 = 50;
 const RAMP_STEPS: u64 = 100;
 
 impl Servo {
@@ -685,10 +687,11 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     let volume = |w: &World<HertzMindlin>| w.cell.as_ref().map(Cell::volume).unwrap_or(1.0);
     let mut servo = Servo::default();
 
-    // (i) Isotropic: servo on all axes until every diagonal stress is within 1e-9 of p0 for 50 steps.
+    // (i) Isotropic: servo on all axes until every diagonal stress is within 1e-9 of p0 for
+    // SETTLED_STEPS steps.
     let mut settled = 0;
     let mut consolidation_steps = 0u64;
-    while settled < 50 {
+    while settled < SETTLED_STEPS {
         let sigma = world.stress(volume(&world));
         let stiffness = world.affine_stiffness / volume(&world);
         let worst = (0..3)
@@ -697,6 +700,8 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         settled = if worst < 1e-9 { settled + 1 } else { 0 };
         let rates = servo.rates(&sigma, &stiffness, [Some(p0); 3], Vector3::zeros(), false, dt);
         world.cell.as_mut().expect("periodic").strain_rate = rates;
+        // The shear's first sample reads the contacts of the last consolidation step only.
+        world.want_diagnostics = settled >= SETTLED_STEPS;
         world.step();
         consolidation_steps += 1;
         if consolidation_steps.is_multiple_of(HEALTH_EVERY) {

@@ -59,8 +59,8 @@ impl Cell {
         })
     }
 
-    /// Stretches the cell and the positions with it over one step, then wraps them back in.
-    pub fn deform(&mut self, dt: f64, positions: &mut [Vector3<f64>]) {
+    /// Stretches the cell over one step; returns the factor per axis that maps positions with it.
+    pub fn stretch(&mut self, dt: f64) -> Vector3<f64> {
         let mut factor = Vector3::repeat(1.0);
         for k in 0..3 {
             if self.periodic[k] {
@@ -68,19 +68,34 @@ impl Cell {
             }
         }
         self.lengths = self.lengths.component_mul(&factor);
+        factor
+    }
+
+    /// Stretches the cell and the positions with it over one step.
+    pub fn deform(&mut self, dt: f64, positions: &mut [Vector3<f64>]) {
+        let factor = self.stretch(dt);
         for x in positions.iter_mut() {
             *x = x.component_mul(&factor);
         }
     }
 
+    /// Brings a position back into [0, L) on the periodic axes. A particle crosses at most one
+    /// face per step: one shift, with `floor` only for the far-off case.
     #[inline]
     pub fn wrap(&self, x: &mut Vector3<f64>) {
         for k in 0..3 {
             if self.periodic[k] {
                 let l = self.lengths[k];
-                x[k] -= l * (x[k] / l).floor();
-                if x[k] >= l {
+                if x[k] < 0.0 {
+                    x[k] += l;
+                } else if x[k] >= l {
                     x[k] -= l;
+                }
+                if !(0.0..l).contains(&x[k]) {
+                    x[k] -= l * (x[k] / l).floor();
+                    if x[k] >= l {
+                        x[k] -= l;
+                    }
                 }
             }
         }

@@ -142,6 +142,28 @@ impl ContactLaw for LinearSpring {
     }
 }
 
+/// Several contacts side by side, one per lane, each component an array over the lanes: the pair
+/// loop resolves `W` pairs at once so that every step maps onto one vector instruction. The lanes
+/// never mix, so one lane gives exactly the numbers of `resolve`.
+#[derive(Clone, Copy, Debug)]
+pub struct Lanes<const W: usize> {
+    pub overlap: [f64; W],
+    pub normal: [[f64; W]; 3],
+    pub rel_velocity: [[f64; W]; 3],
+    pub eff_radius: [f64; W],
+    pub eff_mass: [f64; W],
+}
+
+/// Forces of `W` contacts, as `ContactForce` per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneForces<const W: usize> {
+    pub normal: [f64; W],
+    pub tangential: [[f64; W]; 3],
+    pub sliding: [bool; W],
+    pub normal_stiffness: [f64; W],
+    pub tangential_stiffness: [f64; W],
+}
+
 /// Forces of one contact. `history` is the accumulated tangential displacement ξ: it is first
 /// turned into the current tangent plane (keeping its length, so a rotating contact keeps its
 /// spring), then advanced by the tangential relative velocity times `dt`. The tangential force is
@@ -154,50 +176,120 @@ pub fn resolve<L: ContactLaw>(
     history: &mut Vector3<f64>,
     dt: f64,
 ) -> ContactForce {
-    let c = law.coefficients(geo.overlap, geo.eff_radius, geo.eff_mass);
-    let n = geo.normal;
-    let vn = geo.rel_velocity.dot(&n);
-    let vt = geo.rel_velocity - n * vn;
-    let normal = (c.normal_force - c.normal_damping * vn).max(0.0);
-
-    let off_plane = history.dot(&n);
-    if off_plane != 0.0 {
-        let mut projected = *history - n * off_plane;
-        let projected2 = projected.norm_squared();
-        if projected2 > 0.0 {
-            // Keep the length: factor √(1 + q), q = off²/proj²; for the tiny turns of a contact
-            // in one step, 1 + q/2 − q²/8 is that root to 1e-16 without a square root.
-            let q = off_plane * off_plane / projected2;
-            projected *= if q < 1e-5 {
-                1.0 + q * (0.5 - 0.125 * q)
-            } else {
-                (1.0 + q).sqrt()
-            };
-        }
-        *history = projected;
+    let lanes = Lanes::<1> {
+        overlap: [geo.overlap],
+        normal: [[geo.normal.x], [geo.normal.y], [geo.normal.z]],
+        rel_velocity: [[geo.rel_velocity.x], [geo.rel_velocity.y], [geo.rel_velocity.z]],
+        eff_radius: [geo.eff_radius],
+        eff_mass: [geo.eff_mass],
+    };
+    let mut h = [[history.x], [history.y], [history.z]];
+    let f = resolve_lanes(law, &lanes, &mut h, dt);
+    *history = Vector3::new(h[0][0], h[1][0], h[2][0]);
+    ContactForce {
+        normal: f.normal[0],
+        tangential: Vector3::new(f.tangential[0][0], f.tangential[1][0], f.tangential[2][0]),
+        sliding: f.sliding[0],
+        normal_stiffness: f.normal_stiffness[0],
+        tangential_stiffness: f.tangential_stiffness[0],
     }
-    *history += vt * dt;
+}
 
-    let kt = c.tangential_stiffness;
-    let mut tangential = -(*history * kt) - vt * c.tangential_damping;
-    let limit = law.friction() * normal;
-    let magnitude2 = tangential.norm_squared();
-    let sliding = magnitude2 > limit * limit;
-    if sliding {
-        tangential *= limit / magnitude2.sqrt();
-        *history = if kt > 0.0 {
-            -(tangential + vt * c.tangential_damping) * (1.0 / kt)
+/// `resolve` for `W` contacts at once. Written without branches (both sides of each choice are
+/// computed and one is kept), so the lane loops become vector instructions.
+// Lane loops index several arrays by the lane: that is what turns them into vector instructions.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+pub fn resolve_lanes<L: ContactLaw, const W: usize>(
+    law: &L,
+    geo: &Lanes<W>,
+    history: &mut [[f64; W]; 3],
+    dt: f64,
+) -> LaneForces<W> {
+    let mut out = LaneForces {
+        normal: [0.0; W],
+        tangential: [[0.0; W]; 3],
+        sliding: [false; W],
+        normal_stiffness: [0.0; W],
+        tangential_stiffness: [0.0; W],
+    };
+    let mu = law.friction();
+    let mut damping_t = [0.0; W];
+    let (n, v) = (&geo.normal, &geo.rel_velocity);
+    let mut vn = [0.0; W];
+    for l in 0..W {
+        let c = law.coefficients(geo.overlap[l], geo.eff_radius[l], geo.eff_mass[l]);
+        vn[l] = v[0][l] * n[0][l] + v[1][l] * n[1][l] + v[2][l] * n[2][l];
+        out.normal[l] = (c.normal_force - c.normal_damping * vn[l]).max(0.0);
+        out.normal_stiffness[l] = c.normal_stiffness;
+        out.tangential_stiffness[l] = c.tangential_stiffness;
+        damping_t[l] = c.tangential_damping;
+    }
+    let mut vt = [[0.0; W]; 3];
+    let mut projected = [[0.0; W]; 3];
+    let mut q = [0.0; W];
+    let mut factor = [0.0; W];
+    for l in 0..W {
+        let h = [history[0][l], history[1][l], history[2][l]];
+        let off_plane = h[0] * n[0][l] + h[1] * n[1][l] + h[2] * n[2][l];
+        for k in 0..3 {
+            vt[k][l] = v[k][l] - n[k][l] * vn[l];
+            projected[k][l] = h[k] - n[k][l] * off_plane;
+        }
+        let p = [projected[0][l], projected[1][l], projected[2][l]];
+        let p2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+        // Keep the length: factor √(1 + q), q = off²/proj²; for the tiny turns of a contact in one
+        // step, 1 + q/2 − q²/8 is that root to 1e-16 (NaN marks the lanes that need the root).
+        // With no projection left (ξ along n, or zero) the projection stands as it is.
+        q[l] = off_plane * off_plane / p2;
+        factor[l] = if p2 > 0.0 {
+            if q[l] < 1e-5 {
+                1.0 + q[l] * (0.5 - 0.125 * q[l])
+            } else {
+                f64::NAN
+            }
         } else {
-            Vector3::zeros()
+            1.0
         };
     }
-    ContactForce {
-        normal,
-        tangential,
-        sliding,
-        normal_stiffness: c.normal_stiffness,
-        tangential_stiffness: kt,
+    // Rare (a contact turning by more than 3e-3 rad in a step): the roots only when a lane asks.
+    if factor.iter().any(|f| f.is_nan()) {
+        for l in 0..W {
+            if factor[l].is_nan() {
+                factor[l] = (1.0 + q[l]).sqrt();
+            }
+        }
     }
+    for l in 0..W {
+        let vt = [vt[0][l], vt[1][l], vt[2][l]];
+        let h = [
+            projected[0][l] * factor[l] + vt[0] * dt,
+            projected[1][l] * factor[l] + vt[1] * dt,
+            projected[2][l] * factor[l] + vt[2] * dt,
+        ];
+        let (kt, gt) = (out.tangential_stiffness[l], damping_t[l]);
+        let t = [
+            -(h[0] * kt) - vt[0] * gt,
+            -(h[1] * kt) - vt[1] * gt,
+            -(h[2] * kt) - vt[2] * gt,
+        ];
+        let limit = mu * out.normal[l];
+        let m2 = t[0] * t[0] + t[1] * t[1] + t[2] * t[2];
+        let sliding = m2 > limit * limit;
+        let scale = if sliding { limit / m2.sqrt() } else { 1.0 };
+        let inv_kt = if kt > 0.0 { 1.0 / kt } else { 0.0 };
+        for k in 0..3 {
+            let capped = t[k] * scale;
+            out.tangential[k][l] = if sliding { capped } else { t[k] };
+            history[k][l] = if sliding {
+                -(capped + vt[k] * gt) * inv_kt
+            } else {
+                h[k]
+            };
+        }
+        out.sliding[l] = sliding;
+    }
+    out
 }
 
 #[cfg(test)]

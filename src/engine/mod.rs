@@ -4,6 +4,7 @@
 pub mod cell;
 pub mod contact;
 pub mod neighbors;
+pub mod pairs;
 pub mod stability;
 pub mod world;
 

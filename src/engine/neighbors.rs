@@ -5,14 +5,23 @@ use nalgebra::Vector3;
 
 use super::cell::Cell;
 
-/// Pairs (i < j) closer than r_i + r_j + skin when the list was built, sorted by (i, j).
+/// Particles per block of the pair loop. Fixed (it must not follow the thread count): the pairs
+/// inside one block add straight into its particles, so blocks run in parallel without a
+/// conflict, and only the pairs between blocks go through per-pair slots.
+pub const BLOCK: usize = 4096;
+
+/// Pairs (i < j) closer than r_i + r_j + skin when the list was built. Ordered block by block
+/// (pairs with both particles in block b, sorted by (i, j)), then the pairs across blocks, sorted.
+/// Each particle's force then sums its pairs in one order whatever the number of threads.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
     pub skin: f64,
     pub pairs: Vec<[u32; 2]>,
     pub history: Vec<Vector3<f64>>,
-    /// For particle p, `entries[offsets[p]..offsets[p+1]]` lists 2 × pair + (0 if p is the pair's i,
-    /// 1 if its j), in pair order: force sums run in a fixed order, whatever the thread count.
+    /// `pairs[interior[b]..interior[b + 1]]` lie inside block b; `pairs[cross_start()..]` across.
+    pub interior: Vec<usize>,
+    /// For particle p, `entries[offsets[p]..offsets[p+1]]` lists 2 × k + (0 if p is the pair's i,
+    /// 1 if its j) for the cross pairs k (counted from `cross_start`), in list order.
     pub offsets: Vec<u32>,
     pub entries: Vec<u32>,
     reference: Vec<Vector3<f64>>,
@@ -22,6 +31,11 @@ pub struct NeighborList {
 }
 
 impl NeighborList {
+    /// Index of the first pair across blocks.
+    pub fn cross_start(&self) -> usize {
+        self.interior.last().copied().unwrap_or(0)
+    }
+
     pub fn new(skin: f64) -> Self {
         NeighborList {
             skin,
@@ -139,38 +153,65 @@ impl NeighborList {
             }
         }
         pairs.sort_unstable();
-        // Carry the history of pairs that stay listed (both lists are sorted).
-        let mut history = vec![Vector3::zeros(); pairs.len()];
-        let mut k = 0;
-        for (p, h) in pairs.iter().zip(history.iter_mut()) {
-            while k < self.pairs.len() && self.pairs[k] < *p {
-                k += 1;
+        // Block order: a stable partition of the sorted pairs by block (cross pairs last).
+        let blocks = n.div_ceil(BLOCK).max(1);
+        let block_of = |p: &[u32; 2]| {
+            let (a, b) = (p[0] as usize / BLOCK, p[1] as usize / BLOCK);
+            if a == b {
+                a
+            } else {
+                blocks
             }
-            if k < self.pairs.len() && self.pairs[k] == *p {
-                *h = self.history[k];
-            }
-        }
-        // Per-particle entry lists, in pair order.
-        let mut counts = vec![0u32; n + 1];
+        };
+        let mut counts = vec![0usize; blocks + 2];
         for p in &pairs {
-            counts[p[0] as usize + 1] += 1;
-            counts[p[1] as usize + 1] += 1;
+            counts[block_of(p) + 1] += 1;
+        }
+        for b in 0..=blocks {
+            counts[b + 1] += counts[b];
+        }
+        let mut ordered = vec![[0u32; 2]; pairs.len()];
+        let mut fill = counts.clone();
+        for p in &pairs {
+            let b = block_of(p);
+            ordered[fill[b]] = *p;
+            fill[b] += 1;
+        }
+        // Carry the history of pairs that stay listed (looked up in the old list, sorted).
+        let mut old: Vec<(usize, [u32; 2])> = self.pairs.iter().copied().enumerate().collect();
+        old.sort_unstable_by_key(|&(_, p)| p);
+        let history: Vec<Vector3<f64>> = ordered
+            .iter()
+            .map(|p| match old.binary_search_by_key(p, |&(_, q)| q) {
+                Ok(at) => self.history[old[at].0],
+                Err(_) => Vector3::zeros(),
+            })
+            .collect();
+        // Per-particle entry lists of the cross pairs, in list order.
+        let cross_start = counts[blocks];
+        let cross = &ordered[cross_start..];
+        let mut offsets = vec![0u32; n + 1];
+        for p in cross {
+            offsets[p[0] as usize + 1] += 1;
+            offsets[p[1] as usize + 1] += 1;
         }
         for i in 0..n {
-            counts[i + 1] += counts[i];
+            offsets[i + 1] += offsets[i];
         }
-        let mut fill = counts.clone();
-        let mut entries = vec![0u32; 2 * pairs.len()];
-        for (k, p) in pairs.iter().enumerate() {
+        let mut next = offsets.clone();
+        let mut entries = vec![0u32; 2 * cross.len()];
+        for (k, p) in cross.iter().enumerate() {
             for (side, &owner) in p.iter().enumerate() {
                 let owner = owner as usize;
-                entries[fill[owner] as usize] = 2 * k as u32 + side as u32;
-                fill[owner] += 1;
+                entries[next[owner] as usize] = 2 * k as u32 + side as u32;
+                next[owner] += 1;
             }
         }
-        self.pairs = pairs;
+        counts.truncate(blocks + 1);
+        self.pairs = ordered;
         self.history = history;
-        self.offsets = counts;
+        self.interior = counts;
+        self.offsets = offsets;
         self.entries = entries;
         self.reference = positions.to_vec();
         self.reference_lengths = cell.map(|c| c.lengths).unwrap_or_else(|| Vector3::repeat(1.0));
@@ -242,7 +283,43 @@ mod tests {
         direct.pairs.clone_from(&expected);
         assert!(positions.len() > 64);
         assert_eq!(fast.pairs, expected);
-        assert_eq!(fast.entries.len(), 2 * expected.len());
+        assert!(fast.entries.is_empty(), "one block: no pair goes across");
+    }
+
+    #[test]
+    fn pairs_are_ordered_block_by_block_then_across() {
+        let (positions, cell) = scatter(17, 1.0);
+        let radii = vec![0.5; positions.len()];
+        assert!(positions.len() > BLOCK);
+        let mut list = NeighborList::new(0.2);
+        list.build(&positions, &radii, Some(&cell));
+        let blocks = positions.len().div_ceil(BLOCK);
+        assert_eq!(list.interior.len(), blocks + 1);
+        for b in 0..blocks {
+            let inside = &list.pairs[list.interior[b]..list.interior[b + 1]];
+            assert!(inside.windows(2).all(|w| w[0] < w[1]));
+            assert!(inside
+                .iter()
+                .all(|p| p[0] as usize / BLOCK == b && p[1] as usize / BLOCK == b));
+        }
+        let cross = &list.pairs[list.cross_start()..];
+        assert!(!cross.is_empty());
+        assert!(cross.windows(2).all(|w| w[0] < w[1]));
+        assert!(cross
+            .iter()
+            .all(|p| p[0] as usize / BLOCK != p[1] as usize / BLOCK));
+        assert_eq!(list.entries.len(), 2 * cross.len());
+        let mut all = list.pairs.clone();
+        all.sort_unstable();
+        let mut direct = Vec::new();
+        for i in 0..positions.len() {
+            for j in i + 1..positions.len() {
+                if cell.branch(&positions[i], &positions[j]).norm() < 1.2 {
+                    direct.push([i as u32, j as u32]);
+                }
+            }
+        }
+        assert_eq!(all, direct);
     }
 
     #[test]

@@ -5,7 +5,8 @@ use rayon::prelude::*;
 
 use super::cell::Cell;
 use super::contact::{resolve, ContactForce, ContactGeometry, ContactLaw};
-use super::neighbors::NeighborList;
+use super::neighbors::{NeighborList, BLOCK};
+use super::pairs::{run_chunk, ChunkSums, Frame, Inputs};
 
 /// Spheres move in 3D; disks move in the xy plane and turn about z only.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,9 +26,12 @@ pub struct Particles {
     pub force: Vec<Vector3<f64>>,
     pub torque: Vec<Vector3<f64>>,
     /// What the contact loops read of each particle, in one record (one cache line per lookup):
-    /// position, and the velocities predicted at the force evaluation time that the viscous
-    /// terms see.
+    /// position, and the velocity predicted at the force evaluation time that the viscous terms
+    /// see.
     pub at_contact: Vec<PointState>,
+    /// The angular velocity predicted at the force evaluation time (zero when rotations are
+    /// blocked); apart, since irrotational runs never read it.
+    pub spin_at_contact: Vec<Vector3<f64>>,
     pub radius: Vec<f64>,
     pub mass: Vec<f64>,
     pub inertia: Vec<f64>,
@@ -55,11 +59,11 @@ impl Particles {
         self.torque.push(Vector3::zeros());
         self.at_contact.push(PointState {
             position,
-            velocity: Vector3::zeros(),
-            angular_velocity: Vector3::zeros(),
             radius,
+            velocity: Vector3::zeros(),
             mass,
         });
+        self.spin_at_contact.push(Vector3::zeros());
         self.radius.push(radius);
         self.mass.push(mass);
         self.inertia.push(inertia);
@@ -69,13 +73,13 @@ impl Particles {
     }
 }
 
-/// A particle as the contact loops see it.
+/// A particle as the contact loops see it: one cache line.
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
 pub struct PointState {
     pub position: Vector3<f64>,
-    pub velocity: Vector3<f64>,
-    pub angular_velocity: Vector3<f64>,
     pub radius: f64,
+    pub velocity: Vector3<f64>,
     pub mass: f64,
 }
 
@@ -111,9 +115,6 @@ pub struct PairOut {
 /// Pairs per work unit of the parallel force loop. Fixed, so that partial sums (stress) are the same
 /// whatever the number of threads.
 const PAIR_CHUNK: usize = 1024;
-
-/// What one chunk of pairs adds up: virial, affine stiffness, worst overlap (ratio, particle).
-type ChunkSums = (Matrix3<f64>, Matrix3<f64>, (f64, usize));
 
 /// Why a run was stopped.
 #[derive(Clone, Debug, PartialEq)]
@@ -183,6 +184,148 @@ pub struct World<L: ContactLaw> {
     forces_ready: bool,
 }
 
+/// One item of the parallel pair loop: a block's inner pairs, adding into the block's particles,
+/// or a run of cross pairs, writing their slots.
+enum Work<'a> {
+    Block {
+        base: usize,
+        pairs: &'a [[u32; 2]],
+        history: &'a mut [Vector3<f64>],
+        out: &'a mut [PairOut],
+        force: &'a mut [Vector3<f64>],
+        torque: &'a mut [Vector3<f64>],
+    },
+    Cross {
+        pairs: &'a [[u32; 2]],
+        history: &'a mut [Vector3<f64>],
+        forces: &'a mut [Vector3<f64>],
+        torques: &'a mut [[Vector3<f64>; 2]],
+        out: &'a mut [PairOut],
+    },
+}
+
+/// Adds particle `i`'s cross-block pair forces (from their slots, in list order) to its force and
+/// torque.
+#[inline(always)]
+fn add_cross(
+    i: usize,
+    list: &NeighborList,
+    forces: &[Vector3<f64>],
+    torques: &[[Vector3<f64>; 2]],
+    blocked: bool,
+    f: &mut Vector3<f64>,
+    t: &mut Vector3<f64>,
+) {
+    if list.entries.is_empty() {
+        return;
+    }
+    let mine = &list.entries[list.offsets[i] as usize..list.offsets[i + 1] as usize];
+    // Register accumulators: adding through memory chains every term on a store.
+    let (mut fa, mut ta) = (*f, *t);
+    for &e in mine {
+        let (k, side) = ((e >> 1) as usize, (e & 1) as usize);
+        if side == 0 {
+            fa += forces[k];
+        } else {
+            fa -= forces[k];
+        }
+        if !blocked {
+            ta += torques[k][side];
+        }
+    }
+    *f = fa;
+    *t = ta;
+}
+
+/// Particles from which the per-particle passes run on all threads.
+const PARALLEL_MIN: usize = 8192;
+
+/// One particle's state as the first pass takes it.
+type ParticleRefs<'a> = (
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut PointState,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a f64,
+    &'a f64,
+);
+
+/// The last touches on a particle's force once the pair loop is done: its cross-block pairs, local
+/// damping (against the velocity at the force time), and the plane constraint of disks.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn finish_forces(
+    i: usize,
+    list: &NeighborList,
+    slots: (&[Vector3<f64>], &[[Vector3<f64>; 2]]),
+    blocked: bool,
+    alpha: f64,
+    planar: bool,
+    state: &PointState,
+    f: &mut Vector3<f64>,
+    t: &mut Vector3<f64>,
+) {
+    add_cross(i, list, slots.0, slots.1, blocked, f, t);
+    if alpha > 0.0 {
+        for k in 0..3 {
+            if state.velocity[k] != 0.0 {
+                f[k] -= alpha * f[k].abs() * state.velocity[k].signum();
+            }
+        }
+    }
+    if planar {
+        f.z = 0.0;
+        t.x = 0.0;
+        t.y = 0.0;
+    }
+}
+
+/// One particle's state as the second pass takes it.
+type KickRefs<'a> = (
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a PointState,
+    &'a f64,
+    &'a f64,
+);
+
+/// What the contact loops read of one particle. The drift leaves half-step velocities; the viscous
+/// terms need those at the new time, so they are predicted `h` ahead with the last forces (a
+/// first-order lag in every damped contact otherwise: Δt/2 in the rise of a damped friction
+/// force). Then the force starts from gravity and the torque from zero.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn begin_contact_state(
+    state: &mut PointState,
+    spin: &mut Vector3<f64>,
+    force: &mut Vector3<f64>,
+    torque: &mut Vector3<f64>,
+    position: &Vector3<f64>,
+    velocity: &Vector3<f64>,
+    angular_velocity: &Vector3<f64>,
+    inv_mass: f64,
+    inv_inertia: f64,
+    h: f64,
+    blocked: bool,
+    gravity: Vector3<f64>,
+) {
+    state.position = *position;
+    state.velocity = velocity + *force * (h * inv_mass);
+    *force = gravity * state.mass;
+    *spin = if blocked {
+        Vector3::zeros()
+    } else {
+        angular_velocity + *torque * (h * inv_inertia)
+    };
+    *torque = Vector3::zeros();
+}
+
 impl<L: ContactLaw> World<L> {
     pub fn new(dimension: Dimension, law: L, dt: f64) -> Self {
         World {
@@ -216,23 +359,23 @@ impl<L: ContactLaw> World<L> {
     pub fn prepare(&mut self) {
         self.wall_contacts
             .resize(self.particles.len() * self.walls.len(), WallContact::default());
-        self.compute_forces(0.0);
+        self.compute_forces_from_rest(0.0);
         self.forces_ready = true;
     }
 
     /// One velocity-Verlet step: half kick, drift, forces at the new positions (with the half-step
     /// velocities, as LAMMPS does), half kick. Second order for positions and for the accumulated
     /// rotation, which advances by the half-step angular velocity (the midpoint rule, exact under
-    /// a constant torque).
+    /// a constant torque). The per-particle work runs in two passes (kick, drift and the contact
+    /// state; damping and kick), on all threads for large samples.
     pub fn step(&mut self) {
         if !self.forces_ready {
             self.prepare();
         }
         let dt = self.dt;
-        self.kick(0.5 * dt);
-        self.drift();
+        self.first_half(dt);
         self.compute_forces(dt);
-        self.kick(0.5 * dt);
+        self.second_half(dt);
         self.steps += 1;
         self.time = self.steps as f64 * dt;
     }
@@ -244,69 +387,154 @@ impl<L: ContactLaw> World<L> {
         }
     }
 
-    #[inline]
-    fn kick(&mut self, h: f64) {
-        let p = &mut self.particles;
-        for ((v, f), im) in p.velocity.iter_mut().zip(&p.force).zip(&p.inv_mass) {
-            *v += f * (h * im);
-        }
-        if !self.rotations_blocked {
-            for ((w, t), ii) in p.angular_velocity.iter_mut().zip(&p.torque).zip(&p.inv_inertia) {
-                *w += t * (h * ii);
-            }
-        }
-    }
-
-    #[inline]
-    fn drift(&mut self) {
-        let dt = self.dt;
-        let p = &mut self.particles;
-        for (x, v) in p.position.iter_mut().zip(&p.velocity) {
-            *x += v * dt;
-        }
-        for (a, w) in p.rotation.iter_mut().zip(&p.angular_velocity) {
-            *a += w * dt;
-        }
+    /// Half kick, drift (with the cell's affine map and the wrap) and the state the contact loops
+    /// read, in one pass: then the forces start from gravity.
+    fn first_half(&mut self, dt: f64) {
+        let h = 0.5 * dt;
+        let (blocked, gravity) = (self.rotations_blocked, self.gravity);
+        let mut factor = Vector3::repeat(1.0);
+        let mut frame = None;
         if let Some(cell) = self.cell.as_mut() {
-            cell.deform(dt, &mut p.position);
-            for x in p.position.iter_mut() {
-                cell.wrap(x);
+            factor = cell.stretch(dt);
+            frame = Some(cell.clone());
+        }
+        let frame = frame.as_ref();
+        let p = &mut self.particles;
+        let one = |(x, v, w, a, s, spin, f, t, im, ii): ParticleRefs| {
+            *v += *f * (h * im);
+            if !blocked {
+                *w += *t * (h * ii);
+            }
+            *x += *v * dt;
+            *a += *w * dt;
+            if let Some(c) = frame {
+                *x = x.component_mul(&factor);
+                c.wrap(x);
+            }
+            begin_contact_state(s, spin, f, t, x, v, w, *im, *ii, h, blocked, gravity);
+        };
+        if p.len() >= PARALLEL_MIN {
+            (
+                p.position.par_iter_mut(),
+                p.velocity.par_iter_mut(),
+                p.angular_velocity.par_iter_mut(),
+                p.rotation.par_iter_mut(),
+                p.at_contact.par_iter_mut(),
+                p.spin_at_contact.par_iter_mut(),
+                p.force.par_iter_mut(),
+                p.torque.par_iter_mut(),
+                p.inv_mass.par_iter(),
+                p.inv_inertia.par_iter(),
+            )
+                .into_par_iter()
+                .with_min_len(PARALLEL_MIN / 4)
+                .for_each(one);
+        } else {
+            for i in 0..p.len() {
+                one((
+                    &mut p.position[i],
+                    &mut p.velocity[i],
+                    &mut p.angular_velocity[i],
+                    &mut p.rotation[i],
+                    &mut p.at_contact[i],
+                    &mut p.spin_at_contact[i],
+                    &mut p.force[i],
+                    &mut p.torque[i],
+                    &p.inv_mass[i],
+                    &p.inv_inertia[i],
+                ));
             }
         }
     }
 
+    /// The cross-block pair forces, local damping, the plane constraint of disks, and the second
+    /// half kick, in one pass.
+    fn second_half(&mut self, dt: f64) {
+        let h = 0.5 * dt;
+        let (alpha, blocked, planar) = (
+            self.local_damping,
+            self.rotations_blocked,
+            self.dimension == Dimension::Two,
+        );
+        let p = &mut self.particles;
+        let (list, forces, torques) = (&self.neighbors, &self.pair_force, &self.pair_torque);
+        let one = |(i, (v, w, f, t, s, im, ii)): (usize, KickRefs)| {
+            finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
+            *v += *f * (h * im);
+            if !blocked {
+                *w += *t * (h * ii);
+            }
+        };
+        if p.len() >= PARALLEL_MIN {
+            (
+                p.velocity.par_iter_mut(),
+                p.angular_velocity.par_iter_mut(),
+                p.force.par_iter_mut(),
+                p.torque.par_iter_mut(),
+                p.at_contact.par_iter(),
+                p.inv_mass.par_iter(),
+                p.inv_inertia.par_iter(),
+            )
+                .into_par_iter()
+                .enumerate()
+                .with_min_len(PARALLEL_MIN / 4)
+                .for_each(one);
+        } else {
+            for i in 0..p.len() {
+                one((
+                    i,
+                    (
+                        &mut p.velocity[i],
+                        &mut p.angular_velocity[i],
+                        &mut p.force[i],
+                        &mut p.torque[i],
+                        &p.at_contact[i],
+                        &p.inv_mass[i],
+                        &p.inv_inertia[i],
+                    ),
+                ));
+            }
+        }
+    }
+
+    /// Forces at the current state: contact state (velocities predicted `h` ahead), walls, pairs,
+    /// damping. `prepare` uses it; `step` does the first part in `first_half`.
+    fn compute_forces_from_rest(&mut self, h: f64) {
+        let (blocked, gravity) = (self.rotations_blocked, self.gravity);
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            begin_contact_state(
+                &mut p.at_contact[i],
+                &mut p.spin_at_contact[i],
+                &mut p.force[i],
+                &mut p.torque[i],
+                &p.position[i],
+                &p.velocity[i],
+                &p.angular_velocity[i],
+                p.inv_mass[i],
+                p.inv_inertia[i],
+                h,
+                blocked,
+                gravity,
+            );
+        }
+        self.compute_forces(2.0 * h);
+        let (alpha, planar) = (self.local_damping, self.dimension == Dimension::Two);
+        let p = &mut self.particles;
+        let (list, forces, torques) = (&self.neighbors, &self.pair_force, &self.pair_torque);
+        for (i, (f, (t, s))) in p
+            .force
+            .iter_mut()
+            .zip(p.torque.iter_mut().zip(&p.at_contact))
+            .enumerate()
+        {
+            finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
+        }
+    }
+
+    /// Wall and pair forces onto the forces `begin_contact_state` started.
     fn compute_forces(&mut self, dt: f64) {
         let p = &mut self.particles;
-        // The drift leaves half-step velocities; the viscous terms need those at the new time, so
-        // they are predicted with the last forces (a first-order lag in every damped contact
-        // otherwise: Δt/2 in the rise of a damped friction force).
-        let h = 0.5 * dt;
-        for ((((s, x), v), f), im) in p
-            .at_contact
-            .iter_mut()
-            .zip(&p.position)
-            .zip(&p.velocity)
-            .zip(p.force.iter_mut())
-            .zip(&p.inv_mass)
-        {
-            s.position = *x;
-            s.velocity = v + *f * (h * im);
-            *f = self.gravity * s.mass;
-        }
-        for (((s, w), t), ii) in p
-            .at_contact
-            .iter_mut()
-            .zip(&p.angular_velocity)
-            .zip(p.torque.iter_mut())
-            .zip(&p.inv_inertia)
-        {
-            s.angular_velocity = if self.rotations_blocked {
-                Vector3::zeros()
-            } else {
-                w + *t * (h * ii)
-            };
-            *t = Vector3::zeros();
-        }
         let mut worst = self.max_overlap_ratio;
         let mut virial = Matrix3::zeros();
         let n_walls = self.walls.len();
@@ -325,7 +553,7 @@ impl<L: ContactLaw> World<L> {
                 let geo = ContactGeometry {
                     overlap,
                     normal: wall.normal,
-                    rel_velocity: p.at_contact[i].velocity + p.at_contact[i].angular_velocity.cross(&lever)
+                    rel_velocity: p.at_contact[i].velocity + p.spin_at_contact[i].cross(&lever)
                         - wall.velocity,
                     eff_radius: r,
                     eff_mass: p.mass[i],
@@ -347,30 +575,11 @@ impl<L: ContactLaw> World<L> {
         self.contact_virial = virial;
         self.compute_pair_forces(dt, &mut worst);
         self.max_overlap_ratio = worst;
-        let p = &mut self.particles;
-        if self.local_damping > 0.0 {
-            let alpha = self.local_damping;
-            for (f, s) in p.force.iter_mut().zip(&p.at_contact) {
-                let v = s.velocity;
-                for k in 0..3 {
-                    if v[k] != 0.0 {
-                        f[k] -= alpha * f[k].abs() * v[k].signum();
-                    }
-                }
-            }
-        }
-        if self.dimension == Dimension::Two {
-            for i in 0..p.position.len() {
-                p.force[i].z = 0.0;
-                p.torque[i].x = 0.0;
-                p.torque[i].y = 0.0;
-            }
-        }
     }
 
-    /// Pair forces from the neighbour list: each pair in parallel into its own slot, then each
-    /// particle sums its slots in list order, so the result does not depend on the thread count.
-    /// The lever arm is the full radius on each side (as in LAMMPS' granular pair styles).
+    /// Pair forces from the neighbour list (see `pair_loop` for the order of the sums, which does
+    /// not depend on the thread count). The lever arm is the full radius on each side (as in
+    /// LAMMPS' granular pair styles).
     fn compute_pair_forces(&mut self, dt: f64, worst: &mut (f64, usize)) {
         let n = self.particles.len();
         if n < 2 {
@@ -389,131 +598,171 @@ impl<L: ContactLaw> World<L> {
                 .build(&self.particles.position, &self.particles.radius, cell);
             let n = self.neighbors.pairs.len();
             self.pair_out = vec![PairOut::default(); n];
-            self.pair_force = vec![Vector3::zeros(); n];
-            self.pair_torque = vec![[Vector3::zeros(); 2]; n];
+            self.pair_force.clear();
+            self.pair_torque.clear();
         }
-        let p = &self.particles;
-        let law = &self.law;
-        let blocked = self.rotations_blocked;
-        let want_stiffness = self.want_stiffness;
-        let diagnostics = self.want_diagnostics;
-        let partials: Vec<ChunkSums> = self
-            .neighbors
-            .pairs
-            .par_chunks(PAIR_CHUNK)
-            .zip(self.neighbors.history.par_chunks_mut(PAIR_CHUNK))
-            .zip(self.pair_force.par_chunks_mut(PAIR_CHUNK))
-            .zip(self.pair_torque.par_chunks_mut(PAIR_CHUNK))
-            .zip(self.pair_out.par_chunks_mut(PAIR_CHUNK))
-            .map(|((((pairs, history), forces), torques), out)| {
-                let mut virial = Matrix3::zeros();
-                let mut stiffness = Matrix3::zeros();
-                let mut worst = (0.0f64, 0usize);
-                let slots = forces.iter_mut().zip(torques.iter_mut()).zip(out.iter_mut());
-                for ((pair, h), ((force, torque), o)) in pairs.iter().zip(history.iter_mut()).zip(slots) {
-                    let (i, j) = (pair[0] as usize, pair[1] as usize);
-                    let (a, b) = (&p.at_contact[i], &p.at_contact[j]);
-                    let branch = match cell {
-                        Some(c) => c.branch(&a.position, &b.position),
-                        None => a.position - b.position,
-                    };
-                    let (ri, rj) = (a.radius, b.radius);
-                    let reach = ri + rj;
-                    let dist2 = branch.norm_squared();
-                    if dist2 >= reach * reach {
-                        *h = Vector3::zeros();
-                        *force = Vector3::zeros();
-                        if !blocked {
-                            *torque = [Vector3::zeros(); 2];
-                        }
-                        if diagnostics {
-                            o.touching = false;
-                        }
-                        continue;
-                    }
-                    let dist = dist2.sqrt();
-                    let normal = branch * (1.0 / dist);
-                    let overlap = reach - dist;
-                    let mut rel = a.velocity - b.velocity;
-                    if !blocked {
-                        rel += a.angular_velocity.cross(&(normal * -ri))
-                            - b.angular_velocity.cross(&(normal * rj));
-                    }
-                    if let Some(c) = cell {
-                        rel += c.affine_velocity(&branch);
-                    }
-                    let geo = ContactGeometry {
-                        overlap,
-                        normal,
-                        rel_velocity: rel,
-                        eff_radius: ri * rj / reach,
-                        eff_mass: a.mass * b.mass / (a.mass + b.mass),
-                    };
-                    let f = resolve(law, &geo, h, dt);
-                    let total = f.total(&normal);
-                    *force = total;
-                    if !blocked {
-                        *torque = [
-                            (normal * -ri).cross(&f.tangential),
-                            (normal * -rj).cross(&f.tangential),
-                        ];
-                    }
-                    if diagnostics {
-                        *o = PairOut {
-                            touching: true,
-                            overlap,
-                            force: total,
-                            normal_force: f.normal,
-                            sliding: f.sliding,
-                        };
-                    }
-                    virial += total * branch.transpose();
-                    if want_stiffness {
-                        let n2 = normal.component_mul(&normal) * dist;
-                        stiffness += (f.normal_stiffness - f.tangential_stiffness) * n2 * n2.transpose()
-                            + Matrix3::from_diagonal(&(n2 * (f.tangential_stiffness * dist)));
-                    }
-                    let small = ri.min(rj);
-                    if overlap > worst.0 * small {
-                        worst = (overlap / small, i);
-                    }
-                }
-                (virial, stiffness, worst)
-            })
-            .collect();
-        if want_stiffness {
+        let sums = match (self.rotations_blocked, self.want_diagnostics, self.want_stiffness) {
+            (true, false, false) => self.pair_loop::<true, false, false>(dt),
+            (true, false, true) => self.pair_loop::<true, false, true>(dt),
+            (true, true, false) => self.pair_loop::<true, true, false>(dt),
+            (true, true, true) => self.pair_loop::<true, true, true>(dt),
+            (false, false, false) => self.pair_loop::<false, false, false>(dt),
+            (false, false, true) => self.pair_loop::<false, false, true>(dt),
+            (false, true, false) => self.pair_loop::<false, true, false>(dt),
+            (false, true, true) => self.pair_loop::<false, true, true>(dt),
+        };
+        if self.want_stiffness {
             self.affine_stiffness = Matrix3::zeros();
         }
-        for (virial, stiffness, w) in partials {
+        for (virial, stiffness, w) in sums {
             self.contact_virial += virial;
-            if want_stiffness {
+            if self.want_stiffness {
                 self.affine_stiffness += stiffness;
             }
             if w.0 > worst.0 {
                 *worst = w;
             }
         }
-        let (forces, torques) = (&self.pair_force, &self.pair_torque);
-        let (offsets, entries) = (&self.neighbors.offsets, &self.neighbors.entries);
+    }
+
+    /// The pair loop for one combination of what is wanted; returns the sums of each chunk of
+    /// `PAIR_CHUNK` pairs, in list order. Blocks of particles run in parallel, each adding its
+    /// inner pairs straight into its particles; the pairs across blocks then go through per-pair
+    /// slots that each particle sums in list order. The same order on any number of threads.
+    fn pair_loop<const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+        &mut self,
+        dt: f64,
+    ) -> Vec<ChunkSums> {
         let p = &mut self.particles;
-        p.force
-            .par_iter_mut()
-            .zip(p.torque.par_iter_mut())
+        let inputs = Inputs {
+            law: &self.law,
+            frame: Frame::new(self.cell.as_ref()),
+            states: &p.at_contact,
+            spins: &p.spin_at_contact,
+            dt,
+        };
+        let list = &mut self.neighbors;
+        let cross_start = list.cross_start();
+        let (inner_pairs, cross_pairs) = list.pairs.split_at(cross_start);
+        let (mut inner_history, cross_history) = list.history.split_at_mut(cross_start);
+        let (mut inner_out, cross_out) = self.pair_out.split_at_mut(cross_start);
+        let mut work = Vec::with_capacity(list.interior.len());
+        for (b, (force, torque)) in p
+            .force
+            .chunks_mut(BLOCK)
+            .zip(p.torque.chunks_mut(BLOCK))
             .enumerate()
-            .with_min_len(512)
-            .for_each(|(i, (f, t))| {
-                for &e in &entries[offsets[i] as usize..offsets[i + 1] as usize] {
-                    let (k, side) = ((e >> 1) as usize, (e & 1) as usize);
-                    if side == 0 {
-                        *f += forces[k];
-                    } else {
-                        *f -= forces[k];
-                    }
-                    if !blocked {
-                        *t += torques[k][side];
-                    }
-                }
+        {
+            let range = list.interior[b]..list.interior[b + 1];
+            let (history, rest) = std::mem::take(&mut inner_history).split_at_mut(range.len());
+            inner_history = rest;
+            let (out, rest) = std::mem::take(&mut inner_out).split_at_mut(range.len());
+            inner_out = rest;
+            work.push((b * BLOCK, &inner_pairs[range], history, out, force, torque));
+        }
+        let m = cross_pairs.len();
+        if self.pair_force.len() != m {
+            self.pair_force = vec![Vector3::zeros(); m];
+            // Zeroed and left untouched when rotations are blocked: the pages are never mapped.
+            self.pair_torque = vec![[Vector3::zeros(); 2]; m];
+        }
+        // The cross pairs join the same parallel loop, a few chunks per work item.
+        let mut cross = Vec::new();
+        let per_item = PAIR_CHUNK;
+        let pieces = cross_pairs
+            .chunks(per_item)
+            .zip(cross_history.chunks_mut(per_item))
+            .zip(self.pair_force.chunks_mut(per_item))
+            .zip(self.pair_torque.chunks_mut(per_item))
+            .zip(cross_out.chunks_mut(per_item));
+        for ((((pairs, history), forces), torques), out) in pieces {
+            cross.push(Work::Cross {
+                pairs,
+                history,
+                forces,
+                torques,
+                out,
             });
+        }
+        let inputs = &inputs;
+        work.into_iter()
+            .map(|(base, pairs, history, out, force, torque)| Work::Block {
+                base,
+                pairs,
+                history,
+                out,
+                force,
+                torque,
+            })
+            .chain(cross)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .flat_map_iter(|item| match item {
+                Work::Block {
+                    base,
+                    pairs,
+                    history,
+                    out,
+                    force,
+                    torque,
+                } => {
+                    let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
+                    chunks
+                        .zip(out.chunks_mut(PAIR_CHUNK))
+                        .map(|((some, history), out)| {
+                            run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, |k, c| {
+                                if let Some(c) = c {
+                                    let [i, j] = some[k];
+                                    let (i, j) = (i as usize - base, j as usize - base);
+                                    force[i] += c.force;
+                                    force[j] -= c.force;
+                                    if !BLOCKED {
+                                        torque[i] += c.torque[0];
+                                        torque[j] += c.torque[1];
+                                    }
+                                }
+                            })
+                        })
+                        .collect::<Vec<_>>()
+                }
+                Work::Cross {
+                    pairs,
+                    history,
+                    forces,
+                    torques,
+                    out,
+                } => {
+                    let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
+                    let slots = forces.chunks_mut(PAIR_CHUNK).zip(torques.chunks_mut(PAIR_CHUNK));
+                    chunks
+                        .zip(slots)
+                        .zip(out.chunks_mut(PAIR_CHUNK))
+                        .map(|(((some, history), (forces, torques)), out)| {
+                            run_chunk::<L, _, BLOCKED, DIAG, STIFF>(
+                                inputs,
+                                some,
+                                history,
+                                out,
+                                |k, c| match c {
+                                    Some(c) => {
+                                        forces[k] = c.force;
+                                        if !BLOCKED {
+                                            torques[k] = c.torque;
+                                        }
+                                    }
+                                    None => {
+                                        forces[k] = Vector3::zeros();
+                                        if !BLOCKED {
+                                            torques[k] = [Vector3::zeros(); 2];
+                                        }
+                                    }
+                                },
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                }
+            })
+            .collect()
     }
 
     /// Average stress of the cell (Pa), compression positive: (Σ_c f ⊗ l + Σ_p m u ⊗ u) / V, with u the
