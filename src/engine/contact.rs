@@ -114,6 +114,25 @@ impl ContactLaw for HertzMindlin {
     }
 }
 
+/// A law with another friction coefficient: walls of their own friction (a frictionless wall
+/// keeps a lattice's symmetry).
+#[derive(Clone, Copy, Debug)]
+pub struct WithFriction<'a, L> {
+    pub law: &'a L,
+    pub friction: f64,
+}
+
+impl<L: ContactLaw> ContactLaw for WithFriction<'_, L> {
+    #[inline]
+    fn coefficients(&self, overlap: f64, eff_radius: f64, eff_mass: f64) -> ContactCoefficients {
+        self.law.coefficients(overlap, eff_radius, eff_mass)
+    }
+
+    fn friction(&self) -> f64 {
+        self.friction
+    }
+}
+
 /// Linear springs (Ke & Bray 1995): Fn = kn δ, tangential spring ks, optional viscous damping
 /// at a fraction ζ of the critical value 2√(k m*).
 #[derive(Clone, Copy, Debug)]

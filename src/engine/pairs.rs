@@ -231,17 +231,20 @@ fn block<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         let d2 = branch[0][l] * branch[0][l] + branch[1][l] * branch[1][l] + branch[2][l] * branch[2][l];
         touching[l] = d2 < reach * reach && l < count;
         dist[l] = d2.sqrt();
-        let inv = 1.0 / dist[l];
+        // 1/|l|, R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) from one division (the divider
+        // is the contact's bottleneck).
+        let mass_sum = mi[l] + mj[l];
+        let sums = reach * mass_sum;
+        let inv = 1.0 / (dist[l] * sums);
+        let inv_dist = sums * inv;
+        let inv_sums = dist[l] * inv;
         for c in 0..3 {
-            geo.normal[c][l] = branch[c][l] * inv;
+            geo.normal[c][l] = branch[c][l] * inv_dist;
             geo.rel_velocity[c][l] = rel[c][l] + frame.rate[c] * branch[c][l];
         }
         geo.overlap[l] = reach - dist[l];
-        // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) with one division.
-        let mass_sum = mi[l] + mj[l];
-        let inv = 1.0 / (reach * mass_sum);
-        geo.eff_radius[l] = ri[l] * rj[l] * mass_sum * inv;
-        geo.eff_mass[l] = mi[l] * mj[l] * reach * inv;
+        geo.eff_radius[l] = ri[l] * rj[l] * mass_sum * inv_sums;
+        geo.eff_mass[l] = mi[l] * mj[l] * reach * inv_sums;
     }
     if !BLOCKED {
         for (l, &[i, j]) in index.iter().enumerate() {

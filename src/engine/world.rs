@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
 use super::cell::Cell;
-use super::contact::{resolve, ContactForce, ContactGeometry, ContactLaw};
+use super::contact::{resolve, ContactForce, ContactGeometry, ContactLaw, WithFriction};
 use super::neighbors::{NeighborList, BLOCK};
 use super::pairs::{run_chunk, ChunkSums, Frame, Inputs};
 
@@ -119,8 +119,18 @@ const PAIR_CHUNK: usize = 1024;
 /// Why a run was stopped.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Instability {
-    NonFinite { particle: usize },
-    Overlap { particle: usize, ratio: f64 },
+    NonFinite {
+        particle: usize,
+    },
+    Overlap {
+        particle: usize,
+        ratio: f64,
+    },
+    /// Moved (centre or surface) by more than the largest admissible overlap in one step.
+    TooFast {
+        particle: usize,
+        ratio: f64,
+    },
 }
 
 impl std::fmt::Display for Instability {
@@ -133,6 +143,10 @@ impl std::fmt::Display for Instability {
                 f,
                 "particle {particle} overlaps by {:.3} of its radius (limit {MAX_OVERLAP_RATIO})",
                 ratio
+            ),
+            Instability::TooFast { particle, ratio } => write!(
+                f,
+                "particle {particle} moves by {ratio:.3} of its radius in one step (limit {MAX_OVERLAP_RATIO}): its contacts are not resolved"
             ),
         }
     }
@@ -148,6 +162,8 @@ pub struct World<L: ContactLaw> {
     pub dimension: Dimension,
     pub particles: Particles,
     pub walls: Vec<Wall>,
+    /// Friction of the particle–wall contacts when it differs from the law's.
+    pub wall_friction: Option<f64>,
     pub gravity: Vector3<f64>,
     pub law: L,
     pub dt: f64,
@@ -272,9 +288,10 @@ fn finish_forces(
     add_cross(i, list, slots.0, slots.1, blocked, f, t);
     if alpha > 0.0 {
         for k in 0..3 {
-            if state.velocity[k] != 0.0 {
-                f[k] -= alpha * f[k].abs() * state.velocity[k].signum();
-            }
+            // sign(v), zero at rest; without a branch, since the signs are random.
+            let v = state.velocity[k];
+            let sign = f64::from(u8::from(v > 0.0)) - f64::from(u8::from(v < 0.0));
+            f[k] -= alpha * f[k].abs() * sign;
         }
     }
     if planar {
@@ -332,6 +349,7 @@ impl<L: ContactLaw> World<L> {
             dimension,
             particles: Particles::default(),
             walls: Vec::new(),
+            wall_friction: None,
             gravity: Vector3::zeros(),
             law,
             dt,
@@ -558,7 +576,18 @@ impl<L: ContactLaw> World<L> {
                     eff_radius: r,
                     eff_mass: p.mass[i],
                 };
-                let force = resolve(&self.law, &geo, &mut slot.history, dt);
+                let force = match self.wall_friction {
+                    Some(friction) => resolve(
+                        &WithFriction {
+                            law: &self.law,
+                            friction,
+                        },
+                        &geo,
+                        &mut slot.history,
+                        dt,
+                    ),
+                    None => resolve(&self.law, &geo, &mut slot.history, dt),
+                };
                 slot.active = true;
                 slot.force = force;
                 slot.overlap = overlap;
@@ -786,8 +815,9 @@ impl<L: ContactLaw> World<L> {
             .filter(|(_, o)| o.touching)
     }
 
-    /// Detects a run that has left the physics: non-finite state or absurd overlap since the last
-    /// call.
+    /// Detects a run that has left the physics: non-finite state, absurd overlap since the last
+    /// call, or a particle that moves by more than an admissible overlap in one step (a lattice
+    /// blown apart by a too-large step may never press its contacts past the overlap limit).
     pub fn check_health(&mut self) -> Result<(), Instability> {
         let (ratio, particle) = std::mem::replace(&mut self.max_overlap_ratio, (0.0, 0));
         if ratio > MAX_OVERLAP_RATIO || ratio.is_nan() {
@@ -800,6 +830,12 @@ impl<L: ContactLaw> World<L> {
                 && p.angular_velocity[i].iter().all(|c| c.is_finite());
             if !finite {
                 return Err(Instability::NonFinite { particle: i });
+            }
+            let r = p.radius[i];
+            let speed = p.velocity[i].norm() + p.angular_velocity[i].norm() * r;
+            let ratio = speed * self.dt / r;
+            if ratio > MAX_OVERLAP_RATIO {
+                return Err(Instability::TooFast { particle: i, ratio });
             }
         }
         Ok(())
