@@ -246,7 +246,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
         return EXIT_INPUT;
     }
     spec.output_points = 10;
-    spec.axial_strain = steps as f64 * spec.strain_rate * spec.timestep;
+    spec.axial_strain = steps as f64 * spec.rate() * spec.timestep;
     let pool = match rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

@@ -230,9 +230,53 @@ fn fcc_case_files_pass_every_check() {
         "cases/fcc-triaxial-knight2014.toml",
         "cases/fcc-triaxial-huang2014.toml",
         "cases/fcc-truetriaxial-barreto2009.toml",
+        "cases/fcc-walls-otsubo2016.toml",
     ] {
         let (_, checks) = common::run_case(path);
         let failed = common::failures(&checks);
         assert!(!checks.is_empty() && failed.is_empty(), "{path}: {failed:#?}");
     }
+}
+
+/// Between walls the column's own lateral stress (what the servo holds) is the lattice's times
+/// (L − 1)h/((L − 1)h + 2(r − δ_w)) once the in-layer contacts open: the interior measure is what
+/// meets Thornton, the whole column is off by that factor.
+#[test]
+fn wall_column_differs_from_its_interior_by_the_end_layers() {
+    let file = spec::load(Path::new("cases/fcc-walls-otsubo2016.toml")).unwrap();
+    let CaseSpec::Fcc(spec) = file.spec else {
+        unreachable!()
+    };
+    let size = spec.reduced;
+    let run = RunSpec {
+        mu: 0.3,
+        mode: Mode::Axisymmetric,
+        b: None,
+        size,
+        timestep_fraction: None,
+    };
+    let out = fcc::simulate(&spec, &run, &ProgressBar::hidden()).unwrap();
+    let col = |n: &str| out.series.column(n).unwrap();
+    let (ratio, sxx, servo) = (col("stress_ratio"), col("sxx"), col("servo_error"));
+    let peak = (0..ratio.len())
+        .max_by(|&a, &b| ratio[a].total_cmp(&ratio[b]))
+        .unwrap();
+    let rigid = thornton::axisymmetric_ratio(0.3);
+    assert!(
+        (ratio[peak] / rigid - 1.0).abs() < 3e-3,
+        "interior peak {}",
+        ratio[peak]
+    );
+    let (_, delta) = spec.isotropic_contact();
+    let h = (spec.diameter - delta) / 2f64.sqrt();
+    let layers = size.1 as f64;
+    let gap = spec.radius() - spec.wall_overlap();
+    let expected = (layers - 1.0) * h / ((layers - 1.0) * h + 2.0 * gap);
+    let column = spec.confining_stress * (1.0 + servo[peak]);
+    let measured = column / sxx[peak];
+    assert!(
+        (measured / expected - 1.0).abs() < 1e-3,
+        "column/interior σxx {measured} vs {expected}"
+    );
+    assert!(measured < 0.94, "the end layers must show: {measured}");
 }

@@ -20,7 +20,7 @@ use serde_json::{json, Value};
 
 use crate::analytic::{hertz, thornton};
 use crate::check::{Check, Tolerance};
-use crate::engine::{Cell, Dimension, HertzMindlin, World};
+use crate::engine::{Cell, Dimension, HertzMindlin, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Series};
 use crate::spec::{Common, SpecError, Validator};
 
@@ -43,6 +43,16 @@ impl Mode {
             Mode::TrueTriaxial => "true_triaxial",
         }
     }
+}
+
+/// How the sample is bounded along z, the loading axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Boundary {
+    /// Periodic on all three axes; the cell's z length follows the axial strain rate.
+    Periodic,
+    /// Periodic laterally, between two rigid frictionless walls normal to z that move at the
+    /// axial strain rate.
+    WallsZ,
 }
 
 #[derive(Debug, Deserialize)]
@@ -83,6 +93,9 @@ struct RawSample {
 struct RawLoading {
     confining_stress: f64,
     strain_rate: f64,
+    /// The rate of the reduced sample, where it differs (wall-driven columns: the same strain
+    /// per wave transit).
+    reduced_strain_rate: Option<f64>,
     axial_strain: f64,
     modes: Vec<Mode>,
     #[serde(default)]
@@ -120,6 +133,8 @@ pub struct FccTolerances {
     pub intermediate: f64,
     /// Absolute, max |σxx/p0 − 1| during shear.
     pub servo: f64,
+    /// Absolute, max |σzz(walls)/σzz(interior) − 1| after the walls' ramp (wall-bounded columns).
+    pub walls: f64,
     /// Absolute, rms relative deviation from the geometry-corrected value over the sliding plateau.
     pub plateau: f64,
 }
@@ -131,6 +146,7 @@ impl Default for FccTolerances {
             peak_corrected: 2e-4,
             intermediate: 2e-3,
             servo: 5e-4,
+            walls: 2e-3,
             plateau: 1e-4,
         }
     }
@@ -155,6 +171,10 @@ round-off grows by a factor above 2 per step and must be caught (overlap beyond 
 radius, or a non-finite state) and reported, never judged as a result.";
 pub const BASIS_SERVO: &str = "The seed asks for σxx held at p0; 5e-4 is the tolerance the peak \
 checks can afford, since a σxx error enters σzz/σxx directly.";
+pub const BASIS_WALLS: &str = "In a quasi-static column the force on each wall per area is the \
+interior's σzz. Waves of the loading make the two differ; the run's kinetic energy is held under \
+1e-6 of the elastic energy, which bounds wave stresses at about 1e-3 relative: 2e-3 allows that and \
+the difference between an instantaneous wall force and a volume average.";
 pub const BASIS_PLATEAU: &str = "Once every inter-layer contact slides, the ratio is fixed by \
 μ and the contact angle alone; what it deviates by measures the engine's tangential history \
 under deformation (a code whose springs miss the cell's deformation stays at the frictionless 2).";
@@ -190,11 +210,13 @@ pub struct FccSpec {
     pub per_layer: usize,
     pub layers: usize,
     pub reduced: (usize, usize),
+    pub boundary: Boundary,
     /// Sample sizes (per_layer, layers) run at full size and by default.
     pub sizes_full: Vec<(usize, usize)>,
     pub sizes_reduced: Vec<(usize, usize)>,
     pub confining_stress: f64,
     pub strain_rate: f64,
+    pub reduced_strain_rate: Option<f64>,
     pub axial_strain: f64,
     pub modes: Vec<Mode>,
     pub b: Vec<f64>,
@@ -240,12 +262,16 @@ impl FccSpec {
             None => 1.0,
         };
         let s = &raw.sample;
-        if s.boundary != "periodic" {
-            return Err(v.err(
-                "sample.boundary",
-                format!("`{}`: only \"periodic\" is available", s.boundary),
-            ));
-        }
+        let boundary = match s.boundary.as_str() {
+            "periodic" => Boundary::Periodic,
+            "walls-z" => Boundary::WallsZ,
+            other => {
+                return Err(v.err(
+                    "sample.boundary",
+                    format!("`{other}`: allowed \"periodic\" or \"walls-z\""),
+                ))
+            }
+        };
         let check_size = |field: &str, k: usize, layers: usize| -> Result<(), SpecError> {
             if k < 3 {
                 return Err(v.err(
@@ -282,6 +308,9 @@ impl FccSpec {
         let l = &raw.loading;
         v.positive("loading.confining_stress", l.confining_stress, "Pa")?;
         v.positive("loading.strain_rate", l.strain_rate, "1/s")?;
+        if let Some(r) = l.reduced_strain_rate {
+            v.positive("loading.reduced_strain_rate", r, "1/s")?;
+        }
         v.within(
             "loading.axial_strain",
             l.axial_strain,
@@ -357,10 +386,12 @@ impl FccSpec {
             per_layer: s.per_layer,
             layers: s.layers,
             reduced,
+            boundary,
             sizes_full,
             sizes_reduced,
             confining_stress: l.confining_stress,
             strain_rate: l.strain_rate,
+            reduced_strain_rate: l.reduced_strain_rate,
             axial_strain: l.axial_strain,
             modes: l.modes.clone(),
             b: l.b.clone(),
@@ -441,6 +472,13 @@ impl FccSpec {
         (self.confining_stress * l * l / (2.0 * 2f64.sqrt()), delta)
     }
 
+    /// Overlap of a sphere on a wall (of the same material) that carries the z components of four
+    /// isotropic inter-layer contacts, 2√2 f.
+    pub fn wall_overlap(&self) -> f64 {
+        let (f, _) = self.isotropic_contact();
+        hertz::static_overlap(2.0 * 2f64.sqrt() * f, self.law(0.0).e_star, self.radius())
+    }
+
     /// Critical step of the lattice with rotations blocked: 2/ω_max, ω_max² = 8(k_n + k_t)/m, with
     /// the stiffnesses at three times the isotropic contact force (the axial contacts load up in shear).
     pub fn critical_step(&self) -> f64 {
@@ -451,8 +489,16 @@ impl FccSpec {
         2.0 / (8.0 * (c.normal_stiffness + c.tangential_stiffness) / self.mass()).sqrt()
     }
 
+    /// Axial strain rate of the runs (1/s): the study's, or the reduced sample's.
+    pub fn rate(&self) -> f64 {
+        match self.reduced_strain_rate {
+            Some(r) if !self.full => r,
+            _ => self.strain_rate,
+        }
+    }
+
     pub fn steps(&self) -> u64 {
-        (self.axial_strain / (self.strain_rate * self.timestep)).ceil() as u64
+        (self.axial_strain / (self.rate() * self.timestep)).ceil() as u64
     }
 
     /// The runs: every size, mode and friction (true triaxial once per b).
@@ -532,12 +578,34 @@ pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<
     let mut world = World::new(Dimension::Three, spec.law(mu), dt);
     world.rotations_blocked = true;
     world.local_damping = spec.local_damping;
-    world.cell = Some(Cell::periodic(Vector3::new(
-        k as f64 * a,
-        k as f64 * a,
-        layers as f64 * h,
-    )));
     let (m, r) = (spec.mass(), spec.radius());
+    // Between walls the first layer sits at the wall overlap that carries its four upward
+    // contacts (2√2 f along z), so the column starts in equilibrium.
+    let (height, z0) = match spec.boundary {
+        Boundary::Periodic => (layers as f64 * h, 0.5 * h),
+        Boundary::WallsZ => {
+            let gap = r - spec.wall_overlap();
+            (2.0 * gap + (layers - 1) as f64 * h, gap)
+        }
+    };
+    let mut cell = Cell::periodic(Vector3::new(k as f64 * a, k as f64 * a, height));
+    if spec.boundary == Boundary::WallsZ {
+        cell.periodic[2] = false;
+        world.walls = vec![
+            Wall {
+                point: Vector3::zeros(),
+                normal: Vector3::z(),
+                velocity: Vector3::zeros(),
+            },
+            Wall {
+                point: Vector3::new(0.0, 0.0, height),
+                normal: -Vector3::z(),
+                velocity: Vector3::zeros(),
+            },
+        ];
+        world.wall_friction = Some(0.0);
+    }
+    world.cell = Some(cell);
     for layer in 0..layers {
         let shift = if layer % 2 == 1 { 0.5 * a } else { 0.0 };
         for iy in 0..k {
@@ -545,7 +613,10 @@ pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<
                 let x = Vector3::new(
                     (ix as f64 + 0.25) * a + shift,
                     (iy as f64 + 0.25) * a + shift,
-                    (layer as f64 + 0.5) * h,
+                    match spec.boundary {
+                        Boundary::Periodic => (layer as f64 + 0.5) * h,
+                        Boundary::WallsZ => z0 + layer as f64 * h,
+                    },
                 );
                 world.particles.push(x, r, m, 0.4 * m * r * r);
             }
@@ -667,6 +738,78 @@ pub struct FccError {
     pub reason: String,
 }
 
+/// What a wall-bounded column says about its interior, the lattice between the centres of its
+/// first and last layers.
+struct Interior {
+    /// Love–Weber stress of that volume, A (L − 1) h̄: the inter-layer contacts in full, the in-layer
+    /// ones at (L − 1)/L (the two end layers lie on its faces and count half).
+    stress: nalgebra::Matrix3<f64>,
+    /// Mean layer spacing h̄ (m).
+    spacing: f64,
+    /// Its axial strain rate from the walls' speeds (1/s).
+    axial_rate: f64,
+    /// σzz from the wall forces over the cross-section (Pa).
+    wall_stress: f64,
+    /// Kinetic energy about the walls' linear velocity field (J).
+    fluctuation_energy: f64,
+}
+
+fn interior(world: &World<HertzMindlin>, k: usize, layers: usize) -> Interior {
+    let cell = world.cell.as_ref().expect("periodic laterally");
+    let p = &world.particles;
+    let per_layer = k * k;
+    let mean_z = |layer: usize| {
+        p.position[layer * per_layer..(layer + 1) * per_layer]
+            .iter()
+            .map(|x| x.z)
+            .sum::<f64>()
+            / per_layer as f64
+    };
+    let spacing = (mean_z(layers - 1) - mean_z(0)) / (layers - 1) as f64;
+    let area = cell.lengths.x * cell.lengths.y;
+    let mut virial = nalgebra::Matrix3::zeros();
+    let in_layer = (layers - 1) as f64 / layers as f64;
+    for ([i, j], o) in world.touching_pairs() {
+        let (i, j) = (i as usize, j as usize);
+        let branch = cell.branch(&p.position[i], &p.position[j]);
+        let weight = if i / per_layer == j / per_layer {
+            in_layer
+        } else {
+            1.0
+        };
+        virial += weight * o.force * branch.transpose();
+    }
+    let stress = virial / (area * (layers - 1) as f64 * spacing);
+    let walls = &world.walls;
+    // Both walls carry the column's axial force: their mean.
+    let wall_force: f64 = world
+        .wall_contacts
+        .iter()
+        .filter(|w| w.active)
+        .map(|w| w.force.normal)
+        .sum();
+    let (bottom, top) = (&walls[0], &walls[1]);
+    let gap = top.point.z - bottom.point.z;
+    let slope = (top.velocity.z - bottom.velocity.z) / gap;
+    let fluctuation_energy = p
+        .position
+        .iter()
+        .zip(&p.velocity)
+        .zip(&p.mass)
+        .map(|((x, v), m)| {
+            let field = bottom.velocity.z + slope * (x.z - bottom.point.z);
+            0.5 * m * (v.x * v.x + v.y * v.y + (v.z - field).powi(2))
+        })
+        .sum();
+    Interior {
+        stress,
+        spacing,
+        axial_rate: slope,
+        wall_stress: 0.5 * wall_force / area,
+        fluctuation_energy,
+    }
+}
+
 /// One test: isotropic consolidation to p0, then shear to the axial strain.
 pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result<Run, FccError> {
     let RunSpec {
@@ -686,19 +829,32 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     let n = world.particles.len() as f64;
     let volume = |w: &World<HertzMindlin>| w.cell.as_ref().map(Cell::volume).unwrap_or(1.0);
     let mut servo = Servo::default();
+    let walls = spec.boundary == Boundary::WallsZ;
+    // Between walls the column starts in equilibrium at the isotropic overlaps; the walls stay put
+    // and the servo sets the lateral stress.
+    let controlled = if walls { 2 } else { 3 };
+    let consolidation_target = [Some(p0), Some(p0), if walls { None } else { Some(p0) }];
 
-    // (i) Isotropic: servo on all axes until every diagonal stress is within 1e-9 of p0 for
+    // (i) Isotropic: servo on all (lateral) axes until their stresses are within 1e-9 of p0 for
     // SETTLED_STEPS steps.
     let mut settled = 0;
     let mut consolidation_steps = 0u64;
+    let start_lengths = world.cell.as_ref().expect("periodic").lengths;
     while settled < SETTLED_STEPS {
         let sigma = world.stress(volume(&world));
         let stiffness = world.affine_stiffness / volume(&world);
-        let worst = (0..3)
+        let worst = (0..controlled)
             .map(|a| (sigma[(a, a)] / p0 - 1.0).abs())
             .fold(0.0, f64::max);
         settled = if worst < 1e-9 { settled + 1 } else { 0 };
-        let rates = servo.rates(&sigma, &stiffness, [Some(p0); 3], Vector3::zeros(), false, dt);
+        let rates = servo.rates(
+            &sigma,
+            &stiffness,
+            consolidation_target,
+            Vector3::zeros(),
+            false,
+            dt,
+        );
         world.cell.as_mut().expect("periodic").strain_rate = rates;
         // The shear's first sample reads the contacts of the last consolidation step only.
         world.want_diagnostics = settled >= SETTLED_STEPS;
@@ -710,6 +866,17 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                     "unstable during consolidation (step {consolidation_steps}): {e}"
                 ))
             })?;
+        }
+        let lengths = world.cell.as_ref().expect("periodic").lengths;
+        if lengths
+            .iter()
+            .zip(start_lengths.iter())
+            .any(|(l, l0)| !(l / l0 - 1.0).abs().le(&0.5))
+        {
+            return Err(fail(format!(
+                "the servo lost control of the cell during consolidation (step {consolidation_steps}, lengths {:?} m)",
+                lengths.as_slice()
+            )));
         }
         if consolidation_steps > 20_000 {
             return Err(fail(format!(
@@ -723,7 +890,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     // (ii) Shear.
     // The time-step study keeps the strain per step (what the servo sees) and changes only Δt: the
     // lattice's response does not depend on the rate.
-    let strain_rate = spec.strain_rate * spec.timestep / dt;
+    let strain_rate = spec.rate() * spec.timestep / dt;
     let steps = (spec.axial_strain / (strain_rate * dt)).ceil() as u64;
     let every = (steps / spec.output_points as u64).max(1);
     let mut series = Series::new(columns());
@@ -731,11 +898,19 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     let mut max_servo_error = 0.0f64;
     let mut interval_servo_error = 0.0f64;
     let mut max_dt_ratio = 0.0f64;
+    // A wall-driven column is quasi-static only after many wave transits: the walls' speed ramps
+    // up over 50 of them (a transit takes about one critical step per layer).
+    let ramp_steps = if walls {
+        RAMP_STEPS.max((50.0 * layers as f64 * spec.critical_step() / dt) as u64)
+    } else {
+        RAMP_STEPS
+    };
+    let mut max_wall_mismatch = 0.0f64;
     for step in 0..=steps {
         let v = volume(&world);
         let sigma = world.stress(v);
         let stiffness = world.affine_stiffness / v;
-        let (sxx, syy, szz) = (sigma[(0, 0)], sigma[(1, 1)], sigma[(2, 2)]);
+        let (mut sxx, mut syy, mut szz) = (sigma[(0, 0)], sigma[(1, 1)], sigma[(2, 2)]);
         if !(sxx.is_finite() && szz.is_finite()) || sxx <= 0.0 {
             return Err(fail(format!(
                 "the cell lost its lateral stress at step {step} (σxx = {sxx:.3e} Pa)"
@@ -749,13 +924,24 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         if step % every == 0 || step == steps {
             let cell = world.cell.as_ref().expect("periodic");
             let strain = 1.0 - cell.lengths.z / lz0;
-            let (ax, ay, h) = (
+            let mut rate = cell.strain_rate;
+            let (ax, ay, mut h) = (
                 cell.lengths.x / k as f64,
                 cell.lengths.y / k as f64,
                 cell.lengths.z / layers as f64,
             );
+            let mut kinetic = world.kinetic_energy();
+            if walls {
+                let inner = interior(&world, k, layers);
+                (sxx, syy, szz) = (inner.stress[(0, 0)], inner.stress[(1, 1)], inner.stress[(2, 2)]);
+                h = inner.spacing;
+                rate.z = inner.axial_rate;
+                kinetic = inner.fluctuation_energy;
+                if step > ramp_steps {
+                    max_wall_mismatch = max_wall_mismatch.max((inner.wall_stress / szz - 1.0).abs());
+                }
+            }
             let theta = thornton::interlayer_angle(ax, ay, h);
-            let rate = cell.strain_rate;
             let (corrected, inter_layer_yy) =
                 thornton::sliding_ratios(mu, [ax, ay, h], [rate.x, rate.y, rate.z]);
             // The in-layer y contacts add their own force to σyy (plane strain keeps them loaded).
@@ -798,7 +984,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                 theta.to_degrees(),
                 corrected,
                 corrected_intermediate,
-                world.kinetic_energy(),
+                kinetic,
                 world
                     .touching_pairs()
                     .map(|(_, o)| 0.4 * o.normal_force * o.overlap)
@@ -813,7 +999,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
             break;
         }
         // The axial rate ramps up over the first steps so the servo can follow it from rest.
-        let axial = -strain_rate * ((step + 1) as f64 / RAMP_STEPS as f64).min(1.0);
+        let axial = -strain_rate * ((step + 1) as f64 / ramp_steps as f64).min(1.0);
         let lateral = match mode {
             Mode::Axisymmetric => Some(p0),
             Mode::PlaneStrain => None,
@@ -829,6 +1015,18 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
             dt,
         );
         world.cell.as_mut().expect("periodic").strain_rate = rates;
+        if walls {
+            // The walls close at the axial rate, symmetrically; they move with the drift.
+            let gap = world.walls[1].point.z - world.walls[0].point.z;
+            let speed = -0.5 * axial * gap;
+            world.walls[0].velocity.z = speed;
+            world.walls[1].velocity.z = -speed;
+            for wall in world.walls.iter_mut() {
+                wall.point += wall.velocity * dt;
+            }
+            let gap = world.walls[1].point.z - world.walls[0].point.z;
+            world.cell.as_mut().expect("periodic").lengths.z = gap;
+        }
         // The servo's stiffness changes slowly: refresh it every few steps (and at every sample).
         let sample_next = (step + 1) % every == 0 || step + 1 == steps;
         world.want_stiffness = step % STIFFNESS_EVERY == 0 || sample_next;
@@ -885,6 +1083,14 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     summary.insert("max_servo_error".into(), json!(max_servo_error));
     summary.insert("max_timestep_over_critical".into(), json!(max_dt_ratio));
     summary.insert("neighbor_builds".into(), json!(world.neighbors.builds));
+    summary.insert(
+        "kinetic_limit".into(),
+        json!(if walls { QUASI_STATIC } else { HOMOGENEOUS }),
+    );
+    summary.insert("ramp_steps".into(), json!(ramp_steps));
+    if walls {
+        summary.insert("max_wall_stress_mismatch".into(), json!(max_wall_mismatch));
+    }
     let mut label = match b {
         Some(b) => format!("{}_mu{}_b{}", mode.name(), mu, b),
         None => format!("{}_mu{}", mode.name(), mu),
@@ -981,10 +1187,10 @@ pub fn parameters(spec: &FccSpec) -> Params {
     put("confining_stress_pa", json!(spec.confining_stress));
     put("isotropic_contact_force_n", json!(f0));
     put("isotropic_overlap_m", json!(delta0));
-    put("strain_rate_per_s", json!(spec.strain_rate));
+    put("strain_rate_per_s", json!(spec.rate()));
     put(
         "inertial_number",
-        json!(spec.strain_rate * spec.diameter * (spec.density / spec.confining_stress).sqrt()),
+        json!(spec.rate() * spec.diameter * (spec.density / spec.confining_stress).sqrt()),
     );
     put("axial_strain", json!(spec.axial_strain));
     put("timestep_s", json!(spec.timestep));
@@ -1013,12 +1219,25 @@ pub fn parameters(spec: &FccSpec) -> Params {
 /// been left (plane strain and high-b true triaxial tests bifurcate after the peak).
 pub const HOMOGENEOUS: f64 = 1e-9;
 
-/// Number of leading samples during which the lattice stays homogeneous.
-pub fn homogeneous_until(kinetic: &[f64], elastic: &[f64]) -> usize {
+/// A column driven by walls carries the waves of its loading. Kinetic energy (about the walls'
+/// linear velocity field) a fraction q of the elastic energy goes with stress fluctuations of
+/// about √q relative: 1e-6 keeps them at the 1e-3 the wall cases grade.
+pub const QUASI_STATIC: f64 = 1e-6;
+
+/// Number of leading samples of a run during which the lattice stays homogeneous (its kinetic
+/// energy under the run's `kinetic_limit` times the elastic energy).
+pub fn homogeneous_until(run: &Run) -> usize {
+    let limit = run
+        .summary
+        .get("kinetic_limit")
+        .and_then(Value::as_f64)
+        .unwrap_or(HOMOGENEOUS);
+    let kinetic = run.series.column("kinetic_energy").unwrap_or_default();
+    let elastic = run.series.column("elastic_energy").unwrap_or_default();
     kinetic
         .iter()
-        .zip(elastic)
-        .position(|(k, e)| *k > HOMOGENEOUS * e)
+        .zip(&elastic)
+        .position(|(k, e)| *k > limit * e)
         .unwrap_or(kinetic.len())
 }
 
@@ -1066,7 +1285,9 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 .column(name)
                 .ok_or_else(|| format!("run `{}` has no `{name}`", run.label))
         };
-        let (kinetic, elastic) = (col("kinetic_energy")?, col("elastic_energy")?);
+        // The energies decide how far the run is homogeneous; a series without them is refused.
+        col("kinetic_energy")?;
+        col("elastic_energy")?;
         let (ratio, inter, servo, sliding, corrected, corrected_inter, b_col) = (
             col("stress_ratio")?,
             col("intermediate_ratio")?,
@@ -1076,7 +1297,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             col("corrected_intermediate")?,
             col("b")?,
         );
-        let peak = (0..homogeneous_until(&kinetic, &elastic).max(1))
+        let peak = (0..homogeneous_until(run).max(1))
             .max_by(|&a, &b| ratio[a].total_cmp(&ratio[b]))
             .ok_or_else(|| format!("run `{}` has no samples", run.label))?;
         let params = run.params.clone();
@@ -1110,7 +1331,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
         ));
         // The sliding plateau: the samples after the peak with every inter-layer contact sliding,
         // while the lattice is still homogeneous (one that has bifurcated carries kinetic energy).
-        let homogeneous = homogeneous_until(&kinetic, &elastic);
+        let homogeneous = homogeneous_until(run);
         let most = sliding[..homogeneous].iter().copied().fold(0.0, f64::max);
         let plateau: Vec<f64> = (peak..homogeneous)
             .filter(|&i| most > 0.0 && sliding[i] >= most - 1e-12)
@@ -1154,12 +1375,27 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
         checks.push(Check::compare(
             "servo_stress_error",
             "1",
-            params,
+            params.clone(),
             worst,
             0.0,
             Tolerance::absolute(tol.servo),
             BASIS_SERVO,
         ));
+        if let Some(mismatch) = run
+            .summary
+            .get("max_wall_stress_mismatch")
+            .and_then(Value::as_f64)
+        {
+            checks.push(Check::compare(
+                "wall_stress_mismatch",
+                "1",
+                params,
+                mismatch,
+                0.0,
+                Tolerance::absolute(tol.walls),
+                BASIS_WALLS,
+            ));
+        }
     }
     Ok(checks)
 }

@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use serde_json::{json, Value};
 
 use super::fcc::{
-    homogeneous_until, FccSpec, BASIS_CORRECTED, BASIS_INTERMEDIATE, BASIS_PLATEAU, BASIS_RIGID, BASIS_SERVO,
+    homogeneous_until, Boundary, FccSpec, BASIS_CORRECTED, BASIS_INTERMEDIATE, BASIS_PLATEAU, BASIS_RIGID,
+    BASIS_SERVO,
 };
 use crate::analytic::thornton;
 use crate::check::Check;
@@ -58,10 +59,7 @@ fn peak(run: &Run) -> Option<(usize, f64)> {
     if ratio.is_empty() {
         return None;
     }
-    let end = homogeneous_until(
-        &run.series.column("kinetic_energy")?,
-        &run.series.column("elastic_energy")?,
-    );
+    let end = homogeneous_until(run);
     (0..end.max(1))
         .map(|i| (i, ratio[i]))
         .max_by(|a, b| a.1.total_cmp(&b.1))
@@ -93,10 +91,7 @@ fn ratio_figure(outcome: &Outcome, runs: &[usize], id: &str, title: &str) -> Fig
         });
         if let Some((at, _)) = peak(run) {
             let corrected = points(run, "axial_strain", "corrected_ratio");
-            let end = homogeneous_until(
-                &run.series.column("kinetic_energy").unwrap_or_default(),
-                &run.series.column("elastic_energy").unwrap_or_default(),
-            );
+            let end = homogeneous_until(run);
             curves.push(Curve {
                 label: String::new(),
                 colour: k,
@@ -482,6 +477,16 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
             ]),
             row(&["Study's sample", "", &study.join("; "), "spheres", "study"]),
             row(&[
+                "Boundary along z",
+                "",
+                match spec.boundary {
+                    Boundary::Periodic => "periodic",
+                    Boundary::WallsZ => "rigid frictionless walls (x, y periodic)",
+                },
+                "",
+                "study",
+            ]),
+            row(&[
                 "Confining stress",
                 "p_0",
                 &sig(spec.confining_stress, 6),
@@ -505,7 +510,7 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
             row(&[
                 "Axial strain rate",
                 r"\dot\varepsilon_{zz}",
-                &sig(spec.strain_rate, 4),
+                &sig(spec.rate(), 4),
                 "1/s",
                 "chosen (see notes)",
             ]),
@@ -519,6 +524,13 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
         ],
         math_columns: vec![1],
     };
+    let walls = spec.boundary == Boundary::WallsZ;
+    let ramp = outcome
+        .runs
+        .iter()
+        .filter_map(|r| r.summary.get("ramp_steps").and_then(Value::as_u64))
+        .max()
+        .unwrap_or(100);
     let numerics = Table {
         caption: "Time integration, damping and servo".into(),
         header: row(&["Quantity", "Value", "Note"]),
@@ -532,12 +544,24 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
                 &format!("Δt_crit = 2/ω_max = {} s, ω_max² = 8(k_n + k_t)/m, rotations blocked, stiffness at 3 f_0", sig(f("critical_step_s"), 4)),
             ]),
             row(&["Largest Δt ω/2 in shear", &sig(outcome.runs.iter().filter_map(|r| r.summary.get("max_timestep_over_critical").and_then(Value::as_f64)).fold(0.0, f64::max), 3), "at the stiffest contact of any run"]),
-            row(&["Inertial number I = ε̇ d √(ρ/p0)", &sci(f("inertial_number")), "the homogeneous lattice has no fluctuating motion: rate-independent"]),
+            row(&[
+                "Inertial number I = ε̇ d √(ρ/p0)",
+                &sci(f("inertial_number")),
+                if spec.boundary == Boundary::WallsZ {
+                    "the walls load the column through waves: their speed ramps up over 50 transits"
+                } else {
+                    "the homogeneous lattice has no fluctuating motion: rate-independent"
+                },
+            ]),
             row(&["Rotations", "blocked", "ω stays exactly 0"]),
             row(&["Local damping", &sig(spec.local_damping, 3), "Cundall's, on out-of-balance forces only"]),
             row(&["Viscous contact damping", if spec.restitution < 1.0 { "from e" } else { "none" }, ""]),
-            row(&["Consolidation", "servo on all axes", "until every |σ_ii/p0 − 1| < 1e-9 for 50 steps"]),
-            row(&["Shear steps per run", &format!("{}", spec.steps()), "after a 100-step ramp of the axial rate"]),
+            if walls {
+                row(&["Consolidation", "servo on x and y, walls fixed", "until |σ_xx/p0 − 1|, |σ_yy/p0 − 1| < 1e-9 for 50 steps"])
+            } else {
+                row(&["Consolidation", "servo on all axes", "until every |σ_ii/p0 − 1| < 1e-9 for 50 steps"])
+            },
+            row(&["Shear steps per run", &format!("{}", spec.steps()), &format!("after a {ramp}-step ramp of the axial rate")]),
             row(&["Servo", "Newton step on the affine stiffness", "gains 0.9 (proportional), 0.3 (integral); stiffness refreshed every 8 steps"]),
         ],
     };
@@ -548,7 +572,7 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
 }
 
 /// Plan of a square layer and a side view of the ABAB stacking with the loading axes.
-fn schematic() -> String {
+fn schematic(walls: bool) -> String {
     let mut s = String::from(
         r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 560 270" role="img" aria-label="Layered FCC lattice and loading axes">
 <defs><marker id="fcc-head" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="7" markerHeight="7" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z" fill="#333"/></marker></defs>
@@ -585,9 +609,16 @@ fn schematic() -> String {
             ));
         }
     }
-    s.push_str(r##"<line x1="410" y1="40" x2="410" y2="64" stroke="#333" stroke-width="2.2" marker-end="url(#fcc-head)"/><text x="418" y="50" font-size="14" font-style="italic">σ1 = σzz, ε̇zz imposed</text>"##);
-    s.push_str(r##"<line x1="546" y1="160" x2="528" y2="160" stroke="#333" stroke-width="2.2" marker-end="url(#fcc-head)"/><text x="500" y="150" font-size="14" font-style="italic">σxx = p0</text>"##);
-    s.push_str(r##"<text x="300" y="262" font-size="12">periodic cell; layers d/√2 apart; 12 contacts per sphere</text></svg>"##);
+    // The loading arrow ends on the top wall, or above the top layer.
+    let arrow_end = if walls { 98 } else { 64 };
+    s.push_str(&format!(r##"<line x1="410" y1="40" x2="410" y2="{arrow_end}" stroke="#333" stroke-width="2.2" marker-end="url(#fcc-head)"/><text x="402" y="50" font-size="14" font-style="italic" text-anchor="end">σ1 = σzz, ε̇zz imposed</text>"##));
+    s.push_str(r##"<line x1="546" y1="160" x2="528" y2="160" stroke="#333" stroke-width="2.2" marker-end="url(#fcc-head)"/><text x="552" y="150" font-size="14" font-style="italic" text-anchor="end">σxx = p0</text>"##);
+    if walls {
+        // The column's end layers on the two walls.
+        s.push_str(r##"<line x1="305" y1="243" x2="530" y2="243" stroke="#333" stroke-width="4"/><line x1="305" y1="104" x2="530" y2="104" stroke="#333" stroke-width="4"/><text x="300" y="262" font-size="12">x, y periodic; rigid frictionless walls</text></svg>"##);
+    } else {
+        s.push_str(r##"<text x="300" y="262" font-size="12">periodic cell; layers d/√2 apart; 12 contacts per sphere</text></svg>"##);
+    }
     s
 }
 
@@ -653,7 +684,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         .iter()
         .filter_map(|r| {
             let kin = r.series.column("kinetic_energy")?;
-            let end = homogeneous_until(&kin, &r.series.column("elastic_energy")?);
+            let end = homogeneous_until(r);
             (end < kin.len()).then(|| {
                 let strain = r
                     .series
@@ -694,6 +725,10 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
             ("plateau_deviation", "the ratio along the sliding plateau"),
             ("intermediate_stress_ratio", "σyy/σxx at the peak"),
             ("servo_stress_error", "the lateral stress held by the servo"),
+            (
+                "wall_stress_mismatch",
+                "the wall stress against the interior's σzz",
+            ),
             ("b_at_peak", "the b value held at the peak"),
             (
                 "instability_detected",
@@ -710,9 +745,10 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         "bases": bases,
         "notes": spec.notes.iter().map(|(k, v)| json!({"key": k, "text": v})).collect::<Vec<_>>(),
         "reduced": !spec.full,
+        "walls": spec.boundary == Boundary::WallsZ,
     });
     Presentation {
-        schematic: schematic(),
+        schematic: schematic(spec.boundary == Boundary::WallsZ),
         figures,
         tables: tables(spec, outcome),
         quantities,
