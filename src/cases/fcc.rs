@@ -738,6 +738,17 @@ pub struct FccError {
     pub reason: String,
 }
 
+/// The cell's lengths if one has moved by more than half from `reference`: no servo step does
+/// that to a lattice still in hand.
+fn cell_lost(world: &World<HertzMindlin>, reference: &Vector3<f64>) -> Option<[f64; 3]> {
+    let lengths = world.cell.as_ref().expect("periodic").lengths;
+    let lost = lengths
+        .iter()
+        .zip(reference.iter())
+        .any(|(l, l0)| !(l / l0 - 1.0).abs().le(&0.5));
+    lost.then(|| [lengths.x, lengths.y, lengths.z])
+}
+
 /// What a wall-bounded column says about its interior, the lattice between the centres of its
 /// first and last layers.
 struct Interior {
@@ -867,15 +878,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                 ))
             })?;
         }
-        let lengths = world.cell.as_ref().expect("periodic").lengths;
-        if lengths
-            .iter()
-            .zip(start_lengths.iter())
-            .any(|(l, l0)| !(l / l0 - 1.0).abs().le(&0.5))
-        {
+        if let Some(lengths) = cell_lost(&world, &start_lengths) {
             return Err(fail(format!(
-                "the servo lost control of the cell during consolidation (step {consolidation_steps}, lengths {:?} m)",
-                lengths.as_slice()
+                "the servo lost control of the cell during consolidation (step {consolidation_steps}, lengths {lengths:?} m)"
             )));
         }
         if consolidation_steps > 20_000 {
@@ -1037,15 +1042,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                 .check_health()
                 .map_err(|e| fail(format!("unstable at step {step} of the shear: {e}")))?;
         }
-        let lengths = world.cell.as_ref().expect("periodic").lengths;
-        if lengths
-            .iter()
-            .zip(initial_lengths.iter())
-            .any(|(l, l0)| !(l / l0 - 1.0).abs().le(&0.5))
-        {
+        if let Some(lengths) = cell_lost(&world, &initial_lengths) {
             return Err(fail(format!(
-                "the servo lost control of the cell at step {step} (lengths {:?} m)",
-                lengths.as_slice()
+                "the servo lost control of the cell at step {step} (lengths {lengths:?} m)"
             )));
         }
         // Largest contact stiffness seen against the lattice's limit.
