@@ -2,6 +2,7 @@
 //! search without one), keeping each pair's tangential history across rebuilds.
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 use super::cell::Cell;
 
@@ -57,15 +58,29 @@ impl NeighborList {
             }
             None => (0.0, Vector3::repeat(1.0)),
         };
-        let mut worst = 0.0f64;
-        for (x, x0) in positions.iter().zip(&self.reference) {
+        let moved = |(x, x0): (&Vector3<f64>, &Vector3<f64>)| {
             let mapped = x0.component_mul(&scale);
             let d = match cell {
                 Some(c) => c.branch(x, &mapped),
                 None => x - mapped,
             };
-            worst = worst.max(d.norm_squared());
-        }
+            d.norm_squared()
+        };
+        // A maximum is exact in any order, so the parallel one is the same.
+        let worst = if positions.len() >= 8192 {
+            positions
+                .par_iter()
+                .zip(&self.reference)
+                .with_min_len(2048)
+                .map(moved)
+                .reduce(|| 0.0, f64::max)
+        } else {
+            positions
+                .iter()
+                .zip(&self.reference)
+                .map(moved)
+                .fold(0.0, f64::max)
+        };
         2.0 * worst.sqrt() + stretch * (2.0 * max_radius + self.skin) > self.skin
     }
 

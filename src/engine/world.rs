@@ -798,10 +798,28 @@ impl<L: ContactLaw> World<L> {
     /// velocity about the affine field. Needs the cell (or a volume for wall-bounded samples).
     pub fn stress(&self, volume: f64) -> Matrix3<f64> {
         let p = &self.particles;
-        let mut kinetic = Matrix3::zeros();
-        for (v, m) in p.velocity.iter().zip(&p.mass) {
-            kinetic += *m * v * v.transpose();
-        }
+        // Fixed chunks summed in order: the same bits on any number of threads.
+        let part = |(v, m): (&[Vector3<f64>], &[f64])| {
+            let mut k = Matrix3::zeros();
+            for (v, m) in v.iter().zip(m) {
+                k += *m * v * v.transpose();
+            }
+            k
+        };
+        let parts: Vec<Matrix3<f64>> = if p.len() >= PARALLEL_MIN {
+            p.velocity
+                .par_chunks(PARALLEL_MIN / 4)
+                .zip(p.mass.par_chunks(PARALLEL_MIN / 4))
+                .map(part)
+                .collect()
+        } else {
+            p.velocity
+                .chunks(PARALLEL_MIN / 4)
+                .zip(p.mass.chunks(PARALLEL_MIN / 4))
+                .map(part)
+                .collect()
+        };
+        let kinetic: Matrix3<f64> = parts.into_iter().fold(Matrix3::zeros(), |a, b| a + b);
         (self.contact_virial + kinetic) / volume
     }
 
