@@ -321,6 +321,12 @@ impl FccSpec {
         if l.modes.is_empty() {
             return Err(v.err("loading.modes", "needs at least one mode"));
         }
+        if boundary == Boundary::WallsZ && l.modes.iter().any(|m| *m != Mode::Axisymmetric) {
+            return Err(v.err(
+                "loading.modes",
+                "a walls-z column runs \"axisymmetric\" only (its interior measure is derived for it)",
+            ));
+        }
         if l.modes.contains(&Mode::TrueTriaxial) && l.b.is_empty() {
             return Err(v.err("loading.b", "true_triaxial needs at least one b"));
         }
