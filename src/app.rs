@@ -263,6 +263,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
         b: None,
         size: (per_layer, layers),
         timestep_fraction: None,
+        confining_stress: None,
     };
     // The best of five: the machine's other load only ever slows a run down.
     let mut wall = f64::INFINITY;

@@ -142,6 +142,7 @@ fn triaxial_peaks_and_servo_and_blocked_rotations() {
                 b: None,
                 size: (4, 4),
                 timestep_fraction: None,
+                confining_stress: None,
             },
             &progress,
         )
@@ -254,6 +255,7 @@ fn wall_column_differs_from_its_interior_by_the_end_layers() {
         b: None,
         size,
         timestep_fraction: None,
+        confining_stress: None,
     };
     let out = fcc::simulate(&spec, &run, &ProgressBar::hidden()).unwrap();
     let col = |n: &str| out.series.column(n).unwrap();

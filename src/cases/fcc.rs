@@ -119,6 +119,9 @@ struct RawNumerics {
     /// Extra runs at these fractions of the critical step (first friction, mode and size).
     #[serde(default)]
     timestep_study: Vec<f64>,
+    /// Extra runs at these confining stresses, Pa (largest friction, first mode and size).
+    #[serde(default)]
+    confining_study: Vec<f64>,
 }
 
 /// Pass/fail tolerances, set to grade any correct code (see the BASIS texts).
@@ -226,6 +229,7 @@ pub struct FccSpec {
     pub local_damping: f64,
     pub output_points: usize,
     pub timestep_study: Vec<f64>,
+    pub confining_study: Vec<f64>,
     pub tolerances: FccTolerances,
     pub notes: std::collections::BTreeMap<String, String>,
     /// Run the study's full sample rather than the reduced one.
@@ -361,6 +365,15 @@ impl FccSpec {
                 ))
             }
         };
+        for (k, &p) in n.confining_study.iter().enumerate() {
+            v.within(
+                &format!("numerics.confining_study[{k}]"),
+                p,
+                (0.0, false),
+                (1e8, true),
+                "Pa",
+            )?;
+        }
         for (k, &f) in n.timestep_study.iter().enumerate() {
             v.within(
                 &format!("numerics.timestep_study[{k}]"),
@@ -407,6 +420,7 @@ impl FccSpec {
             local_damping: n.local_damping,
             output_points,
             timestep_study: n.timestep_study.clone(),
+            confining_study: n.confining_study.clone(),
             tolerances: raw.tolerances,
             notes: raw.notes,
             full: false,
@@ -495,6 +509,20 @@ impl FccSpec {
         2.0 / (8.0 * (c.normal_stiffness + c.tangential_stiffness) / self.mass()).sqrt()
     }
 
+    /// The case at another confining stress. The strain to the peak scales with the overlap,
+    /// δ ∝ p0^(2/3): a higher p0 runs to a larger axial strain, a lower one at a lower rate, so
+    /// that the strain per step stays the same fraction of the strain to the peak (the servo's
+    /// error at the onset of sliding is proportional to it).
+    pub fn at_stress(&self, p0: f64) -> FccSpec {
+        let mut s = self.clone();
+        let scale = (p0 / self.confining_stress).powf(2.0 / 3.0);
+        s.axial_strain *= scale.max(1.0);
+        s.strain_rate *= scale.min(1.0);
+        s.reduced_strain_rate = s.reduced_strain_rate.map(|r| r * scale.min(1.0));
+        s.confining_stress = p0;
+        s
+    }
+
     /// Axial strain rate of the runs (1/s): the study's, or the reduced sample's.
     pub fn rate(&self) -> f64 {
         match self.reduced_strain_rate {
@@ -523,6 +551,7 @@ impl FccSpec {
                         b,
                         size,
                         timestep_fraction: None,
+                        confining_stress: None,
                     }));
                 }
             }
@@ -538,6 +567,18 @@ impl FccSpec {
                     .filter(|_| self.modes[0] == Mode::TrueTriaxial),
                 size: self.sizes()[0],
                 timestep_fraction: Some(f),
+                confining_stress: None,
+            });
+        }
+        let most = self.friction.iter().copied().fold(0.0, f64::max);
+        for &p in &self.confining_study {
+            out.push(RunSpec {
+                mu: most,
+                mode: self.modes[0],
+                b: None,
+                size: self.sizes()[0],
+                timestep_fraction: None,
+                confining_stress: Some(p),
             });
         }
         out
@@ -554,6 +595,8 @@ pub struct RunSpec {
     pub size: (usize, usize),
     /// Time step as a fraction of the critical step, for the time-step study.
     pub timestep_fraction: Option<f64>,
+    /// A confining-stress study run at this p0 (Pa).
+    pub confining_stress: Option<f64>,
 }
 
 impl RunSpec {
@@ -1081,6 +1124,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     if let Some(f) = run.timestep_fraction {
         params.insert("dt_over_crit".into(), json!(f));
     }
+    if let Some(p) = run.confining_stress {
+        params.insert("p0".into(), json!(p));
+    }
     let mut summary = Params::new();
     summary.insert("particles".into(), json!(world.particles.len()));
     summary.insert("consolidation_steps".into(), json!(consolidation_steps));
@@ -1107,6 +1153,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     if let Some(f) = run.timestep_fraction {
         label.push_str(&format!("_dt{f}").replace('.', "p"));
     }
+    if let Some(p) = run.confining_stress {
+        label.push_str(&format!("_p{p:e}").replace('.', "p"));
+    }
     Ok(Run {
         label,
         params,
@@ -1119,10 +1168,17 @@ pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, FccError> 
     let runs: Vec<Run> = spec
         .runs()
         .par_iter()
-        .map(|run| match simulate(spec, run, progress) {
-            // A study run above the critical step is meant to go unstable: record that it did.
-            Err(e) if run.timestep_fraction.is_some_and(|f| f >= 1.0) => Ok(unstable_run(spec, run, &e)),
-            other => other,
+        .map(|run| {
+            match simulate(
+                &run.confining_stress
+                    .map_or_else(|| spec.clone(), |p| spec.at_stress(p)),
+                run,
+                progress,
+            ) {
+                // A study run above the critical step is meant to go unstable: record that it did.
+                Err(e) if run.timestep_fraction.is_some_and(|f| f >= 1.0) => Ok(unstable_run(spec, run, &e)),
+                other => other,
+            }
         })
         .collect::<Result<_, _>>()?;
     Ok(Outcome {
@@ -1315,13 +1371,20 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
         // Beyond b_max no rigid failure mode exists: the plane-strain value there is a reading the
         // report tests, not a value to grade against.
         if b.is_none_or(|b| b < thornton::b_max(mu)) {
+            // The geometry correction grows with δ/d ∝ p0^(2/3): so does what the rigid value admits.
+            let stress = run
+                .params
+                .get("p0")
+                .and_then(Value::as_f64)
+                .unwrap_or(spec.confining_stress);
+            let scale = (stress / spec.confining_stress).powf(2.0 / 3.0).max(1.0);
             checks.push(Check::compare(
                 "peak_stress_ratio",
                 "1",
                 params.clone(),
                 ratio[peak],
                 rigid,
-                rel(tol.peak_rigid),
+                rel(tol.peak_rigid * scale),
                 BASIS_RIGID,
             ));
         }

@@ -130,7 +130,7 @@ fn peak_vs_friction(outcome: &Outcome) -> Option<Figure> {
     let mut any = false;
     let grid: Vec<f64> = (0..=60).map(|k| 0.6 * k as f64 / 60.0).collect();
     let mut seen_modes: Vec<String> = Vec::new();
-    for run in outcome.runs.iter().filter(|r| num(r, "dt_over_crit").is_none()) {
+    for run in outcome.runs.iter().filter(|r| is_main(r)) {
         let key = match num(run, "b") {
             Some(b) => format!("true_triaxial b={b}"),
             None => mode(run).to_string(),
@@ -168,7 +168,7 @@ fn peak_vs_friction(outcome: &Outcome) -> Option<Figure> {
         let sims: Vec<(f64, f64)> = outcome
             .runs
             .iter()
-            .filter(|r| num(r, "dt_over_crit").is_none())
+            .filter(|r| is_main(r))
             .filter(|r| match num(r, "b") {
                 Some(b) => *key == format!("true_triaxial b={b}"),
                 None => mode(r) == key,
@@ -312,6 +312,66 @@ fn peak_vs_size(outcome: &Outcome) -> Option<Figure> {
                 points: vec![(lo * 0.8, r), (hi * 1.25, r)],
                 legend: true,
             },
+        ],
+        markers: Vec::new(),
+        key: Vec::new(),
+    })
+}
+
+/// A run of the case's sweep, not of its time-step or confining-stress study.
+fn is_main(run: &Run) -> bool {
+    num(run, "dt_over_crit").is_none() && num(run, "p0").is_none()
+}
+
+/// Confining-stress study: how far the peak falls below the rigid value (∝ δ/d ∝ p0^(2/3)) and
+/// how far it is from the deformed-cell value, against p0.
+fn confining_figure(outcome: &Outcome) -> Option<Figure> {
+    let study: Vec<&Run> = outcome.runs.iter().filter(|r| num(r, "p0").is_some()).collect();
+    let first = study.first()?;
+    let mu = num(first, "mu")?;
+    let p_case = outcome
+        .parameters
+        .get("confining_stress_pa")
+        .and_then(Value::as_f64)?;
+    // The sweep's run at the same μ stands for the case's own p0.
+    let own = outcome
+        .runs
+        .iter()
+        .find(|r| is_main(r) && num(r, "mu") == Some(mu) && mode(r) == mode(first));
+    let mut rigid_pts = Vec::new();
+    let mut corrected_pts = Vec::new();
+    for (p0, run) in study
+        .iter()
+        .filter_map(|r| Some((num(r, "p0")?, *r)))
+        .chain(own.map(|r| (p_case, r)))
+    {
+        let Some((at, p)) = peak(run) else { continue };
+        let Some(corrected) = run.series.column("corrected_ratio").map(|c| c[at]) else {
+            continue;
+        };
+        rigid_pts.push((p0, (1.0 - p / rigid(run)).abs().max(1e-16)));
+        corrected_pts.push((p0, (p / corrected - 1.0).abs().max(1e-16)));
+    }
+    rigid_pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    corrected_pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (&(lo, _), &(hi, _)) = (rigid_pts.first()?, rigid_pts.last()?);
+    let at_case = rigid_pts.iter().find(|(p, _)| *p == p_case).map(|(_, d)| *d)?;
+    let scaling = [lo / 1.5, hi * 1.5]
+        .map(|p| (p, at_case * (p / p_case).powf(2.0 / 3.0)))
+        .to_vec();
+    Some(Figure {
+        id: "confining-study".into(),
+        title: "Peak against the confining stress".into(),
+        caption: format!(
+            "μ = {}: how far the peak falls below Thornton's rigid value, and how far it is from the deformed-cell value (values under 1e-16 drawn at 1e-16), against p0. The line is δ/d ∝ p0^(2/3) through the case's own p0: the rigid deviation is the overlap's, the mechanism holds at every p0.",
+            sig(mu, 3)
+        ),
+        x: Axis::log("confining stress p0", "Pa"),
+        y: Axis::log("|relative deviation|", "1"),
+        curves: vec![
+            Curve { label: "from the rigid value".into(), colour: 0, style: Style::Markers, points: rigid_pts, legend: true },
+            Curve { label: "∝ p0^(2/3)".into(), colour: 0, style: Style::Dashed, points: scaling, legend: true },
+            Curve { label: "from the deformed-cell value".into(), colour: 1, style: Style::Markers, points: corrected_pts, legend: true },
         ],
         markers: Vec::new(),
         key: Vec::new(),
@@ -643,7 +703,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         ),
     ] {
         let runs: Vec<usize> = (0..outcome.runs.len())
-            .filter(|&k| mode(&outcome.runs[k]) == m && num(&outcome.runs[k], "dt_over_crit").is_none())
+            .filter(|&k| mode(&outcome.runs[k]) == m && is_main(&outcome.runs[k]))
             .collect();
         if !runs.is_empty() {
             figures.push(ratio_figure(outcome, &runs, id, title));
@@ -653,6 +713,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
     figures.extend(peak_vs_b(outcome));
     figures.extend(peak_vs_size(outcome));
     figures.extend(timestep_figure(outcome));
+    figures.extend(confining_figure(outcome));
     figures.push(servo_figure(outcome));
 
     // The b ≥ b_max reading, judged against the simulated plane-strain peaks.
