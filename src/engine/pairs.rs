@@ -95,37 +95,29 @@ where
     chunk::<L, F, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, emit)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn chunk_avx512<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
-    inputs: &Inputs<L>,
-    pairs: &[[u32; 2]],
-    history: &mut [Vector3<f64>],
-    out: &mut [PairOut],
-    emit: F,
-) -> ChunkSums
-where
-    L: ContactLaw,
-    F: FnMut(usize, Option<PairContact>),
-{
-    chunk::<L, F, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, emit)
+/// `chunk` compiled for one instruction set: the same code, so the same bits.
+macro_rules! chunk_for {
+    ($name:ident, $feature:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feature)]
+        unsafe fn $name<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+            inputs: &Inputs<L>,
+            pairs: &[[u32; 2]],
+            history: &mut [Vector3<f64>],
+            out: &mut [PairOut],
+            emit: F,
+        ) -> ChunkSums
+        where
+            L: ContactLaw,
+            F: FnMut(usize, Option<PairContact>),
+        {
+            chunk::<L, F, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, emit)
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn chunk_avx2<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
-    inputs: &Inputs<L>,
-    pairs: &[[u32; 2]],
-    history: &mut [Vector3<f64>],
-    out: &mut [PairOut],
-    emit: F,
-) -> ChunkSums
-where
-    L: ContactLaw,
-    F: FnMut(usize, Option<PairContact>),
-{
-    chunk::<L, F, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, emit)
-}
+chunk_for!(chunk_avx512, "avx512f");
+chunk_for!(chunk_avx2, "avx2");
 
 /// Lane-wise sums of a chunk, reduced lane by lane at its end.
 struct Sums {
