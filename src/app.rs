@@ -230,8 +230,9 @@ pub fn bench_incline(steps: u64) -> u8 {
 
 const BENCH_FCC: &str = include_str!("../cases/fcc-triaxial-knight2014.toml");
 
-/// `demverify bench fcc`: one axisymmetric test of Knight's material at μ = 0.3 (consolidation and
-/// shear, the stress and the servo every step, sampling every 1/10 of the run), timed whole.
+/// `demverify bench fcc`: one axisymmetric test of Knight's material at μ = 0.3; the shear phase
+/// (the stress and the servo every step, sampling every 1/10 of it) is timed, and the whole run
+/// (lattice, neighbour list, consolidation) is reported beside it.
 pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<usize>) -> u8 {
     let mut spec = match spec::parse(Path::new("cases/fcc-triaxial-knight2014.toml"), BENCH_FCC) {
         Ok(CaseSpec::Fcc(s)) => s,
@@ -266,13 +267,19 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
         confining_stress: None,
     };
     // The best of five: the machine's other load only ever slows a run down.
-    let mut wall = f64::INFINITY;
+    let (mut wall, mut whole) = (f64::INFINITY, f64::INFINITY);
     let mut result = None;
     for _ in 0..BENCH_REPEATS {
         let start = Instant::now();
-        let r = pool.install(|| cases::fcc::simulate(&spec, &run, &ProgressBar::hidden()));
-        wall = wall.min(start.elapsed().as_secs_f64());
-        let failed = r.is_err();
+        let r = pool.install(|| cases::fcc::simulate_timed(&spec, &run, &ProgressBar::hidden()));
+        whole = whole.min(start.elapsed().as_secs_f64());
+        let failed = match &r {
+            Ok((_, shear)) => {
+                wall = wall.min(shear.as_secs_f64());
+                false
+            }
+            Err(_) => true,
+        };
         result = Some(r);
         if failed {
             break;
@@ -280,20 +287,22 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
     }
     let result = result.expect("at least one repeat");
     match result {
-        Ok(r) => {
+        Ok((r, _)) => {
             let particles = r.summary["particles"].as_u64().unwrap_or(0);
-            let total = r.summary["shear_steps"].as_u64().unwrap_or(0)
-                + r.summary["consolidation_steps"].as_u64().unwrap_or(0);
+            // The shear loop runs steps + 1 force evaluations.
+            let steps = r.summary["shear_steps"].as_u64().unwrap_or(0) + 1;
             println!(
                 "{}",
                 json!({
                     "bench": "fcc",
+                    "phase": "shear",
                     "particles": particles,
-                    "steps": total,
+                    "steps": steps,
                     "threads": pool.current_num_threads(),
                     "wall_s": wall,
                     "repeats": BENCH_REPEATS,
-                    "particle_steps_per_s": (particles * total) as f64 / wall,
+                    "particle_steps_per_s": (particles * steps) as f64 / wall,
+                    "whole_run_s": whole,
                 })
             );
             EXIT_PASS

@@ -872,6 +872,15 @@ fn interior(world: &World<HertzMindlin>, k: usize, layers: usize) -> Interior {
 
 /// One test: isotropic consolidation to p0, then shear to the axial strain.
 pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result<Run, FccError> {
+    simulate_timed(spec, run, progress).map(|(r, _)| r)
+}
+
+/// `simulate`, and the wall-clock time of its shear phase (what `bench fcc` reports).
+pub fn simulate_timed(
+    spec: &FccSpec,
+    run: &RunSpec,
+    progress: &ProgressBar,
+) -> Result<(Run, std::time::Duration), FccError> {
     let RunSpec {
         mu, mode, b, size, ..
     } = *run;
@@ -960,6 +969,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         RAMP_STEPS
     };
     let mut max_wall_mismatch = 0.0f64;
+    let shear_clock = std::time::Instant::now();
     for step in 0..=steps {
         let v = volume(&world);
         let sigma = world.stress(v);
@@ -1112,6 +1122,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
             max_dt_ratio = max_dt_ratio.max(dt * omega / 2.0);
         }
     }
+    let shear_time = shear_clock.elapsed();
     let mut params = Params::new();
     params.insert("mu".into(), json!(mu));
     params.insert("mode".into(), json!(mode.name()));
@@ -1156,12 +1167,15 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     if let Some(p) = run.confining_stress {
         label.push_str(&format!("_p{p:e}").replace('.', "p"));
     }
-    Ok(Run {
-        label,
-        params,
-        series,
-        summary,
-    })
+    Ok((
+        Run {
+            label,
+            params,
+            series,
+            summary,
+        },
+        shear_time,
+    ))
 }
 
 pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, FccError> {

@@ -161,6 +161,12 @@ impl ContactLaw for LinearSpring {
     }
 }
 
+/// a b + c rounded once: fewer instructions and the same bits on every instruction set.
+#[inline(always)]
+pub fn mad(a: f64, b: f64, c: f64) -> f64 {
+    a.mul_add(b, c)
+}
+
 /// Several contacts side by side, one per lane, each component an array over the lanes: the pair
 /// loop resolves `W` pairs at once so that every step maps onto one vector instruction. The lanes
 /// never mix, so one lane gives exactly the numbers of `resolve`.
@@ -238,8 +244,8 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
     let mut vn = [0.0; W];
     for l in 0..W {
         let c = law.coefficients(geo.overlap[l], geo.eff_radius[l], geo.eff_mass[l]);
-        vn[l] = v[0][l] * n[0][l] + v[1][l] * n[1][l] + v[2][l] * n[2][l];
-        out.normal[l] = (c.normal_force - c.normal_damping * vn[l]).max(0.0);
+        vn[l] = mad(v[0][l], n[0][l], mad(v[1][l], n[1][l], v[2][l] * n[2][l]));
+        out.normal[l] = mad(-c.normal_damping, vn[l], c.normal_force).max(0.0);
         out.normal_stiffness[l] = c.normal_stiffness;
         out.tangential_stiffness[l] = c.tangential_stiffness;
         damping_t[l] = c.tangential_damping;
@@ -250,20 +256,20 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
     let mut factor = [0.0; W];
     for l in 0..W {
         let h = [history[0][l], history[1][l], history[2][l]];
-        let off_plane = h[0] * n[0][l] + h[1] * n[1][l] + h[2] * n[2][l];
+        let off_plane = mad(h[0], n[0][l], mad(h[1], n[1][l], h[2] * n[2][l]));
         for k in 0..3 {
-            vt[k][l] = v[k][l] - n[k][l] * vn[l];
-            projected[k][l] = h[k] - n[k][l] * off_plane;
+            vt[k][l] = mad(-n[k][l], vn[l], v[k][l]);
+            projected[k][l] = mad(-n[k][l], off_plane, h[k]);
         }
         let p = [projected[0][l], projected[1][l], projected[2][l]];
-        let p2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+        let p2 = mad(p[0], p[0], mad(p[1], p[1], p[2] * p[2]));
         // Keep the length: factor √(1 + q), q = off²/proj²; for the tiny turns of a contact in one
         // step, 1 + q/2 − q²/8 is that root to 1e-16 (NaN marks the lanes that need the root).
         // With no projection left (ξ along n, or zero) the projection stands as it is.
         q[l] = off_plane * off_plane / p2;
         factor[l] = if p2 > 0.0 {
             if q[l] < 1e-5 {
-                1.0 + q[l] * (0.5 - 0.125 * q[l])
+                mad(q[l], mad(-0.125, q[l], 0.5), 1.0)
             } else {
                 f64::NAN
             }
@@ -282,18 +288,18 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
     for l in 0..W {
         let vt = [vt[0][l], vt[1][l], vt[2][l]];
         let h = [
-            projected[0][l] * factor[l] + vt[0] * dt,
-            projected[1][l] * factor[l] + vt[1] * dt,
-            projected[2][l] * factor[l] + vt[2] * dt,
+            mad(projected[0][l], factor[l], vt[0] * dt),
+            mad(projected[1][l], factor[l], vt[1] * dt),
+            mad(projected[2][l], factor[l], vt[2] * dt),
         ];
         let (kt, gt) = (out.tangential_stiffness[l], damping_t[l]);
         let t = [
-            -(h[0] * kt) - vt[0] * gt,
-            -(h[1] * kt) - vt[1] * gt,
-            -(h[2] * kt) - vt[2] * gt,
+            -mad(h[0], kt, vt[0] * gt),
+            -mad(h[1], kt, vt[1] * gt),
+            -mad(h[2], kt, vt[2] * gt),
         ];
         let limit = mu * out.normal[l];
-        let m2 = t[0] * t[0] + t[1] * t[1] + t[2] * t[2];
+        let m2 = mad(t[0], t[0], mad(t[1], t[1], t[2] * t[2]));
         let sliding = m2 > limit * limit;
         let scale = if sliding { limit / m2.sqrt() } else { 1.0 };
         let inv_kt = if kt > 0.0 { 1.0 / kt } else { 0.0 };
@@ -301,7 +307,7 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
             let capped = t[k] * scale;
             out.tangential[k][l] = if sliding { capped } else { t[k] };
             history[k][l] = if sliding {
-                -(capped + vt[k] * gt) * inv_kt
+                -mad(vt[k], gt, capped) * inv_kt
             } else {
                 h[k]
             };

@@ -1,10 +1,11 @@
 //! The pair loop: the forces of every listed pair, `W` pairs at a time. Each step of the contact
 //! computation is a loop over the lanes without branches, which the compiler turns into vector
 //! instructions; on x86-64 the loop is compiled again for AVX2 and for AVX-512 and the widest the
-//! CPU has is picked at run time (AVX-512 measured 12–20 % faster than AVX2 on Zen 4). Lanes never
-//! mix and the compiler never contracts or reorders floating-point operations, so every version
-//! gives the same bits, and so does the
-//! one-contact `resolve` the walls use.
+//! CPU has is picked at run time (AVX-512 measured 12–20 % faster than AVX2 on Zen 4). The AVX-512
+//! build fills its lanes with whole-record loads and an in-register transpose. Lanes never mix, the
+//! products that are summed are fused multiply-adds written out (`mad`, rounded once everywhere) and
+//! the compiler never contracts or reorders anything else, so every version gives the same bits,
+//! and so does the one-contact `resolve` the walls use (a test compares the builds bit for bit).
 
 // Lane loops index several arrays by the lane: that is what turns them into vector instructions.
 #![allow(clippy::needless_range_loop)]
@@ -12,7 +13,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::cell::Cell;
-use super::contact::{resolve_lanes, ContactLaw, Lanes};
+use super::contact::{mad, resolve_lanes, ContactLaw, Lanes};
 use super::world::{PairOut, PointState};
 
 /// Pairs per block.
@@ -92,12 +93,12 @@ where
             return unsafe { chunk_avx2::<L, F, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, emit) };
         }
     }
-    chunk::<L, F, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, emit)
+    chunk::<L, F, Scalar, BLOCKED, DIAG, STIFF>(Scalar, inputs, pairs, history, out, emit)
 }
 
 /// `chunk` compiled for one instruction set: the same code, so the same bits.
 macro_rules! chunk_for {
-    ($name:ident, $feature:literal) => {
+    ($name:ident, $feature:literal, $loader:expr) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $feature)]
         unsafe fn $name<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
@@ -111,24 +112,28 @@ macro_rules! chunk_for {
             L: ContactLaw,
             F: FnMut(usize, Option<PairContact>),
         {
-            chunk::<L, F, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, emit)
+            chunk::<L, F, _, BLOCKED, DIAG, STIFF>($loader, inputs, pairs, history, out, emit)
         }
     };
 }
 
-chunk_for!(chunk_avx512, "avx512f");
-chunk_for!(chunk_avx2, "avx2");
+// SAFETY: the function the token goes to only runs on a CPU with AVX-512F.
+chunk_for!(chunk_avx512, "avx512f", unsafe { Avx512::new() });
+chunk_for!(chunk_avx2, "avx2,fma", Scalar);
 
 /// Lane-wise sums of a chunk, reduced lane by lane at its end.
 struct Sums {
     virial: [[f64; W]; 9],
     stiffness: [[f64; W]; 6],
+    /// The worst overlap of each lane and the smaller radius of its pair.
     worst: [f64; W],
+    worst_radius: [f64; W],
     worst_particle: [usize; W],
 }
 
 #[inline(always)]
-fn chunk<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+fn chunk<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+    loader: G,
     inputs: &Inputs<L>,
     pairs: &[[u32; 2]],
     history: &mut [Vector3<f64>],
@@ -138,17 +143,21 @@ fn chunk<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
 where
     L: ContactLaw,
     F: FnMut(usize, Option<PairContact>),
+    G: Loader,
 {
     let mut sums = Sums {
         virial: [[0.0; W]; 9],
         stiffness: [[0.0; W]; 6],
         worst: [0.0; W],
+        worst_radius: [1.0; W],
         worst_particle: [0; W],
     };
     let mut start = 0;
     while start < pairs.len() {
         let count = (pairs.len() - start).min(W);
-        block::<L, F, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, start, count, &mut sums, &mut emit);
+        block::<L, F, G, BLOCKED, DIAG, STIFF>(
+            loader, inputs, pairs, history, out, start, count, &mut sums, &mut emit,
+        );
         start += count;
     }
     let mut virial = Matrix3::zeros();
@@ -166,8 +175,9 @@ where
                 stiffness[(a, b)] += sums.stiffness[s][l];
             }
         }
-        if sums.worst[l] > worst.0 {
-            worst = (sums.worst[l], sums.worst_particle[l]);
+        let ratio = sums.worst[l] / sums.worst_radius[l];
+        if ratio > worst.0 {
+            worst = (ratio, sums.worst_particle[l]);
         }
     }
     if STIFF {
@@ -182,7 +192,8 @@ where
 /// dropped.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn block<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+    loader: G,
     inputs: &Inputs<L>,
     pairs: &[[u32; 2]],
     history: &mut [Vector3<f64>],
@@ -194,31 +205,19 @@ fn block<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
 ) where
     L: ContactLaw,
     F: FnMut(usize, Option<PairContact>),
+    G: Loader,
 {
     let frame = &inputs.frame;
     let mut index = [[0usize; 2]; W];
-    let mut branch = [[0.0; W]; 3];
-    let mut rel = [[0.0; W]; 3];
-    let mut ri = [0.0; W];
-    let mut rj = [0.0; W];
-    let mut mi = [0.0; W];
-    let mut mj = [0.0; W];
-    let mut h = [[0.0; W]; 3];
     for l in 0..W {
-        let k = start + l.min(count - 1);
-        let (i, j) = (pairs[k][0] as usize, pairs[k][1] as usize);
-        index[l] = [i, j];
-        let (a, b) = (&inputs.states[i], &inputs.states[j]);
-        for c in 0..3 {
-            branch[c][l] = a.position[c] - b.position[c];
-            rel[c][l] = a.velocity[c] - b.velocity[c];
-            h[c][l] = history[k][c];
-        }
-        ri[l] = a.radius;
-        rj[l] = b.radius;
-        mi[l] = a.mass;
-        mj[l] = b.mass;
+        let [i, j] = pairs[start + l.min(count - 1)];
+        index[l] = [i as usize, j as usize];
     }
+    let [a, b] = loader.states(inputs.states, &index);
+    let mut branch: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| a[c][l] - b[c][l]));
+    let rel: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| a[4 + c][l] - b[4 + c][l]));
+    let (ri, rj, mi, mj) = (a[3], b[3], a[7], b[7]);
+    let mut h = loader.history(&history[start..start + count]);
     let mut touching = [false; W];
     let mut dist = [0.0; W];
     let mut geo = Lanes::<W> {
@@ -241,7 +240,11 @@ fn block<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             };
         }
         let reach = ri[l] + rj[l];
-        let d2 = branch[0][l] * branch[0][l] + branch[1][l] * branch[1][l] + branch[2][l] * branch[2][l];
+        let d2 = mad(
+            branch[0][l],
+            branch[0][l],
+            mad(branch[1][l], branch[1][l], branch[2][l] * branch[2][l]),
+        );
         touching[l] = d2 < reach * reach && l < count;
         dist[l] = d2.sqrt();
         // 1/|l|, R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) from one division (the divider
@@ -253,7 +256,7 @@ fn block<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         let inv_sums = dist[l] * inv;
         for c in 0..3 {
             geo.normal[c][l] = branch[c][l] * inv_dist;
-            geo.rel_velocity[c][l] = rel[c][l] + frame.rate[c] * branch[c][l];
+            geo.rel_velocity[c][l] = mad(frame.rate[c], branch[c][l], rel[c][l]);
         }
         geo.overlap[l] = reach - dist[l];
         geo.eff_radius[l] = ri[l] * rj[l] * mass_sum * inv_sums;
@@ -274,7 +277,7 @@ fn block<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     let total: [[f64; W]; 3] = std::array::from_fn(|c| {
         std::array::from_fn(|l| {
             if touching[l] {
-                geo.normal[c][l] * f.normal[l] + f.tangential[c][l]
+                mad(geo.normal[c][l], f.normal[l], f.tangential[c][l])
             } else {
                 0.0
             }
@@ -286,7 +289,7 @@ fn block<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         }
         for a in 0..3 {
             for b in 0..3 {
-                sums.virial[3 * a + b][l] += total[a][l] * branch[b][l];
+                sums.virial[3 * a + b][l] = mad(total[a][l], branch[b][l], sums.virial[3 * a + b][l]);
             }
         }
         if STIFF {
@@ -303,29 +306,28 @@ fn block<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             };
             let cross = kn - kt;
             let s = &mut sums.stiffness;
-            s[0][l] += cross * n2[0] * n2[0] + n2[0] * (kt * dist[l]);
-            s[1][l] += cross * n2[1] * n2[1] + n2[1] * (kt * dist[l]);
-            s[2][l] += cross * n2[2] * n2[2] + n2[2] * (kt * dist[l]);
-            s[3][l] += cross * n2[0] * n2[1];
-            s[4][l] += cross * n2[0] * n2[2];
-            s[5][l] += cross * n2[1] * n2[2];
+            s[0][l] += mad(cross * n2[0], n2[0], n2[0] * (kt * dist[l]));
+            s[1][l] += mad(cross * n2[1], n2[1], n2[1] * (kt * dist[l]));
+            s[2][l] += mad(cross * n2[2], n2[2], n2[2] * (kt * dist[l]));
+            s[3][l] = mad(cross * n2[0], n2[1], s[3][l]);
+            s[4][l] = mad(cross * n2[0], n2[2], s[4][l]);
+            s[5][l] = mad(cross * n2[1], n2[2], s[5][l]);
         }
-        let ratio = if touching[l] {
-            geo.overlap[l] / ri[l].min(rj[l])
-        } else {
-            0.0
-        };
-        let worse = ratio > sums.worst[l];
-        sums.worst[l] = if worse { ratio } else { sums.worst[l] };
+        // δ/r > δw/rw compared without dividing (the divider is the bottleneck).
+        let overlap = if touching[l] { geo.overlap[l] } else { 0.0 };
+        let radius = ri[l].min(rj[l]);
+        let worse = overlap * sums.worst_radius[l] > sums.worst[l] * radius;
+        sums.worst[l] = if worse { overlap } else { sums.worst[l] };
+        sums.worst_radius[l] = if worse { radius } else { sums.worst_radius[l] };
         sums.worst_particle[l] = if worse {
             index[l][0]
         } else {
             sums.worst_particle[l]
         };
     }
+    loader.store_history(&h, &mut history[start..start + count]);
     for l in 0..count {
         let k = start + l;
-        history[k] = Vector3::new(h[0][l], h[1][l], h[2][l]);
         if DIAG {
             out[k] = PairOut {
                 touching: touching[l],
@@ -353,5 +355,356 @@ fn block<L, F, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
                 torque,
             }),
         );
+    }
+}
+
+/// How a block's lanes are filled from the particle records and the pair histories, and how the
+/// histories go back: only data moves, so every loader gives the same bits.
+pub trait Loader: Copy {
+    /// The records of the pairs' first and second particles, field by field (position, radius,
+    /// velocity, mass: `PointState`'s order), lane by lane.
+    fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2];
+    /// The histories of up to `W` pairs, component by component; lanes past them repeat the last.
+    fn history(self, history: &[Vector3<f64>]) -> [[f64; W]; 3];
+    fn store_history(self, lanes: &[[f64; W]; 3], history: &mut [Vector3<f64>]);
+}
+
+/// Lanes filled one value at a time.
+#[derive(Clone, Copy)]
+pub struct Scalar;
+
+#[inline(always)]
+fn fields(s: &PointState) -> [f64; 8] {
+    let (p, v) = (s.position, s.velocity);
+    [p.x, p.y, p.z, s.radius, v.x, v.y, v.z, s.mass]
+}
+
+impl Loader for Scalar {
+    #[inline(always)]
+    fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
+        let mut out = [[[0.0; W]; 8]; 2];
+        for l in 0..W {
+            for side in 0..2 {
+                let f = fields(&states[index[l][side]]);
+                for c in 0..8 {
+                    out[side][c][l] = f[c];
+                }
+            }
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn history(self, history: &[Vector3<f64>]) -> [[f64; W]; 3] {
+        let mut out = [[0.0; W]; 3];
+        for l in 0..W {
+            let h = history[l.min(history.len() - 1)];
+            for c in 0..3 {
+                out[c][l] = h[c];
+            }
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn store_history(self, lanes: &[[f64; W]; 3], history: &mut [Vector3<f64>]) {
+        for (l, h) in history.iter_mut().enumerate() {
+            *h = Vector3::new(lanes[0][l], lanes[1][l], lanes[2][l]);
+        }
+    }
+}
+
+/// Lanes filled with whole-record loads and an in-register transpose: eight one-line loads per
+/// side instead of 64 scalar ones, and no scalar stores for the vector loads to wait on.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub struct Avx512(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx512 {
+    /// # Safety
+    /// Only on a CPU with AVX-512F.
+    unsafe fn new() -> Avx512 {
+        Avx512(())
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Loader for Avx512 {
+    #[inline(always)]
+    fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
+        let mut out = [[[0.0; W]; 8]; 2];
+        for side in 0..2 {
+            let records: [&PointState; W] = std::array::from_fn(|l| &states[index[l][side]]);
+            // SAFETY: an `Avx512` exists only on a CPU with AVX-512F; the records are whole
+            // `PointState`s of eight f64.
+            unsafe { avx512::transpose(&records, &mut out[side]) };
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn history(self, history: &[Vector3<f64>]) -> [[f64; W]; 3] {
+        if history.len() < W {
+            return Scalar.history(history);
+        }
+        let mut out = [[0.0; W]; 3];
+        // SAFETY: as above; `history` holds at least W three-component vectors.
+        unsafe { avx512::deinterleave3(history.as_ptr().cast(), &mut out) };
+        out
+    }
+
+    #[inline(always)]
+    fn store_history(self, lanes: &[[f64; W]; 3], history: &mut [Vector3<f64>]) {
+        if history.len() < W {
+            return Scalar.store_history(lanes, history);
+        }
+        // SAFETY: as above.
+        unsafe { avx512::interleave3(lanes, history.as_mut_ptr().cast()) };
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{PointState, W};
+    use std::arch::x86_64::*;
+
+    /// `out[f][l]` = field f of record l.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub unsafe fn transpose(records: &[&PointState; W], out: &mut [[f64; W]; 8]) {
+        let r: [__m512d; 8] =
+            std::array::from_fn(|l| unsafe { _mm512_loadu_pd((records[l] as *const PointState).cast()) });
+        // Pairs of rows: even and odd fields side by side.
+        let t = [
+            _mm512_unpacklo_pd(r[0], r[1]),
+            _mm512_unpackhi_pd(r[0], r[1]),
+            _mm512_unpacklo_pd(r[2], r[3]),
+            _mm512_unpackhi_pd(r[2], r[3]),
+            _mm512_unpacklo_pd(r[4], r[5]),
+            _mm512_unpackhi_pd(r[4], r[5]),
+            _mm512_unpacklo_pd(r[6], r[7]),
+            _mm512_unpackhi_pd(r[6], r[7]),
+        ];
+        // 128-bit lanes 0, 2 (fields 0/1 and 4/5) and 1, 3 (fields 2/3 and 6/7) of four rows.
+        const EVEN: i32 = 0b10_00_10_00;
+        const ODD: i32 = 0b11_01_11_01;
+        let u = [
+            _mm512_shuffle_f64x2::<EVEN>(t[0], t[2]),
+            _mm512_shuffle_f64x2::<ODD>(t[0], t[2]),
+            _mm512_shuffle_f64x2::<EVEN>(t[1], t[3]),
+            _mm512_shuffle_f64x2::<ODD>(t[1], t[3]),
+            _mm512_shuffle_f64x2::<EVEN>(t[4], t[6]),
+            _mm512_shuffle_f64x2::<ODD>(t[4], t[6]),
+            _mm512_shuffle_f64x2::<EVEN>(t[5], t[7]),
+            _mm512_shuffle_f64x2::<ODD>(t[5], t[7]),
+        ];
+        let field = [
+            _mm512_shuffle_f64x2::<EVEN>(u[0], u[4]),
+            _mm512_shuffle_f64x2::<EVEN>(u[2], u[6]),
+            _mm512_shuffle_f64x2::<EVEN>(u[1], u[5]),
+            _mm512_shuffle_f64x2::<EVEN>(u[3], u[7]),
+            _mm512_shuffle_f64x2::<ODD>(u[0], u[4]),
+            _mm512_shuffle_f64x2::<ODD>(u[2], u[6]),
+            _mm512_shuffle_f64x2::<ODD>(u[1], u[5]),
+            _mm512_shuffle_f64x2::<ODD>(u[3], u[7]),
+        ];
+        for f in 0..8 {
+            unsafe { _mm512_storeu_pd(out[f].as_mut_ptr(), field[f]) };
+        }
+    }
+
+    /// Where component c of vector l sits among 24 consecutive values: 3 l + c.
+    const fn picks(c: usize) -> ([i64; 8], [i64; 8]) {
+        // First from values 0..16 (two registers), then the rest from values 16..24.
+        let mut first = [0i64; 8];
+        let mut second = [0i64; 8];
+        let mut l = 0;
+        while l < 8 {
+            let at = 3 * l + c;
+            first[l] = if at < 16 { at as i64 } else { 0 };
+            second[l] = if at < 16 { l as i64 } else { (8 + at - 16) as i64 };
+            l += 1;
+        }
+        (first, second)
+    }
+
+    /// Eight packed 3-vectors (24 values from `from`) into three lane arrays.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub unsafe fn deinterleave3(from: *const f64, out: &mut [[f64; W]; 3]) {
+        let v = unsafe {
+            [
+                _mm512_loadu_pd(from),
+                _mm512_loadu_pd(from.add(8)),
+                _mm512_loadu_pd(from.add(16)),
+            ]
+        };
+        for c in 0..3 {
+            let (first, second) = picks(c);
+            let low = _mm512_permutex2var_pd(v[0], unsafe { _mm512_loadu_epi64(first.as_ptr()) }, v[1]);
+            let all = _mm512_permutex2var_pd(low, unsafe { _mm512_loadu_epi64(second.as_ptr()) }, v[2]);
+            unsafe { _mm512_storeu_pd(out[c].as_mut_ptr(), all) };
+        }
+    }
+
+    /// The reverse of `deinterleave3`.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub unsafe fn interleave3(lanes: &[[f64; W]; 3], to: *mut f64) {
+        let c: [__m512d; 3] = std::array::from_fn(|k| unsafe { _mm512_loadu_pd(lanes[k].as_ptr()) });
+        // Value 8 g + e of the output is component (8 g + e) mod 3 of lane (8 g + e) / 3.
+        for g in 0..3 {
+            let mut first = [0i64; 8];
+            let mut second = [0i64; 8];
+            for e in 0..8 {
+                let at = 8 * g + e;
+                let (lane, comp) = (at / 3, at % 3);
+                // Components 0 and 1 from the first two registers, component 2 from the third.
+                first[e] = if comp < 2 { (comp * 8 + lane) as i64 } else { 0 };
+                second[e] = if comp < 2 { e as i64 } else { (8 + lane) as i64 };
+            }
+            let both = _mm512_permutex2var_pd(c[0], unsafe { _mm512_loadu_epi64(first.as_ptr()) }, c[1]);
+            let all = _mm512_permutex2var_pd(both, unsafe { _mm512_loadu_epi64(second.as_ptr()) }, c[2]);
+            unsafe { _mm512_storeu_pd(to.add(8 * g), all) };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::HertzMindlin;
+
+    /// A reproducible cloud of spheres of unequal radius and mass in a periodic, straining cell,
+    /// with every pair closer than 1.2 (touching or not) and random histories.
+    type Cloud = (Vec<PointState>, Vec<[u32; 2]>, Vec<Vector3<f64>>, Cell);
+
+    fn cloud() -> Cloud {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut cell = Cell::periodic(Vector3::new(6.0, 5.0, 7.0));
+        cell.strain_rate = Vector3::new(1e-3, -2e-3, 5e-4);
+        let states: Vec<PointState> = (0..300)
+            .map(|_| PointState {
+                position: Vector3::new(6.0 * next(), 5.0 * next(), 7.0 * next()),
+                radius: 0.45 + 0.15 * next(),
+                velocity: Vector3::new(next() - 0.5, next() - 0.5, next() - 0.5),
+                mass: 1.0 + next(),
+            })
+            .collect();
+        let mut pairs = Vec::new();
+        for i in 0..states.len() {
+            for j in i + 1..states.len() {
+                if cell.branch(&states[i].position, &states[j].position).norm() < 1.2 {
+                    pairs.push([i as u32, j as u32]);
+                }
+            }
+        }
+        let history = pairs
+            .iter()
+            .map(|_| Vector3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 1e-3 * next())
+            .collect();
+        (states, pairs, history, cell)
+    }
+
+    type Emitted = Vec<(usize, Option<[f64; 9]>)>;
+
+    type Version = fn(
+        &Inputs<HertzMindlin>,
+        &[[u32; 2]],
+        &mut [Vector3<f64>],
+        &mut [PairOut],
+        &mut Emitted,
+    ) -> ChunkSums;
+
+    fn run(version: Version) -> (ChunkSums, Vec<Vector3<f64>>, Emitted) {
+        let (states, pairs, mut history, cell) = cloud();
+        let spins: Vec<Vector3<f64>> = states.iter().map(|s| s.velocity * 0.3).collect();
+        let law = HertzMindlin::new(3e4, 1.2e4, -0.3, 0.4);
+        let inputs = Inputs {
+            law: &law,
+            frame: Frame::new(Some(&cell)),
+            states: &states,
+            spins: &spins,
+            dt: 1e-2,
+        };
+        let mut out = vec![PairOut::default(); pairs.len()];
+        let mut emitted = Vec::new();
+        // An odd count, so the last block is partial.
+        assert!(pairs.len() % W != 0, "{} pairs", pairs.len());
+        let sums = version(&inputs, &pairs, &mut history, &mut out, &mut emitted);
+        (sums, history, emitted)
+    }
+
+    fn emit_into(emitted: &mut Emitted) -> impl FnMut(usize, Option<PairContact>) + '_ {
+        |k, c| {
+            let flat = c.map(|c| {
+                let (f, t) = (c.force, c.torque);
+                [f.x, f.y, f.z, t[0].x, t[0].y, t[0].z, t[1].x, t[1].y, t[1].z]
+            });
+            emitted.push((k, flat));
+        }
+    }
+
+    fn bits(sums: &ChunkSums, history: &[Vector3<f64>], emitted: &Emitted) -> Vec<u64> {
+        let mut all: Vec<f64> = sums.0.iter().chain(sums.1.iter()).copied().collect();
+        all.push(sums.2 .0);
+        all.push(sums.2 .1 as f64);
+        all.extend(history.iter().flat_map(|h| h.iter().copied()));
+        for (k, c) in emitted {
+            all.push(*k as f64);
+            all.extend(c.iter().flatten());
+        }
+        all.iter().map(|v| v.to_bits()).collect()
+    }
+
+    /// The lane loaders and the per-instruction-set builds only move data and round every
+    /// operation the same way: the same bits from each.
+    #[test]
+    fn every_build_gives_the_same_bits() {
+        let scalar =
+            run(|i, p, h, o, e| chunk::<_, _, _, false, true, true>(Scalar, i, p, h, o, emit_into(e)));
+        let reference = bits(&scalar.0, &scalar.1, &scalar.2);
+        let touching = scalar.2.iter().filter(|(_, c)| c.is_some()).count();
+        assert!(
+            touching > 100 && touching < scalar.2.len() - 100,
+            "{touching} of {}",
+            scalar.2.len()
+        );
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut compared = 0;
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: just detected.
+                let avx2 = run(|i, p, h, o, e| unsafe {
+                    chunk_avx2::<_, _, false, true, true>(i, p, h, o, emit_into(e))
+                });
+                assert!(
+                    bits(&avx2.0, &avx2.1, &avx2.2) == reference,
+                    "AVX2 differs from the baseline"
+                );
+                compared += 1;
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: just detected.
+                let avx512 = run(|i, p, h, o, e| unsafe {
+                    chunk_avx512::<_, _, false, true, true>(i, p, h, o, emit_into(e))
+                });
+                assert!(
+                    bits(&avx512.0, &avx512.1, &avx512.2) == reference,
+                    "AVX-512 differs from the baseline"
+                );
+                compared += 1;
+            }
+            if compared < 2 {
+                eprintln!("note: this CPU lacks AVX2 or AVX-512; {compared} of 2 builds compared");
+            }
+        }
     }
 }

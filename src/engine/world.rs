@@ -552,8 +552,32 @@ impl<L: ContactLaw> World<L> {
 
     /// Wall and pair forces onto the forces `begin_contact_state` started.
     fn compute_forces(&mut self, dt: f64) {
-        let p = &mut self.particles;
         let mut worst = self.max_overlap_ratio;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has just been found to have FMA.
+            unsafe { self.wall_forces_fma(dt, &mut worst) }
+        } else {
+            self.wall_forces(dt, &mut worst)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.wall_forces(dt, &mut worst);
+        self.compute_pair_forces(dt, &mut worst);
+        self.max_overlap_ratio = worst;
+    }
+
+    /// `wall_forces` with fused multiply-adds in hardware (the same bits as the library's `fma`,
+    /// which costs a call per operation).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    unsafe fn wall_forces_fma(&mut self, dt: f64, worst: &mut (f64, usize)) {
+        self.wall_forces(dt, worst)
+    }
+
+    /// The wall contacts' forces and their virial.
+    #[inline(always)]
+    fn wall_forces(&mut self, dt: f64, worst: &mut (f64, usize)) {
+        let p = &mut self.particles;
         let mut virial = Matrix3::zeros();
         let n_walls = self.walls.len();
         for i in 0..p.position.len() {
@@ -597,13 +621,11 @@ impl<L: ContactLaw> World<L> {
                 // The contact point is at -r n from the centre: -f ⊗ (x_c - x) = f ⊗ (r n).
                 virial += total * (wall.normal * r).transpose();
                 if overlap > worst.0 * r {
-                    worst = (overlap / r, i);
+                    *worst = (overlap / r, i);
                 }
             }
         }
         self.contact_virial = virial;
-        self.compute_pair_forces(dt, &mut worst);
-        self.max_overlap_ratio = worst;
     }
 
     /// Pair forces from the neighbour list (see `pair_loop` for the order of the sums, which does
