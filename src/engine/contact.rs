@@ -252,24 +252,24 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
     }
     let mut vt = [[0.0; W]; 3];
     let mut projected = [[0.0; W]; 3];
-    let mut q = [0.0; W];
     let mut factor = [0.0; W];
     for l in 0..W {
         let h = [history[0][l], history[1][l], history[2][l]];
+        // 1/|ξ|² waits only on the history: the division is off the chain that waits on n.
+        let h2 = mad(h[0], h[0], mad(h[1], h[1], h[2] * h[2]));
+        let inv_h2 = 1.0 / h2;
         let off_plane = mad(h[0], n[0][l], mad(h[1], n[1][l], h[2] * n[2][l]));
         for k in 0..3 {
             vt[k][l] = mad(-n[k][l], vn[l], v[k][l]);
             projected[k][l] = mad(-n[k][l], off_plane, h[k]);
         }
-        let p = [projected[0][l], projected[1][l], projected[2][l]];
-        let p2 = mad(p[0], p[0], mad(p[1], p[1], p[2] * p[2]));
-        // Keep the length: factor √(1 + q), q = off²/proj²; for the tiny turns of a contact in one
-        // step, 1 + q/2 − q²/8 is that root to 1e-16 (NaN marks the lanes that need the root).
-        // With no projection left (ξ along n, or zero) the projection stands as it is.
-        q[l] = off_plane * off_plane / p2;
-        factor[l] = if p2 > 0.0 {
-            if q[l] < 1e-5 {
-                mad(q[l], mad(-0.125, q[l], 0.5), 1.0)
+        // Keep the length: factor |ξ|/|ξ − (ξ·n)n| = 1/√(1 − u), u = (ξ·n)²/|ξ|². For the tiny
+        // turns of a contact in one step, 1 + u/2 + 3u²/8 is that to 3e-16 (NaN marks the lanes
+        // that need the root). No history, no factor.
+        let u = off_plane * off_plane * inv_h2;
+        factor[l] = if h2 > 0.0 {
+            if u < 1e-5 {
+                mad(u, mad(0.375, u, 0.5), 1.0)
             } else {
                 f64::NAN
             }
@@ -277,11 +277,21 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
             1.0
         };
     }
-    // Rare (a contact turning by more than 3e-3 rad in a step): the roots only when a lane asks.
-    if factor.iter().any(|f| f.is_nan()) {
+    // Rare (a contact turning by more than 3e-3 rad in a step): the roots only when a lane asks,
+    // from the projection itself. With no projection left (ξ along n) it stands as it is.
+    // A lane mask, which a compare and one mask move give; an early-exit search would be scalar.
+    let mut asking = 0u32;
+    for l in 0..W {
+        asking |= u32::from(factor[l].is_nan()) << l;
+    }
+    if asking != 0 {
         for l in 0..W {
             if factor[l].is_nan() {
-                factor[l] = (1.0 + q[l]).sqrt();
+                let p = [projected[0][l], projected[1][l], projected[2][l]];
+                let p2 = mad(p[0], p[0], mad(p[1], p[1], p[2] * p[2]));
+                let h = [history[0][l], history[1][l], history[2][l]];
+                let h2 = mad(h[0], h[0], mad(h[1], h[1], h[2] * h[2]));
+                factor[l] = if p2 > 0.0 { (h2 / p2).sqrt() } else { 1.0 };
             }
         }
     }
@@ -379,5 +389,25 @@ mod tests {
         assert_relative_eq!(history.z, 0.0);
         assert_relative_eq!(history.x, 2f64.sqrt() * 1e-6, max_relative = 1e-14);
         assert_relative_eq!(f.tangential.x, -1e5 * 2f64.sqrt() * 1e-6, max_relative = 1e-14);
+    }
+
+    /// The series branch (turns under 3e-3 rad) against the exact rotation, at several angles.
+    #[test]
+    fn small_turns_keep_the_length_to_round_off() {
+        let law = LinearSpring {
+            normal_stiffness: 1e6,
+            shear_stiffness: 1e5,
+            damping_ratio: 0.0,
+            friction: 1e9,
+        };
+        for angle in [1e-9f64, 1e-6, 1e-4, 3e-3, 1e-2] {
+            let length = 2e-6;
+            let mut history = Vector3::new(angle.cos(), 0.3, angle.sin()).normalize() * length;
+            let tangential = (history - Vector3::z() * history.z).normalize();
+            resolve(&law, &geometry(Vector3::zeros()), &mut history, 1e-3);
+            assert!(history.z.abs() < 1e-22, "{angle}: off the plane by {}", history.z);
+            assert_relative_eq!(history.norm(), length, max_relative = 2e-15);
+            assert_relative_eq!(history.normalize(), tangential, epsilon = 1e-15);
+        }
     }
 }

@@ -247,20 +247,19 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         );
         touching[l] = d2 < reach * reach && l < count;
         dist[l] = d2.sqrt();
-        // 1/|l|, R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) from one division (the divider
-        // is the contact's bottleneck).
+        // 1/|l| as |l| / l², so the division runs beside the root instead of after it (the
+        // normal heads the contact's longest chain of dependent operations); R* = ri rj / (ri + rj)
+        // and m* = mi mj / (mi + mj) from one division that waits on nothing.
         let mass_sum = mi[l] + mj[l];
-        let sums = reach * mass_sum;
-        let inv = 1.0 / (dist[l] * sums);
-        let inv_dist = sums * inv;
-        let inv_sums = dist[l] * inv;
+        let inv_sums = 1.0 / (reach * mass_sum);
+        let inv_dist = dist[l] * (1.0 / d2);
         for c in 0..3 {
             geo.normal[c][l] = branch[c][l] * inv_dist;
             geo.rel_velocity[c][l] = mad(frame.rate[c], branch[c][l], rel[c][l]);
         }
         geo.overlap[l] = reach - dist[l];
-        geo.eff_radius[l] = ri[l] * rj[l] * mass_sum * inv_sums;
-        geo.eff_mass[l] = mi[l] * mj[l] * reach * inv_sums;
+        geo.eff_radius[l] = ri[l] * rj[l] * (mass_sum * inv_sums);
+        geo.eff_mass[l] = mi[l] * mj[l] * (reach * inv_sums);
     }
     if !BLOCKED {
         for (l, &[i, j]) in index.iter().enumerate() {
