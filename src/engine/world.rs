@@ -198,6 +198,8 @@ pub struct World<L: ContactLaw> {
     pub want_stiffness: bool,
     max_overlap_ratio: (f64, usize),
     forces_ready: bool,
+    /// Spins and torques are zero (the blocked pass then leaves them alone).
+    turning_cleared: bool,
 }
 
 /// One item of the parallel pair loop: a block's inner pairs, adding into the block's particles,
@@ -284,22 +286,36 @@ fn finish_forces(
     state: &PointState,
     f: &mut Vector3<f64>,
     t: &mut Vector3<f64>,
-) {
-    add_cross(i, list, slots.0, slots.1, blocked, f, t);
+) -> (Vector3<f64>, Vector3<f64>) {
+    // On copies, stored once and returned: a whole-vector load after stores of its components
+    // waits for them.
+    let (mut fa, mut ta) = (*f, *t);
+    add_cross(i, list, slots.0, slots.1, blocked, &mut fa, &mut ta);
     if alpha > 0.0 {
         for k in 0..3 {
             // sign(v), zero at rest; without a branch, since the signs are random.
             let v = state.velocity[k];
             let sign = f64::from(u8::from(v > 0.0)) - f64::from(u8::from(v < 0.0));
-            f[k] -= alpha * f[k].abs() * sign;
+            fa[k] -= alpha * fa[k].abs() * sign;
         }
     }
     if planar {
-        f.z = 0.0;
-        t.x = 0.0;
-        t.y = 0.0;
+        fa.z = 0.0;
+        ta.x = 0.0;
+        ta.y = 0.0;
     }
+    *f = fa;
+    *t = ta;
+    (fa, ta)
 }
+
+/// What the second pass takes of a particle whose rotation is blocked.
+type TranslationKick<'a> = (
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a PointState,
+    &'a f64,
+);
 
 /// One particle's state as the second pass takes it.
 type KickRefs<'a> = (
@@ -369,6 +385,7 @@ impl<L: ContactLaw> World<L> {
             want_stiffness: true,
             max_overlap_ratio: (0.0, 0),
             forces_ready: false,
+            turning_cleared: false,
         }
     }
 
@@ -418,6 +435,61 @@ impl<L: ContactLaw> World<L> {
         }
         let frame = frame.as_ref();
         let p = &mut self.particles;
+        if blocked {
+            // Spins and torques stay zero: the pass reads and writes only what translates.
+            if !self.turning_cleared {
+                p.spin_at_contact.fill(Vector3::zeros());
+                p.torque.fill(Vector3::zeros());
+                self.turning_cleared = true;
+            }
+            let one = |(x, v, s, f, im): (
+                &mut Vector3<f64>,
+                &mut Vector3<f64>,
+                &mut PointState,
+                &mut Vector3<f64>,
+                &f64,
+            )| {
+                // On copies, as in `finish_forces`.
+                let kick = *f * (h * im);
+                let velocity = *v + kick;
+                let mut position = *x + velocity * dt;
+                if let Some(c) = frame {
+                    position = position.component_mul(&factor);
+                    c.wrap(&mut position);
+                }
+                *v = velocity;
+                *x = position;
+                s.position = position;
+                s.velocity = velocity + kick;
+                *f = gravity * s.mass;
+            };
+            if p.len() >= PARALLEL_MIN {
+                (
+                    p.position.par_iter_mut(),
+                    p.velocity.par_iter_mut(),
+                    p.at_contact.par_iter_mut(),
+                    p.force.par_iter_mut(),
+                    p.inv_mass.par_iter(),
+                )
+                    .into_par_iter()
+                    .with_min_len(PARALLEL_MIN / 4)
+                    .for_each(one);
+            } else {
+                let n = p.len();
+                let (x, v, s, f, im) = (
+                    &mut p.position[..n],
+                    &mut p.velocity[..n],
+                    &mut p.at_contact[..n],
+                    &mut p.force[..n],
+                    &p.inv_mass[..n],
+                );
+                for i in 0..n {
+                    one((&mut x[i], &mut v[i], &mut s[i], &mut f[i], &im[i]));
+                }
+            }
+            return;
+        }
+        self.turning_cleared = false;
         let one = |(x, v, w, a, s, spin, f, t, im, ii): ParticleRefs| {
             *v += *f * (h * im);
             if !blocked {
@@ -476,11 +548,42 @@ impl<L: ContactLaw> World<L> {
         );
         let p = &mut self.particles;
         let (list, forces, torques) = (&self.neighbors, &self.pair_force, &self.pair_torque);
+        if blocked {
+            let one = |(i, (v, f, s, im)): (usize, TranslationKick)| {
+                let mut t = Vector3::zeros();
+                let (force, _) = finish_forces(i, list, (forces, torques), true, alpha, planar, s, f, &mut t);
+                *v += force * (h * im);
+            };
+            if p.len() >= PARALLEL_MIN {
+                (
+                    p.velocity.par_iter_mut(),
+                    p.force.par_iter_mut(),
+                    p.at_contact.par_iter(),
+                    p.inv_mass.par_iter(),
+                )
+                    .into_par_iter()
+                    .enumerate()
+                    .with_min_len(PARALLEL_MIN / 4)
+                    .for_each(one);
+            } else {
+                let n = p.len();
+                let (v, f, s, im) = (
+                    &mut p.velocity[..n],
+                    &mut p.force[..n],
+                    &p.at_contact[..n],
+                    &p.inv_mass[..n],
+                );
+                for i in 0..n {
+                    one((i, (&mut v[i], &mut f[i], &s[i], &im[i])));
+                }
+            }
+            return;
+        }
         let one = |(i, (v, w, f, t, s, im, ii)): (usize, KickRefs)| {
-            finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
-            *v += *f * (h * im);
+            let (force, torque) = finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
+            *v += force * (h * im);
             if !blocked {
-                *w += *t * (h * ii);
+                *w += torque * (h * ii);
             }
         };
         if p.len() >= PARALLEL_MIN {
@@ -577,6 +680,7 @@ impl<L: ContactLaw> World<L> {
     /// The wall contacts' forces and their virial.
     #[inline(always)]
     fn wall_forces(&mut self, dt: f64, worst: &mut (f64, usize)) {
+        let blocked = self.rotations_blocked;
         let p = &mut self.particles;
         let mut virial = Matrix3::zeros();
         let n_walls = self.walls.len();
@@ -592,11 +696,11 @@ impl<L: ContactLaw> World<L> {
                     continue;
                 }
                 let lever = wall.normal * -r;
+                let spin = p.spin_at_contact[i];
                 let geo = ContactGeometry {
                     overlap,
                     normal: wall.normal,
-                    rel_velocity: p.at_contact[i].velocity + p.spin_at_contact[i].cross(&lever)
-                        - wall.velocity,
+                    rel_velocity: p.at_contact[i].velocity + spin.cross(&lever) - wall.velocity,
                     eff_radius: r,
                     eff_mass: p.mass[i],
                 };
@@ -617,7 +721,9 @@ impl<L: ContactLaw> World<L> {
                 slot.overlap = overlap;
                 let total = force.total(&wall.normal);
                 p.force[i] += total;
-                p.torque[i] += lever.cross(&force.tangential);
+                if !blocked {
+                    p.torque[i] += lever.cross(&force.tangential);
+                }
                 // The contact point is at -r n from the centre: -f ⊗ (x_c - x) = f ⊗ (r n).
                 virial += total * (wall.normal * r).transpose();
                 if overlap > worst.0 * r {
