@@ -38,6 +38,8 @@ pub struct Particles {
     /// 1/m and 1/I: the kicks multiply, a division costs as much as the rest of a kick.
     pub inv_mass: Vec<f64>,
     pub inv_inertia: Vec<f64>,
+    /// The largest radius, kept as particles are added (the list's reach needs it every step).
+    pub max_radius: f64,
 }
 
 impl Particles {
@@ -65,6 +67,7 @@ impl Particles {
         });
         self.spin_at_contact.push(Vector3::zeros());
         self.radius.push(radius);
+        self.max_radius = self.max_radius.max(radius);
         self.mass.push(mass);
         self.inertia.push(inertia);
         self.inv_mass.push(1.0 / mass);
@@ -742,7 +745,7 @@ impl<L: ContactLaw> World<L> {
         if n < 2 {
             return;
         }
-        let max_radius = self.particles.radius.iter().copied().fold(0.0, f64::max);
+        let max_radius = self.particles.max_radius;
         if self.neighbors.skin == 0.0 {
             self.neighbors.skin = 0.2 * max_radius;
         }
