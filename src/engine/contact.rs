@@ -20,7 +20,7 @@ pub struct ContactGeometry {
 }
 
 /// Coefficients of a contact at one overlap.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactCoefficients {
     /// Elastic normal force (N).
     pub normal_force: f64,
@@ -60,15 +60,6 @@ pub trait ContactLaw: Send + Sync {
     fn coefficients(&self, overlap: f64, eff_radius: f64, eff_mass: f64) -> ContactCoefficients;
     /// Coulomb coefficient μ = tan φ.
     fn friction(&self) -> f64;
-    /// Whether the viscous coefficients are zero at every overlap; the contact loops then skip
-    /// computing them (`coefficients` must then give exactly zero for them).
-    fn undamped(&self) -> bool {
-        false
-    }
-    /// `coefficients` of an undamped law, without the work for the viscous terms.
-    fn elastic_coefficients(&self, overlap: f64, eff_radius: f64, eff_mass: f64) -> ContactCoefficients {
-        self.coefficients(overlap, eff_radius, eff_mass)
-    }
 }
 
 /// Simplified Hertz–Mindlin (as in LIGGGHTS and EDEM): Fn = 4/3 E* √R* δ^(3/2),
@@ -121,23 +112,6 @@ impl ContactLaw for HertzMindlin {
     fn friction(&self) -> f64 {
         self.friction
     }
-
-    fn undamped(&self) -> bool {
-        self.damping_factor == 0.0
-    }
-
-    #[inline]
-    fn elastic_coefficients(&self, overlap: f64, eff_radius: f64, _eff_mass: f64) -> ContactCoefficients {
-        let contact_radius = (eff_radius * overlap).sqrt();
-        let sn = 2.0 * self.e_star * contact_radius;
-        ContactCoefficients {
-            normal_force: 2.0 / 3.0 * sn * overlap,
-            normal_stiffness: sn,
-            tangential_stiffness: 8.0 * self.g_star * contact_radius,
-            normal_damping: 0.0,
-            tangential_damping: 0.0,
-        }
-    }
 }
 
 /// A law with another friction coefficient: walls of their own friction (a frictionless wall
@@ -156,15 +130,6 @@ impl<L: ContactLaw> ContactLaw for WithFriction<'_, L> {
 
     fn friction(&self) -> f64 {
         self.friction
-    }
-
-    fn undamped(&self) -> bool {
-        self.law.undamped()
-    }
-
-    #[inline]
-    fn elastic_coefficients(&self, overlap: f64, eff_radius: f64, eff_mass: f64) -> ContactCoefficients {
-        self.law.elastic_coefficients(overlap, eff_radius, eff_mass)
     }
 }
 
@@ -277,28 +242,13 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
     let mut damping_t = [0.0; W];
     let (n, v) = (&geo.normal, &geo.rel_velocity);
     let mut vn = [0.0; W];
-    let mut take = |l: usize, c: ContactCoefficients| {
+    for l in 0..W {
+        let c = law.coefficients(geo.overlap[l], geo.eff_radius[l], geo.eff_mass[l]);
         vn[l] = mad(v[0][l], n[0][l], mad(v[1][l], n[1][l], v[2][l] * n[2][l]));
         out.normal[l] = mad(-c.normal_damping, vn[l], c.normal_force).max(0.0);
         out.normal_stiffness[l] = c.normal_stiffness;
         out.tangential_stiffness[l] = c.tangential_stiffness;
         damping_t[l] = c.tangential_damping;
-    };
-    // A law's constant, tested once per block: each loop stays a plain lane loop.
-    if law.undamped() {
-        for l in 0..W {
-            take(
-                l,
-                law.elastic_coefficients(geo.overlap[l], geo.eff_radius[l], geo.eff_mass[l]),
-            );
-        }
-    } else {
-        for l in 0..W {
-            take(
-                l,
-                law.coefficients(geo.overlap[l], geo.eff_radius[l], geo.eff_mass[l]),
-            );
-        }
     }
     let mut vt = [[0.0; W]; 3];
     let mut projected = [[0.0; W]; 3];
@@ -439,20 +389,6 @@ mod tests {
         assert_relative_eq!(history.z, 0.0);
         assert_relative_eq!(history.x, 2f64.sqrt() * 1e-6, max_relative = 1e-14);
         assert_relative_eq!(f.tangential.x, -1e5 * 2f64.sqrt() * 1e-6, max_relative = 1e-14);
-    }
-
-    /// The undamped shortcut must give exactly what the full coefficients give.
-    #[test]
-    fn undamped_shortcut_is_exact() {
-        let undamped = HertzMindlin::new(3e10, 7e9, 0.0, 0.5);
-        assert!(undamped.undamped());
-        assert!(!HertzMindlin::new(3e10, 7e9, -0.2, 0.5).undamped());
-        for (d, r, m) in [(1e-9, 5e-4, 1e-6), (3e-6, 1.0, 2e4), (0.0, 2.0, 1.0)] {
-            assert_eq!(
-                undamped.elastic_coefficients(d, r, m),
-                undamped.coefficients(d, r, m)
-            );
-        }
     }
 
     /// The series branch (turns under 3e-3 rad) against the exact rotation, at several angles.
