@@ -261,6 +261,36 @@ fn add_cross(
 /// Particles from which the per-particle passes run on all threads.
 const PARALLEL_MIN: usize = 8192;
 
+/// Runs `one((index, (refs...)))` on every particle, on all threads from `PARALLEL_MIN` particles
+/// and in a plain loop below (a parallel call from outside a thread pool costs microseconds, which
+/// a single sphere cannot afford). Each array is passed `mut` (as `&mut`) or `ref` (as `&`).
+macro_rules! each_particle {
+    ($one:expr, $($name:ident: $kind:ident $array:expr),+ $(,)?) => {{
+        let one = $one;
+        let n = each_particle!(@len $($array),+);
+        // Slices of one length: the loop's indexing needs no bounds checks.
+        $(let $name = each_particle!(@slice $kind $array, n);)+
+        if n >= PARALLEL_MIN {
+            ($(each_particle!(@par $kind $name),)+)
+                .into_par_iter()
+                .enumerate()
+                .with_min_len(PARALLEL_MIN / 4)
+                .for_each(one);
+        } else {
+            for i in 0..n {
+                one((i, ($(each_particle!(@one $kind $name, i),)+)));
+            }
+        }
+    }};
+    (@len $first:expr $(, $rest:expr)*) => { $first.len() };
+    (@slice mut $a:expr, $n:ident) => { &mut $a[..$n] };
+    (@slice ref $a:expr, $n:ident) => { &$a[..$n] };
+    (@par mut $a:ident) => { $a.par_iter_mut() };
+    (@par ref $a:ident) => { $a.par_iter() };
+    (@one mut $a:ident, $i:ident) => { &mut $a[$i] };
+    (@one ref $a:ident, $i:ident) => { &$a[$i] };
+}
+
 /// One particle's state as the first pass takes it.
 type ParticleRefs<'a> = (
     &'a mut Vector3<f64>,
@@ -311,6 +341,15 @@ fn finish_forces(
     *t = ta;
     (fa, ta)
 }
+
+/// What the first pass takes of a particle whose rotation is blocked.
+type TranslationDrift<'a> = (
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut PointState,
+    &'a mut Vector3<f64>,
+    &'a f64,
+);
 
 /// What the second pass takes of a particle whose rotation is blocked.
 type TranslationKick<'a> = (
@@ -445,13 +484,7 @@ impl<L: ContactLaw> World<L> {
                 p.torque.fill(Vector3::zeros());
                 self.turning_cleared = true;
             }
-            let one = |(x, v, s, f, im): (
-                &mut Vector3<f64>,
-                &mut Vector3<f64>,
-                &mut PointState,
-                &mut Vector3<f64>,
-                &f64,
-            )| {
+            let one = |(_, (x, v, s, f, im)): (usize, TranslationDrift)| {
                 // On copies, as in `finish_forces`.
                 let kick = *f * (h * im);
                 let velocity = *v + kick;
@@ -466,34 +499,18 @@ impl<L: ContactLaw> World<L> {
                 s.velocity = velocity + kick;
                 *f = gravity * s.mass;
             };
-            if p.len() >= PARALLEL_MIN {
-                (
-                    p.position.par_iter_mut(),
-                    p.velocity.par_iter_mut(),
-                    p.at_contact.par_iter_mut(),
-                    p.force.par_iter_mut(),
-                    p.inv_mass.par_iter(),
-                )
-                    .into_par_iter()
-                    .with_min_len(PARALLEL_MIN / 4)
-                    .for_each(one);
-            } else {
-                let n = p.len();
-                let (x, v, s, f, im) = (
-                    &mut p.position[..n],
-                    &mut p.velocity[..n],
-                    &mut p.at_contact[..n],
-                    &mut p.force[..n],
-                    &p.inv_mass[..n],
-                );
-                for i in 0..n {
-                    one((&mut x[i], &mut v[i], &mut s[i], &mut f[i], &im[i]));
-                }
-            }
+            each_particle!(
+                one,
+                x: mut p.position,
+                v: mut p.velocity,
+                s: mut p.at_contact,
+                f: mut p.force,
+                im: ref p.inv_mass,
+            );
             return;
         }
         self.turning_cleared = false;
-        let one = |(x, v, w, a, s, spin, f, t, im, ii): ParticleRefs| {
+        let one = |(_, (x, v, w, a, s, spin, f, t, im, ii)): (usize, ParticleRefs)| {
             *v += *f * (h * im);
             if !blocked {
                 *w += *t * (h * ii);
@@ -506,38 +523,19 @@ impl<L: ContactLaw> World<L> {
             }
             begin_contact_state(s, spin, f, t, x, v, w, *im, *ii, h, blocked, gravity);
         };
-        if p.len() >= PARALLEL_MIN {
-            (
-                p.position.par_iter_mut(),
-                p.velocity.par_iter_mut(),
-                p.angular_velocity.par_iter_mut(),
-                p.rotation.par_iter_mut(),
-                p.at_contact.par_iter_mut(),
-                p.spin_at_contact.par_iter_mut(),
-                p.force.par_iter_mut(),
-                p.torque.par_iter_mut(),
-                p.inv_mass.par_iter(),
-                p.inv_inertia.par_iter(),
-            )
-                .into_par_iter()
-                .with_min_len(PARALLEL_MIN / 4)
-                .for_each(one);
-        } else {
-            for i in 0..p.len() {
-                one((
-                    &mut p.position[i],
-                    &mut p.velocity[i],
-                    &mut p.angular_velocity[i],
-                    &mut p.rotation[i],
-                    &mut p.at_contact[i],
-                    &mut p.spin_at_contact[i],
-                    &mut p.force[i],
-                    &mut p.torque[i],
-                    &p.inv_mass[i],
-                    &p.inv_inertia[i],
-                ));
-            }
-        }
+        each_particle!(
+            one,
+            x: mut p.position,
+            v: mut p.velocity,
+            w: mut p.angular_velocity,
+            a: mut p.rotation,
+            s: mut p.at_contact,
+            spin: mut p.spin_at_contact,
+            f: mut p.force,
+            t: mut p.torque,
+            im: ref p.inv_mass,
+            ii: ref p.inv_inertia,
+        );
     }
 
     /// The cross-block pair forces, local damping, the plane constraint of disks, and the second
@@ -557,29 +555,13 @@ impl<L: ContactLaw> World<L> {
                 let (force, _) = finish_forces(i, list, (forces, torques), true, alpha, planar, s, f, &mut t);
                 *v += force * (h * im);
             };
-            if p.len() >= PARALLEL_MIN {
-                (
-                    p.velocity.par_iter_mut(),
-                    p.force.par_iter_mut(),
-                    p.at_contact.par_iter(),
-                    p.inv_mass.par_iter(),
-                )
-                    .into_par_iter()
-                    .enumerate()
-                    .with_min_len(PARALLEL_MIN / 4)
-                    .for_each(one);
-            } else {
-                let n = p.len();
-                let (v, f, s, im) = (
-                    &mut p.velocity[..n],
-                    &mut p.force[..n],
-                    &p.at_contact[..n],
-                    &p.inv_mass[..n],
-                );
-                for i in 0..n {
-                    one((i, (&mut v[i], &mut f[i], &s[i], &im[i])));
-                }
-            }
+            each_particle!(
+                one,
+                v: mut p.velocity,
+                f: mut p.force,
+                s: ref p.at_contact,
+                im: ref p.inv_mass,
+            );
             return;
         }
         let one = |(i, (v, w, f, t, s, im, ii)): (usize, KickRefs)| {
@@ -589,36 +571,16 @@ impl<L: ContactLaw> World<L> {
                 *w += torque * (h * ii);
             }
         };
-        if p.len() >= PARALLEL_MIN {
-            (
-                p.velocity.par_iter_mut(),
-                p.angular_velocity.par_iter_mut(),
-                p.force.par_iter_mut(),
-                p.torque.par_iter_mut(),
-                p.at_contact.par_iter(),
-                p.inv_mass.par_iter(),
-                p.inv_inertia.par_iter(),
-            )
-                .into_par_iter()
-                .enumerate()
-                .with_min_len(PARALLEL_MIN / 4)
-                .for_each(one);
-        } else {
-            for i in 0..p.len() {
-                one((
-                    i,
-                    (
-                        &mut p.velocity[i],
-                        &mut p.angular_velocity[i],
-                        &mut p.force[i],
-                        &mut p.torque[i],
-                        &p.at_contact[i],
-                        &p.inv_mass[i],
-                        &p.inv_inertia[i],
-                    ),
-                ));
-            }
-        }
+        each_particle!(
+            one,
+            v: mut p.velocity,
+            w: mut p.angular_velocity,
+            f: mut p.force,
+            t: mut p.torque,
+            s: ref p.at_contact,
+            im: ref p.inv_mass,
+            ii: ref p.inv_inertia,
+        );
     }
 
     /// Forces at the current state: contact state (velocities predicted `h` ahead), walls, pairs,
