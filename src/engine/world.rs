@@ -780,7 +780,14 @@ impl<L: ContactLaw> World<L> {
             inner_history = rest;
             let (out, rest) = std::mem::take(&mut inner_out).split_at_mut(range.len());
             inner_out = rest;
-            work.push((b * BLOCK, &inner_pairs[range], history, out, force, torque));
+            work.push(Work::Block {
+                base: b * BLOCK,
+                pairs: &inner_pairs[range],
+                history,
+                out,
+                force,
+                torque,
+            });
         }
         let m = cross_pairs.len();
         if self.pair_force.len() != m {
@@ -789,7 +796,6 @@ impl<L: ContactLaw> World<L> {
             self.pair_torque = vec![[Vector3::zeros(); 2]; m];
         }
         // The cross pairs join the same parallel loop, a few chunks per work item.
-        let mut cross = Vec::new();
         let per_item = PAIR_CHUNK;
         let pieces = cross_pairs
             .chunks(per_item)
@@ -798,7 +804,7 @@ impl<L: ContactLaw> World<L> {
             .zip(self.pair_torque.chunks_mut(per_item))
             .zip(cross_out.chunks_mut(per_item));
         for ((((pairs, history), forces), torques), out) in pieces {
-            cross.push(Work::Cross {
+            work.push(Work::Cross {
                 pairs,
                 history,
                 forces,
@@ -807,18 +813,7 @@ impl<L: ContactLaw> World<L> {
             });
         }
         let inputs = &inputs;
-        work.into_iter()
-            .map(|(base, pairs, history, out, force, torque)| Work::Block {
-                base,
-                pairs,
-                history,
-                out,
-                force,
-                torque,
-            })
-            .chain(cross)
-            .collect::<Vec<_>>()
-            .into_par_iter()
+        work.into_par_iter()
             .flat_map_iter(|item| match item {
                 Work::Block {
                     base,
