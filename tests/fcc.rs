@@ -285,20 +285,21 @@ fn wall_column_differs_from_its_interior_by_the_end_layers() {
 
 #[test]
 fn a_bad_boundary_or_mode_is_refused_with_its_field() {
-    let bad = SMALL.replace("boundary = \"periodic\"", "boundary = \"walls-x\"");
-    let err = spec::parse(Path::new("fcc-small.toml"), &bad)
-        .unwrap_err()
-        .to_string();
+    let refused = |text: &str| {
+        spec::parse(Path::new("fcc-small.toml"), text)
+            .unwrap_err()
+            .to_string()
+    };
+    let err = refused(&SMALL.replace("boundary = \"periodic\"", "boundary = \"walls-x\""));
     assert!(
         err.contains("sample.boundary") && err.contains("walls-z"),
         "{err}"
     );
-    let walls = SMALL
-        .replace("boundary = \"periodic\"", "boundary = \"walls-z\"")
-        .replace("modes = [\"axisymmetric\"]", "modes = [\"plane_strain\"]");
-    let err = spec::parse(Path::new("fcc-small.toml"), &walls)
-        .unwrap_err()
-        .to_string();
+    let err = refused(
+        &SMALL
+            .replace("boundary = \"periodic\"", "boundary = \"walls-z\"")
+            .replace("modes = [\"axisymmetric\"]", "modes = [\"plane_strain\"]"),
+    );
     assert!(
         err.contains("loading.modes") && err.contains("fcc-small.toml"),
         "{err}"
