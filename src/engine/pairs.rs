@@ -128,7 +128,9 @@ struct Sums {
     /// The worst overlap of each lane and the smaller radius of its pair.
     worst: [f64; W],
     worst_radius: [f64; W],
-    worst_particle: [usize; W],
+    /// The pair (index in the chunk) of each lane's worst overlap: a lane counter, where the
+    /// particle index would be a gather.
+    worst_pair: [usize; W],
 }
 
 #[inline(always)]
@@ -150,8 +152,11 @@ where
         stiffness: [[0.0; W]; 6],
         worst: [0.0; W],
         worst_radius: [1.0; W],
-        worst_particle: [0; W],
+        worst_pair: [0; W],
     };
+    // One bounds check for the chunk: the loaders then read the records unchecked.
+    let highest = pairs.iter().fold(0u32, |m, &[i, j]| m.max(i).max(j));
+    assert!(pairs.is_empty() || (highest as usize) < inputs.states.len());
     let mut start = 0;
     while start < pairs.len() {
         let count = (pairs.len() - start).min(W);
@@ -177,7 +182,7 @@ where
         }
         let ratio = sums.worst[l] / sums.worst_radius[l];
         if ratio > worst.0 {
-            worst = (ratio, sums.worst_particle[l]);
+            worst = (ratio, pairs[sums.worst_pair[l]][0] as usize);
         }
     }
     if STIFF {
@@ -208,12 +213,13 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     G: Loader,
 {
     let frame = &inputs.frame;
-    let mut index = [[0usize; 2]; W];
-    for l in 0..W {
-        let [i, j] = pairs[start + l.min(count - 1)];
-        index[l] = [i as usize, j as usize];
-    }
-    let [a, b] = loader.states(inputs.states, &index);
+    let lanes: [[u32; 2]; W] = match pairs[start..].first_chunk::<W>() {
+        Some(full) => *full,
+        None => std::array::from_fn(|l| pairs[start + l.min(count - 1)]),
+    };
+    let index: [[usize; 2]; W] = lanes.map(|[i, j]| [i as usize, j as usize]);
+    // SAFETY: `chunk` has checked every index of its pairs against the records.
+    let [a, b] = unsafe { loader.states(inputs.states, &index) };
     let mut branch: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| a[c][l] - b[c][l]));
     let rel: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| a[4 + c][l] - b[4 + c][l]));
     let (ri, rj, mi, mj) = (a[3], b[3], a[7], b[7]);
@@ -283,9 +289,6 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         })
     });
     for l in 0..W {
-        for c in 0..3 {
-            h[c][l] = if touching[l] { h[c][l] } else { 0.0 };
-        }
         for a in 0..3 {
             for b in 0..3 {
                 sums.virial[3 * a + b][l] = mad(total[a][l], branch[b][l], sums.virial[3 * a + b][l]);
@@ -318,13 +321,10 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         let worse = overlap * sums.worst_radius[l] > sums.worst[l] * radius;
         sums.worst[l] = if worse { overlap } else { sums.worst[l] };
         sums.worst_radius[l] = if worse { radius } else { sums.worst_radius[l] };
-        sums.worst_particle[l] = if worse {
-            index[l][0]
-        } else {
-            sums.worst_particle[l]
-        };
+        sums.worst_pair[l] = if worse { start + l } else { sums.worst_pair[l] };
     }
-    loader.store_history(&h, &mut history[start..start + count]);
+    // Pairs apart forget their history.
+    loader.store_history(&h, &touching, &mut history[start..start + count]);
     for l in 0..count {
         let k = start + l;
         if DIAG {
@@ -362,10 +362,15 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
 pub trait Loader: Copy {
     /// The records of the pairs' first and second particles, field by field (position, radius,
     /// velocity, mass: `PointState`'s order), lane by lane.
-    fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2];
+    ///
+    /// # Safety
+    /// Every index must be below `states.len()`.
+    unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2];
     /// The histories of up to `W` pairs, component by component; lanes past them repeat the last.
     fn history(self, history: &[Vector3<f64>]) -> [[f64; W]; 3];
-    fn store_history(self, lanes: &[[f64; W]; 3], history: &mut [Vector3<f64>]);
+    /// Stores the lanes' histories, zero for the lanes not `kept`. The choice is made here, on
+    /// values in registers: a masked store into the lanes, then a whole load, cannot forward.
+    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[bool; W], history: &mut [Vector3<f64>]);
 }
 
 /// Lanes filled one value at a time.
@@ -380,11 +385,12 @@ fn fields(s: &PointState) -> [f64; 8] {
 
 impl Loader for Scalar {
     #[inline(always)]
-    fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
+    unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
         let mut out = [[[0.0; W]; 8]; 2];
         for l in 0..W {
             for side in 0..2 {
-                let f = fields(&states[index[l][side]]);
+                // SAFETY: the caller keeps the indices in bounds.
+                let f = fields(unsafe { states.get_unchecked(index[l][side]) });
                 for c in 0..8 {
                     out[side][c][l] = f[c];
                 }
@@ -406,9 +412,10 @@ impl Loader for Scalar {
     }
 
     #[inline(always)]
-    fn store_history(self, lanes: &[[f64; W]; 3], history: &mut [Vector3<f64>]) {
+    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[bool; W], history: &mut [Vector3<f64>]) {
         for (l, h) in history.iter_mut().enumerate() {
-            *h = Vector3::new(lanes[0][l], lanes[1][l], lanes[2][l]);
+            let v = Vector3::new(lanes[0][l], lanes[1][l], lanes[2][l]);
+            *h = if kept[l] { v } else { Vector3::zeros() };
         }
     }
 }
@@ -431,10 +438,12 @@ impl Avx512 {
 #[cfg(target_arch = "x86_64")]
 impl Loader for Avx512 {
     #[inline(always)]
-    fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
+    unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
         let mut out = [[[0.0; W]; 8]; 2];
         for side in 0..2 {
-            let records: [&PointState; W] = std::array::from_fn(|l| &states[index[l][side]]);
+            // SAFETY: the caller keeps the indices in bounds.
+            let records: [&PointState; W] =
+                std::array::from_fn(|l| unsafe { states.get_unchecked(index[l][side]) });
             // SAFETY: an `Avx512` exists only on a CPU with AVX-512F; the records are whole
             // `PointState`s of eight f64.
             unsafe { avx512::transpose(&records, &mut out[side]) };
@@ -454,12 +463,13 @@ impl Loader for Avx512 {
     }
 
     #[inline(always)]
-    fn store_history(self, lanes: &[[f64; W]; 3], history: &mut [Vector3<f64>]) {
+    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[bool; W], history: &mut [Vector3<f64>]) {
         if history.len() < W {
-            return Scalar.store_history(lanes, history);
+            return Scalar.store_history(lanes, kept, history);
         }
+        let mask = kept.iter().rev().fold(0u8, |m, &k| (m << 1) | u8::from(k));
         // SAFETY: as above.
-        unsafe { avx512::interleave3(lanes, history.as_mut_ptr().cast()) };
+        unsafe { avx512::interleave3(lanes, mask, history.as_mut_ptr().cast()) };
     }
 }
 
@@ -509,8 +519,21 @@ mod avx512 {
             _mm512_shuffle_f64x2::<ODD>(u[3], u[7]),
         ];
         for f in 0..8 {
-            unsafe { _mm512_storeu_pd(out[f].as_mut_ptr(), field[f]) };
+            unsafe { _mm512_storeu_pd(out[f].as_mut_ptr(), opaque(field[f])) };
         }
+    }
+
+    /// The value, unseen by the optimiser: left to itself it merges the transpose into the
+    /// arithmetic that follows and rebuilds it from scalar and 128-bit pieces (three times the
+    /// instructions).
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    fn opaque(mut v: __m512d) -> __m512d {
+        // SAFETY: an empty instruction sequence; the register comes back unchanged.
+        unsafe {
+            std::arch::asm!("/* {0} */", inout(zmm_reg) v, options(pure, nomem, nostack, preserves_flags))
+        };
+        v
     }
 
     /// Where component c of vector l sits among 24 consecutive values: 3 l + c.
@@ -547,11 +570,12 @@ mod avx512 {
         }
     }
 
-    /// The reverse of `deinterleave3`.
+    /// The reverse of `deinterleave3`, with zeros in the lanes not `kept` (bit l for lane l).
     #[target_feature(enable = "avx512f")]
     #[inline]
-    pub unsafe fn interleave3(lanes: &[[f64; W]; 3], to: *mut f64) {
-        let c: [__m512d; 3] = std::array::from_fn(|k| unsafe { _mm512_loadu_pd(lanes[k].as_ptr()) });
+    pub unsafe fn interleave3(lanes: &[[f64; W]; 3], kept: u8, to: *mut f64) {
+        let c: [__m512d; 3] =
+            std::array::from_fn(|k| _mm512_maskz_mov_pd(kept, unsafe { _mm512_loadu_pd(lanes[k].as_ptr()) }));
         // Value 8 g + e of the output is component (8 g + e) mod 3 of lane (8 g + e) / 3.
         for g in 0..3 {
             let mut first = [0i64; 8];
