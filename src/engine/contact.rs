@@ -60,6 +60,11 @@ pub trait ContactLaw: Send + Sync {
     fn coefficients(&self, overlap: f64, eff_radius: f64, eff_mass: f64) -> ContactCoefficients;
     /// Coulomb coefficient μ = tan φ.
     fn friction(&self) -> f64;
+    /// Whether the viscous coefficients can be non-zero. An undamped law then skips them and
+    /// their root (the same forces: a zero coefficient adds exactly zero).
+    fn viscous(&self) -> bool {
+        true
+    }
 }
 
 /// Simplified Hertz–Mindlin (as in LIGGGHTS and EDEM): Fn = 4/3 E* √R* δ^(3/2),
@@ -93,6 +98,10 @@ impl HertzMindlin {
 }
 
 impl ContactLaw for HertzMindlin {
+    fn viscous(&self) -> bool {
+        self.damping_factor != 0.0
+    }
+
     #[inline]
     fn coefficients(&self, overlap: f64, eff_radius: f64, eff_mass: f64) -> ContactCoefficients {
         let contact_radius = (eff_radius * overlap).sqrt();
@@ -131,6 +140,10 @@ impl<L: ContactLaw> ContactLaw for WithFriction<'_, L> {
     fn friction(&self) -> f64 {
         self.friction
     }
+
+    fn viscous(&self) -> bool {
+        self.law.viscous()
+    }
 }
 
 /// Linear springs (Ke & Bray 1995): Fn = kn δ, tangential spring ks, optional viscous damping
@@ -144,6 +157,10 @@ pub struct LinearSpring {
 }
 
 impl ContactLaw for LinearSpring {
+    fn viscous(&self) -> bool {
+        self.damping_ratio != 0.0
+    }
+
     #[inline]
     fn coefficients(&self, overlap: f64, _eff_radius: f64, eff_mass: f64) -> ContactCoefficients {
         let critical = 2.0 * self.damping_ratio;
@@ -221,11 +238,27 @@ pub fn resolve<L: ContactLaw>(
 }
 
 /// `resolve` for `W` contacts at once. Written without branches (both sides of each choice are
-/// computed and one is kept), so the lane loops become vector instructions.
+/// computed and one is kept), so the lane loops become vector instructions; the two exceptions
+/// are decided once per call: undamped laws skip the viscous terms, and the Coulomb cap's root
+/// and divisions run only when some lane slides.
+#[inline(always)]
+pub fn resolve_lanes<L: ContactLaw, const W: usize>(
+    law: &L,
+    geo: &Lanes<W>,
+    history: &mut [[f64; W]; 3],
+    dt: f64,
+) -> LaneForces<W> {
+    if law.viscous() {
+        resolve_lanes_as::<L, W, true>(law, geo, history, dt)
+    } else {
+        resolve_lanes_as::<L, W, false>(law, geo, history, dt)
+    }
+}
+
 // Lane loops index several arrays by the lane: that is what turns them into vector instructions.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
-pub fn resolve_lanes<L: ContactLaw, const W: usize>(
+fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
     law: &L,
     geo: &Lanes<W>,
     history: &mut [[f64; W]; 3],
@@ -245,10 +278,14 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
     for l in 0..W {
         let c = law.coefficients(geo.overlap[l], geo.eff_radius[l], geo.eff_mass[l]);
         vn[l] = mad(v[0][l], n[0][l], mad(v[1][l], n[1][l], v[2][l] * n[2][l]));
-        out.normal[l] = mad(-c.normal_damping, vn[l], c.normal_force).max(0.0);
+        out.normal[l] = if VISCOUS {
+            mad(-c.normal_damping, vn[l], c.normal_force).max(0.0)
+        } else {
+            c.normal_force.max(0.0)
+        };
         out.normal_stiffness[l] = c.normal_stiffness;
         out.tangential_stiffness[l] = c.tangential_stiffness;
-        damping_t[l] = c.tangential_damping;
+        damping_t[l] = if VISCOUS { c.tangential_damping } else { 0.0 };
     }
     let mut vt = [[0.0; W]; 3];
     let mut projected = [[0.0; W]; 3];
@@ -295,19 +332,36 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
             }
         }
     }
+    // The trial (elastic) force, and whether it puts any lane past the cap.
+    let mut spring = [[0.0; W]; 3];
+    let mut trial = [[0.0; W]; 3];
+    let mut sliding = 0u32;
+    for l in 0..W {
+        let kt = out.tangential_stiffness[l];
+        for k in 0..3 {
+            spring[k][l] = mad(projected[k][l], factor[l], vt[k][l] * dt);
+            trial[k][l] = if VISCOUS {
+                -mad(spring[k][l], kt, vt[k][l] * damping_t[l])
+            } else {
+                -(spring[k][l] * kt)
+            };
+        }
+        let t = [trial[0][l], trial[1][l], trial[2][l]];
+        let limit = mu * out.normal[l];
+        let m2 = mad(t[0], t[0], mad(t[1], t[1], t[2] * t[2]));
+        sliding |= u32::from(m2 > limit * limit) << l;
+    }
+    if sliding == 0 {
+        *history = spring;
+        out.tangential = trial;
+        return out;
+    }
+    // Some lane slides: the cap, its root and the divisions, in every lane.
     for l in 0..W {
         let vt = [vt[0][l], vt[1][l], vt[2][l]];
-        let h = [
-            mad(projected[0][l], factor[l], vt[0] * dt),
-            mad(projected[1][l], factor[l], vt[1] * dt),
-            mad(projected[2][l], factor[l], vt[2] * dt),
-        ];
         let (kt, gt) = (out.tangential_stiffness[l], damping_t[l]);
-        let t = [
-            -mad(h[0], kt, vt[0] * gt),
-            -mad(h[1], kt, vt[1] * gt),
-            -mad(h[2], kt, vt[2] * gt),
-        ];
+        let h = [spring[0][l], spring[1][l], spring[2][l]];
+        let t = [trial[0][l], trial[1][l], trial[2][l]];
         let limit = mu * out.normal[l];
         let m2 = mad(t[0], t[0], mad(t[1], t[1], t[2] * t[2]));
         let sliding = m2 > limit * limit;
@@ -316,11 +370,13 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
         for k in 0..3 {
             let capped = t[k] * scale;
             out.tangential[k][l] = if sliding { capped } else { t[k] };
-            history[k][l] = if sliding {
+            // The spring then holds exactly the capped force.
+            let held = if VISCOUS {
                 -mad(vt[k], gt, capped) * inv_kt
             } else {
-                h[k]
+                -capped * inv_kt
             };
+            history[k][l] = if sliding { held } else { h[k] };
         }
         out.sliding[l] = sliding;
     }
