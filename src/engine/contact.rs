@@ -366,15 +366,16 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
         let m2 = mad(t[0], t[0], mad(t[1], t[1], t[2] * t[2]));
         let sliding = m2 > limit * limit;
         let scale = if sliding { limit / m2.sqrt() } else { 1.0 };
-        let inv_kt = if kt > 0.0 { 1.0 / kt } else { 0.0 };
+        // Undamped, the force is the spring's alone: the spring shrinks by the cap's factor.
+        let inv_kt = if VISCOUS && kt > 0.0 { 1.0 / kt } else { 0.0 };
         for k in 0..3 {
             let capped = t[k] * scale;
             out.tangential[k][l] = if sliding { capped } else { t[k] };
-            // The spring then holds exactly the capped force.
+            // The spring then holds the capped force.
             let held = if VISCOUS {
                 -mad(vt[k], gt, capped) * inv_kt
             } else {
-                -capped * inv_kt
+                h[k] * scale
             };
             history[k][l] = if sliding { held } else { h[k] };
         }
