@@ -266,17 +266,27 @@ const PARALLEL_MIN: usize = 8192;
 /// a single sphere cannot afford). Each array is passed `mut` (as `&mut`) or `ref` (as `&`).
 macro_rules! each_particle {
     ($one:expr, $($name:ident: $kind:ident $array:expr),+ $(,)?) => {{
-        let one = $one;
         let n = each_particle!(@len $($array),+);
         // Slices of one length: the loop's indexing needs no bounds checks.
         $(let $name = each_particle!(@slice $kind $array, n);)+
+        // The closure is written out in each loop: one closure called from both would be a call
+        // per particle in the plain loop (two call sites, so it is not inlined).
         if n >= PARALLEL_MIN {
+            // Pieces of consecutive particles, each run as the plain loop.
+            const PIECE: usize = PARALLEL_MIN / 4;
             ($(each_particle!(@par $kind $name),)+)
                 .into_par_iter()
                 .enumerate()
-                .with_min_len(PARALLEL_MIN / 4)
-                .for_each(one);
+                .for_each(|(piece, ($($name,)+))| {
+                    let m = each_particle!(@len $($name),+);
+                    $(let $name = each_particle!(@slice $kind $name, m);)+
+                    let one = $one;
+                    for k in 0..m {
+                        one((piece * PIECE + k, ($(each_particle!(@one $kind $name, k),)+)));
+                    }
+                });
         } else {
+            let one = $one;
             for i in 0..n {
                 one((i, ($(each_particle!(@one $kind $name, i),)+)));
             }
@@ -285,8 +295,8 @@ macro_rules! each_particle {
     (@len $first:expr $(, $rest:expr)*) => { $first.len() };
     (@slice mut $a:expr, $n:ident) => { &mut $a[..$n] };
     (@slice ref $a:expr, $n:ident) => { &$a[..$n] };
-    (@par mut $a:ident) => { $a.par_iter_mut() };
-    (@par ref $a:ident) => { $a.par_iter() };
+    (@par mut $a:ident) => { $a.par_chunks_mut(PIECE) };
+    (@par ref $a:ident) => { $a.par_chunks(PIECE) };
     (@one mut $a:ident, $i:ident) => { &mut $a[$i] };
     (@one ref $a:ident, $i:ident) => { &$a[$i] };
 }
@@ -484,23 +494,22 @@ impl<L: ContactLaw> World<L> {
                 p.torque.fill(Vector3::zeros());
                 self.turning_cleared = true;
             }
-            let one = |(_, (x, v, s, f, im)): (usize, TranslationDrift)| {
-                // On copies, as in `finish_forces`.
-                let kick = *f * (h * im);
-                let velocity = *v + kick;
-                let mut position = *x + velocity * dt;
-                if let Some(c) = frame {
-                    position = position.component_mul(&factor);
-                    c.wrap(&mut position);
-                }
-                *v = velocity;
-                *x = position;
-                s.position = position;
-                s.velocity = velocity + kick;
-                *f = gravity * s.mass;
-            };
             each_particle!(
-                one,
+                |(_, (x, v, s, f, im)): (usize, TranslationDrift)| {
+                    // On copies, as in `finish_forces`.
+                    let kick = *f * (h * im);
+                    let velocity = *v + kick;
+                    let mut position = *x + velocity * dt;
+                    if let Some(c) = frame {
+                        position = position.component_mul(&factor);
+                        c.wrap(&mut position);
+                    }
+                    *v = velocity;
+                    *x = position;
+                    s.position = position;
+                    s.velocity = velocity + kick;
+                    *f = gravity * s.mass;
+                },
                 x: mut p.position,
                 v: mut p.velocity,
                 s: mut p.at_contact,
@@ -510,21 +519,20 @@ impl<L: ContactLaw> World<L> {
             return;
         }
         self.turning_cleared = false;
-        let one = |(_, (x, v, w, a, s, spin, f, t, im, ii)): (usize, ParticleRefs)| {
-            *v += *f * (h * im);
-            if !blocked {
-                *w += *t * (h * ii);
-            }
-            *x += *v * dt;
-            *a += *w * dt;
-            if let Some(c) = frame {
-                *x = x.component_mul(&factor);
-                c.wrap(x);
-            }
-            begin_contact_state(s, spin, f, t, x, v, w, *im, *ii, h, blocked, gravity);
-        };
         each_particle!(
-            one,
+            |(_, (x, v, w, a, s, spin, f, t, im, ii)): (usize, ParticleRefs)| {
+                *v += *f * (h * im);
+                if !blocked {
+                    *w += *t * (h * ii);
+                }
+                *x += *v * dt;
+                *a += *w * dt;
+                if let Some(c) = frame {
+                    *x = x.component_mul(&factor);
+                    c.wrap(x);
+                }
+                begin_contact_state(s, spin, f, t, x, v, w, *im, *ii, h, blocked, gravity);
+            },
             x: mut p.position,
             v: mut p.velocity,
             w: mut p.angular_velocity,
@@ -550,13 +558,12 @@ impl<L: ContactLaw> World<L> {
         let p = &mut self.particles;
         let (list, forces, torques) = (&self.neighbors, &self.pair_force, &self.pair_torque);
         if blocked {
-            let one = |(i, (v, f, s, im)): (usize, TranslationKick)| {
-                let mut t = Vector3::zeros();
-                let (force, _) = finish_forces(i, list, (forces, torques), true, alpha, planar, s, f, &mut t);
-                *v += force * (h * im);
-            };
             each_particle!(
-                one,
+                |(i, (v, f, s, im)): (usize, TranslationKick)| {
+                    let mut t = Vector3::zeros();
+                    let (force, _) = finish_forces(i, list, (forces, torques), true, alpha, planar, s, f, &mut t);
+                    *v += force * (h * im);
+                },
                 v: mut p.velocity,
                 f: mut p.force,
                 s: ref p.at_contact,
@@ -564,15 +571,14 @@ impl<L: ContactLaw> World<L> {
             );
             return;
         }
-        let one = |(i, (v, w, f, t, s, im, ii)): (usize, KickRefs)| {
-            let (force, torque) = finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
-            *v += force * (h * im);
-            if !blocked {
-                *w += torque * (h * ii);
-            }
-        };
         each_particle!(
-            one,
+            |(i, (v, w, f, t, s, im, ii)): (usize, KickRefs)| {
+                let (force, torque) = finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
+                *v += force * (h * im);
+                if !blocked {
+                    *w += torque * (h * ii);
+                }
+            },
             v: mut p.velocity,
             w: mut p.angular_velocity,
             f: mut p.force,
