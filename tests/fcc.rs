@@ -99,6 +99,34 @@ fn a_pair_across_the_boundary_feels_what_it_feels_inside() {
     );
 }
 
+/// The servo's steps sum the virial's diagonal only; their shear components must not pass for
+/// values, and a step with diagnostics gives them back.
+#[test]
+fn shear_stress_is_summed_with_diagnostics_only() {
+    let spec = small(SMALL);
+    let mut world = lattice(&spec, 0.3, (4, 4), spec.timestep);
+    world.prepare();
+    let volume = world.cell.as_ref().unwrap().volume();
+    let full = world.stress(volume);
+    world.want_diagnostics = false;
+    world.step();
+    let lean = world.stress(volume);
+    for a in 0..3 {
+        assert!((lean[(a, a)] / full[(a, a)] - 1.0).abs() < 1e-6, "σ_{a}{a}");
+        for b in (0..3).filter(|&b| b != a) {
+            assert!(
+                lean[(a, b)].is_nan(),
+                "σ_{a}{b} = {} without diagnostics",
+                lean[(a, b)]
+            );
+        }
+    }
+    world.want_diagnostics = true;
+    world.step();
+    let back = world.stress(volume);
+    assert!(back.iter().all(|s| s.is_finite()), "{back:?}");
+}
+
 #[test]
 fn isotropic_lattice_has_equal_diagonal_stress_and_hertz_contacts() {
     let spec = small(SMALL);

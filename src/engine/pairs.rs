@@ -19,7 +19,8 @@ use super::world::{PairOut, PointState};
 /// Pairs per block.
 pub const W: usize = 8;
 
-/// What one chunk of pairs adds up: virial, affine stiffness, worst overlap (ratio, particle).
+/// What one chunk of pairs adds up: virial (its off-diagonal terms only with diagnostics), affine
+/// stiffness, worst overlap (ratio, particle).
 pub type ChunkSums = (Matrix3<f64>, Matrix3<f64>, (f64, usize));
 
 /// The periodic frame as the pair loop reads it: a non-periodic axis (or no cell) has infinite
@@ -289,9 +290,12 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         })
     });
     for l in 0..W {
+        // The shear terms only with diagnostics: the servo reads the diagonal.
         for a in 0..3 {
             for b in 0..3 {
-                sums.virial[3 * a + b][l] = mad(total[a][l], branch[b][l], sums.virial[3 * a + b][l]);
+                if a == b || DIAG {
+                    sums.virial[3 * a + b][l] = mad(total[a][l], branch[b][l], sums.virial[3 * a + b][l]);
+                }
             }
         }
         if STIFF {

@@ -190,7 +190,10 @@ pub struct World<L: ContactLaw> {
     /// evaluations where `want_diagnostics` is set.
     pub pair_out: Vec<PairOut>,
     pub want_diagnostics: bool,
-    /// Σ f ⊗ l over pair contacts and Σ f ⊗ (r n) over wall contacts at the last force evaluation (N m).
+    /// Σ f ⊗ l over pair contacts and Σ f ⊗ (r n) over wall contacts at the last force evaluation
+    /// (N m). The pairs' off-diagonal (shear) terms are summed only at force evaluations where
+    /// `want_diagnostics` is set (a servo needs the diagonal, which is a third of the work); at
+    /// others those entries are NaN, so a reader cannot take them for a value.
     pub contact_virial: Matrix3<f64>,
     /// Affine tangent stiffness of the pair contacts times the volume (N m): the change of V σ_ii
     /// per unit (extension) strain along j is −Σ l² ((k_n − k_t) n_i² n_j² + k_t δ_ij n_i²), the
@@ -742,6 +745,11 @@ impl<L: ContactLaw> World<L> {
         if self.want_stiffness {
             self.affine_stiffness = Matrix3::zeros();
         }
+        if !self.want_diagnostics {
+            for (a, b) in [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)] {
+                self.contact_virial[(a, b)] = f64::NAN;
+            }
+        }
         for (virial, stiffness, w) in sums {
             self.contact_virial += virial;
             if self.want_stiffness {
@@ -889,7 +897,9 @@ impl<L: ContactLaw> World<L> {
     }
 
     /// Average stress of the cell (Pa), compression positive: (Σ_c f ⊗ l + Σ_p m u ⊗ u) / V, with u the
-    /// velocity about the affine field. Needs the cell (or a volume for wall-bounded samples).
+    /// velocity about the affine field. Needs the cell (or a volume for wall-bounded samples). The
+    /// shear components are NaN after a force evaluation without diagnostics (see
+    /// `contact_virial`).
     pub fn stress(&self, volume: f64) -> Matrix3<f64> {
         let p = &self.particles;
         // Fixed chunks summed in order: the same bits on any number of threads.
