@@ -630,17 +630,27 @@ impl<L: ContactLaw> World<L> {
     /// Wall and pair forces onto the forces `begin_contact_state` started.
     fn compute_forces(&mut self, dt: f64) {
         let mut worst = self.max_overlap_ratio;
+        if self.walls.is_empty() {
+            // No pass over the particles for nothing.
+            self.contact_virial = Matrix3::zeros();
+        } else {
+            self.wall_forces_dispatched(dt, &mut worst);
+        }
+        self.compute_pair_forces(dt, &mut worst);
+        self.max_overlap_ratio = worst;
+    }
+
+    /// `wall_forces` with hardware FMA where the CPU has it.
+    fn wall_forces_dispatched(&mut self, dt: f64, worst: &mut (f64, usize)) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU has just been found to have FMA.
-            unsafe { self.wall_forces_fma(dt, &mut worst) }
+            unsafe { self.wall_forces_fma(dt, worst) }
         } else {
-            self.wall_forces(dt, &mut worst)
+            self.wall_forces(dt, worst)
         }
         #[cfg(not(target_arch = "x86_64"))]
-        self.wall_forces(dt, &mut worst);
-        self.compute_pair_forces(dt, &mut worst);
-        self.max_overlap_ratio = worst;
+        self.wall_forces(dt, worst);
     }
 
     /// `wall_forces` with fused multiply-adds in hardware (the same bits as the library's `fma`,
