@@ -641,6 +641,7 @@ impl<L: ContactLaw> World<L> {
     }
 
     /// `wall_forces` with hardware FMA where the CPU has it.
+    #[inline(always)]
     fn wall_forces_dispatched(&mut self, dt: f64, worst: &mut (f64, usize)) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("fma") {
