@@ -99,14 +99,20 @@ fn a_pair_across_the_boundary_feels_what_it_feels_inside() {
     );
 }
 
-/// The servo's steps sum the virial's diagonal only; their shear components must not pass for
-/// values, and a step with diagnostics gives them back.
-#[test]
-fn shear_stress_is_summed_with_diagnostics_only() {
+/// The small sample at its isotropic state, forces evaluated, and the cell's volume.
+fn prepared_lattice() -> (FccSpec, World<HertzMindlin>, f64) {
     let spec = small(SMALL);
     let mut world = lattice(&spec, 0.3, (4, 4), spec.timestep);
     world.prepare();
     let volume = world.cell.as_ref().unwrap().volume();
+    (spec, world, volume)
+}
+
+/// The servo's steps sum the virial's diagonal only; their shear components must not pass for
+/// values, and a step with diagnostics gives them back.
+#[test]
+fn shear_stress_is_summed_with_diagnostics_only() {
+    let (_, mut world, volume) = prepared_lattice();
     let full = world.stress(volume);
     world.want_diagnostics = false;
     world.step();
@@ -129,10 +135,7 @@ fn shear_stress_is_summed_with_diagnostics_only() {
 
 #[test]
 fn isotropic_lattice_has_equal_diagonal_stress_and_hertz_contacts() {
-    let spec = small(SMALL);
-    let mut world = lattice(&spec, 0.3, (4, 4), spec.timestep);
-    world.prepare();
-    let volume = world.cell.as_ref().unwrap().volume();
+    let (spec, world, volume) = prepared_lattice();
     let sigma = world.stress(volume);
     let p0 = spec.confining_stress;
     for a in 0..3 {
