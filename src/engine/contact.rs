@@ -60,8 +60,9 @@ pub trait ContactLaw: Send + Sync {
     fn coefficients(&self, overlap: f64, eff_radius: f64, eff_mass: f64) -> ContactCoefficients;
     /// Coulomb coefficient μ = tan φ.
     fn friction(&self) -> f64;
-    /// Whether the viscous coefficients can be non-zero. An undamped law then skips them and
-    /// their root (the same forces: a zero coefficient adds exactly zero).
+    /// Whether the viscous coefficients can be non-zero. An undamped law skips them and their
+    /// root (a zero coefficient adds exactly zero), and its capped spring is the trial spring times
+    /// the cap's factor (what dividing the capped force by kt gives, to round-off).
     fn viscous(&self) -> bool {
         true
     }
