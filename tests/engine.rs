@@ -261,3 +261,54 @@ fn pair_loop_matches_one_contact_at_a_time() {
         );
     }
 }
+
+/// Above 8,192 particles the per-particle passes run in pieces on the thread pool, and the second
+/// pass adds each particle's cross-block forces by its index. With a frictionless, undamped law the
+/// forces depend on the positions alone, so after a step they must be the bits that evaluating the
+/// same positions from rest (a plain loop) gives.
+#[test]
+fn parallel_passes_give_each_particle_its_own_forces() {
+    use demverify::engine::{neighbors::BLOCK, Cell};
+    for blocked in [false, true] {
+        let n = 21;
+        let spacing = 0.999 * 2.0 * RADIUS;
+        let m = sphere_mass();
+        let mut world = World::new(Dimension::Three, table1_law(1.0, 0.0), 1e-8);
+        world.rotations_blocked = blocked;
+        let mut seed = 11u64;
+        let mut rand = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for z in 0..n {
+            for y in 0..n {
+                for x in 0..n {
+                    let jitter = Vector3::new(rand(), rand(), rand()) * 2e-4 * spacing;
+                    let at = Vector3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5) * spacing + jitter;
+                    let i = world.particles.push(at, RADIUS, m, 0.4 * m * RADIUS * RADIUS);
+                    world.particles.velocity[i] = Vector3::new(rand(), rand(), rand()) * 0.5;
+                }
+            }
+        }
+        assert!(world.particles.len() > 8192 && world.particles.len() > 2 * BLOCK);
+        world.cell = Some(Cell::periodic(Vector3::repeat(n as f64 * spacing)));
+        world.prepare();
+        world.step();
+        assert!(world.neighbors.cross_start() < world.neighbors.pairs.len());
+        let builds = world.neighbors.builds;
+        let mut from_rest = world.clone();
+        from_rest.prepare();
+        assert_eq!(from_rest.neighbors.builds, builds, "the list must be the same");
+        let moved = world.particles.force.iter().filter(|f| f.norm() > 0.0).count();
+        assert!(
+            moved > world.particles.len() / 2,
+            "{moved} particles with a force"
+        );
+        assert_eq!(
+            world.particles.force, from_rest.particles.force,
+            "forces after a step differ from the same positions' (blocked = {blocked})"
+        );
+    }
+}
