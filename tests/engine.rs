@@ -161,19 +161,12 @@ fn a_step_above_the_limit_is_caught_as_unstable() {
     assert!(caught, "an unstable run went unnoticed");
 }
 
-/// The vectorised pair loop (blocks and cross-block pairs, torques on) gives each particle the
-/// forces that one contact at a time through `resolve` gives, on more particles than one block.
-#[test]
-fn pair_loop_matches_one_contact_at_a_time() {
-    use demverify::engine::contact::{resolve, ContactGeometry};
-    use demverify::engine::{neighbors::BLOCK, Cell};
-    let law = table1_law(0.3, 0.3);
-    let n = 17;
+/// n³ spheres on a cubic grid of spacing 0.999 d, each moved by up to 1e-4 of it, with random
+/// velocities (up to 0.25 m/s per axis) and spins (up to `spin` / 2 rad/s); returns the spacing.
+fn jittered_cube(world: &mut World<HertzMindlin>, n: usize, seed: u64, spin: f64) -> f64 {
     let spacing = 0.999 * 2.0 * RADIUS;
     let m = sphere_mass();
-    let inertia = 0.4 * m * RADIUS * RADIUS;
-    let mut world = World::new(Dimension::Three, law, 1e-8);
-    let mut seed = 7u64;
+    let mut seed = seed;
     let mut rand = || {
         seed = seed
             .wrapping_mul(6364136223846793005)
@@ -185,12 +178,26 @@ fn pair_loop_matches_one_contact_at_a_time() {
             for x in 0..n {
                 let jitter = Vector3::new(rand(), rand(), rand()) * 2e-4 * spacing;
                 let at = Vector3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5) * spacing + jitter;
-                let i = world.particles.push(at, RADIUS, m, inertia);
+                let i = world.particles.push(at, RADIUS, m, 0.4 * m * RADIUS * RADIUS);
                 world.particles.velocity[i] = Vector3::new(rand(), rand(), rand()) * 0.5;
-                world.particles.angular_velocity[i] = Vector3::new(rand(), rand(), rand()) * 4000.0;
+                world.particles.angular_velocity[i] = Vector3::new(rand(), rand(), rand()) * spin;
             }
         }
     }
+    spacing
+}
+
+/// The vectorised pair loop (blocks and cross-block pairs, torques on) gives each particle the
+/// forces that one contact at a time through `resolve` gives, on more particles than one block.
+#[test]
+fn pair_loop_matches_one_contact_at_a_time() {
+    use demverify::engine::contact::{resolve, ContactGeometry};
+    use demverify::engine::{neighbors::BLOCK, Cell};
+    let law = table1_law(0.3, 0.3);
+    let n = 17;
+    let m = sphere_mass();
+    let mut world = World::new(Dimension::Three, law, 1e-8);
+    let spacing = jittered_cube(&mut world, n, 7, 4000.0);
     assert!(world.particles.len() > BLOCK);
     let mut cell = Cell::periodic(Vector3::repeat(n as f64 * spacing));
     cell.strain_rate = Vector3::new(0.3, -0.2, 0.1);
@@ -271,27 +278,9 @@ fn parallel_passes_give_each_particle_its_own_forces() {
     use demverify::engine::{neighbors::BLOCK, Cell};
     for blocked in [false, true] {
         let n = 21;
-        let spacing = 0.999 * 2.0 * RADIUS;
-        let m = sphere_mass();
         let mut world = World::new(Dimension::Three, table1_law(1.0, 0.0), 1e-8);
         world.rotations_blocked = blocked;
-        let mut seed = 11u64;
-        let mut rand = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        for z in 0..n {
-            for y in 0..n {
-                for x in 0..n {
-                    let jitter = Vector3::new(rand(), rand(), rand()) * 2e-4 * spacing;
-                    let at = Vector3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5) * spacing + jitter;
-                    let i = world.particles.push(at, RADIUS, m, 0.4 * m * RADIUS * RADIUS);
-                    world.particles.velocity[i] = Vector3::new(rand(), rand(), rand()) * 0.5;
-                }
-            }
-        }
+        let spacing = jittered_cube(&mut world, n, 11, 0.0);
         assert!(world.particles.len() > 8192 && world.particles.len() > 2 * BLOCK);
         world.cell = Some(Cell::periodic(Vector3::repeat(n as f64 * spacing)));
         world.prepare();
