@@ -22,7 +22,7 @@ fn progress_bar(total: u64) -> ProgressBar {
     }
     let bar = ProgressBar::new(total);
     bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {msg}")
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {eta} left {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar
@@ -30,7 +30,7 @@ fn progress_bar(total: u64) -> ProgressBar {
 
 /// `demverify run`: loads every case first (bad input writes nothing), runs them, writes the
 /// output folder whole.
-pub fn run(paths: &[PathBuf], out: &Path, full: bool, command: String) -> u8 {
+pub fn run(paths: &[PathBuf], out: &Path, full: bool, allow_long: bool, command: String) -> u8 {
     let mut files = match spec::load_all(paths) {
         Ok(files) => files,
         Err(e) => {
@@ -38,11 +38,19 @@ pub fn run(paths: &[PathBuf], out: &Path, full: bool, command: String) -> u8 {
             return EXIT_INPUT;
         }
     };
-    for file in files.iter_mut() {
-        if let CaseSpec::Fcc(s) = &mut file.spec {
-            s.full = full;
-        }
+    set_full(&mut files, full);
+    if !admit(&files, allow_long) {
+        return EXIT_INPUT;
     }
+    let mut inputs: Vec<PathBuf> = paths.to_vec();
+    inputs.extend(files.iter().map(|f| f.path.clone()));
+    let claim = match crate::output::claim(out, &inputs) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
     let total: u64 = files.iter().map(|f| cases::planned_steps(&f.spec)).sum();
     let bar = progress_bar(total);
     let mut results = Vec::new();
@@ -105,7 +113,7 @@ pub fn run(paths: &[PathBuf], out: &Path, full: bool, command: String) -> u8 {
             return EXIT_FAIL;
         }
     }
-    if let Err(e) = crate::output::write_folder(out, &artifacts) {
+    if let Err(e) = claim.write(&artifacts) {
         eprintln!("error: {}: cannot write the output folder: {e}", out.display());
         return EXIT_FAIL;
     }
@@ -119,6 +127,49 @@ pub fn run(paths: &[PathBuf], out: &Path, full: bool, command: String) -> u8 {
     } else {
         EXIT_FAIL
     }
+}
+
+fn set_full(files: &mut [CaseFile], full: bool) {
+    for file in files.iter_mut() {
+        if let CaseSpec::Fcc(s) = &mut file.spec {
+            s.full = full;
+        }
+    }
+}
+
+/// States each case's planned work; refuses (false) a case beyond the bounds unless `allow_long`,
+/// warns of a long one with its estimated time.
+fn admit(files: &[CaseFile], allow_long: bool) -> bool {
+    let threads = rayon::current_num_threads();
+    let machine = crate::plan::machine_memory();
+    let mut total = 0.0;
+    for file in files {
+        let plan = cases::plan(&file.spec, threads);
+        if let Some(why) = crate::plan::refusal(&plan, threads, machine) {
+            if !allow_long {
+                eprintln!("error: {}: {why}", file.path.display());
+                return false;
+            }
+            eprintln!(
+                "warning: {}: {why} (--allow-long: running anyway)",
+                file.path.display()
+            );
+        }
+        let seconds = plan.seconds(threads);
+        if seconds > crate::plan::WARN_SECONDS {
+            eprintln!(
+                "warning: {}: about {} on {threads} thread{} ({plan})",
+                file.path.display(),
+                crate::plan::duration(seconds),
+                if threads == 1 { "" } else { "s" }
+            );
+        }
+        total += seconds;
+    }
+    if total > crate::plan::WARN_SECONDS && files.len() > 1 {
+        eprintln!("warning: about {} in all", crate::plan::duration(total));
+    }
+    true
 }
 
 fn run_case(file: &CaseFile, bar: &ProgressBar) -> (CaseResult, Option<crate::outcome::Outcome>) {
@@ -158,12 +209,21 @@ fn summary_line(result: &CaseResult) -> String {
 }
 
 /// `demverify list`.
-pub fn list(paths: &[PathBuf]) -> u8 {
+pub fn list(paths: &[PathBuf], full: bool) -> u8 {
     match spec::load_all(paths) {
-        Ok(files) => {
+        Ok(mut files) => {
+            set_full(&mut files, full);
+            let threads = rayon::current_num_threads();
             for f in files {
                 let c = f.spec.common();
-                println!("{:<40} {:<14} {}", c.id, c.kind, c.title);
+                let plan = cases::plan(&f.spec, threads);
+                println!(
+                    "{:<40} {:<14} {:>8}  {}",
+                    c.id,
+                    c.kind,
+                    crate::plan::duration(plan.seconds(threads)),
+                    c.title
+                );
             }
             EXIT_PASS
         }

@@ -7,6 +7,7 @@ pub mod check;
 pub mod engine;
 pub mod outcome;
 pub mod output;
+pub mod plan;
 pub mod report;
 pub mod results;
 pub mod spec;

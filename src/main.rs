@@ -30,11 +30,18 @@ enum Command {
         /// the same lattice).
         #[arg(long)]
         full: bool,
+        /// Run cases beyond the work, sample and memory bounds (about three hours of one core,
+        /// 2e8 samples, the machine's memory).
+        #[arg(long)]
+        allow_long: bool,
     },
-    /// List the cases found in case files or folders.
+    /// List the cases found in case files or folders, with each one's estimated time.
     List {
         #[arg(default_value = "cases")]
         paths: Vec<PathBuf>,
+        /// Estimate for the studies' full sample sizes.
+        #[arg(long)]
+        full: bool,
     },
     /// Measure engine throughput.
     Bench {
@@ -66,28 +73,39 @@ enum Bench {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    demverify::output::handle_interrupts();
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
     let code = match cli.command.unwrap_or(Command::Run {
         paths: vec![PathBuf::from("cases")],
         out: PathBuf::from("report"),
         threads: None,
         full: false,
+        allow_long: false,
     }) {
         Command::Run {
             paths,
             out,
             threads,
             full,
+            allow_long,
         } => {
             if let Some(n) = threads {
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                if n == 0 || n > 16 * cores {
+                    eprintln!(
+                        "error: --threads {n}: allowed 1 to {} (16 per core of this machine's {cores})",
+                        16 * cores
+                    );
+                    return ExitCode::from(app::EXIT_INPUT);
+                }
                 if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
                     eprintln!("error: --threads {n}: {e}");
                     return ExitCode::from(app::EXIT_INPUT);
                 }
             }
-            app::run(&paths, &out, full, command_line)
+            app::run(&paths, &out, full, allow_long, command_line)
         }
-        Command::List { paths } => app::list(&paths),
+        Command::List { paths, full } => app::list(&paths, full),
         Command::Bench {
             which: Bench::Incline { steps },
         } => app::bench_incline(steps),

@@ -1,54 +1,441 @@
-//! Writing an output folder so that it appears whole or not at all.
+//! The output folder: claimed before anything runs, written so that it appears whole or not at all.
+//!
+//! `--out` may name a new folder, an empty one, or an earlier demverify report: one whose manifest
+//! (`.demverify-report`) lists every file in it, or a report written before manifests existed
+//! (its `results.json` carries the schema and every file lies in the report's layout). Anything else
+//! is refused before a case runs, since replacing it would destroy what the user keeps there.
+//!
+//! One run at a time holds a folder: a lock file beside it (`.NAME.lock`) is locked for the run.
+//! Holding it, a run removes the staging folders of runs that died (`.NAME.tmp-PID`, `.NAME.old-PID`).
+//! SIGINT and SIGTERM stop the run: a write in progress is abandoned before its swap, its staging
+//! folder and the lock file are removed, and the earlier report stays as it was.
 
-use std::path::{Path, PathBuf};
+use std::fs::File;
+use std::io::Write;
+use std::path::{Component, Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 
-/// Writes `files` (paths relative to `out`) into a fresh folder beside `out`, then swaps it into
-/// place: a failure at any point leaves the previous `out` as it was.
-pub fn write_folder(out: &Path, files: &[(PathBuf, Vec<u8>)]) -> std::io::Result<()> {
-    let name = out
-        .file_name()
-        .ok_or_else(|| std::io::Error::other(format!("{}: not a folder name", out.display())))?
-        .to_string_lossy()
-        .to_string();
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
+/// The manifest's name and its first line.
+pub const MANIFEST: &str = ".demverify-report";
+const MANIFEST_HEADER: &str = "demverify.report/1";
+
+/// Why an output folder cannot be used; said before anything runs.
+#[derive(Debug, thiserror::Error)]
+#[error("--out {}: {message}", path.display())]
+pub struct OutError {
+    pub path: PathBuf,
+    pub message: String,
+}
+
+fn refuse(path: &Path, message: impl Into<String>) -> OutError {
+    OutError {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// The claimed output folder: its lock is held until this is dropped.
+#[derive(Debug)]
+pub struct Claim {
+    out: PathBuf,
+    parent: PathBuf,
+    name: String,
+    lock_path: PathBuf,
+    _lock: File,
+}
+
+/// What the interrupt handler needs to clean up: the claim in force, if any.
+struct Active {
+    parent: PathBuf,
+    name: String,
+    lock_path: PathBuf,
+}
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// Held while a folder is written and swapped, and by the interrupt handler while it cleans up:
+/// an interrupt never lands between the two renames of the swap.
+static ACTIVE: Mutex<Option<Active>> = Mutex::new(None);
+
+fn staging_name(name: &str, what: &str, pid: u32) -> String {
+    format!(".{name}.{what}-{pid}")
+}
+
+/// `path` made absolute and free of `.` and `..`, without requiring it to exist (a missing tail is
+/// appended to the canonical form of its nearest existing ancestor).
+fn absolute(path: &Path) -> std::io::Result<PathBuf> {
+    let joined = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir()?.join(path)
     };
-    std::fs::create_dir_all(&parent)?;
-    let pid = std::process::id();
-    let staging = parent.join(format!(".{name}.tmp-{pid}"));
-    let retired = parent.join(format!(".{name}.old-{pid}"));
-    let _ = std::fs::remove_dir_all(&staging);
-    let written = (|| {
-        for (rel, bytes) in files {
-            let path = staging.join(rel);
-            if let Some(dir) = path.parent() {
-                std::fs::create_dir_all(dir)?;
+    let mut clean = PathBuf::new();
+    for c in joined.components() {
+        match c {
+            Component::ParentDir => {
+                clean.pop();
             }
-            std::fs::write(&path, bytes)?;
+            Component::CurDir => {}
+            other => clean.push(other),
         }
-        std::fs::create_dir_all(&staging)
-    })();
-    if let Err(e) = written {
+    }
+    let mut existing = clean.clone();
+    let mut tail = Vec::new();
+    while !existing.exists() {
+        match existing.file_name() {
+            Some(n) => tail.push(n.to_os_string()),
+            None => break,
+        }
+        existing.pop();
+    }
+    let mut out = existing.canonicalize().unwrap_or(existing);
+    for n in tail.into_iter().rev() {
+        out.push(n);
+    }
+    Ok(out)
+}
+
+/// Claims `out` for a run that reads `inputs`: refuses what must not be replaced, takes the lock,
+/// removes stale staging folders. Nothing of the user's is touched on refusal.
+pub fn claim(out: &Path, inputs: &[PathBuf]) -> Result<Claim, OutError> {
+    let abs = absolute(out).map_err(|e| refuse(out, e.to_string()))?;
+    let name = match abs.file_name() {
+        Some(n) => n.to_string_lossy().into_owned(),
+        None => {
+            return Err(refuse(
+                out,
+                "is the root folder; give a folder of its own, e.g. --out report",
+            ))
+        }
+    };
+    let parent = abs.parent().map(Path::to_path_buf).unwrap_or_default();
+    if let Ok(cwd) = std::env::current_dir().and_then(|d| d.canonicalize()) {
+        if cwd.starts_with(&abs) {
+            return Err(refuse(
+                out,
+                "is the current folder or one of its parents, and replacing it would delete everything in it; give a folder of its own, e.g. --out report",
+            ));
+        }
+    }
+    for input in inputs {
+        let input_abs = absolute(input).map_err(|e| refuse(out, e.to_string()))?;
+        if input_abs.starts_with(&abs) {
+            return Err(refuse(
+                out,
+                format!(
+                    "holds the case input {}, which replacing it would delete; give a folder of its own, e.g. --out report",
+                    input.display()
+                ),
+            ));
+        }
+    }
+    if let Ok(meta) = std::fs::symlink_metadata(&abs) {
+        if meta.file_type().is_symlink() {
+            return Err(refuse(
+                out,
+                "is a symbolic link; give the folder it points to, or a new name",
+            ));
+        }
+        if !meta.is_dir() {
+            return Err(refuse(
+                out,
+                "is a file, not a folder; a report is a folder: give a new name, e.g. --out report",
+            ));
+        }
+    }
+    std::fs::create_dir_all(&parent)
+        .map_err(|e| refuse(out, format!("cannot create {}: {e}", parent.display())))?;
+    let lock_path = parent.join(format!(".{name}.lock"));
+    let lock = lock_file(out, &lock_path)?;
+    *active() = Some(Active {
+        parent: parent.clone(),
+        name: name.clone(),
+        lock_path: lock_path.clone(),
+    });
+    // From here a refusal drops the claim, which removes the lock file.
+    let claim = Claim {
+        out: abs,
+        parent,
+        name,
+        lock_path,
+        _lock: lock,
+    };
+    // Holding the lock: the folder's content cannot change under another run.
+    if claim.out.is_dir() {
+        check_replaceable(out, &claim.out)?;
+    }
+    remove_stale(&claim.parent, &claim.name);
+    Ok(claim)
+}
+
+fn active() -> std::sync::MutexGuard<'static, Option<Active>> {
+    ACTIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Opens and locks `.NAME.lock`; a lock held by a live run is a refusal. The file may have been
+/// removed by the run that held it between our open and our lock: then it is opened again, so that
+/// the lock held is always the one on the file at that path.
+fn lock_file(out: &Path, lock_path: &Path) -> Result<File, OutError> {
+    use std::os::unix::fs::MetadataExt;
+    for _ in 0..10 {
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(lock_path)
+            .map_err(|e| {
+                refuse(
+                    out,
+                    format!("cannot create the lock file {}: {e}", lock_path.display()),
+                )
+            })?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let holder = std::fs::read_to_string(lock_path).unwrap_or_default();
+                let holder = holder.trim();
+                return Err(refuse(
+                    out,
+                    format!(
+                        "another demverify run{} is writing this folder (it holds {}); wait for it to finish or give another --out",
+                        if holder.is_empty() { String::new() } else { format!(" (pid {holder})") },
+                        lock_path.display()
+                    ),
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(refuse(out, format!("cannot lock {}: {e}", lock_path.display())))
+            }
+        }
+        let same = match (file.metadata(), std::fs::metadata(lock_path)) {
+            (Ok(a), Ok(b)) => a.ino() == b.ino() && a.dev() == b.dev(),
+            _ => false,
+        };
+        if same {
+            let mut file = file;
+            let _ = file.set_len(0);
+            let _ = write!(file, "{}", std::process::id());
+            return Ok(file);
+        }
+    }
+    Err(refuse(
+        out,
+        format!("cannot hold the lock file {}", lock_path.display()),
+    ))
+}
+
+/// Every file below `dir`, relative to it, sorted.
+fn files_below(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let mut stack = vec![PathBuf::new()];
+    while let Some(rel) = stack.pop() {
+        for entry in std::fs::read_dir(dir.join(&rel))? {
+            let entry = entry?;
+            let path = rel.join(entry.file_name());
+            if entry.file_type()?.is_dir() {
+                stack.push(path);
+            } else {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// Whether a file lies in the layout of a report (for folders written before manifests).
+fn in_report_layout(rel: &Path) -> bool {
+    let s = rel.to_string_lossy();
+    let ext = |e: &str| rel.extension().is_some_and(|x| x == e);
+    s == "index.html"
+        || s == "results.json"
+        || (s.starts_with("figures/") && ext("svg"))
+        || (s.starts_with("data/") && ext("csv"))
+}
+
+/// A folder may be replaced when it is empty or holds an earlier report and nothing else.
+fn check_replaceable(out: &Path, dir: &Path) -> Result<(), OutError> {
+    let files = files_below(dir).map_err(|e| refuse(out, format!("cannot read the folder: {e}")))?;
+    if files.is_empty() {
+        return Ok(());
+    }
+    let listed = |names: &[PathBuf]| {
+        let shown: Vec<String> = names.iter().take(3).map(|p| p.display().to_string()).collect();
+        let more = names.len().saturating_sub(3);
+        if more > 0 {
+            format!("{} and {more} more", shown.join(", "))
+        } else {
+            shown.join(", ")
+        }
+    };
+    let foreign: Vec<PathBuf> = match std::fs::read_to_string(dir.join(MANIFEST)) {
+        Ok(text) => {
+            let mut lines = text.lines();
+            if lines.next() != Some(MANIFEST_HEADER) {
+                return Err(refuse(
+                    out,
+                    format!("its {MANIFEST} is not a demverify manifest; remove the folder yourself or give another --out"),
+                ));
+            }
+            let known: std::collections::BTreeSet<PathBuf> = lines.map(PathBuf::from).collect();
+            files
+                .iter()
+                .filter(|f| f.as_os_str() != MANIFEST && !known.contains(*f))
+                .cloned()
+                .collect()
+        }
+        Err(_) => {
+            let schema = std::fs::read(dir.join("results.json"))
+                .ok()
+                .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+                .and_then(|v| v.get("schema").and_then(|s| s.as_str()).map(str::to_string));
+            if !schema.is_some_and(|s| s.starts_with("demverify.results/")) {
+                return Err(refuse(
+                    out,
+                    format!(
+                        "holds {} file{} ({}) and is not a demverify report, so it is not replaced; give a new folder name, e.g. --out report, or move the files away yourself",
+                        files.len(),
+                        if files.len() == 1 { "" } else { "s" },
+                        listed(&files)
+                    ),
+                ));
+            }
+            files.iter().filter(|f| !in_report_layout(f)).cloned().collect()
+        }
+    };
+    if foreign.is_empty() {
+        Ok(())
+    } else {
+        Err(refuse(
+            out,
+            format!(
+                "is an earlier demverify report, but also holds {} that no run wrote ({}); move {} out first or give another --out",
+                if foreign.len() == 1 { "a file" } else { "files" },
+                listed(&foreign),
+                if foreign.len() == 1 { "it" } else { "them" },
+            ),
+        ))
+    }
+}
+
+/// Removes `.NAME.tmp-*` and `.NAME.old-*` beside the folder: with the lock held, they belong to
+/// runs that died.
+fn remove_stale(parent: &Path, name: &str) {
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    let prefixes = [format!(".{name}.tmp-"), format!(".{name}.old-")];
+    for entry in entries.flatten() {
+        let file_name = entry.file_name().to_string_lossy().into_owned();
+        if prefixes.iter().any(|p| {
+            file_name
+                .strip_prefix(p.as_str())
+                .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+        }) {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
+/// Whether SIGINT or SIGTERM has arrived.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
+/// Installs the SIGINT/SIGTERM handler: it waits for a write in progress to give up before its
+/// swap, removes the staging folder and the lock file, and exits with 128 + the signal's number.
+pub fn handle_interrupts() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            INTERRUPTED.store(true, Ordering::SeqCst);
+            let guard = active();
+            if let Some(a) = guard.as_ref() {
+                let pid = std::process::id();
+                let _ = std::fs::remove_dir_all(a.parent.join(staging_name(&a.name, "tmp", pid)));
+                let _ = std::fs::remove_file(&a.lock_path);
+                eprintln!(
+                    "\ninterrupted: nothing was written; {} is as it was",
+                    a.parent.join(&a.name).display()
+                );
+            } else {
+                eprintln!("\ninterrupted");
+            }
+            std::process::exit(128 + signal);
+        }
+    });
+}
+
+fn interrupted_error() -> std::io::Error {
+    std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted")
+}
+
+impl Claim {
+    /// Writes `files` (paths relative to the folder) and a manifest listing them into a fresh
+    /// folder beside it, then swaps that into place: a failure or an interrupt at any point leaves
+    /// the previous folder as it was.
+    pub fn write(&self, files: &[(PathBuf, Vec<u8>)]) -> std::io::Result<()> {
+        let _guard = active();
+        if interrupted() {
+            return Err(interrupted_error());
+        }
+        let pid = std::process::id();
+        let staging = self.parent.join(staging_name(&self.name, "tmp", pid));
+        let retired = self.parent.join(staging_name(&self.name, "old", pid));
         let _ = std::fs::remove_dir_all(&staging);
-        return Err(e);
-    }
-    let had_previous = out.exists();
-    if had_previous {
-        let _ = std::fs::remove_dir_all(&retired);
-        std::fs::rename(out, &retired)?;
-    }
-    if let Err(e) = std::fs::rename(&staging, out) {
+        let written = (|| {
+            std::fs::create_dir_all(&staging)?;
+            let mut manifest = format!("{MANIFEST_HEADER}\n");
+            for (rel, bytes) in files {
+                if interrupted() {
+                    return Err(interrupted_error());
+                }
+                let path = staging.join(rel);
+                if let Some(dir) = path.parent() {
+                    std::fs::create_dir_all(dir)?;
+                }
+                std::fs::write(&path, bytes)?;
+                manifest.push_str(&rel.to_string_lossy());
+                manifest.push('\n');
+            }
+            std::fs::write(staging.join(MANIFEST), manifest)
+        })();
+        if let Err(e) = written {
+            let _ = std::fs::remove_dir_all(&staging);
+            return Err(e);
+        }
+        let had_previous = self.out.exists();
         if had_previous {
-            let _ = std::fs::rename(&retired, out);
+            let _ = std::fs::remove_dir_all(&retired);
+            if let Err(e) = std::fs::rename(&self.out, &retired) {
+                let _ = std::fs::remove_dir_all(&staging);
+                return Err(e);
+            }
         }
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(e);
+        if let Err(e) = std::fs::rename(&staging, &self.out) {
+            if had_previous {
+                let _ = std::fs::rename(&retired, &self.out);
+            }
+            let _ = std::fs::remove_dir_all(&staging);
+            return Err(e);
+        }
+        if had_previous {
+            let _ = std::fs::remove_dir_all(&retired);
+        }
+        Ok(())
     }
-    if had_previous {
-        let _ = std::fs::remove_dir_all(&retired);
+}
+
+impl Drop for Claim {
+    fn drop(&mut self) {
+        let mut guard = active();
+        // Removed while still locked: a run that opened it meanwhile sees the inode change.
+        let _ = std::fs::remove_file(&self.lock_path);
+        *guard = None;
     }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -56,14 +443,95 @@ mod tests {
     use super::*;
 
     #[test]
-    fn replaces_a_folder_whole() {
+    fn replaces_an_earlier_report_whole() {
         let root = tempfile::tempdir().unwrap();
         let out = root.path().join("report");
-        write_folder(&out, &[("a.txt".into(), b"one".to_vec())]).unwrap();
-        write_folder(&out, &[("sub/b.txt".into(), b"two".to_vec())]).unwrap();
+        claim(&out, &[])
+            .unwrap()
+            .write(&[("a.txt".into(), b"one".to_vec())])
+            .unwrap();
+        claim(&out, &[])
+            .unwrap()
+            .write(&[("sub/b.txt".into(), b"two".to_vec())])
+            .unwrap();
         assert!(!out.join("a.txt").exists());
         assert_eq!(std::fs::read(out.join("sub/b.txt")).unwrap(), b"two");
         let leftovers: Vec<_> = std::fs::read_dir(root.path()).unwrap().collect();
-        assert_eq!(leftovers.len(), 1);
+        assert_eq!(leftovers.len(), 1, "{leftovers:?}");
+    }
+
+    #[test]
+    fn refuses_what_it_did_not_write() {
+        let root = tempfile::tempdir().unwrap();
+        let thesis = root.path().join("thesis");
+        std::fs::create_dir(&thesis).unwrap();
+        std::fs::write(thesis.join("thesis.tex"), "x").unwrap();
+        let e = claim(&thesis, &[]).unwrap_err().to_string();
+        assert!(
+            e.contains("thesis.tex") && e.contains("not a demverify report"),
+            "{e}"
+        );
+        assert!(!root.path().join(".thesis.lock").exists());
+
+        let report = root.path().join("report");
+        claim(&report, &[])
+            .unwrap()
+            .write(&[("results.json".into(), b"{}".to_vec())])
+            .unwrap();
+        std::fs::write(report.join("notes.txt"), "mine").unwrap();
+        let e = claim(&report, &[]).unwrap_err().to_string();
+        assert!(e.contains("notes.txt"), "{e}");
+
+        let file = root.path().join("afile.txt");
+        std::fs::write(&file, "x").unwrap();
+        assert!(claim(&file, &[]).unwrap_err().to_string().contains("is a file"));
+
+        let cases = root.path().join("cases");
+        std::fs::create_dir(&cases).unwrap();
+        let case = cases.join("a.toml");
+        std::fs::write(&case, "x").unwrap();
+        assert!(claim(&cases, std::slice::from_ref(&case))
+            .unwrap_err()
+            .to_string()
+            .contains("case input"));
+        assert!(claim(root.path(), &[case])
+            .unwrap_err()
+            .to_string()
+            .contains("case input"));
+        assert!(std::fs::read(thesis.join("thesis.tex")).is_ok());
+    }
+
+    #[test]
+    fn a_second_claim_is_refused_while_the_first_holds() {
+        let root = tempfile::tempdir().unwrap();
+        let out = root.path().join("report");
+        let first = claim(&out, &[]).unwrap();
+        let e = claim(&out, &[]).unwrap_err().to_string();
+        assert!(e.contains("another demverify run"), "{e}");
+        drop(first);
+        claim(&out, &[]).unwrap();
+    }
+
+    #[test]
+    fn stale_staging_folders_are_removed() {
+        let root = tempfile::tempdir().unwrap();
+        let stale = root.path().join(".report.tmp-999999");
+        std::fs::create_dir(&stale).unwrap();
+        std::fs::write(stale.join("big.csv"), "x").unwrap();
+        let keep = root.path().join(".report.tmp-notes");
+        std::fs::create_dir(&keep).unwrap();
+        let _claim = claim(&root.path().join("report"), &[]).unwrap();
+        assert!(!stale.exists());
+        assert!(keep.exists());
+    }
+
+    #[test]
+    fn a_report_written_before_manifests_is_recognised() {
+        let root = tempfile::tempdir().unwrap();
+        let out = root.path().join("report");
+        std::fs::create_dir_all(out.join("data/case")).unwrap();
+        std::fs::write(out.join("results.json"), r#"{"schema": "demverify.results/1"}"#).unwrap();
+        std::fs::write(out.join("data/case/run.csv"), "t [s]\n").unwrap();
+        claim(&out, &[]).unwrap();
     }
 }

@@ -143,3 +143,186 @@ fn list_names_the_default_cases() {
     let text = String::from_utf8_lossy(&output.stdout);
     assert!(text.contains("incline-sphere-artigaut2019") && text.contains("incline-disk-kebray1995"));
 }
+
+/// Runs demverify with `args` in `cwd`; returns (exit code, stderr).
+fn run_in(cwd: &Path, args: &[&str]) -> (i32, String) {
+    let output = demverify().current_dir(cwd).args(args).output().unwrap();
+    (
+        output.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+/// Names of the entries of `dir`.
+fn entries(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn out_never_replaces_what_is_not_a_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    std::fs::create_dir(root.join("cases")).unwrap();
+    write(&root.join("cases"), "small.toml", SMALL);
+    std::fs::create_dir(root.join("thesis")).unwrap();
+    write(&root.join("thesis"), "thesis.tex", "\\documentclass{article}");
+    write(root, "afile.txt", "keep me");
+    std::fs::create_dir(root.join("sub")).unwrap();
+    let before = entries(root);
+    for (cwd, out, expect) in [
+        (root.to_path_buf(), "thesis", "thesis.tex"),
+        (root.to_path_buf(), "cases", "case input"),
+        (root.to_path_buf(), "afile.txt", "is a file"),
+        (root.to_path_buf(), ".", "current folder"),
+        (root.join("sub"), "..", "current folder"),
+    ] {
+        let case = root.join("cases/small.toml");
+        let (code, stderr) = run_in(&cwd, &["run", case.to_str().unwrap(), "--out", out]);
+        assert_eq!(code, 2, "--out {out}: {stderr}");
+        assert!(
+            stderr.contains(expect),
+            "--out {out}: expected `{expect}` in: {stderr}"
+        );
+        // Refused before any case ran: no result line was printed.
+        assert!(!stderr.contains("checks"), "--out {out}: a case ran: {stderr}");
+    }
+    assert_eq!(entries(root), before, "nothing added, renamed or removed");
+    assert_eq!(
+        std::fs::read_to_string(root.join("thesis/thesis.tex")).unwrap(),
+        "\\documentclass{article}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(root.join("afile.txt")).unwrap(),
+        "keep me"
+    );
+    assert_eq!(
+        std::fs::read_to_string(root.join("cases/small.toml")).unwrap(),
+        SMALL
+    );
+}
+
+#[test]
+fn a_report_is_replaced_and_leftovers_are_removed() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    let case = write(root, "small.toml", SMALL);
+    let out = root.join("report");
+    assert_eq!(run(&case, &out).0, 0);
+    assert!(out.join(".demverify-report").exists());
+    // What a killed run leaves: a staging folder of a pid that is gone.
+    std::fs::create_dir(root.join(".report.tmp-4194999")).unwrap();
+    std::fs::create_dir(root.join(".report.old-4194999")).unwrap();
+    assert_eq!(run(&case, &out).0, 0);
+    assert_eq!(entries(root), ["report", "small.toml"]);
+    // A file of the user's inside the report makes it theirs.
+    write(&out, "my-notes.txt", "mine");
+    let (code, stderr) = run(&case, &out);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("my-notes.txt"), "{stderr}");
+    assert!(out.join("my-notes.txt").exists());
+}
+
+#[test]
+fn a_second_run_on_the_same_folder_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = write(dir.path(), "small.toml", SMALL);
+    let lock = std::fs::File::create(dir.path().join(".report.lock")).unwrap();
+    lock.try_lock().unwrap();
+    let (code, stderr) = run(&case, &dir.path().join("report"));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("another demverify run"), "{stderr}");
+    assert!(!dir.path().join("report").exists());
+}
+
+#[test]
+fn runs_beyond_the_bounds_are_refused_before_they_start() {
+    let dir = tempfile::tempdir().unwrap();
+    // A typo in an exponent: 2.5e-9 for 2.5e-4 makes the shear 1e5 times longer.
+    let knight = std::fs::read_to_string("cases/fcc-triaxial-knight2014.toml").unwrap();
+    let long = knight.replace("strain_rate = 2.5e-4", "strain_rate = 2.5e-9");
+    assert_ne!(long, knight);
+    let case = write(dir.path(), "long.toml", &long);
+    let (code, stderr) = run(&case, &dir.path().join("report"));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("particle-steps")
+            && stderr.contains("loading.strain_rate")
+            && stderr.contains("--allow-long"),
+        "{stderr}"
+    );
+    // A body that would outrun its contact resolution is refused from its rigid-body speed.
+    let fast = write(
+        dir.path(),
+        "fast.toml",
+        &SMALL.replace("duration = 1.0", "duration = 3000.0"),
+    );
+    let (code, stderr) = run(&fast, &dir.path().join("report"));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("incline.duration") && stderr.contains("of its radius per step"),
+        "{stderr}"
+    );
+    // A sample every step of a 3 s run: 2.7e7 values, 0.8 GB of CSV.
+    let fine = SMALL
+        .replace("output_interval = 0.1", "output_interval = 2e-6")
+        .replace("duration = 1.0", "duration = 3.0");
+    let case = write(dir.path(), "fine.toml", &fine);
+    let (code, stderr) = run(&case, &dir.path().join("report"));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("samples") && stderr.contains("numerics.output_interval"),
+        "{stderr}"
+    );
+    let (code, stderr) = run_in(
+        dir.path(),
+        &["run", case.to_str().unwrap(), "--threads", "100000"],
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("--threads 100000: allowed 1 to"), "{stderr}");
+    assert_eq!(entries(dir.path()), ["fast.toml", "fine.toml", "long.toml"]);
+}
+
+#[test]
+fn an_interrupt_leaves_the_earlier_report_and_no_staging() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    let out = root.join("report");
+    let quick = write(root, "quick.toml", SMALL);
+    assert_eq!(run(&quick, &out).0, 0);
+    let before = std::fs::read(out.join("results.json")).unwrap();
+    // About ten seconds of work: the interrupt arrives while it runs.
+    let slow = write(
+        root,
+        "slow.toml",
+        &SMALL.replace("duration = 1.0", "duration = 8.0"),
+    );
+    for signal in ["INT", "TERM"] {
+        let child = demverify()
+            .arg("run")
+            .arg(&slow)
+            .arg("--out")
+            .arg(&out)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let status = Command::new("kill")
+            .arg(format!("-{signal}"))
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let output = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        let expected = if signal == "INT" { 130 } else { 143 };
+        assert_eq!(output.status.code(), Some(expected), "{signal}: {stderr}");
+        assert!(stderr.contains("interrupted"), "{stderr}");
+        assert_eq!(std::fs::read(out.join("results.json")).unwrap(), before);
+        assert_eq!(entries(root), ["quick.toml", "report", "slow.toml"], "{signal}");
+    }
+}

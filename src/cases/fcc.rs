@@ -22,7 +22,8 @@ use crate::analytic::{hertz, thornton};
 use crate::check::{Check, Tolerance};
 use crate::engine::{Cell, Dimension, HertzMindlin, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Series};
-use crate::spec::{Common, SpecError, Validator};
+use crate::plan::{self, Plan};
+use crate::spec::{Bound, Common, SpecError, Validator};
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -172,6 +173,10 @@ part at the cell's geometry plus that contact force; 2e-3 as for the peak.";
 pub const BASIS_INSTABILITY: &str = "Velocity Verlet is unstable above 2/ω_max: the lattice's \
 round-off grows by a factor above 2 per step and must be caught (overlap beyond 5 % of the \
 radius, or a non-finite state) and reported, never judged as a result.";
+pub const BASIS_STOPPED: &str = "A run below the critical step that stops before its end (an \
+instability caught, a consolidation that does not settle, a cell the servo loses) has no peak to \
+judge: it is one failed check, its reason in the run's summary, and the case's other runs are \
+judged as usual.";
 pub const BASIS_SERVO: &str = "The seed asks for σxx held at p0; 5e-4 is the tolerance the peak \
 checks can afford, since a σxx error enters σzz/σxx directly.";
 pub const BASIS_WALLS: &str = "In a quasi-static column the force on each wall per area is the \
@@ -181,6 +186,77 @@ the difference between an instantaneous wall force and a volume average.";
 pub const BASIS_PLATEAU: &str = "Once every inter-layer contact slides, the ratio is fixed by \
 μ and the contact angle alone; what it deviates by measures the engine's tangential history \
 under deformation (a code whose springs miss the cell's deformation stays at the frictionless 2).";
+
+/// Largest lattice dimensions: k² L stays far inside usize, and the memory bound refuses long
+/// before these are reached.
+pub const MAX_PER_LAYER: usize = 2000;
+pub const MAX_LAYERS: usize = 20_000;
+/// Overlap of the isotropic state over the diameter: Hertz's small-strain law above, and below the
+/// resolution of a position of order d in double precision (the contact force would be round-off).
+pub const OVERLAP: Bound = Bound::closed(1e-9, 0.02, "of the diameter");
+/// Plane strain and true triaxial: the rigid ratio 2(√3 + √2μ)/(√3 − 2√2μ) diverges at
+/// μ = √3/(2√2) ≈ 0.612, and its sensitivity to the overlap's tilt of the contact normals grows as
+/// 1/(√3 − 2√2μ): at 0.45 the ratio is 10.3 and the sensitivity 3.8 times that at μ = 0, at 0.6 it is
+/// 147 and 49 times. Beyond 0.45 no tolerance on the rigid value serves.
+pub const MAX_FRICTION_PLANE: f64 = 0.45;
+/// Relative tolerances: the peak ratio changes by 2/(1 − μ²) ≥ 2 % per 0.01 of μ.
+pub const CEILING: f64 = 0.02;
+const WHY_CEILING: &str = "the peak changes by at least 2 % for 0.01 of μ (d ln R/dμ = 2/(1 − μ²)), and a looser tolerance cannot tell μ to its second decimal";
+
+/// What each field of an FCC case file allows, for type errors and missing keys.
+pub fn allowed(field: &str) -> Option<String> {
+    let bound = |b: Bound| Some(b.describe());
+    let size = format!("an integer, per_layer in [3, {MAX_PER_LAYER}], layers even in [4, {MAX_LAYERS}]");
+    match field {
+        "id" => Some("1–80 characters of a–z, 0–9, '-' or '_'".into()),
+        "kind" => Some("\"incline\" or \"fcc-triaxial\"".into()),
+        "title" | "reference" => Some("a non-empty string".into()),
+        "particle" => Some("a table with diameter and density".into()),
+        "particle.diameter" => bound(crate::spec::DIAMETER),
+        "particle.density" => bound(crate::spec::DENSITY),
+        "contact" | "contact.model" => Some(
+            "model = \"hertz-mindlin\" with youngs_modulus or shear_modulus, poisson_ratio and an optional restitution".into(),
+        ),
+        "contact.youngs_modulus" | "contact.shear_modulus" => bound(crate::spec::MODULUS),
+        "contact.poisson_ratio" => bound(crate::spec::POISSON),
+        "contact.restitution" => bound(crate::spec::RESTITUTION),
+        "sample" => Some("a table with per_layer, layers and boundary".into()),
+        "sample.boundary" => Some("\"periodic\" or \"walls-z\"".into()),
+        f if f.starts_with("sample.sizes") || f.starts_with("sample.reduced_sizes") => Some(format!(
+            "a list of 1 to 20 [per_layer, layers] pairs, each {size}"
+        )),
+        f if f.starts_with("sample.") => Some(size),
+        "loading" => Some("a table with confining_stress, strain_rate, axial_strain and modes".into()),
+        "loading.confining_stress" => Some("a number > 0 Pa whose isotropic overlap is 1e-9 to 0.02 of the diameter".into()),
+        "loading.strain_rate" | "loading.reduced_strain_rate" => Some("a finite number > 0 1/s".into()),
+        "loading.axial_strain" => Some("a number in (0, 0.2]".into()),
+        f if f.starts_with("loading.modes") => Some(
+            "a list of \"axisymmetric\", \"plane_strain\", \"true_triaxial\"".into(),
+        ),
+        f if f.starts_with("loading.b") => Some(format!("a list of up to {} numbers in [0, 1]", crate::spec::MAX_LIST)),
+        "sweep" => Some("a table with friction".into()),
+        f if f.starts_with("sweep.friction") => Some(format!(
+            "a list of 1 to {} coefficients in [0, 0.6] ([0, {MAX_FRICTION_PLANE}] with plane_strain or true_triaxial)",
+            crate::spec::MAX_LIST
+        )),
+        "numerics" => Some("a table with rayleigh_fraction or timestep".into()),
+        "numerics.rayleigh_fraction" => Some("a number > 0, the step at most the lattice's critical one".into()),
+        "numerics.timestep" => Some("a number > 0 s, at most the lattice's critical step".into()),
+        "numerics.local_damping" => Some("a number in [0, 1)".into()),
+        "numerics.output_points" => Some("an integer in [10, 100000], at most the steps of a run".into()),
+        f if f.starts_with("numerics.timestep_study") => Some(format!(
+            "a list of up to {} fractions of the critical step in (0, 4]",
+            crate::spec::MAX_LIST
+        )),
+        f if f.starts_with("numerics.confining_study") => Some(format!(
+            "a list of up to {} stresses in (0, 1e8] Pa",
+            crate::spec::MAX_LIST
+        )),
+        f if f.starts_with("tolerances") => Some(format!("a number in (0, {CEILING}]")),
+        f if f.starts_with("notes") => Some("a table of strings".into()),
+        _ => None,
+    }
+}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -242,18 +318,20 @@ impl FccSpec {
         v.identifier("id", &raw.id)?;
         v.text("title", &raw.title)?;
         v.text("reference", &raw.reference)?;
-        v.positive("particle.diameter", raw.particle.diameter, "m")?;
-        v.positive("particle.density", raw.particle.density, "kg/m³")?;
+        v.bounded("particle.diameter", raw.particle.diameter, crate::spec::DIAMETER)?;
+        v.bounded("particle.density", raw.particle.density, crate::spec::DENSITY)?;
         let RawContact::HertzMindlin {
             youngs_modulus,
             shear_modulus,
             poisson_ratio,
             restitution,
         } = raw.contact;
-        v.poisson_ratio("contact.poisson_ratio", poisson_ratio)?;
+        v.bounded("contact.poisson_ratio", poisson_ratio, crate::spec::POISSON)?;
         let e = match (youngs_modulus, shear_modulus) {
-            (Some(e), None) => v.positive("contact.youngs_modulus", e, "Pa")?,
-            (None, Some(g)) => 2.0 * v.positive("contact.shear_modulus", g, "Pa")? * (1.0 + poisson_ratio),
+            (Some(e), None) => v.bounded("contact.youngs_modulus", e, crate::spec::MODULUS)?,
+            (None, Some(g)) => {
+                2.0 * v.bounded("contact.shear_modulus", g, crate::spec::MODULUS)? * (1.0 + poisson_ratio)
+            }
             _ => {
                 return Err(v.err(
                     "contact.youngs_modulus",
@@ -262,7 +340,7 @@ impl FccSpec {
             }
         };
         let restitution = match restitution {
-            Some(r) => v.within("contact.restitution", r, (0.0, false), (1.0, true), "")?,
+            Some(r) => v.bounded("contact.restitution", r, crate::spec::RESTITUTION)?,
             None => 1.0,
         };
         let s = &raw.sample;
@@ -272,22 +350,25 @@ impl FccSpec {
             other => {
                 return Err(v.err(
                     "sample.boundary",
-                    format!("`{other}`: allowed \"periodic\" or \"walls-z\""),
+                    format!(
+                        "`{}`: allowed \"periodic\" or \"walls-z\"",
+                        crate::spec::clip(other)
+                    ),
                 ))
             }
         };
         let check_size = |field: &str, k: usize, layers: usize| -> Result<(), SpecError> {
-            if k < 3 {
+            if !(3..=MAX_PER_LAYER).contains(&k) {
                 return Err(v.err(
                     field,
-                    format!("per_layer = {k}: needs at least 3 spheres per row"),
+                    format!("per_layer = {k}: allowed 3 to {MAX_PER_LAYER} spheres per row"),
                 ));
             }
-            if layers < 4 || !layers.is_multiple_of(2) {
+            if !(4..=MAX_LAYERS).contains(&layers) || !layers.is_multiple_of(2) {
                 return Err(v.err(
                     field,
                     format!(
-                        "layers = {layers}: needs an even number ≥ 4 (the stacking repeats every 2 layers)"
+                        "layers = {layers}: allowed an even number in [4, {MAX_LAYERS}] (the stacking repeats every 2 layers)"
                     ),
                 ));
             }
@@ -301,7 +382,13 @@ impl FccSpec {
         check_size("sample.reduced_per_layer", reduced.0, reduced.1)?;
         let size_list = |field: &str, list: &Option<Vec<[usize; 2]>>, default: (usize, usize)| match list {
             None => Ok(vec![default]),
-            Some(l) if l.is_empty() => Err(v.err(field, "needs at least one [per_layer, layers]")),
+            Some(l) if l.is_empty() || l.len() > 20 => Err(v.err(
+                field,
+                format!(
+                    "has {} entries: allowed 1 to 20 [per_layer, layers] pairs",
+                    l.len()
+                ),
+            )),
             Some(l) => l
                 .iter()
                 .map(|&[k, layers]| check_size(field, k, layers).map(|_| (k, layers)))
@@ -322,9 +409,7 @@ impl FccSpec {
             (0.2, true),
             "",
         )?;
-        if l.modes.is_empty() {
-            return Err(v.err("loading.modes", "needs at least one mode"));
-        }
+        v.list_len("loading.modes", l.modes.len(), 3)?;
         if boundary == Boundary::WallsZ && l.modes.iter().any(|m| *m != Mode::Axisymmetric) {
             return Err(v.err(
                 "loading.modes",
@@ -334,15 +419,34 @@ impl FccSpec {
         if l.modes.contains(&Mode::TrueTriaxial) && l.b.is_empty() {
             return Err(v.err("loading.b", "true_triaxial needs at least one b"));
         }
+        if l.b.len() > crate::spec::MAX_LIST {
+            return Err(v.err(
+                "loading.b",
+                format!(
+                    "has {} values: allowed up to {}",
+                    l.b.len(),
+                    crate::spec::MAX_LIST
+                ),
+            ));
+        }
         for (k, &b) in l.b.iter().enumerate() {
             v.within(&format!("loading.b[{k}]"), b, (0.0, true), (1.0, true), "")?;
         }
-        if raw.sweep.friction.is_empty() {
-            return Err(v.err("sweep.friction", "needs at least one friction coefficient"));
-        }
+        v.list_len("sweep.friction", raw.sweep.friction.len(), crate::spec::MAX_LIST)?;
+        let plane = l.modes.iter().any(|m| *m != Mode::Axisymmetric);
         for (k, &mu) in raw.sweep.friction.iter().enumerate() {
-            // Above μ = √3/(2√2) ≈ 0.61 the plane-strain mode never fails (σxx → 0).
-            v.within(&format!("sweep.friction[{k}]"), mu, (0.0, true), (0.6, true), "")?;
+            let field = format!("sweep.friction[{k}]");
+            v.within(&field, mu, (0.0, true), (0.6, true), "")?;
+            if plane && mu > MAX_FRICTION_PLANE {
+                return Err(v.err(
+                    &field,
+                    format!(
+                        "{mu} is not allowed with plane_strain or true_triaxial: their rigid peak 2(√3 + √2μ)/(√3 − 2√2μ) diverges at μ = 0.612 ({:.0} at this μ), and its sensitivity to the overlap's tilt of the contact normals is {:.0} times that at μ = 0, beyond what any tolerance on it can serve; allowed [0, {MAX_FRICTION_PLANE}] for these modes (axisymmetric runs allow up to 0.6)",
+                        thornton::plane_strain_ratios(mu).0,
+                        3f64.sqrt() / (3f64.sqrt() - 2.0 * 2f64.sqrt() * mu)
+                    ),
+                ));
+            }
         }
         let n = &raw.numerics;
         v.within(
@@ -354,7 +458,11 @@ impl FccSpec {
         )?;
         let radius = 0.5 * raw.particle.diameter;
         let g = e / (2.0 * (1.0 + poisson_ratio));
-        let rayleigh = hertz::rayleigh_timestep(radius, raw.particle.density, g, poisson_ratio);
+        let rayleigh = v.derived(
+            "particle.diameter, particle.density, contact",
+            "the Rayleigh time step",
+            hertz::rayleigh_timestep(radius, raw.particle.density, g, poisson_ratio),
+        )?;
         let timestep = match (n.timestep, n.rayleigh_fraction) {
             (Some(dt), None) => v.positive("numerics.timestep", dt, "s")?,
             (None, Some(f)) => v.positive("numerics.rayleigh_fraction", f, "")? * rayleigh,
@@ -365,6 +473,17 @@ impl FccSpec {
                 ))
             }
         };
+        for (field, len) in [
+            ("numerics.confining_study", n.confining_study.len()),
+            ("numerics.timestep_study", n.timestep_study.len()),
+        ] {
+            if len > crate::spec::MAX_LIST {
+                return Err(v.err(
+                    field,
+                    format!("has {len} values: allowed up to {}", crate::spec::MAX_LIST),
+                ));
+            }
+        }
         for (k, &p) in n.confining_study.iter().enumerate() {
             v.within(
                 &format!("numerics.confining_study[{k}]"),
@@ -425,15 +544,94 @@ impl FccSpec {
             notes: raw.notes,
             full: false,
         };
-        let limit = spec.critical_step();
+        for (field, p0) in std::iter::once(("loading.confining_stress".to_string(), spec.confining_stress))
+            .chain(
+                spec.confining_study
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &p)| (format!("numerics.confining_study[{k}]"), p)),
+            )
+        {
+            let (_, delta) = spec.at_stress(p0).isotropic_contact();
+            if !OVERLAP.contains(delta / spec.diameter) {
+                return Err(v.err(
+                    &field,
+                    format!(
+                        "{} Pa gives an isotropic overlap of {} of the diameter with this material; allowed {}: above, Hertz's small-strain law does not hold; below, the contact force is lost in the round-off of the positions",
+                        crate::spec::short(p0),
+                        crate::spec::short(delta / spec.diameter),
+                        OVERLAP.describe()
+                    ),
+                ));
+            }
+        }
+        let dt_field = if n.timestep.is_some() {
+            "numerics.timestep"
+        } else {
+            "numerics.rayleigh_fraction"
+        };
+        let limit = v.derived(
+            "particle.diameter, particle.density, contact, loading.confining_stress",
+            "the lattice's critical time step",
+            spec.critical_step(),
+        )?;
         if spec.timestep > limit {
             return Err(v.err(
-                if n.timestep.is_some() { "numerics.timestep" } else { "numerics.rayleigh_fraction" },
+                dt_field,
                 format!(
                     "time step {:.4e} s is above the critical step {:.4e} s of the lattice (2/ω_max, ω_max² = 8(k_n + k_t)/m with rotations blocked, stiffness at 3× the isotropic contact force)",
                     spec.timestep, limit
                 ),
             ));
+        }
+        crate::spec::check_timestep(&v, dt_field, spec.timestep, limit, "lattice's critical step")?;
+        let steps = spec.axial_strain / (spec.rate().min(spec.strain_rate) * spec.timestep);
+        if steps.is_nan() || steps > crate::spec::MAX_STEPS {
+            return Err(v.err(
+                "loading.strain_rate",
+                format!(
+                    "{} 1/s at a time step of {} s reaches the axial strain in {} steps: allowed up to {}",
+                    crate::spec::short(spec.strain_rate.min(spec.rate())),
+                    crate::spec::short(spec.timestep),
+                    crate::spec::short(steps),
+                    crate::spec::short(crate::spec::MAX_STEPS)
+                ),
+            ));
+        }
+        if (spec.output_points as u64) > spec.steps() {
+            return Err(v.err(
+                "numerics.output_points",
+                format!(
+                    "{} samples is more than the {} steps of a run; allowed 10 to {}",
+                    spec.output_points,
+                    spec.steps(),
+                    spec.steps().min(100_000)
+                ),
+            ));
+        }
+        let t = &spec.tolerances;
+        for (field, value) in [
+            ("peak_rigid", t.peak_rigid),
+            ("peak_corrected", t.peak_corrected),
+            ("intermediate", t.intermediate),
+            ("servo", t.servo),
+            ("walls", t.walls),
+            ("plateau", t.plateau),
+        ] {
+            crate::spec::check_tolerance(&v, &format!("tolerances.{field}"), value, CEILING, WHY_CEILING)?;
+        }
+        for (k, &mu) in spec.friction.iter().enumerate() {
+            let mut rigid = vec![
+                thornton::axisymmetric_ratio(mu),
+                thornton::plane_strain_ratios(mu).0,
+            ];
+            rigid.extend(spec.b.iter().map(|&b| thornton::true_triaxial_ratio(mu, b)));
+            if rigid.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+                return Err(v.err(
+                    &format!("sweep.friction[{k}]"),
+                    "Thornton's peak ratio is not finite for this μ",
+                ));
+            }
         }
         Ok(spec)
     }
@@ -582,6 +780,46 @@ impl FccSpec {
             });
         }
         out
+    }
+}
+
+/// Steps of an isotropic consolidation, for the plan: 50 to 600 in the shipped cases; it is
+/// abandoned past 20,000.
+const CONSOLIDATION_ESTIMATE: u64 = 600;
+
+impl FccSpec {
+    /// Work and memory of every run; memory for one run per thread alive at once, the largest first.
+    pub fn plan(&self, threads: usize) -> Plan {
+        let runs = self.runs();
+        let mut total = 0.0;
+        let mut largest = 0.0f64;
+        let mut samples = 0.0;
+        let mut sizes: Vec<f64> = Vec::new();
+        for run in &runs {
+            let spec = run
+                .confining_stress
+                .map_or_else(|| self.clone(), |p| self.at_stress(p));
+            let (k, layers) = run.size;
+            let n = (k * k * layers) as f64;
+            let steps = (spec.steps() + CONSOLIDATION_ESTIMATE) as f64;
+            total += n * steps;
+            largest = largest.max(n * steps);
+            samples += (spec.output_points as f64).min(steps) * columns().len() as f64;
+            sizes.push(n);
+        }
+        sizes.sort_by(|a, b| b.total_cmp(a));
+        let alive: f64 = sizes.iter().take(threads.max(1)).sum();
+        let biggest = sizes.first().copied().unwrap_or(1.0);
+        Plan {
+            particle_steps: total,
+            largest_run: largest,
+            runs: runs.len(),
+            samples,
+            peak_bytes: plan::BASE_BYTES + alive * plan::BYTES_PER_PARTICLE + samples * plan::BYTES_PER_SAMPLE,
+            rate: plan::fcc_rate(biggest),
+            work_fields: "sample.per_layer/layers (or sample.reduced_*, sample.sizes), loading.axial_strain / (loading.strain_rate × numerics.timestep), and the runs of sweep.friction, loading.modes, loading.b and the numerics studies",
+            memory_fields: "sample.per_layer × per_layer × layers (or their reduced_ and sizes forms) and --threads",
+        }
     }
 }
 
@@ -1123,21 +1361,7 @@ pub fn simulate_timed(
         }
     }
     let shear_time = shear_clock.elapsed();
-    let mut params = Params::new();
-    params.insert("mu".into(), json!(mu));
-    params.insert("mode".into(), json!(mode.name()));
-    if let Some(b) = b {
-        params.insert("b".into(), json!(b));
-    }
-    if spec.sizes().len() > 1 {
-        params.insert("particles".into(), json!(world.particles.len()));
-    }
-    if let Some(f) = run.timestep_fraction {
-        params.insert("dt_over_crit".into(), json!(f));
-    }
-    if let Some(p) = run.confining_stress {
-        params.insert("p0".into(), json!(p));
-    }
+    let (label, params) = identity(spec, run);
     let mut summary = Params::new();
     summary.insert("particles".into(), json!(world.particles.len()));
     summary.insert("consolidation_steps".into(), json!(consolidation_steps));
@@ -1152,20 +1376,6 @@ pub fn simulate_timed(
     summary.insert("ramp_steps".into(), json!(ramp_steps));
     if walls {
         summary.insert("max_wall_stress_mismatch".into(), json!(max_wall_mismatch));
-    }
-    let mut label = match b {
-        Some(b) => format!("{}_mu{}_b{}", mode.name(), mu, b),
-        None => format!("{}_mu{}", mode.name(), mu),
-    }
-    .replace('.', "p");
-    if spec.sizes().len() > 1 {
-        label.push_str(&format!("_n{}", world.particles.len()));
-    }
-    if let Some(f) = run.timestep_fraction {
-        label.push_str(&format!("_dt{f}").replace('.', "p"));
-    }
-    if let Some(p) = run.confining_stress {
-        label.push_str(&format!("_p{p:e}").replace('.', "p"));
     }
     Ok((
         Run {
@@ -1189,8 +1399,11 @@ pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, FccError> 
                 run,
                 progress,
             ) {
-                // A study run above the critical step is meant to go unstable: record that it did.
-                Err(e) if run.timestep_fraction.is_some_and(|f| f >= 1.0) => Ok(unstable_run(spec, run, &e)),
+                // A study run that stops is that run's result (above the critical step it is meant
+                // to): recorded and judged, while the case's other runs stand.
+                Err(e) if run.timestep_fraction.is_some() || run.confining_stress.is_some() => {
+                    Ok(stopped_run(spec, run, &e))
+                }
                 other => other,
             }
         })
@@ -1202,24 +1415,54 @@ pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, FccError> 
     })
 }
 
-/// A time-step study run that stopped unstable: no series, the reason in its summary.
-fn unstable_run(spec: &FccSpec, run: &RunSpec, error: &FccError) -> Run {
+/// A run's label (its CSV file's name) and parameters: what tells it from the other runs.
+fn identity(spec: &FccSpec, run: &RunSpec) -> (String, Params) {
+    let RunSpec {
+        mu, mode, b, size, ..
+    } = *run;
+    let particles = size.0 * size.0 * size.1;
     let mut params = Params::new();
-    params.insert("mu".into(), json!(run.mu));
-    params.insert("mode".into(), json!(run.mode.name()));
-    params.insert("dt_over_crit".into(), json!(run.timestep_fraction));
+    params.insert("mu".into(), json!(mu));
+    params.insert("mode".into(), json!(mode.name()));
+    if let Some(b) = b {
+        params.insert("b".into(), json!(b));
+    }
+    if spec.sizes().len() > 1 {
+        params.insert("particles".into(), json!(particles));
+    }
+    if let Some(f) = run.timestep_fraction {
+        params.insert("dt_over_crit".into(), json!(f));
+    }
+    if let Some(p) = run.confining_stress {
+        params.insert("p0".into(), json!(p));
+    }
+    let mut label = match b {
+        Some(b) => format!("{}_mu{}_b{}", mode.name(), mu, b),
+        None => format!("{}_mu{}", mode.name(), mu),
+    }
+    .replace('.', "p");
+    if spec.sizes().len() > 1 {
+        label.push_str(&format!("_n{particles}"));
+    }
+    if let Some(f) = run.timestep_fraction {
+        label.push_str(&format!("_dt{f}").replace('.', "p"));
+    }
+    if let Some(p) = run.confining_stress {
+        label.push_str(&format!("_p{p:e}").replace('.', "p"));
+    }
+    (label, params)
+}
+
+/// A study run that stopped (unstable, or its consolidation or servo failed): no series, the
+/// reason in its summary. It is that run's failure, judged as such; the case's other runs stand.
+fn stopped_run(spec: &FccSpec, run: &RunSpec, error: &FccError) -> Run {
+    let (label, params) = identity(spec, run);
     let mut summary = Params::new();
     summary.insert("unstable".into(), json!(true));
     summary.insert("reason".into(), json!(error.reason));
     summary.insert("timestep_s".into(), json!(run.timestep(spec)));
     Run {
-        label: format!(
-            "{}_mu{}_dt{}",
-            run.mode.name(),
-            run.mu,
-            run.timestep_fraction.unwrap_or(0.0)
-        )
-        .replace('.', "p"),
+        label,
         params,
         series: Series::new(columns()),
         summary,
@@ -1352,6 +1595,24 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 1.0,
                 Tolerance::absolute(0.5),
                 BASIS_INSTABILITY,
+            ));
+            continue;
+        }
+        if run
+            .summary
+            .get("unstable")
+            .and_then(Value::as_bool)
+            .unwrap_or(false)
+        {
+            // Below the critical step a study run must finish: one that stopped fails here.
+            checks.push(Check::compare(
+                "run_completed",
+                "1",
+                run.params.clone(),
+                0.0,
+                1.0,
+                Tolerance::absolute(0.5),
+                BASIS_STOPPED,
             ));
             continue;
         }

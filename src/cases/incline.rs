@@ -26,7 +26,8 @@ use crate::check::{Check, Tolerance};
 use crate::engine::stability::{wall_contact_limit, StepLimit};
 use crate::engine::{ContactLaw, Dimension, HertzMindlin, Instability, LinearSpring, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Scalar, Series};
-use crate::spec::{Common, ContactSpec, SpecError, Validator};
+use crate::plan::{self, Plan};
+use crate::spec::{Bound, Common, ContactSpec, SpecError, Validator};
 
 /// How the body starts.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -199,6 +200,60 @@ pub fn body(shape: Shape, radius: f64, density: f64) -> (f64, f64) {
     (mass, shape.inertia_factor() * mass * radius * radius)
 }
 
+/// Allowed ranges of an incline case.
+pub const ANGLE: Bound = Bound::closed(0.1, 89.9, "deg");
+pub const FRICTION: Bound = Bound::closed(0.0, 89.9, "deg");
+pub const GRAVITY: Bound = Bound::closed(1e-3, 1e5, "m/s²");
+/// Relative tolerances must stay below what a wrong inertia does: a sphere taken as a disk rolls
+/// with 2/3 g sin β instead of 5/7 g sin β, 7 % less.
+pub const CEILING_RELATIVE: f64 = 0.05;
+const WHY_RELATIVE: &str = "a looser one would pass a sphere rolling with a disk's inertia (7 % slower)";
+/// The sphere's and the disk's limiting angles at β = 45° differ by 2.5°.
+pub const CEILING_TRANSITION_DEG: f64 = 1.0;
+const WHY_TRANSITION: &str = "the sphere's and the disk's limiting angles at 45° differ by 2.5°";
+
+/// What each field of an incline case file allows, for type errors and missing keys.
+pub fn allowed(field: &str) -> Option<String> {
+    let bound = |b: Bound| Some(b.describe());
+    match field {
+        "id" => Some("1–80 characters of a–z, 0–9, '-' or '_'".into()),
+        "kind" => Some("\"incline\" or \"fcc-triaxial\"".into()),
+        "title" | "reference" => Some("a non-empty string".into()),
+        "particle" => Some("a table with shape, diameter and density".into()),
+        "particle.shape" => Some("\"sphere\" or \"disk\"".into()),
+        "particle.diameter" => bound(crate::spec::DIAMETER),
+        "particle.density" => bound(crate::spec::DENSITY),
+        "contact" | "contact.model" => Some(
+            "model = \"hertz-mindlin\" with youngs_modulus, poisson_ratio and restitution, or \"linear\" with normal_stiffness, shear_stiffness and an optional damping_ratio".into(),
+        ),
+        "contact.youngs_modulus" => bound(crate::spec::MODULUS),
+        "contact.poisson_ratio" => bound(crate::spec::POISSON),
+        "contact.restitution" => bound(crate::spec::RESTITUTION),
+        "contact.normal_stiffness" => bound(crate::spec::STIFFNESS),
+        "contact.shear_stiffness" => bound(crate::spec::SHEAR_STIFFNESS),
+        "contact.damping_ratio" => bound(crate::spec::DAMPING_RATIO),
+        "incline" => Some("a table with angle_deg, friction_deg and duration".into()),
+        "incline.angle_deg" => bound(ANGLE),
+        "incline.gravity" => bound(GRAVITY),
+        "incline.duration" => Some("a finite number > 0 s, at least ten time steps".into()),
+        "incline.initial_state" => Some("\"touching\" or \"static-overlap\"".into()),
+        f if f.starts_with("incline.friction_deg") => Some(format!(
+            "a list of 1 to {} angles, each {}",
+            crate::spec::MAX_LIST,
+            FRICTION.describe()
+        )),
+        "numerics" => Some("a table with timestep or rayleigh_fraction".into()),
+        "numerics.timestep" => Some("a number > 0 s, at most the stability limit".into()),
+        "numerics.rayleigh_fraction" => Some("a number > 0, with a Hertz–Mindlin contact".into()),
+        "numerics.output_interval" => Some("a number of seconds from the time step to the duration".into()),
+        "numerics.plateau_start" => Some("a number of seconds in [0, duration)".into()),
+        "tolerances.transition_friction_deg" => Some(format!("a number in (0, {CEILING_TRANSITION_DEG}] deg")),
+        f if f.starts_with("tolerances") => Some(format!("a number in (0, {CEILING_RELATIVE}]")),
+        f if f.starts_with("notes") => Some("a table of strings".into()),
+        _ => None,
+    }
+}
+
 impl InclineSpec {
     pub fn from_raw(file: &Path, raw: RawInclineSpec) -> Result<Self, SpecError> {
         let v = Validator { file };
@@ -206,31 +261,27 @@ impl InclineSpec {
         v.text("title", &raw.title)?;
         v.text("reference", &raw.reference)?;
         let p = &raw.particle;
-        v.positive("particle.diameter", p.diameter, "m")?;
-        v.positive("particle.density", p.density, "kg/m³")?;
+        v.bounded("particle.diameter", p.diameter, crate::spec::DIAMETER)?;
+        v.bounded("particle.density", p.density, crate::spec::DENSITY)?;
         raw.contact.validate(&v)?;
-        let inc = &raw.incline;
-        v.within(
-            "incline.angle_deg",
-            inc.angle_deg,
-            (0.0, false),
-            (90.0, false),
-            "deg",
-        )?;
-        if inc.friction_deg.is_empty() {
-            return Err(v.err("incline.friction_deg", "needs at least one friction angle"));
+        if p.shape == Shape::Disk && matches!(raw.contact, ContactSpec::HertzMindlin { .. }) {
+            return Err(v.err(
+                "contact.model",
+                "\"hertz-mindlin\" is a law of two 3D bodies meeting at a point and has no form per metre of a disk's thickness (two cylinders meet along a line, with no closed-form force–overlap law of this kind): a disk needs model = \"linear\"",
+            ));
         }
+        let inc = &raw.incline;
+        v.bounded("incline.angle_deg", inc.angle_deg, ANGLE)?;
+        v.list_len(
+            "incline.friction_deg",
+            inc.friction_deg.len(),
+            crate::spec::MAX_LIST,
+        )?;
         for (k, &phi) in inc.friction_deg.iter().enumerate() {
-            v.within(
-                &format!("incline.friction_deg[{k}]"),
-                phi,
-                (0.0, true),
-                (90.0, false),
-                "deg",
-            )?;
+            v.bounded(&format!("incline.friction_deg[{k}]"), phi, FRICTION)?;
         }
         v.positive("incline.duration", inc.duration, "s")?;
-        v.positive("incline.gravity", inc.gravity, "m/s²")?;
+        v.bounded("incline.gravity", inc.gravity, GRAVITY)?;
 
         let radius = 0.5 * p.diameter;
         let rayleigh_step = match raw.contact {
@@ -238,19 +289,23 @@ impl InclineSpec {
                 youngs_modulus,
                 poisson_ratio,
                 ..
-            } => Some(hertz::rayleigh_timestep(
-                radius,
-                p.density,
-                youngs_modulus / (2.0 * (1.0 + poisson_ratio)),
-                poisson_ratio,
-            )),
+            } => Some(v.derived(
+                "particle.diameter, particle.density, contact.youngs_modulus",
+                "the Rayleigh time step",
+                hertz::rayleigh_timestep(
+                    radius,
+                    p.density,
+                    youngs_modulus / (2.0 * (1.0 + poisson_ratio)),
+                    poisson_ratio,
+                ),
+            )?),
             ContactSpec::Linear { .. } => None,
         };
         let n = &raw.numerics;
         let (timestep, given_as) = match (n.timestep, n.rayleigh_fraction) {
             (Some(dt), None) => (v.positive("numerics.timestep", dt, "s")?, "timestep"),
             (None, Some(f)) => {
-                let f = v.positive("numerics.rayleigh_fraction", f, "")?;
+                let f = v.bounded("numerics.rayleigh_fraction", f, Bound::above(0.0, 10.0, ""))?;
                 let rayleigh = rayleigh_step.ok_or_else(|| {
                     v.err("numerics.rayleigh_fraction", "needs a shear modulus: use contact.model = \"hertz-mindlin\" or give numerics.timestep")
                 })?;
@@ -266,7 +321,31 @@ impl InclineSpec {
                 ))
             }
         };
-        let output_interval = n.output_interval.unwrap_or(1e-3);
+        if inc.duration / timestep > crate::spec::MAX_STEPS {
+            return Err(v.err(
+                "incline.duration",
+                format!(
+                    "{} s is {} steps of {} s: allowed up to {} steps",
+                    crate::spec::short(inc.duration),
+                    crate::spec::short(inc.duration / timestep),
+                    crate::spec::short(timestep),
+                    crate::spec::short(crate::spec::MAX_STEPS)
+                ),
+            ));
+        }
+        if inc.duration < 10.0 * timestep {
+            return Err(v.err(
+                "incline.duration",
+                format!(
+                    "{} s is under ten time steps of {} s: allowed ≥ {} s",
+                    crate::spec::short(inc.duration),
+                    crate::spec::short(timestep),
+                    crate::spec::short(10.0 * timestep)
+                ),
+            ));
+        }
+        // A thousandth of a second, or a tenth of a shorter run.
+        let output_interval = n.output_interval.unwrap_or((1e-3f64).min(0.1 * inc.duration));
         v.within(
             "numerics.output_interval",
             output_interval,
@@ -288,13 +367,25 @@ impl InclineSpec {
             ("angular_velocity_at_end", t.angular_velocity_at_end),
             ("velocity_at_end", t.velocity_at_end),
             ("torque_plateau", t.torque_plateau),
-            ("transition_friction_deg", t.transition_friction_deg),
             ("slip_ratio", t.slip_ratio),
             ("regime_threshold", t.regime_threshold),
             ("compliant", t.compliant),
         ] {
-            v.positive(&format!("tolerances.{field}"), value, "")?;
+            crate::spec::check_tolerance(
+                &v,
+                &format!("tolerances.{field}"),
+                value,
+                CEILING_RELATIVE,
+                WHY_RELATIVE,
+            )?;
         }
+        crate::spec::check_tolerance(
+            &v,
+            "tolerances.transition_friction_deg",
+            t.transition_friction_deg,
+            CEILING_TRANSITION_DEG,
+            WHY_TRANSITION,
+        )?;
 
         let mut spec = InclineSpec {
             common: Common {
@@ -326,16 +417,92 @@ impl InclineSpec {
             notes: raw.notes,
         };
         spec.step_limit = with_law(&spec, 0.0, StepLimitProbe);
-        if spec.timestep > spec.step_limit.dt {
+        let limit = spec.step_limit;
+        let fields = "particle.diameter, particle.density, contact";
+        v.derived(fields, "the stability limit of the time step", limit.dt)?;
+        v.derived(fields, "the static overlap", limit.overlap)?;
+        if spec.timestep > limit.dt {
             return Err(v.err(
                 format!("numerics.{given_as}").as_str(),
                 format!(
                     "time step {:.4e} s is above the stability limit {:.4e} s of velocity Verlet (2/ω of the {} mode, stiffness at twice the static overlap {:.3e} m)",
-                    spec.timestep, spec.step_limit.dt, spec.step_limit.mode, spec.step_limit.overlap
+                    spec.timestep, limit.dt, limit.mode, limit.overlap
                 ),
             ));
         }
+        crate::spec::check_timestep(
+            &v,
+            &format!("numerics.{given_as}"),
+            spec.timestep,
+            limit.dt,
+            "stability limit of velocity Verlet",
+        )?;
+        spec.check_analytic(&v)?;
+        spec.check_resolved(&v)?;
         Ok(spec)
+    }
+
+    /// Every analytic value the checks use, finite for every friction angle: what the judge
+    /// compares with must be a number.
+    fn check_analytic(&self, v: &Validator) -> Result<(), SpecError> {
+        let t = self.duration;
+        for (k, &phi) in self.friction_deg.iter().enumerate() {
+            let a = self.analytic(phi);
+            let values = [
+                a.rotation(t),
+                a.angular_velocity(t),
+                a.velocity(t),
+                a.torque(),
+                a.slip_velocity(t),
+                a.limiting_friction_angle(),
+            ];
+            if values.iter().any(|x| !x.is_finite()) {
+                return Err(v.err(
+                    &format!("incline.friction_deg[{k}]"),
+                    "the rigid-body solution is not finite for this angle with these particle.*, incline.angle_deg and incline.gravity values",
+                ));
+            }
+            if let Some(c) = self.compliant_release(phi) {
+                let (x, w, u) = c.state(t);
+                if ![x, w, u].iter().all(|x| x.is_finite()) {
+                    return Err(v.err(
+                        "numerics.timestep",
+                        "the compliant start-up solution is not finite with this contact and time step",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The body must stay resolved to the end: the engine stops a run whose body moves more than
+    /// `MAX_OVERLAP_RATIO` of its radius in one step (its contact would be skipped over), and the
+    /// rigid body's end speed says beforehand whether that happens.
+    fn check_resolved(&self, v: &Validator) -> Result<(), SpecError> {
+        let limit = crate::engine::world::MAX_OVERLAP_RATIO * self.radius();
+        let fastest = self
+            .friction_deg
+            .iter()
+            .map(|&phi| {
+                // What the engine bounds: the speed of the body's fastest point, v + |ω| r.
+                let a = self.analytic(phi);
+                a.velocity(self.duration) + a.angular_velocity(self.duration).abs() * self.radius()
+            })
+            .fold(0.0, f64::max);
+        if fastest * self.timestep > limit {
+            return Err(v.err(
+                "incline.duration",
+                format!(
+                    "{} s: by then a point of the body moves at {} m/s, {} of its radius per step, beyond the {} a contact can be resolved with; allowed up to {} s at this time step",
+                    crate::spec::short(self.duration),
+                    crate::spec::short(fastest),
+                    crate::spec::short(fastest * self.timestep / self.radius()),
+                    crate::engine::world::MAX_OVERLAP_RATIO,
+                    crate::spec::short(self.duration * limit / (fastest * self.timestep))
+                ),
+            ));
+        }
+        Ok(())
     }
 
     pub fn radius(&self) -> f64 {
@@ -367,6 +534,30 @@ impl InclineSpec {
 
     pub fn steps_per_sample(&self) -> u64 {
         ((self.output_interval / self.timestep).round() as u64).max(1)
+    }
+
+    /// Work and memory of the sweep and of the transition search at its longest (a bracket as wide
+    /// as β, split in three per round with two runs until it is 0.02° wide).
+    pub fn plan(&self) -> Plan {
+        let steps = self.steps() as f64;
+        let runs = self.friction_deg.len();
+        let rounds = (self.angle_deg / TRANSITION_RESOLUTION_DEG)
+            .log(3.0)
+            .ceil()
+            .max(0.0);
+        let rows = (self.steps() / self.steps_per_sample() + 2) as f64;
+        let samples = rows * columns().len() as f64 * runs as f64;
+        Plan {
+            particle_steps: steps * (runs as f64 + 2.0 * rounds),
+            largest_run: steps,
+            runs,
+            samples,
+            // Every series is held until the folder is written, as numbers and as CSV text.
+            peak_bytes: plan::BASE_BYTES + samples * plan::BYTES_PER_SAMPLE,
+            rate: plan::INCLINE_RATE,
+            work_fields: "incline.duration / numerics.timestep (steps per run) and incline.friction_deg (runs)",
+            memory_fields: "incline.duration / numerics.output_interval (samples per run) and incline.friction_deg (runs)",
+        }
     }
 
     /// The compliant start-up solution at this friction angle; only for a release at the static

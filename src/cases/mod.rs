@@ -19,6 +19,14 @@ pub fn planned_steps(spec: &CaseSpec) -> u64 {
     }
 }
 
+/// Work and memory of a case before it runs, with `threads` runs at once.
+pub fn plan(spec: &CaseSpec, threads: usize) -> crate::plan::Plan {
+    match spec {
+        CaseSpec::Incline(s) => s.plan(),
+        CaseSpec::Fcc(s) => s.plan(threads),
+    }
+}
+
 /// Runs a case on our engine.
 pub fn run(spec: &CaseSpec, progress: &ProgressBar) -> anyhow::Result<Outcome> {
     match spec {

@@ -69,6 +69,20 @@ pub struct PairContact {
     pub torque: [Vector3<f64>; 2],
 }
 
+/// The instruction set the pair loop runs with on this CPU: "avx512", "avx2" or "baseline".
+pub fn instruction_set() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return "avx512";
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return "avx2";
+        }
+    }
+    "baseline"
+}
+
 /// Runs one chunk of pairs in list order; `emit(k, contact)` is called for every pair of the chunk
 /// in order, with `None` for pairs apart. Returns the chunk's sums.
 #[inline]

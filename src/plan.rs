@@ -1,0 +1,192 @@
+//! What a run will cost, stated from the spec before anything runs: work (particle-steps),
+//! samples kept, peak memory and a time estimate; and the limits beyond which a run is refused
+//! unless the user says it is meant (`--allow-long`).
+
+use std::fmt;
+
+/// Planned work and memory of one case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// Particle-steps over all runs (the incline's transition search at its worst-case length).
+    pub particle_steps: f64,
+    /// The largest single run's particle-steps.
+    pub largest_run: f64,
+    /// Runs, of which up to one per thread at a time.
+    pub runs: usize,
+    /// Samples kept over all runs (rows × columns).
+    pub samples: f64,
+    /// Peak memory (bytes) with one run per thread alive at once.
+    pub peak_bytes: f64,
+    /// Measured engine speed this estimate uses, particle-steps per second on one thread.
+    pub rate: f64,
+    /// The fields that set the work and the memory, for the message of a refusal.
+    pub work_fields: &'static str,
+    pub memory_fields: &'static str,
+}
+
+/// Beyond this many particle-steps a case is refused without `--allow-long`: about three hours on
+/// one core of the machines the README's benchmarks were measured on.
+pub const MAX_PARTICLE_STEPS: f64 = 1e11;
+/// Beyond this many samples (values kept in series) a case is refused without `--allow-long`:
+/// about 300 MB of CSV (1.26e8 samples were measured to write 3.5 GB).
+pub const MAX_SAMPLES: f64 = 1e7;
+/// A case estimated to take longer than this gets a warning with its estimate.
+pub const WARN_SECONDS: f64 = 300.0;
+/// Bytes of engine state per sphere of an FCC lattice (particles, contacts, neighbour list), measured
+/// as peak RSS over particles at 8,000 to 432,000 spheres (0.95 to 1.17 kB), with a margin.
+pub const BYTES_PER_PARTICLE: f64 = 1200.0;
+/// The process without any case: binary, thread stacks, report buffers.
+pub const BASE_BYTES: f64 = 16e6;
+/// Bytes per kept sample: the f64 itself and its CSV text (`{:e}` and a comma, measured 28).
+pub const BYTES_PER_SAMPLE: f64 = 8.0 + 28.0;
+
+/// One thread's speed on a single body against a wall (steps per second), measured with
+/// `bench incline` (1.5e7 to 2.4e7 on the README's machines), rounded down.
+pub const INCLINE_RATE: f64 = 1.4e7;
+
+/// One thread's speed on an FCC lattice of `particles` spheres (particle-steps per second): the
+/// `bench fcc` figures of the README's machines for the pair loop's instruction set (1.25e7 with
+/// AVX-512, 6.6e6 with AVX2; the portable build is taken at half the AVX2 one), falling past 20,000
+/// spheres as the state outgrows the caches (measured 8.9e6 at 54,000 and 3.75e6 at 432,000).
+pub fn fcc_rate(particles: f64) -> f64 {
+    let base = match crate::engine::pairs::instruction_set() {
+        "avx512" => 1.2e7,
+        "avx2" => 6.6e6,
+        _ => 3.3e6,
+    };
+    base * (2e4 / particles.max(1.0)).powf(0.32).min(1.0)
+}
+
+impl Plan {
+    /// Estimated wall-clock seconds on `threads` threads, runs side by side.
+    pub fn seconds(&self, threads: usize) -> f64 {
+        // Runs go one per thread, in rounds; the case cannot finish before its largest run.
+        let runs = self.runs.max(1);
+        let rounds = runs.div_ceil(threads.max(1)) as f64;
+        (self.particle_steps / runs as f64 * rounds / self.rate).max(self.largest_run / self.rate)
+    }
+}
+
+/// Seconds, minutes or hours in a few characters.
+pub fn duration(seconds: f64) -> String {
+    if seconds < 1.0 {
+        "< 1 s".into()
+    } else if seconds < 90.0 {
+        format!("{seconds:.0} s")
+    } else if seconds < 5400.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else if seconds < 3.0 * 86400.0 {
+        format!("{:.1} h", seconds / 3600.0)
+    } else {
+        format!("{:.0} days", seconds / 86400.0)
+    }
+}
+
+/// Bytes in kB, MB, GB.
+pub fn bytes(b: f64) -> String {
+    if b < 1e6 {
+        format!("{:.0} kB", b / 1e3)
+    } else if b < 1e9 {
+        format!("{:.0} MB", b / 1e6)
+    } else {
+        format!("{:.1} GB", b / 1e9)
+    }
+}
+
+impl fmt::Display for Plan {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{:.2e} particle-steps in {} run{}, {:.2e} samples kept, about {} of memory",
+            self.particle_steps,
+            self.runs,
+            if self.runs == 1 { "" } else { "s" },
+            self.samples,
+            bytes(self.peak_bytes)
+        )
+    }
+}
+
+/// Total memory of this machine (bytes), from /proc/meminfo; None where it cannot be read.
+pub fn machine_memory() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
+
+/// Why a plan is refused, if it is: over the work, sample or memory bound. `machine` is the
+/// machine's memory in bytes.
+pub fn refusal(plan: &Plan, threads: usize, machine: Option<f64>) -> Option<String> {
+    let time = duration(plan.seconds(threads));
+    if plan.particle_steps > MAX_PARTICLE_STEPS {
+        return Some(format!(
+            "{:.2e} particle-steps (about {time} here) is beyond the bound of {:.0e}; the work is set by {}. Check those values, or pass --allow-long if the run is meant",
+            plan.particle_steps, MAX_PARTICLE_STEPS, plan.work_fields
+        ));
+    }
+    if plan.samples > MAX_SAMPLES {
+        return Some(format!(
+            "{:.2e} samples kept ({} of series) is beyond the bound of {:.0e}; set by {}. Sample less often, or pass --allow-long if the output is meant",
+            plan.samples,
+            bytes(plan.samples * BYTES_PER_SAMPLE),
+            MAX_SAMPLES,
+            plan.memory_fields
+        ));
+    }
+    if let Some(total) = machine {
+        if plan.peak_bytes > total {
+            return Some(format!(
+                "needs about {} of memory and this machine has {}; set by {}. Use a smaller sample or fewer threads (--threads), or pass --allow-long to try anyway",
+                bytes(plan.peak_bytes),
+                bytes(total),
+                plan.memory_fields
+            ));
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(steps: f64, samples: f64, bytes: f64) -> Plan {
+        Plan {
+            particle_steps: steps,
+            largest_run: steps / 4.0,
+            runs: 4,
+            samples,
+            peak_bytes: bytes,
+            rate: 1e7,
+            work_fields: "incline.duration, numerics.timestep",
+            memory_fields: "numerics.output_interval",
+        }
+    }
+
+    #[test]
+    fn limits_refuse_with_the_field_and_estimate() {
+        assert!(refusal(&plan(1e9, 1e6, 1e8), 2, Some(24e9)).is_none());
+        let work = refusal(&plan(1e12, 1e6, 1e8), 2, Some(24e9)).unwrap();
+        assert!(
+            work.contains("incline.duration") && work.contains("1.00e12") && work.contains("h"),
+            "{work}"
+        );
+        let samples = refusal(&plan(1e9, 1e9, 1e8), 2, Some(24e9)).unwrap();
+        assert!(samples.contains("numerics.output_interval"), "{samples}");
+        let memory = refusal(&plan(1e9, 1e6, 3e10), 2, Some(24e9)).unwrap();
+        assert!(
+            memory.contains("30.0 GB") && memory.contains("24.0 GB"),
+            "{memory}"
+        );
+    }
+
+    #[test]
+    fn the_estimate_is_bounded_below_by_the_largest_run() {
+        let p = plan(4e8, 0.0, 0.0);
+        assert_eq!(p.seconds(1), 40.0);
+        assert_eq!(p.seconds(2), 20.0);
+        assert_eq!(p.seconds(3), 20.0);
+        assert_eq!(p.seconds(64), 10.0);
+    }
+}
