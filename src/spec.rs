@@ -120,7 +120,10 @@ pub fn load(path: &Path) -> Result<CaseFile, SpecError> {
 
 /// Parses a case file's text; `path` is only used to name the file in errors.
 pub fn parse(path: &Path, text: &str) -> Result<CaseSpec, SpecError> {
-    let value: toml::Table = toml::from_str(text).map_err(|e| toml_error(path, text, &e, "toml", None))?;
+    let value: toml::Table = toml::from_str(text).map_err(|e| {
+        let field = syntax_field(text, &e);
+        toml_error(path, text, &e, &field, None)
+    })?;
     const KINDS: &str = "allowed: \"incline\", \"fcc-triaxial\"";
     let kind = match value.get("kind") {
         Some(toml::Value::String(k)) => k.clone(),
@@ -150,6 +153,47 @@ pub fn parse(path: &Path, text: &str) -> Result<CaseSpec, SpecError> {
     }
 }
 
+/// The field a TOML syntax error is in: the key it names (a duplicate), else the key on its line,
+/// under the table header above it.
+fn syntax_field(text: &str, e: &toml::de::Error) -> String {
+    let message = e.message();
+    if let Some(rest) = message.strip_prefix("duplicate key `") {
+        let key = rest.split('`').next().unwrap_or_default();
+        let table = rest.split("in table `").nth(1).and_then(|t| t.split('`').next());
+        return match table {
+            Some(t) => format!("{}.{}", clip(t), clip(key)),
+            None => clip(key),
+        };
+    }
+    let Some(start) = e.span().map(|s| s.start.min(text.len())) else {
+        return "toml".into();
+    };
+    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('[') && l.contains(']'))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    match (table, line_key(text, e)) {
+        (Some(t), Some(k)) => format!("{}.{}", clip(&t), k),
+        (None, Some(k)) => k,
+        (Some(t), None) => clip(&t),
+        (None, None) => "toml".into(),
+    }
+}
+
+/// The key of the `key = value` line an error points at.
+fn line_key(text: &str, e: &toml::de::Error) -> Option<String> {
+    let start = e.span()?.start.min(text.len());
+    let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or_default();
+    line.split_once('=')
+        .map(|(k, _)| k.trim())
+        .filter(|k| !k.is_empty() && !k.starts_with('#') && !k.starts_with('['))
+        .map(clip)
+}
+
 /// Deserializes a kind's raw spec, naming the field of a type error, a missing or an unknown key,
 /// with what that field allows (`allowed` maps a dotted field to its description).
 fn typed<T: serde::de::DeserializeOwned>(
@@ -170,8 +214,15 @@ fn typed<T: serde::de::DeserializeOwned>(
         let field = match (key, at.is_empty()) {
             (Some(k), true) => k.to_string(),
             (Some(k), false) if !at.ends_with(k) => format!("{at}.{k}"),
-            _ if at.is_empty() => "toml".to_string(),
-            _ => at,
+            (Some(_), false) => at,
+            // Inside a tagged table (the contact model) the path stops at the table: the key is
+            // the one on the error's line.
+            (None, _) => match line_key(text, &inner) {
+                Some(k) if at.is_empty() => k,
+                Some(k) if !at.ends_with(&k) && !at.contains('[') => format!("{at}.{k}"),
+                _ if at.is_empty() => "toml".to_string(),
+                _ => at,
+            },
         };
         toml_error(path, text, &inner, &field, allowed(&field))
     })
@@ -185,7 +236,7 @@ fn toml_error(
     field: &str,
     allowed: Option<String>,
 ) -> SpecError {
-    let message = shorten_numbers(e.message().trim());
+    let message = clip_quoted(&shorten_numbers(e.message().trim()));
     let place = match e.span() {
         Some(span) => format!(
             "line {}: ",
@@ -216,6 +267,18 @@ fn shorten_numbers(message: &str) -> String {
     }
     out.push_str(rest);
     out
+}
+
+/// Quoted strings in a message (a value echoed back) cut to a length that fits in a message.
+fn clip_quoted(message: &str) -> String {
+    let clip_between = |text: &str, quote: char| {
+        text.split(quote)
+            .enumerate()
+            .map(|(i, part)| if i % 2 == 1 { clip(part) } else { part.to_string() })
+            .collect::<Vec<_>>()
+            .join(&quote.to_string())
+    };
+    clip_between(&clip_between(message, '"'), '`')
 }
 
 /// A string from a case file, cut to a length that fits in a message.
@@ -502,7 +565,11 @@ impl Validator<'_> {
     }
 
     pub fn identifier(&self, field: &str, value: &str) -> Result<(), SpecError> {
-        let shown = clip(value);
+        let shown = if value.is_empty() {
+            "(empty)".to_string()
+        } else {
+            clip(value)
+        };
         let ok = !value.is_empty()
             && value.len() <= 80
             && value
@@ -527,54 +594,120 @@ impl Validator<'_> {
     }
 }
 
-/// `[contact]` of a case file.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(tag = "model", deny_unknown_fields)]
+/// `[contact]` as written: one flat table for every model, so that a type error names its key
+/// (a table tagged by its `model` is read whole, and its errors lose the key).
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RawContact {
+    pub model: String,
+    pub youngs_modulus: Option<f64>,
+    pub shear_modulus: Option<f64>,
+    pub poisson_ratio: Option<f64>,
+    pub restitution: Option<f64>,
+    pub normal_stiffness: Option<f64>,
+    pub shear_stiffness: Option<f64>,
+    pub damping_ratio: Option<f64>,
+}
+
+impl RawContact {
+    fn given(&self) -> [(&'static str, Option<f64>); 7] {
+        [
+            ("youngs_modulus", self.youngs_modulus),
+            ("shear_modulus", self.shear_modulus),
+            ("poisson_ratio", self.poisson_ratio),
+            ("restitution", self.restitution),
+            ("normal_stiffness", self.normal_stiffness),
+            ("shear_stiffness", self.shear_stiffness),
+            ("damping_ratio", self.damping_ratio),
+        ]
+    }
+
+    /// Refuses a key that `model` does not take.
+    pub fn only(&self, v: &Validator, keys: &[&str]) -> Result<(), SpecError> {
+        for (key, value) in self.given() {
+            if value.is_some() && !keys.contains(&key) {
+                return Err(v.err(
+                    &format!("contact.{key}"),
+                    format!(
+                        "is not a parameter of model = \"{}\" (its keys: {})",
+                        clip(&self.model),
+                        keys.join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A key the model needs.
+    pub fn need(&self, v: &Validator, key: &str, value: Option<f64>, bound: Bound) -> Result<f64, SpecError> {
+        match value {
+            Some(x) => v.bounded(&format!("contact.{key}"), x, bound),
+            None => Err(v.err(
+                &format!("contact.{key}"),
+                format!(
+                    "missing: model = \"{}\" needs it (allowed: {})",
+                    clip(&self.model),
+                    bound.describe()
+                ),
+            )),
+        }
+    }
+}
+
+/// A validated `[contact]` of an incline case.
+#[derive(Clone, Debug, PartialEq)]
 pub enum ContactSpec {
-    #[serde(rename = "hertz-mindlin")]
     HertzMindlin {
         youngs_modulus: f64,
         poisson_ratio: f64,
         restitution: f64,
     },
-    #[serde(rename = "linear")]
     Linear {
         normal_stiffness: f64,
         shear_stiffness: f64,
-        #[serde(default)]
         damping_ratio: f64,
     },
 }
 
 impl ContactSpec {
-    pub fn validate(&self, v: &Validator) -> Result<(), SpecError> {
-        match *self {
-            ContactSpec::HertzMindlin {
-                youngs_modulus,
-                poisson_ratio,
-                restitution,
-            } => {
-                v.bounded("contact.youngs_modulus", youngs_modulus, MODULUS)?;
-                v.bounded("contact.poisson_ratio", poisson_ratio, POISSON)?;
-                v.bounded("contact.restitution", restitution, RESTITUTION)?;
+    pub fn from_raw(v: &Validator, raw: &RawContact) -> Result<ContactSpec, SpecError> {
+        match raw.model.as_str() {
+            "hertz-mindlin" => {
+                raw.only(v, &["youngs_modulus", "poisson_ratio", "restitution"])?;
+                Ok(ContactSpec::HertzMindlin {
+                    youngs_modulus: raw.need(v, "youngs_modulus", raw.youngs_modulus, MODULUS)?,
+                    poisson_ratio: raw.need(v, "poisson_ratio", raw.poisson_ratio, POISSON)?,
+                    restitution: raw.need(v, "restitution", raw.restitution, RESTITUTION)?,
+                })
             }
-            ContactSpec::Linear {
-                normal_stiffness,
-                shear_stiffness,
-                damping_ratio,
-            } => {
-                v.bounded("contact.normal_stiffness", normal_stiffness, STIFFNESS)?;
-                if shear_stiffness == 0.0 {
+            "linear" => {
+                raw.only(v, &["normal_stiffness", "shear_stiffness", "damping_ratio"])?;
+                if raw.shear_stiffness == Some(0.0) {
                     return Err(v.err(
                         "contact.shear_stiffness",
                         format!("0 is not allowed: without a tangential spring there is no friction force and the body slides frictionless at every φ, which is not the problem this case judges; must be {}", SHEAR_STIFFNESS.describe()),
                     ));
                 }
-                v.bounded("contact.shear_stiffness", shear_stiffness, SHEAR_STIFFNESS)?;
-                v.bounded("contact.damping_ratio", damping_ratio, DAMPING_RATIO)?;
+                Ok(ContactSpec::Linear {
+                    normal_stiffness: raw.need(v, "normal_stiffness", raw.normal_stiffness, STIFFNESS)?,
+                    shear_stiffness: raw.need(v, "shear_stiffness", raw.shear_stiffness, SHEAR_STIFFNESS)?,
+                    damping_ratio: raw.need(
+                        v,
+                        "damping_ratio",
+                        Some(raw.damping_ratio.unwrap_or(0.0)),
+                        DAMPING_RATIO,
+                    )?,
+                })
             }
+            other => Err(v.err(
+                "contact.model",
+                format!(
+                    "`{}` is not a contact model here (allowed: \"hertz-mindlin\", \"linear\")",
+                    clip(other)
+                ),
+            )),
         }
-        Ok(())
     }
 }
 

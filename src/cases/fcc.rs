@@ -64,18 +64,6 @@ struct RawParticle {
 }
 
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields, tag = "model")]
-enum RawContact {
-    #[serde(rename = "hertz-mindlin")]
-    HertzMindlin {
-        youngs_modulus: Option<f64>,
-        shear_modulus: Option<f64>,
-        poisson_ratio: f64,
-        restitution: Option<f64>,
-    },
-}
-
-#[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSample {
     per_layer: usize,
@@ -266,7 +254,7 @@ pub struct RawFccSpec {
     title: String,
     reference: String,
     particle: RawParticle,
-    contact: RawContact,
+    contact: crate::spec::RawContact,
     sample: RawSample,
     loading: RawLoading,
     sweep: RawSweep,
@@ -320,13 +308,22 @@ impl FccSpec {
         v.text("reference", &raw.reference)?;
         v.bounded("particle.diameter", raw.particle.diameter, crate::spec::DIAMETER)?;
         v.bounded("particle.density", raw.particle.density, crate::spec::DENSITY)?;
-        let RawContact::HertzMindlin {
-            youngs_modulus,
-            shear_modulus,
-            poisson_ratio,
-            restitution,
-        } = raw.contact;
-        v.bounded("contact.poisson_ratio", poisson_ratio, crate::spec::POISSON)?;
+        let c = &raw.contact;
+        if c.model != "hertz-mindlin" {
+            return Err(v.err(
+                "contact.model",
+                format!(
+                    "`{}` is not a contact model of this kind (allowed: \"hertz-mindlin\")",
+                    crate::spec::clip(&c.model)
+                ),
+            ));
+        }
+        c.only(
+            &v,
+            &["youngs_modulus", "shear_modulus", "poisson_ratio", "restitution"],
+        )?;
+        let (youngs_modulus, shear_modulus, restitution) = (c.youngs_modulus, c.shear_modulus, c.restitution);
+        let poisson_ratio = c.need(&v, "poisson_ratio", c.poisson_ratio, crate::spec::POISSON)?;
         let e = match (youngs_modulus, shear_modulus) {
             (Some(e), None) => v.bounded("contact.youngs_modulus", e, crate::spec::MODULUS)?,
             (None, Some(g)) => {
@@ -595,6 +592,17 @@ impl FccSpec {
                     crate::spec::short(spec.timestep),
                     crate::spec::short(steps),
                     crate::spec::short(crate::spec::MAX_STEPS)
+                ),
+            ));
+        }
+        if spec.steps() < 10 {
+            return Err(v.err(
+                "loading.strain_rate",
+                format!(
+                    "{} 1/s at a time step of {} s reaches the axial strain in {} steps: a run needs at least 10",
+                    crate::spec::short(spec.rate()),
+                    crate::spec::short(spec.timestep),
+                    spec.steps()
                 ),
             ));
         }

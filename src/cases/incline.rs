@@ -27,7 +27,7 @@ use crate::engine::stability::{wall_contact_limit, StepLimit};
 use crate::engine::{ContactLaw, Dimension, HertzMindlin, Instability, LinearSpring, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Scalar, Series};
 use crate::plan::{self, Plan};
-use crate::spec::{Bound, Common, ContactSpec, SpecError, Validator};
+use crate::spec::{Bound, Common, ContactSpec, RawContact, SpecError, Validator};
 
 /// How the body starts.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -182,7 +182,7 @@ pub struct RawInclineSpec {
     title: String,
     reference: String,
     particle: RawParticle,
-    contact: ContactSpec,
+    contact: RawContact,
     incline: RawIncline,
     numerics: RawNumerics,
     #[serde(default)]
@@ -263,8 +263,8 @@ impl InclineSpec {
         let p = &raw.particle;
         v.bounded("particle.diameter", p.diameter, crate::spec::DIAMETER)?;
         v.bounded("particle.density", p.density, crate::spec::DENSITY)?;
-        raw.contact.validate(&v)?;
-        if p.shape == Shape::Disk && matches!(raw.contact, ContactSpec::HertzMindlin { .. }) {
+        let contact = ContactSpec::from_raw(&v, &raw.contact)?;
+        if p.shape == Shape::Disk && matches!(contact, ContactSpec::HertzMindlin { .. }) {
             return Err(v.err(
                 "contact.model",
                 "\"hertz-mindlin\" is a law of two 3D bodies meeting at a point and has no form per metre of a disk's thickness (two cylinders meet along a line, with no closed-form force–overlap law of this kind): a disk needs model = \"linear\"",
@@ -284,7 +284,7 @@ impl InclineSpec {
         v.bounded("incline.gravity", inc.gravity, GRAVITY)?;
 
         let radius = 0.5 * p.diameter;
-        let rayleigh_step = match raw.contact {
+        let rayleigh_step = match contact {
             ContactSpec::HertzMindlin {
                 youngs_modulus,
                 poisson_ratio,
@@ -397,7 +397,7 @@ impl InclineSpec {
             shape: p.shape,
             diameter: p.diameter,
             density: p.density,
-            contact: raw.contact,
+            contact,
             angle_deg: inc.angle_deg,
             friction_deg: inc.friction_deg.clone(),
             duration: inc.duration,
