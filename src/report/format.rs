@@ -1,9 +1,20 @@
 //! Numbers as the report prints them; templates receive strings, never raw floats.
 
+/// What a value that is not a number reads as: a dash (nothing was computed), or ±∞.
+fn non_finite(v: f64) -> String {
+    if v.is_nan() {
+        "—".into()
+    } else if v > 0.0 {
+        "∞".into()
+    } else {
+        "−∞".into()
+    }
+}
+
 /// `digits` significant digits, plain or in 1.23e-4 form.
 pub fn sig(v: f64, digits: usize) -> String {
     if !v.is_finite() {
-        return format!("{v}");
+        return non_finite(v);
     }
     if v == 0.0 {
         return "0".into();
@@ -35,7 +46,7 @@ pub fn sci(v: f64) -> String {
         return "0".into();
     }
     if !v.is_finite() {
-        return format!("{v}");
+        return non_finite(v);
     }
     let s = format!("{v:.1e}");
     s.replace(".0e", "e")
@@ -58,5 +69,7 @@ mod tests {
         assert_eq!(sci(7.2e-10), "7.2e-10");
         assert_eq!(sci(1e-3), "1e-3");
         assert_eq!(percent(0.0602), "6 %");
+        assert_eq!(sig(f64::NAN, 4), "—");
+        assert_eq!(sci(f64::INFINITY), "∞");
     }
 }
