@@ -8,8 +8,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use crate::cases;
+use crate::cases::{CaseFile, Registry, RunOptions};
 use crate::results::{CaseHead, CaseResult, Machine, Results, Status, Tool, SCHEMA};
-use crate::spec::{self, CaseFile, CaseSpec};
 
 /// Exit codes: every check passed, some check failed, bad input or usage.
 pub const EXIT_PASS: u8 = 0;
@@ -30,15 +30,22 @@ fn progress_bar(total: u64) -> ProgressBar {
 
 /// `demverify run`: loads every case first (bad input writes nothing), runs them, writes the
 /// output folder whole.
-pub fn run(paths: &[PathBuf], out: &Path, full: bool, allow_long: bool, command: String) -> u8 {
-    let mut files = match spec::load_all(paths) {
+pub fn run(
+    registry: &Registry,
+    paths: &[PathBuf],
+    out: &Path,
+    full: bool,
+    allow_long: bool,
+    command: String,
+) -> u8 {
+    let mut files = match registry.load_all(paths) {
         Ok(files) => files,
         Err(e) => {
             eprintln!("error: {e}");
             return EXIT_INPUT;
         }
     };
-    set_full(&mut files, full);
+    apply(&mut files, full);
     if !admit(&files, allow_long) {
         return EXIT_INPUT;
     }
@@ -51,7 +58,7 @@ pub fn run(paths: &[PathBuf], out: &Path, full: bool, allow_long: bool, command:
             return EXIT_INPUT;
         }
     };
-    let total: u64 = files.iter().map(|f| cases::planned_steps(&f.spec)).sum();
+    let total: u64 = files.iter().map(|f| f.spec.planned_steps()).sum();
     let bar = progress_bar(total);
     let mut results = Vec::new();
     let mut presentations = Vec::new();
@@ -60,11 +67,7 @@ pub fn run(paths: &[PathBuf], out: &Path, full: bool, allow_long: bool, command:
         bar.set_message(file.spec.common().id.clone());
         let started = Instant::now();
         let (result, outcome) = run_case(file, &bar);
-        presentations.push(
-            outcome
-                .as_ref()
-                .map(|o| cases::present(&file.spec, o, &result.checks)),
-        );
+        presentations.push(outcome.as_ref().map(|o| file.spec.present(o, &result.checks)));
         if let Some(outcome) = outcome {
             for r in &outcome.runs {
                 let path = CaseResult::series_path(&result.id, &r.label);
@@ -129,11 +132,9 @@ pub fn run(paths: &[PathBuf], out: &Path, full: bool, allow_long: bool, command:
     }
 }
 
-fn set_full(files: &mut [CaseFile], full: bool) {
+fn apply(files: &mut [CaseFile], full: bool) {
     for file in files.iter_mut() {
-        if let CaseSpec::Fcc(s) = &mut file.spec {
-            s.full = full;
-        }
+        file.spec.apply(&RunOptions { full });
     }
 }
 
@@ -144,7 +145,7 @@ fn admit(files: &[CaseFile], allow_long: bool) -> bool {
     let machine = crate::plan::machine_memory();
     let mut total = 0.0;
     for file in files {
-        let plan = cases::plan(&file.spec, threads);
+        let plan = file.spec.plan(threads);
         if let Some(why) = crate::plan::refusal(&plan, threads, machine) {
             if !allow_long {
                 eprintln!("error: {}: {why}", file.path.display());
@@ -182,8 +183,8 @@ fn run_case(file: &CaseFile, bar: &ProgressBar) -> (CaseResult, Option<crate::ou
         file: file.path.display().to_string(),
         sha256: file.sha256.clone(),
     };
-    match cases::run(&file.spec, bar) {
-        Ok(outcome) => match cases::judge(&file.spec, &outcome) {
+    match file.spec.run(bar) {
+        Ok(outcome) => match file.spec.judge(&outcome) {
             Ok(checks) => (CaseResult::from_outcome(head, &outcome, checks), Some(outcome)),
             Err(e) => (CaseResult::from_error(head, e), None),
         },
@@ -210,13 +211,13 @@ fn summary_line(result: &CaseResult) -> String {
 
 /// `demverify list`.
 pub fn list(paths: &[PathBuf], full: bool) -> u8 {
-    match spec::load_all(paths) {
+    match Registry::builtin().load_all(paths) {
         Ok(mut files) => {
-            set_full(&mut files, full);
+            apply(&mut files, full);
             let threads = rayon::current_num_threads();
             for f in files {
                 let c = f.spec.common();
-                let plan = cases::plan(&f.spec, threads);
+                let plan = f.spec.plan(threads);
                 println!(
                     "{:<40} {:<14} {:>8}  {}",
                     c.id,
@@ -237,18 +238,28 @@ pub fn list(paths: &[PathBuf], full: bool) -> u8 {
 /// Repeats of a benchmark; the fastest is reported.
 const BENCH_REPEATS: usize = 5;
 
+/// A benchmark's case, read from the text built into the binary, as its concrete spec.
+fn bench_spec<T: Clone + 'static>(name: &str, text: &str) -> Option<T> {
+    match cases::parse(Path::new(name), text) {
+        Ok(case) => case.as_any().downcast_ref::<T>().cloned(),
+        Err(e) => {
+            eprintln!("error: {e}");
+            None
+        }
+    }
+}
+
 /// The Table 1 sphere of the seed, rolling at φ = 20°, for the incline benchmark.
 const BENCH_INCLINE: &str = include_str!("../cases/incline-sphere-artigaut2019.toml");
 
 /// `demverify bench incline`: steps of one sphere on one wall, one thread.
 pub fn bench_incline(steps: u64) -> u8 {
-    let spec = match spec::parse(Path::new("cases/incline-sphere-artigaut2019.toml"), BENCH_INCLINE) {
-        Ok(CaseSpec::Incline(s)) => s,
-        Ok(_) => return EXIT_INPUT,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_INPUT;
-        }
+    let spec = match bench_spec::<cases::incline::InclineSpec>(
+        "cases/incline-sphere-artigaut2019.toml",
+        BENCH_INCLINE,
+    ) {
+        Some(s) => s,
+        None => return EXIT_INPUT,
     };
     struct Bench(u64);
     impl cases::incline::WithLaw for Bench {
@@ -294,13 +305,9 @@ const BENCH_FCC: &str = include_str!("../cases/fcc-triaxial-knight2014.toml");
 /// (the stress and the servo every step, sampling every 1/10 of it) is timed, and the whole run
 /// (lattice, neighbour list, consolidation) is reported beside it.
 pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<usize>) -> u8 {
-    let mut spec = match spec::parse(Path::new("cases/fcc-triaxial-knight2014.toml"), BENCH_FCC) {
-        Ok(CaseSpec::Fcc(s)) => s,
-        Ok(_) => return EXIT_INPUT,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return EXIT_INPUT;
-        }
+    let mut spec = match bench_spec::<cases::fcc::FccSpec>("cases/fcc-triaxial-knight2014.toml", BENCH_FCC) {
+        Some(s) => s,
+        None => return EXIT_INPUT,
     };
     if per_layer < 3 || layers < 4 || !layers.is_multiple_of(2) || steps == 0 {
         eprintln!("error: bench fcc: needs --per-layer ≥ 3, an even --layers ≥ 4 and --steps ≥ 1");

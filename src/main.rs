@@ -103,7 +103,8 @@ fn main() -> ExitCode {
                     return ExitCode::from(app::EXIT_INPUT);
                 }
             }
-            app::run(&paths, &out, full, allow_long, command_line)
+            let registry = demverify::cases::Registry::builtin();
+            app::run(&registry, &paths, &out, full, allow_long, command_line)
         }
         Command::List { paths, full } => app::list(&paths, full),
         Command::Bench {

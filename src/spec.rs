@@ -1,12 +1,8 @@
-//! Case files: discovery, parsing and validation. Every error names the file and the field.
+//! What every case file's reading shares: the error that names the file and the field, typed
+//! deserialization that keeps the field of a type error, allowed ranges and short numbers. The
+//! kinds and the loading of files live in `cases`; nothing here knows a kind.
 
 use std::path::{Path, PathBuf};
-
-use serde::Deserialize;
-use sha2::{Digest, Sha256};
-
-use crate::cases::fcc::{FccSpec, RawFccSpec};
-use crate::cases::incline::{InclineSpec, RawInclineSpec};
 
 /// A bad case file or path: which file, which field, what is allowed.
 #[derive(Debug, thiserror::Error)]
@@ -27,22 +23,6 @@ impl SpecError {
     }
 }
 
-/// A parsed, validated case of any kind.
-#[derive(Clone, Debug)]
-pub enum CaseSpec {
-    Incline(InclineSpec),
-    Fcc(FccSpec),
-}
-
-impl CaseSpec {
-    pub fn common(&self) -> &Common {
-        match self {
-            CaseSpec::Incline(s) => &s.common,
-            CaseSpec::Fcc(s) => &s.common,
-        }
-    }
-}
-
 /// Keys every case file has.
 #[derive(Clone, Debug)]
 pub struct Common {
@@ -52,110 +32,9 @@ pub struct Common {
     pub reference: String,
 }
 
-/// One case file as read from disk.
-#[derive(Clone, Debug)]
-pub struct CaseFile {
-    pub path: PathBuf,
-    pub sha256: String,
-    pub spec: CaseSpec,
-}
-
-/// Expands folders into the `*.toml` files they hold (sorted), keeps files as given.
-pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, SpecError> {
-    let mut files = Vec::new();
-    for path in paths {
-        if path.is_dir() {
-            let entries = std::fs::read_dir(path).map_err(|e| SpecError::new(path, "path", e.to_string()))?;
-            let mut found: Vec<PathBuf> = entries
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.extension().is_some_and(|x| x == "toml") && p.is_file())
-                .collect();
-            if found.is_empty() {
-                return Err(SpecError::new(path, "path", "folder holds no .toml case file"));
-            }
-            found.sort();
-            files.extend(found);
-        } else if path.is_file() {
-            files.push(path.clone());
-        } else {
-            return Err(SpecError::new(path, "path", "no such file or folder"));
-        }
-    }
-    Ok(files)
-}
-
-/// Reads and validates every file; ids must be unique.
-pub fn load_all(paths: &[PathBuf]) -> Result<Vec<CaseFile>, SpecError> {
-    let files = discover(paths)?;
-    let mut cases: Vec<CaseFile> = Vec::new();
-    for file in files {
-        let case = load(&file)?;
-        if let Some(other) = cases.iter().find(|c| c.spec.common().id == case.spec.common().id) {
-            return Err(SpecError::new(
-                &file,
-                "id",
-                format!(
-                    "`{}` is already used by {}",
-                    case.spec.common().id,
-                    other.path.display()
-                ),
-            ));
-        }
-        cases.push(case);
-    }
-    Ok(cases)
-}
-
-pub fn load(path: &Path) -> Result<CaseFile, SpecError> {
-    let bytes = std::fs::read(path).map_err(|e| SpecError::new(path, "file", e.to_string()))?;
-    let text =
-        String::from_utf8(bytes.clone()).map_err(|_| SpecError::new(path, "file", "not UTF-8 text"))?;
-    let spec = parse(path, &text)?;
-    Ok(CaseFile {
-        path: path.to_path_buf(),
-        sha256: format!("{:x}", Sha256::digest(&bytes)),
-        spec,
-    })
-}
-
-/// Parses a case file's text; `path` is only used to name the file in errors.
-pub fn parse(path: &Path, text: &str) -> Result<CaseSpec, SpecError> {
-    let value: toml::Table = toml::from_str(text).map_err(|e| {
-        let field = syntax_field(text, &e);
-        toml_error(path, text, &e, &field, None)
-    })?;
-    const KINDS: &str = "allowed: \"incline\", \"fcc-triaxial\"";
-    let kind = match value.get("kind") {
-        Some(toml::Value::String(k)) => k.clone(),
-        Some(other) => {
-            return Err(SpecError::new(
-                path,
-                "kind",
-                format!("is a {}, not a string ({KINDS})", other.type_str()),
-            ))
-        }
-        None => return Err(SpecError::new(path, "kind", format!("missing ({KINDS})"))),
-    };
-    match kind.as_str() {
-        "incline" => {
-            let raw: RawInclineSpec = typed(path, text, crate::cases::incline::allowed)?;
-            Ok(CaseSpec::Incline(InclineSpec::from_raw(path, raw)?))
-        }
-        "fcc-triaxial" => {
-            let raw: RawFccSpec = typed(path, text, crate::cases::fcc::allowed)?;
-            Ok(CaseSpec::Fcc(FccSpec::from_raw(path, raw)?))
-        }
-        other => Err(SpecError::new(
-            path,
-            "kind",
-            format!("`{}` is not a case kind ({KINDS})", clip(other)),
-        )),
-    }
-}
-
 /// The field a TOML syntax error is in: the key it names (a duplicate), else the key on its line,
 /// under the table header above it.
-fn syntax_field(text: &str, e: &toml::de::Error) -> String {
+pub fn syntax_field(text: &str, e: &toml::de::Error) -> String {
     let message = e.message();
     if let Some(rest) = message.strip_prefix("duplicate key `") {
         let key = rest.split('`').next().unwrap_or_default();
@@ -196,7 +75,7 @@ fn line_key(text: &str, e: &toml::de::Error) -> Option<String> {
 
 /// Deserializes a kind's raw spec, naming the field of a type error, a missing or an unknown key,
 /// with what that field allows (`allowed` maps a dotted field to its description).
-fn typed<T: serde::de::DeserializeOwned>(
+pub fn typed<T: serde::de::DeserializeOwned>(
     path: &Path,
     text: &str,
     allowed: fn(&str) -> Option<String>,
@@ -229,7 +108,7 @@ fn typed<T: serde::de::DeserializeOwned>(
 }
 
 /// A toml or serde error with the file, the field, the line and what the field allows.
-fn toml_error(
+pub fn toml_error(
     path: &Path,
     text: &str,
     e: &toml::de::Error,
@@ -392,68 +271,6 @@ impl Bound {
     }
 }
 
-/// Allowed ranges shared by the kinds. Wide enough for any material and for scaled units (density
-/// scaling by 1e6 included), narrow enough that no derived value (mass, stiffness, time step)
-/// under- or overflows.
-pub const DIAMETER: Bound = Bound::closed(1e-9, 1e4, "m");
-pub const DENSITY: Bound = Bound::closed(1e-3, 1e12, "kg/m³");
-pub const MODULUS: Bound = Bound::closed(1.0, 1e13, "Pa");
-pub const POISSON: Bound = Bound::open(-1.0, 0.5, "");
-pub const RESTITUTION: Bound = Bound::above(0.0, 1.0, "");
-/// Entries of a sweep or study list.
-pub const MAX_LIST: usize = 100;
-/// Steps of one run beyond which no `--allow-long` helps: weeks of computing, and counts that no
-/// longer fit the progress and sampling arithmetic.
-pub const MAX_STEPS: f64 = 1e13;
-/// A time step this far below the stability limit only multiplies the work.
-pub const MIN_STEP_FRACTION: f64 = 1e-6;
-
-/// The time step against its stability limit: below it, and not absurdly far below.
-pub fn check_timestep(v: &Validator, field: &str, dt: f64, limit: f64, what: &str) -> Result<(), SpecError> {
-    if dt.is_nan() || limit.is_nan() || dt > limit {
-        return Err(v.err(
-            field,
-            format!("time step {} s is above the {what} {} s", short(dt), short(limit)),
-        ));
-    }
-    if dt < MIN_STEP_FRACTION * limit {
-        return Err(v.err(
-            field,
-            format!(
-                "time step {} s is below {} of the {what} {} s: the run would take a million times the steps it needs (allowed [{}, {}] s)",
-                short(dt),
-                short(MIN_STEP_FRACTION),
-                short(limit),
-                short(MIN_STEP_FRACTION * limit),
-                short(limit)
-            ),
-        ));
-    }
-    Ok(())
-}
-
-/// A tolerance: finite, positive and under its ceiling (`why` says where the ceiling comes from).
-pub fn check_tolerance(
-    v: &Validator,
-    field: &str,
-    value: f64,
-    ceiling: f64,
-    why: &str,
-) -> Result<(), SpecError> {
-    if value.is_finite() && value > 0.0 && value <= ceiling {
-        Ok(())
-    } else {
-        Err(v.err(
-            field,
-            format!(
-                "{} is not allowed: a tolerance must be a number in (0, {}]; {why}",
-                short(value),
-                short(ceiling)
-            ),
-        ))
-    }
-}
-
 /// Checks used by every kind's validation.
 pub struct Validator<'a> {
     pub file: &'a Path,
@@ -593,124 +410,3 @@ impl Validator<'_> {
         }
     }
 }
-
-/// `[contact]` as written: one flat table for every model, so that a type error names its key
-/// (a table tagged by its `model` is read whole, and its errors lose the key).
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RawContact {
-    pub model: String,
-    pub youngs_modulus: Option<f64>,
-    pub shear_modulus: Option<f64>,
-    pub poisson_ratio: Option<f64>,
-    pub restitution: Option<f64>,
-    pub normal_stiffness: Option<f64>,
-    pub shear_stiffness: Option<f64>,
-    pub damping_ratio: Option<f64>,
-}
-
-impl RawContact {
-    fn given(&self) -> [(&'static str, Option<f64>); 7] {
-        [
-            ("youngs_modulus", self.youngs_modulus),
-            ("shear_modulus", self.shear_modulus),
-            ("poisson_ratio", self.poisson_ratio),
-            ("restitution", self.restitution),
-            ("normal_stiffness", self.normal_stiffness),
-            ("shear_stiffness", self.shear_stiffness),
-            ("damping_ratio", self.damping_ratio),
-        ]
-    }
-
-    /// Refuses a key that `model` does not take.
-    pub fn only(&self, v: &Validator, keys: &[&str]) -> Result<(), SpecError> {
-        for (key, value) in self.given() {
-            if value.is_some() && !keys.contains(&key) {
-                return Err(v.err(
-                    &format!("contact.{key}"),
-                    format!(
-                        "is not a parameter of model = \"{}\" (its keys: {})",
-                        clip(&self.model),
-                        keys.join(", ")
-                    ),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    /// A key the model needs.
-    pub fn need(&self, v: &Validator, key: &str, value: Option<f64>, bound: Bound) -> Result<f64, SpecError> {
-        match value {
-            Some(x) => v.bounded(&format!("contact.{key}"), x, bound),
-            None => Err(v.err(
-                &format!("contact.{key}"),
-                format!(
-                    "missing: model = \"{}\" needs it (allowed: {})",
-                    clip(&self.model),
-                    bound.describe()
-                ),
-            )),
-        }
-    }
-}
-
-/// A validated `[contact]` of an incline case.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ContactSpec {
-    HertzMindlin {
-        youngs_modulus: f64,
-        poisson_ratio: f64,
-        restitution: f64,
-    },
-    Linear {
-        normal_stiffness: f64,
-        shear_stiffness: f64,
-        damping_ratio: f64,
-    },
-}
-
-impl ContactSpec {
-    pub fn from_raw(v: &Validator, raw: &RawContact) -> Result<ContactSpec, SpecError> {
-        match raw.model.as_str() {
-            "hertz-mindlin" => {
-                raw.only(v, &["youngs_modulus", "poisson_ratio", "restitution"])?;
-                Ok(ContactSpec::HertzMindlin {
-                    youngs_modulus: raw.need(v, "youngs_modulus", raw.youngs_modulus, MODULUS)?,
-                    poisson_ratio: raw.need(v, "poisson_ratio", raw.poisson_ratio, POISSON)?,
-                    restitution: raw.need(v, "restitution", raw.restitution, RESTITUTION)?,
-                })
-            }
-            "linear" => {
-                raw.only(v, &["normal_stiffness", "shear_stiffness", "damping_ratio"])?;
-                if raw.shear_stiffness == Some(0.0) {
-                    return Err(v.err(
-                        "contact.shear_stiffness",
-                        format!("0 is not allowed: without a tangential spring there is no friction force and the body slides frictionless at every φ, which is not the problem this case judges; must be {}", SHEAR_STIFFNESS.describe()),
-                    ));
-                }
-                Ok(ContactSpec::Linear {
-                    normal_stiffness: raw.need(v, "normal_stiffness", raw.normal_stiffness, STIFFNESS)?,
-                    shear_stiffness: raw.need(v, "shear_stiffness", raw.shear_stiffness, SHEAR_STIFFNESS)?,
-                    damping_ratio: raw.need(
-                        v,
-                        "damping_ratio",
-                        Some(raw.damping_ratio.unwrap_or(0.0)),
-                        DAMPING_RATIO,
-                    )?,
-                })
-            }
-            other => Err(v.err(
-                "contact.model",
-                format!(
-                    "`{}` is not a contact model here (allowed: \"hertz-mindlin\", \"linear\")",
-                    clip(other)
-                ),
-            )),
-        }
-    }
-}
-
-pub const STIFFNESS: Bound = Bound::closed(1e-6, 1e16, "N/m");
-pub const SHEAR_STIFFNESS: Bound = Bound::above(0.0, 1e16, "N/m");
-pub const DAMPING_RATIO: Bound = Bound::closed(0.0, 1.0, "");

@@ -4,9 +4,9 @@ use std::path::Path;
 use std::process::Command;
 
 use demverify::analytic::{hertz, thornton};
+use demverify::cases;
 use demverify::cases::fcc::{self, lattice, FccSpec, Mode, RunSpec};
 use demverify::engine::{Cell, Dimension, HertzMindlin, World};
-use demverify::spec::{self, CaseSpec};
 use indicatif::ProgressBar;
 
 mod common;
@@ -47,10 +47,8 @@ local_damping = 0.2
 "#;
 
 fn small(text: &str) -> FccSpec {
-    match spec::parse(Path::new("fcc-small.toml"), text).unwrap() {
-        CaseSpec::Fcc(s) => s,
-        _ => unreachable!(),
-    }
+    let case = cases::parse(Path::new("fcc-small.toml"), text).unwrap();
+    case.as_any().downcast_ref::<FccSpec>().unwrap().clone()
 }
 
 fn law() -> HertzMindlin {
@@ -275,10 +273,8 @@ fn fcc_case_files_pass_every_check() {
 /// meets Thornton, the whole column is off by that factor.
 #[test]
 fn wall_column_differs_from_its_interior_by_the_end_layers() {
-    let file = spec::load(Path::new("cases/fcc-walls-otsubo2016.toml")).unwrap();
-    let CaseSpec::Fcc(spec) = file.spec else {
-        unreachable!()
-    };
+    let file = cases::load(Path::new("cases/fcc-walls-otsubo2016.toml")).unwrap();
+    let spec = file.spec.as_any().downcast_ref::<FccSpec>().unwrap().clone();
     let size = spec.reduced;
     let run = RunSpec {
         mu: 0.3,
@@ -317,7 +313,7 @@ fn wall_column_differs_from_its_interior_by_the_end_layers() {
 #[test]
 fn a_bad_boundary_or_mode_is_refused_with_its_field() {
     let refused = |text: &str| {
-        spec::parse(Path::new("fcc-small.toml"), text)
+        cases::parse(Path::new("fcc-small.toml"), text)
             .unwrap_err()
             .to_string()
     };

@@ -6,8 +6,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use demverify::cases::{self, RunOptions};
 use demverify::plan;
-use demverify::spec::{self, SpecError};
+use demverify::spec::SpecError;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
@@ -221,7 +222,7 @@ fn mutated_case_files_are_refused_or_bounded() {
             };
             let path = dir.path().join(format!("mutant-{f}.toml"));
             std::fs::write(&path, &bytes).unwrap();
-            let loaded = catch_unwind(AssertUnwindSafe(|| spec::load(&path)))
+            let loaded = catch_unwind(AssertUnwindSafe(|| cases::load(&path)))
                 .map_err(|_| TestCaseError::fail(format!("panic on {m:?} of {}", FILES[f])))?;
             let mut t = tally.lock().unwrap();
             t.tried += 1;
@@ -242,13 +243,8 @@ fn mutated_case_files_are_refused_or_bounded() {
                 Ok(case) => {
                     let planned = catch_unwind(AssertUnwindSafe(|| {
                         let mut full = case.spec.clone();
-                        if let spec::CaseSpec::Fcc(s) = &mut full {
-                            s.full = true;
-                        }
-                        [
-                            demverify::cases::plan(&case.spec, 2),
-                            demverify::cases::plan(&full, 2),
-                        ]
+                        full.apply(&RunOptions { full: true });
+                        [case.spec.plan(2), full.plan(2)]
                     }))
                     .map_err(|_| TestCaseError::fail(format!("plan panics on {m:?} of {}", FILES[f])))?;
                     let values = [

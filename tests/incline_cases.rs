@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use demverify::cases;
+use demverify::cases::{self, incline::InclineSpec};
 use demverify::check::Check;
-use demverify::spec::{self, CaseSpec};
+
 use indicatif::ProgressBar;
 
 mod common;
@@ -19,9 +19,10 @@ fn friction(c: &Check) -> f64 {
 fn sphere_case_passes_and_meets_the_engine_targets() {
     let (spec, checks) = run_case("cases/incline-sphere-artigaut2019.toml");
     assert!(failures(&checks).is_empty(), "{:#?}", failures(&checks));
-    let CaseSpec::Incline(spec) = spec else {
-        panic!("not an incline case")
-    };
+    let spec = spec
+        .as_any()
+        .downcast_ref::<InclineSpec>()
+        .expect("an incline case");
     let phi_l = spec.analytic(0.0).limiting_friction_angle().to_degrees();
     for c in &checks {
         let err = c.error();
@@ -54,9 +55,9 @@ fn from_the_static_overlap_sliding_lags_by_the_friction_rise_and_the_closed_form
             "friction_deg = [5.0, 10.0, 15.0, 17.0, 20.0, 25.0, 30.0]",
             "friction_deg = [5.0, 10.0, 25.0]",
         );
-    let spec = spec::parse(Path::new("static.toml"), &text).unwrap();
-    let outcome = cases::run(&spec, &ProgressBar::hidden()).unwrap();
-    let checks = cases::judge(&spec, &outcome).unwrap();
+    let spec = cases::parse(Path::new("static.toml"), &text).unwrap();
+    let outcome = spec.run(&ProgressBar::hidden()).unwrap();
+    let checks = spec.judge(&outcome).unwrap();
     assert!(failures(&checks).is_empty(), "{:#?}", failures(&checks));
     for c in &checks {
         match c.quantity.as_str() {

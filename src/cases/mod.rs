@@ -1,52 +1,210 @@
-//! Verification cases: each builds its scene from a spec, runs it and states its checks.
+//! Verification cases. A case kind is one folder here and one row of `Registry::builtin`: it reads
+//! its files (`CaseKind`), and a case it read states its work, runs on our engine, is judged from
+//! its series and presents itself to the report (`Case`). Nothing outside the folder, the
+//! registry row and the kind's narrative template names a kind.
 
+pub mod common;
 pub mod fcc;
-pub mod fcc_report;
 pub mod incline;
-pub mod incline_report;
+
+use std::any::Any;
+use std::path::{Path, PathBuf};
 
 use indicatif::ProgressBar;
+use sha2::{Digest, Sha256};
 
 use crate::check::Check;
 use crate::outcome::Outcome;
-use crate::spec::CaseSpec;
+use crate::plan::Plan;
+use crate::report::Presentation;
+use crate::spec::{clip, Common, SpecError};
 
-/// Steps a case will take, for the progress bar.
-pub fn planned_steps(spec: &CaseSpec) -> u64 {
-    match spec {
-        CaseSpec::Incline(s) => s.steps() * s.friction_deg.len() as u64,
-        CaseSpec::Fcc(s) => s.steps() * s.runs().len() as u64,
+pub use common::RunError;
+
+/// What the command line asks of every kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunOptions {
+    /// The studies' full sample sizes rather than the reduced default (kinds without reduced
+    /// samples ignore it).
+    pub full: bool,
+}
+
+/// A case kind: its `kind = "..."` name and how its files are read.
+pub trait CaseKind: Send + Sync {
+    fn name(&self) -> &'static str;
+    /// Reads and validates the text of a case file of this kind (`path` names it in errors).
+    fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError>;
+}
+
+/// A validated case of some kind.
+pub trait Case: Send + Sync + std::fmt::Debug {
+    fn common(&self) -> &Common;
+    /// Applies the run options (`--full`).
+    fn apply(&mut self, _options: &RunOptions) {}
+    /// Work and memory before it runs, with one run per thread at a time.
+    fn plan(&self, threads: usize) -> Plan;
+    /// Steps the progress bar counts.
+    fn planned_steps(&self) -> u64;
+    /// Runs the case on our engine.
+    fn run(&self, progress: &ProgressBar) -> Result<Outcome, RunError>;
+    /// Judges series and scalars against the analytic solution: from the outcome alone, whichever
+    /// code produced it.
+    fn judge(&self, outcome: &Outcome) -> Result<Vec<Check>, String>;
+    /// What the report shows of the case.
+    fn present(&self, outcome: &Outcome, checks: &[Check]) -> Presentation;
+    fn clone_box(&self) -> Box<dyn Case>;
+    /// The concrete spec, for code that knows its kind (benchmarks, tests).
+    fn as_any(&self) -> &dyn Any;
+}
+
+impl Clone for Box<dyn Case> {
+    fn clone(&self) -> Self {
+        self.clone_box()
     }
 }
 
-/// Work and memory of a case before it runs, with `threads` runs at once.
-pub fn plan(spec: &CaseSpec, threads: usize) -> crate::plan::Plan {
-    match spec {
-        CaseSpec::Incline(s) => s.plan(),
-        CaseSpec::Fcc(s) => s.plan(threads),
+/// The case kinds a run knows.
+pub struct Registry {
+    kinds: Vec<Box<dyn CaseKind>>,
+}
+
+impl Registry {
+    /// The kinds of this crate: one row each.
+    pub fn builtin() -> Registry {
+        Registry {
+            kinds: vec![Box::new(incline::Kind), Box::new(fcc::Kind)],
+        }
+    }
+
+    /// The registry with one more kind.
+    pub fn with(mut self, kind: Box<dyn CaseKind>) -> Registry {
+        self.kinds.push(kind);
+        self
+    }
+
+    pub fn find(&self, name: &str) -> Option<&dyn CaseKind> {
+        self.kinds.iter().find(|k| k.name() == name).map(|k| k.as_ref())
+    }
+
+    pub fn kinds(&self) -> impl Iterator<Item = &dyn CaseKind> {
+        self.kinds.iter().map(|k| k.as_ref())
+    }
+
+    fn allowed(&self) -> String {
+        let names: Vec<String> = self.kinds.iter().map(|k| format!("\"{}\"", k.name())).collect();
+        format!("allowed: {}", names.join(", "))
+    }
+
+    /// Parses a case file's text: its `kind` picks the kind that reads the rest.
+    pub fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError> {
+        let value: toml::Table = toml::from_str(text).map_err(|e| {
+            let field = crate::spec::syntax_field(text, &e);
+            crate::spec::toml_error(path, text, &e, &field, None)
+        })?;
+        let kind = match value.get("kind") {
+            Some(toml::Value::String(k)) => k.clone(),
+            Some(other) => {
+                return Err(SpecError::new(
+                    path,
+                    "kind",
+                    format!("is a {}, not a string ({})", other.type_str(), self.allowed()),
+                ))
+            }
+            None => {
+                return Err(SpecError::new(
+                    path,
+                    "kind",
+                    format!("missing ({})", self.allowed()),
+                ))
+            }
+        };
+        match self.find(&kind) {
+            Some(k) => k.parse(path, text),
+            None => Err(SpecError::new(
+                path,
+                "kind",
+                format!("`{}` is not a case kind ({})", clip(&kind), self.allowed()),
+            )),
+        }
+    }
+
+    /// Reads and validates one file.
+    pub fn load(&self, path: &Path) -> Result<CaseFile, SpecError> {
+        let bytes = std::fs::read(path).map_err(|e| SpecError::new(path, "file", e.to_string()))?;
+        let text = std::str::from_utf8(&bytes).map_err(|_| SpecError::new(path, "file", "not UTF-8 text"))?;
+        let spec = self.parse(path, text)?;
+        Ok(CaseFile {
+            path: path.to_path_buf(),
+            sha256: format!("{:x}", Sha256::digest(&bytes)),
+            spec,
+        })
+    }
+
+    /// Reads and validates every file of `paths` (folders expanded); ids must be unique.
+    pub fn load_all(&self, paths: &[PathBuf]) -> Result<Vec<CaseFile>, SpecError> {
+        let mut cases: Vec<CaseFile> = Vec::new();
+        for file in discover(paths)? {
+            let case = self.load(&file)?;
+            if let Some(other) = cases.iter().find(|c| c.spec.common().id == case.spec.common().id) {
+                return Err(SpecError::new(
+                    &file,
+                    "id",
+                    format!(
+                        "`{}` is already used by {}",
+                        case.spec.common().id,
+                        other.path.display()
+                    ),
+                ));
+            }
+            cases.push(case);
+        }
+        Ok(cases)
     }
 }
 
-/// Runs a case on our engine.
-pub fn run(spec: &CaseSpec, progress: &ProgressBar) -> anyhow::Result<Outcome> {
-    match spec {
-        CaseSpec::Incline(s) => Ok(incline::run(s, progress)?),
-        CaseSpec::Fcc(s) => Ok(fcc::run(s, progress)?),
-    }
+/// One case file as read from disk.
+#[derive(Clone, Debug)]
+pub struct CaseFile {
+    pub path: PathBuf,
+    pub sha256: String,
+    pub spec: Box<dyn Case>,
 }
 
-/// What the report shows of a case.
-pub fn present(spec: &CaseSpec, outcome: &Outcome, checks: &[Check]) -> crate::report::Presentation {
-    match spec {
-        CaseSpec::Incline(s) => incline_report::present(s, outcome, checks),
-        CaseSpec::Fcc(s) => fcc_report::present(s, outcome, checks),
+/// Expands folders into the `*.toml` files they hold (sorted), keeps files as given.
+pub fn discover(paths: &[PathBuf]) -> Result<Vec<PathBuf>, SpecError> {
+    let mut files = Vec::new();
+    for path in paths {
+        if path.is_dir() {
+            let entries = std::fs::read_dir(path).map_err(|e| SpecError::new(path, "path", e.to_string()))?;
+            let mut found: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "toml") && p.is_file())
+                .collect();
+            if found.is_empty() {
+                return Err(SpecError::new(path, "path", "folder holds no .toml case file"));
+            }
+            found.sort();
+            files.extend(found);
+        } else if path.is_file() {
+            files.push(path.clone());
+        } else {
+            return Err(SpecError::new(path, "path", "no such file or folder"));
+        }
     }
+    Ok(files)
 }
 
-/// Judges an outcome against the case's analytic solution.
-pub fn judge(spec: &CaseSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
-    match spec {
-        CaseSpec::Incline(s) => incline::judge(s, outcome),
-        CaseSpec::Fcc(s) => fcc::judge(s, outcome),
-    }
+/// `Registry::builtin().load(path)`.
+pub fn load(path: &Path) -> Result<CaseFile, SpecError> {
+    Registry::builtin().load(path)
+}
+
+/// `Registry::builtin().load_all(paths)`.
+pub fn load_all(paths: &[PathBuf]) -> Result<Vec<CaseFile>, SpecError> {
+    Registry::builtin().load_all(paths)
+}
+
+/// `Registry::builtin().parse(path, text)`.
+pub fn parse(path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError> {
+    Registry::builtin().parse(path, text)
 }

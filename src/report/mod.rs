@@ -30,6 +30,12 @@ pub struct Table {
 /// What a case hands the renderer.
 #[derive(Clone, Debug, Serialize)]
 pub struct Presentation {
+    /// The case kind's narrative template (tera), rendered as `cases/<kind>.html`.
+    #[serde(skip)]
+    pub template: &'static str,
+    /// How the kind's run parameters read in a check's row: key → (symbol, unit after the value).
+    #[serde(skip)]
+    pub symbols: BTreeMap<&'static str, (&'static str, &'static str)>,
     /// An inline SVG drawing of the problem.
     pub schematic: String,
     pub figures: Vec<Figure>,
@@ -40,7 +46,7 @@ pub struct Presentation {
     pub context: Value,
 }
 
-const TEMPLATES: [(&str, &str); 8] = [
+const TEMPLATES: [(&str, &str); 6] = [
     ("base.html", include_str!("../../templates/base.html")),
     ("style.css", include_str!("../../templates/style.css")),
     (
@@ -58,14 +64,6 @@ const TEMPLATES: [(&str, &str); 8] = [
     (
         "partials/verdicts.html",
         include_str!("../../templates/partials/verdicts.html"),
-    ),
-    (
-        "cases/incline.html",
-        include_str!("../../templates/cases/incline.html"),
-    ),
-    (
-        "cases/fcc-triaxial.html",
-        include_str!("../../templates/cases/fcc-triaxial.html"),
     ),
 ];
 
@@ -129,15 +127,17 @@ fn render_error(e: tera::Error) -> String {
     msg
 }
 
-/// `k = v` for a check's parameters.
-pub fn params_text(params: &BTreeMap<String, Value>) -> String {
+/// `k = v` for a check's parameters, with the kind's symbols where it gives them.
+pub fn params_text(
+    params: &BTreeMap<String, Value>,
+    symbols: &BTreeMap<&'static str, (&'static str, &'static str)>,
+) -> String {
     params
         .iter()
         .filter(|(k, _)| !k.ends_with("_s"))
-        .map(|(k, v)| match (k.as_str(), v.as_f64()) {
-            ("friction_deg", Some(x)) => format!("φ = {}°", sig(x, 6)),
-            ("mu", Some(x)) => format!("μ = {}", sig(x, 6)),
-            (_, Some(x)) => format!("{k} = {}", sig(x, 6)),
+        .map(|(k, v)| match (symbols.get(k.as_str()), v.as_f64()) {
+            (Some((symbol, unit)), Some(x)) => format!("{symbol} = {}{unit}", sig(x, 6)),
+            (None, Some(x)) => format!("{k} = {}", sig(x, 6)),
             _ => format!(
                 "{k} = {}",
                 v.as_str().map(str::to_string).unwrap_or_else(|| v.to_string())
@@ -178,7 +178,11 @@ pub fn verdict(check: &Check, meaning: &str) -> String {
     }
 }
 
-fn check_rows(case: &CaseResult, quantities: &BTreeMap<String, String>) -> Vec<Value> {
+fn check_rows(
+    case: &CaseResult,
+    quantities: &BTreeMap<String, String>,
+    symbols: &BTreeMap<&'static str, (&'static str, &'static str)>,
+) -> Vec<Value> {
     case.checks
         .iter()
         .map(|c| {
@@ -186,7 +190,7 @@ fn check_rows(case: &CaseResult, quantities: &BTreeMap<String, String>) -> Vec<V
             json!({
                 "quantity": c.quantity,
                 "unit": c.unit,
-                "params": params_text(&c.params),
+                "params": params_text(&c.params, symbols),
                 "simulated": sig(c.simulated, 10),
                 "analytic": sig(c.analytic, 10),
                 "error": sci(c.error()),
@@ -201,7 +205,10 @@ fn check_rows(case: &CaseResult, quantities: &BTreeMap<String, String>) -> Vec<V
 }
 
 /// Rows of the front page: one per case and quantity, with the worst check of that quantity.
-fn summary_rows(case: &CaseResult) -> Vec<Value> {
+fn summary_rows(
+    case: &CaseResult,
+    symbols: &BTreeMap<&'static str, (&'static str, &'static str)>,
+) -> Vec<Value> {
     let mut groups: Vec<(&str, Vec<&Check>)> = Vec::new();
     for c in &case.checks {
         match groups.iter_mut().find(|(q, _)| *q == c.quantity) {
@@ -224,7 +231,7 @@ fn summary_rows(case: &CaseResult) -> Vec<Value> {
                 "passed": passed,
                 "all_passed": passed == list.len(),
                 "worst_error": sci(w.error()),
-                "worst_at": params_text(&w.params),
+                "worst_at": params_text(&w.params, symbols),
                 "tolerance": sci(w.tolerance),
                 "measure": match w.tolerance_kind { crate::check::ToleranceKind::Relative => "rel", _ => "abs" },
                 "margin": if w.error() > 0.0 { format::percent(w.error() / w.tolerance) } else { "0 %".into() },
@@ -246,7 +253,7 @@ pub fn render(
     results: &Results,
     presentations: &[Option<Presentation>],
 ) -> Result<Vec<(PathBuf, Vec<u8>)>, String> {
-    let tera = engine()?;
+    let mut tera = engine()?;
     let mut files = Vec::new();
     let mut sections = Vec::new();
     let mut summary = Vec::new();
@@ -273,16 +280,18 @@ pub fn render(
                 ctx.insert("schematic", &p.schematic);
                 ctx.insert("tables", &p.tables);
                 ctx.insert("figures", &figures);
-                ctx.insert("checks", &check_rows(case, &p.quantities));
+                ctx.insert("checks", &check_rows(case, &p.quantities, &p.symbols));
                 ctx.insert("failed", &case.checks.iter().filter(|c| !c.passed).count());
-                tera.render(&format!("cases/{}.html", case.kind), &ctx)
-                    .map_err(render_error)?
+                let name = format!("cases/{}.html", case.kind);
+                tera.add_raw_template(&name, p.template).map_err(render_error)?;
+                tera.render(&name, &ctx).map_err(render_error)?
             }
             None => String::new(),
         };
         summary.push(json!({
             "id": case.id, "title": case.title, "status": status_name(case.status), "number": number + 1,
-            "error": case.error, "rows": summary_rows(case),
+            "error": case.error,
+            "rows": summary_rows(case, presentation.as_ref().map_or(&BTreeMap::new(), |p| &p.symbols)),
             "file": case.file, "sha256": case.sha256,
         }));
         sections.push(json!({"id": case.id, "number": number + 1, "title": case.title,

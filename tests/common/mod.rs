@@ -4,15 +4,15 @@
 
 use std::path::Path;
 
+use demverify::cases::{self, Case};
 use demverify::check::Check;
-use demverify::spec::{self, CaseSpec};
 use indicatif::ProgressBar;
 
 /// Loads, runs and judges a case file.
-pub fn run_case(path: &str) -> (CaseSpec, Vec<Check>) {
-    let file = spec::load(Path::new(path)).unwrap();
-    let outcome = demverify::cases::run(&file.spec, &ProgressBar::hidden()).unwrap();
-    let checks = demverify::cases::judge(&file.spec, &outcome).unwrap();
+pub fn run_case(path: &str) -> (Box<dyn Case>, Vec<Check>) {
+    let file = cases::load(Path::new(path)).unwrap();
+    let outcome = file.spec.run(&ProgressBar::hidden()).unwrap();
+    let checks = file.spec.judge(&outcome).unwrap();
     (file.spec, checks)
 }
 

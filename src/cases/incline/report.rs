@@ -4,16 +4,14 @@ use std::collections::BTreeMap;
 
 use serde_json::{json, Value};
 
-use super::incline::{
-    InclineSpec, BASIS_COMPLIANT, BASIS_KINEMATICS, BASIS_SLIP, BASIS_TORQUE, BASIS_TRANSITION,
-};
+use super::{InclineSpec, BASIS_COMPLIANT, BASIS_KINEMATICS, BASIS_SLIP, BASIS_TORQUE, BASIS_TRANSITION};
 use crate::analytic::incline::{seed_eq_2_1_disk_limit, Regime, Shape};
+use crate::cases::common::ContactSpec;
 use crate::check::Check;
 use crate::outcome::{Outcome, Run};
 use crate::report::figure::{Axis, Curve, Figure, Marker, Style, BLACK_INDEX};
 use crate::report::format::{sci, sig};
 use crate::report::{Presentation, Table};
-use crate::spec::ContactSpec;
 
 /// At most this many markers per simulated curve: enough to read, few enough to see the line.
 const MARKERS: usize = 21;
@@ -124,12 +122,12 @@ fn error_figure(spec: &InclineSpec, outcome: &Outcome, compliant: bool) -> Figur
             "rotation-error",
             "Relative error of the accumulated rotation against the rigid-body solution",
             match spec.initial_state {
-                super::incline::InitialState::StaticOverlap => {
+                super::InitialState::StaticOverlap => {
                     "Sliding runs lag the rigid body by the rise time of the friction force (a property of \
                      the compliant contact, see the start-up solution); rolling runs differ only by the \
                      contact's tangential compliance. Values of exactly zero are not drawn on the log axis."
                 }
-                super::incline::InitialState::Touching => {
+                super::InitialState::Touching => {
                     "Released just touching, the body gets the rigid body's normal and (sliding) friction \
                      impulses once its normal motion has settled; what is left is the short fall through \
                      the static overlap, the tangential compliance and the time step. Values of exactly \
@@ -645,10 +643,10 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
                     "Analytic: M g cos β = {} N, the same for every run. {}",
                     sig(mg * spec.angle().cos(), 5),
                     match spec.initial_state {
-                        super::incline::InitialState::StaticOverlap => {
+                        super::InitialState::StaticOverlap => {
                             "Starting at the static overlap, the normal contact is in equilibrium from the first step."
                         }
-                        super::incline::InitialState::Touching => {
+                        super::InitialState::Touching => {
                             "Released just touching, the normal force builds up within microseconds; its impulse \
                              then equals M g cos β t, since the normal momentum returns to zero."
                         }
@@ -819,6 +817,8 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         "notes": spec.notes.iter().map(|(k, v)| json!({"key": k, "text": v})).collect::<Vec<_>>(),
     });
     Presentation {
+        template: super::TEMPLATE,
+        symbols: [("friction_deg", ("φ", "°"))].into_iter().collect(),
         schematic: schematic(spec),
         figures,
         tables: tables(spec, outcome),

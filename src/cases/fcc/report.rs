@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 
 use serde_json::{json, Value};
 
-use super::fcc::{
+use super::{
     homogeneous_until, Boundary, FccSpec, BASIS_CORRECTED, BASIS_INTERMEDIATE, BASIS_PLATEAU, BASIS_RIGID,
     BASIS_SERVO,
 };
@@ -767,7 +767,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         ("plateau_deviation", BASIS_PLATEAU),
         ("intermediate_stress_ratio", BASIS_INTERMEDIATE),
         ("servo_stress_error, b_at_peak", BASIS_SERVO),
-        ("instability_detected", super::fcc::BASIS_INSTABILITY),
+        ("instability_detected", super::BASIS_INSTABILITY),
     ]
     .iter()
     .map(|(q, b)| json!({"quantity": q, "basis": b}))
@@ -809,6 +809,8 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         "walls": spec.boundary == Boundary::WallsZ,
     });
     Presentation {
+        template: super::TEMPLATE,
+        symbols: [("mu", ("μ", ""))].into_iter().collect(),
         schematic: schematic(spec.boundary == Boundary::WallsZ),
         figures,
         tables: tables(spec, outcome),

@@ -1,0 +1,277 @@
+//! Judging FCC runs against Thornton and the deformed-cell mechanism, from their series alone.
+
+use super::*;
+
+pub fn parameters(spec: &FccSpec) -> Params {
+    let (k, layers) = spec.largest();
+    let (f0, delta0) = spec.isotropic_contact();
+    let mut p = Params::new();
+    let mut put = |key: &str, v: Value| {
+        p.insert(key.into(), v);
+    };
+    put("diameter_m", json!(spec.diameter));
+    put("density_kg_m3", json!(spec.density));
+    put("youngs_modulus_pa", json!(spec.youngs_modulus));
+    put("shear_modulus_pa", json!(spec.shear_modulus()));
+    put("poisson_ratio", json!(spec.poisson_ratio));
+    put("restitution", json!(spec.restitution));
+    put("per_layer", json!(k));
+    put("layers", json!(layers));
+    put("particles", json!(k * k * layers));
+    put(
+        "sizes",
+        json!(spec
+            .sizes()
+            .iter()
+            .map(|(k, l)| json!({"per_layer": k, "layers": l, "particles": k * k * l}))
+            .collect::<Vec<_>>()),
+    );
+    put("full_size", json!(spec.full));
+    put(
+        "study_size",
+        json!([
+            spec.per_layer,
+            spec.layers,
+            spec.per_layer * spec.per_layer * spec.layers
+        ]),
+    );
+    put("confining_stress_pa", json!(spec.confining_stress));
+    put("isotropic_contact_force_n", json!(f0));
+    put("isotropic_overlap_m", json!(delta0));
+    put("strain_rate_per_s", json!(spec.rate()));
+    put(
+        "inertial_number",
+        json!(spec.rate() * spec.diameter * (spec.density / spec.confining_stress).sqrt()),
+    );
+    put("axial_strain", json!(spec.axial_strain));
+    put("timestep_s", json!(spec.timestep));
+    put("rayleigh_step_s", json!(spec.rayleigh_step()));
+    put(
+        "timestep_over_rayleigh",
+        json!(spec.timestep / spec.rayleigh_step()),
+    );
+    put("critical_step_s", json!(spec.critical_step()));
+    put(
+        "timestep_over_critical",
+        json!(spec.timestep / spec.critical_step()),
+    );
+    put("local_damping", json!(spec.local_damping));
+    put("shear_steps", json!(spec.steps()));
+    put(
+        "servo",
+        json!({"proportional": SERVO_PROPORTIONAL, "integral": SERVO_INTEGRAL}),
+    );
+    put("notes", json!(spec.notes));
+    p
+}
+
+/// A perfect lattice under homogeneous strain has no fluctuating motion; once its kinetic energy
+/// exceeds this fraction of the elastic energy stored in its contacts, the homogeneous solution has
+/// been left (plane strain and high-b true triaxial tests bifurcate after the peak).
+pub const HOMOGENEOUS: f64 = 1e-9;
+
+/// A column driven by walls carries the waves of its loading. Kinetic energy (about the walls'
+/// linear velocity field) a fraction q of the elastic energy goes with stress fluctuations of
+/// about √q relative: 1e-6 keeps them at the 1e-3 the wall cases grade.
+pub const QUASI_STATIC: f64 = 1e-6;
+
+/// Number of leading samples of a run during which the lattice stays homogeneous (its kinetic
+/// energy under the run's `kinetic_limit` times the elastic energy).
+pub fn homogeneous_until(run: &Run) -> usize {
+    let limit = run
+        .summary
+        .get("kinetic_limit")
+        .and_then(Value::as_f64)
+        .unwrap_or(HOMOGENEOUS);
+    let kinetic = run.series.column("kinetic_energy").unwrap_or_default();
+    let elastic = run.series.column("elastic_energy").unwrap_or_default();
+    kinetic
+        .iter()
+        .zip(&elastic)
+        .position(|(k, e)| *k > limit * e)
+        .unwrap_or(kinetic.len())
+}
+
+/// Judges the runs against Thornton.
+pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
+    let tol = &spec.tolerances;
+    let mut checks = Vec::new();
+    for run in &outcome.runs {
+        let mu = run
+            .params
+            .get("mu")
+            .and_then(Value::as_f64)
+            .ok_or("run without mu")?;
+        let mode = run
+            .params
+            .get("mode")
+            .and_then(Value::as_str)
+            .ok_or("run without mode")?;
+        let b = run.params.get("b").and_then(Value::as_f64);
+        if run
+            .params
+            .get("dt_over_crit")
+            .and_then(Value::as_f64)
+            .is_some_and(|f| f >= 1.0)
+        {
+            // Above the critical step velocity Verlet diverges: the run must be caught, not judged.
+            let caught = run
+                .summary
+                .get("unstable")
+                .and_then(Value::as_bool)
+                .unwrap_or(false);
+            checks.push(Check::compare(
+                "instability_detected",
+                "1",
+                run.params.clone(),
+                if caught { 1.0 } else { 0.0 },
+                1.0,
+                Tolerance::absolute(0.5),
+                BASIS_INSTABILITY,
+            ));
+            continue;
+        }
+        if run
+            .summary
+            .get("unstable")
+            .and_then(Value::as_bool)
+            .unwrap_or(false)
+        {
+            // Below the critical step a study run must finish: one that stopped fails here.
+            checks.push(Check::compare(
+                "run_completed",
+                "1",
+                run.params.clone(),
+                0.0,
+                1.0,
+                Tolerance::absolute(0.5),
+                BASIS_STOPPED,
+            ));
+            continue;
+        }
+        let col = |name: &str| {
+            run.series
+                .column(name)
+                .ok_or_else(|| format!("run `{}` has no `{name}`", run.label))
+        };
+        // The energies decide how far the run is homogeneous; a series without them is refused.
+        col("kinetic_energy")?;
+        col("elastic_energy")?;
+        let (ratio, inter, servo, sliding, corrected, corrected_inter, b_col) = (
+            col("stress_ratio")?,
+            col("intermediate_ratio")?,
+            col("servo_error_max")?,
+            col("sliding_fraction")?,
+            col("corrected_ratio")?,
+            col("corrected_intermediate")?,
+            col("b")?,
+        );
+        let peak = (0..homogeneous_until(run).max(1))
+            .max_by(|&a, &b| ratio[a].total_cmp(&ratio[b]))
+            .ok_or_else(|| format!("run `{}` has no samples", run.label))?;
+        let params = run.params.clone();
+        let rel = Tolerance::relative;
+        let rigid = match mode {
+            "axisymmetric" => thornton::axisymmetric_ratio(mu),
+            "plane_strain" => thornton::plane_strain_ratios(mu).0,
+            _ => thornton::true_triaxial_ratio(mu, b.unwrap_or(0.0)),
+        };
+        // Beyond b_max no rigid failure mode exists: the plane-strain value there is a reading the
+        // report tests, not a value to grade against.
+        if b.is_none_or(|b| b < thornton::b_max(mu)) {
+            // The geometry correction grows with δ/d ∝ p0^(2/3): so does what the rigid value admits.
+            let stress = run
+                .params
+                .get("p0")
+                .and_then(Value::as_f64)
+                .unwrap_or(spec.confining_stress);
+            let scale = (stress / spec.confining_stress).powf(2.0 / 3.0).max(1.0);
+            checks.push(Check::compare(
+                "peak_stress_ratio",
+                "1",
+                params.clone(),
+                ratio[peak],
+                rigid,
+                rel(tol.peak_rigid * scale),
+                BASIS_RIGID,
+            ));
+        }
+        checks.push(Check::compare(
+            "peak_stress_ratio_corrected",
+            "1",
+            params.clone(),
+            ratio[peak],
+            corrected[peak],
+            rel(tol.peak_corrected),
+            BASIS_CORRECTED,
+        ));
+        // The sliding plateau: the samples after the peak with every inter-layer contact sliding,
+        // while the lattice is still homogeneous (one that has bifurcated carries kinetic energy).
+        let homogeneous = homogeneous_until(run);
+        let most = sliding[..homogeneous].iter().copied().fold(0.0, f64::max);
+        let plateau: Vec<f64> = (peak..homogeneous)
+            .filter(|&i| most > 0.0 && sliding[i] >= most - 1e-12)
+            .map(|i| ratio[i] / corrected[i] - 1.0)
+            .collect();
+        if !plateau.is_empty() {
+            let rms = (plateau.iter().map(|d| d * d).sum::<f64>() / plateau.len() as f64).sqrt();
+            checks.push(Check::compare(
+                "plateau_deviation",
+                "1",
+                params.clone(),
+                rms,
+                0.0,
+                Tolerance::absolute(tol.plateau),
+                BASIS_PLATEAU,
+            ));
+        }
+        if mode == "plane_strain" {
+            checks.push(Check::compare(
+                "intermediate_stress_ratio",
+                "1",
+                params.clone(),
+                inter[peak],
+                corrected_inter[peak],
+                rel(tol.intermediate),
+                BASIS_INTERMEDIATE,
+            ));
+        }
+        if let Some(target) = b {
+            checks.push(Check::compare(
+                "b_at_peak",
+                "1",
+                params.clone(),
+                b_col[peak],
+                target,
+                Tolerance::absolute(tol.servo * 2.0),
+                BASIS_SERVO,
+            ));
+        }
+        let worst = servo.iter().map(|e| e.abs()).fold(0.0, f64::max);
+        checks.push(Check::compare(
+            "servo_stress_error",
+            "1",
+            params.clone(),
+            worst,
+            0.0,
+            Tolerance::absolute(tol.servo),
+            BASIS_SERVO,
+        ));
+        if let Some(mismatch) = run
+            .summary
+            .get("max_wall_stress_mismatch")
+            .and_then(Value::as_f64)
+        {
+            checks.push(Check::compare(
+                "wall_stress_mismatch",
+                "1",
+                params,
+                mismatch,
+                0.0,
+                Tolerance::absolute(tol.walls),
+                BASIS_WALLS,
+            ));
+        }
+    }
+    Ok(checks)
+}

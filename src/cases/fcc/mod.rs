@@ -1,0 +1,582 @@
+//! Case `fcc-triaxial`: a face-centred-cubic array of equal spheres in a deformable periodic cell,
+//! rotations blocked, compressed normal to its square layers (z) while the lateral stresses are
+//! servo-controlled (seed section 3), against Thornton (1979).
+//!
+//! The lattice: square layers of k × k spheres at in-layer spacing a, layers a/√2 apart, odd layers
+//! shifted by (a/2, a/2); each sphere touches 4 neighbours in its layer and 4 above and 4 below.
+//! Every sphere of a perfect lattice under homogeneous strain sees the same surroundings, with a
+//! neighbour at −l for each one at +l: the contact forces on it cancel, so the particles stay on the
+//! affine field and the stress is an algebraic function of the cell's strain history. The response
+//! is therefore rate-independent but for viscous contact damping (none unless a restitution is
+//! given); the inertial number is recorded all the same.
+
+use std::path::Path;
+
+use indicatif::ProgressBar;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::Deserialize;
+use serde_json::{json, Value};
+
+use crate::analytic::{hertz, thornton};
+use crate::cases::common::RunError;
+use crate::cases::{Case, CaseKind, RunOptions};
+use crate::check::{Check, Tolerance};
+use crate::engine::{Cell, Dimension, HertzMindlin, Wall, World};
+use crate::outcome::{Column, Outcome, Params, Run, Series};
+use crate::plan::{self, Plan};
+use crate::report::Presentation;
+use crate::spec::{Bound, Common, SpecError, Validator};
+
+mod judge;
+pub mod report;
+mod simulate;
+mod validate;
+
+pub use judge::*;
+pub use simulate::*;
+
+/// The `fcc-triaxial` kind.
+pub struct Kind;
+
+/// The kind's narrative template.
+pub const TEMPLATE: &str = include_str!("../../../templates/cases/fcc-triaxial.html");
+
+impl CaseKind for Kind {
+    fn name(&self) -> &'static str {
+        "fcc-triaxial"
+    }
+
+    fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError> {
+        let raw: RawFccSpec = crate::spec::typed(path, text, allowed)?;
+        Ok(Box::new(FccSpec::from_raw(path, raw)?))
+    }
+}
+
+impl Case for FccSpec {
+    fn common(&self) -> &Common {
+        &self.common
+    }
+
+    fn apply(&mut self, options: &RunOptions) {
+        self.full = options.full;
+    }
+
+    fn plan(&self, threads: usize) -> Plan {
+        self.work(threads)
+    }
+
+    fn planned_steps(&self) -> u64 {
+        self.steps() * self.runs().len() as u64
+    }
+
+    fn run(&self, progress: &ProgressBar) -> Result<Outcome, RunError> {
+        run(self, progress)
+    }
+
+    fn judge(&self, outcome: &Outcome) -> Result<Vec<Check>, String> {
+        judge(self, outcome)
+    }
+
+    fn present(&self, outcome: &Outcome, checks: &[Check]) -> Presentation {
+        report::present(self, outcome, checks)
+    }
+
+    fn clone_box(&self) -> Box<dyn Case> {
+        Box::new(self.clone())
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// σxx = σyy = p0.
+    Axisymmetric,
+    /// εyy fixed, σxx = p0.
+    PlaneStrain,
+    /// σxx = p0, σyy such that b = (σyy − σxx)/(σzz − σxx) holds its target.
+    TrueTriaxial,
+}
+
+impl Mode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Axisymmetric => "axisymmetric",
+            Mode::PlaneStrain => "plane_strain",
+            Mode::TrueTriaxial => "true_triaxial",
+        }
+    }
+}
+
+/// How the sample is bounded along z, the loading axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Boundary {
+    /// Periodic on all three axes; the cell's z length follows the axial strain rate.
+    Periodic,
+    /// Periodic laterally, between two rigid frictionless walls normal to z that move at the
+    /// axial strain rate.
+    WallsZ,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParticle {
+    diameter: f64,
+    density: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSample {
+    per_layer: usize,
+    layers: usize,
+    boundary: String,
+    reduced_per_layer: Option<usize>,
+    reduced_layers: Option<usize>,
+    /// A sample-size study: several [per_layer, layers] at the study's full sizes, and the
+    /// reduced list the default run uses.
+    sizes: Option<Vec<[usize; 2]>>,
+    reduced_sizes: Option<Vec<[usize; 2]>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLoading {
+    confining_stress: f64,
+    strain_rate: f64,
+    /// The rate of the reduced sample, where it differs (wall-driven columns: the same strain
+    /// per wave transit).
+    reduced_strain_rate: Option<f64>,
+    axial_strain: f64,
+    modes: Vec<Mode>,
+    #[serde(default)]
+    b: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    friction: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNumerics {
+    rayleigh_fraction: Option<f64>,
+    timestep: Option<f64>,
+    #[serde(default)]
+    local_damping: f64,
+    output_points: Option<usize>,
+    /// Extra runs at these fractions of the critical step (first friction, mode and size).
+    #[serde(default)]
+    timestep_study: Vec<f64>,
+    /// Extra runs at these confining stresses, Pa (largest friction, first mode and size).
+    #[serde(default)]
+    confining_study: Vec<f64>,
+}
+
+/// Pass/fail tolerances, set to grade any correct code (see the BASIS texts).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FccTolerances {
+    /// Relative, peak σzz/σxx against the rigid-sphere value.
+    pub peak_rigid: f64,
+    /// Relative, peak σzz/σxx against the geometry-corrected value (axisymmetric).
+    pub peak_corrected: f64,
+    /// Relative, σyy/σxx at the peak in plane strain.
+    pub intermediate: f64,
+    /// Absolute, max |σxx/p0 − 1| during shear.
+    pub servo: f64,
+    /// Absolute, max |σzz(walls)/σzz(interior) − 1| after the walls' ramp (wall-bounded columns).
+    pub walls: f64,
+    /// Absolute, rms relative deviation from the geometry-corrected value over the sliding plateau.
+    pub plateau: f64,
+}
+
+impl Default for FccTolerances {
+    fn default() -> Self {
+        FccTolerances {
+            peak_rigid: 2e-3,
+            peak_corrected: 2e-4,
+            intermediate: 2e-3,
+            servo: 5e-4,
+            walls: 2e-3,
+            plateau: 1e-4,
+        }
+    }
+}
+
+pub const BASIS_RIGID: &str = "Thornton's value is for rigid spheres; compliant contacts tilt the \
+inter-layer normals away from 45° by an angle of order δ/d, which moves the peak by about \
+2δ/d relative (1e-4 to 2e-3 for these samples and stresses). 2e-3 admits that and nothing else.";
+pub const BASIS_CORRECTED: &str = "Against the same failure mechanism evaluated for the deformed \
+cell at the peak (inter-layer normals from the actual spacings, sliding directions from the \
+actual strain rates, in-layer x contacts open), only the discretisation of the loading and the \
+servo remain: 2e-4 leaves room for a servo error of 5e-4 in the lateral stresses. Where the \
+sliding direction differs from the elastic one (plane strain, true triaxial) the friction force \
+turns into it over a slip of about μ f / k_t after sliding starts and the peak falls inside that \
+turn, about 1e-3 below the aligned value: such cases state a looser tolerance.";
+pub const BASIS_INTERMEDIATE: &str = "In plane strain the in-layer y contacts neither open nor \
+slide: they keep the force of their fixed overlap (the isotropic one), which adds about p0/2 to \
+σyy beyond the rigid-sphere value √3/(√3 − 2√2μ) of the PFC manual. Compared with the inter-layer \
+part at the cell's geometry plus that contact force; 2e-3 as for the peak.";
+pub const BASIS_INSTABILITY: &str = "Velocity Verlet is unstable above 2/ω_max: the lattice's \
+round-off grows by a factor above 2 per step and must be caught (overlap beyond 5 % of the \
+radius, or a non-finite state) and reported, never judged as a result.";
+pub const BASIS_STOPPED: &str = "A run below the critical step that stops before its end (an \
+instability caught, a consolidation that does not settle, a cell the servo loses) has no peak to \
+judge: it is one failed check, its reason in the run's summary, and the case's other runs are \
+judged as usual.";
+pub const BASIS_SERVO: &str = "The seed asks for σxx held at p0; 5e-4 is the tolerance the peak \
+checks can afford, since a σxx error enters σzz/σxx directly.";
+pub const BASIS_WALLS: &str = "In a quasi-static column the force on each wall per area is the \
+interior's σzz. Waves of the loading make the two differ; the run's kinetic energy is held under \
+1e-6 of the elastic energy, which bounds wave stresses at about 1e-3 relative: 2e-3 allows that and \
+the difference between an instantaneous wall force and a volume average.";
+pub const BASIS_PLATEAU: &str = "Once every inter-layer contact slides, the ratio is fixed by \
+μ and the contact angle alone; what it deviates by measures the engine's tangential history \
+under deformation (a code whose springs miss the cell's deformation stays at the frictionless 2).";
+
+/// Largest lattice dimensions: k² L stays far inside usize, and the memory bound refuses long
+/// before these are reached.
+pub const MAX_PER_LAYER: usize = 2000;
+pub const MAX_LAYERS: usize = 20_000;
+/// Overlap of the isotropic state over the diameter: Hertz's small-strain law above, and below the
+/// resolution of a position of order d in double precision (the contact force would be round-off).
+pub const OVERLAP: Bound = Bound::closed(1e-9, 0.02, "of the diameter");
+/// Plane strain and true triaxial: the rigid ratio 2(√3 + √2μ)/(√3 − 2√2μ) diverges at
+/// μ = √3/(2√2) ≈ 0.612, and its sensitivity to the overlap's tilt of the contact normals grows as
+/// 1/(√3 − 2√2μ): at 0.45 the ratio is 10.3 and the sensitivity 3.8 times that at μ = 0, at 0.6 it is
+/// 147 and 49 times. Beyond 0.45 no tolerance on the rigid value serves.
+pub const MAX_FRICTION_PLANE: f64 = 0.45;
+/// Relative tolerances: the peak ratio changes by 2/(1 − μ²) ≥ 2 % per 0.01 of μ.
+pub const CEILING: f64 = 0.02;
+const WHY_CEILING: &str = "the peak changes by at least 2 % for 0.01 of μ (d ln R/dμ = 2/(1 − μ²)), and a looser tolerance cannot tell μ to its second decimal";
+
+/// What each field of an FCC case file allows, for type errors and missing keys.
+pub fn allowed(field: &str) -> Option<String> {
+    let bound = |b: Bound| Some(b.describe());
+    let size = format!("an integer, per_layer in [3, {MAX_PER_LAYER}], layers even in [4, {MAX_LAYERS}]");
+    match field {
+        "id" => Some("1–80 characters of a–z, 0–9, '-' or '_'".into()),
+        "kind" => Some("\"incline\" or \"fcc-triaxial\"".into()),
+        "title" | "reference" => Some("a non-empty string".into()),
+        "particle" => Some("a table with diameter and density".into()),
+        "particle.diameter" => bound(crate::cases::common::DIAMETER),
+        "particle.density" => bound(crate::cases::common::DENSITY),
+        "contact" | "contact.model" => Some(
+            "model = \"hertz-mindlin\" with youngs_modulus or shear_modulus, poisson_ratio and an optional restitution".into(),
+        ),
+        "contact.youngs_modulus" | "contact.shear_modulus" => bound(crate::cases::common::MODULUS),
+        "contact.poisson_ratio" => bound(crate::cases::common::POISSON),
+        "contact.restitution" => bound(crate::cases::common::RESTITUTION),
+        "sample" => Some("a table with per_layer, layers and boundary".into()),
+        "sample.boundary" => Some("\"periodic\" or \"walls-z\"".into()),
+        f if f.starts_with("sample.sizes") || f.starts_with("sample.reduced_sizes") => Some(format!(
+            "a list of 1 to 20 [per_layer, layers] pairs, each {size}"
+        )),
+        f if f.starts_with("sample.") => Some(size),
+        "loading" => Some("a table with confining_stress, strain_rate, axial_strain and modes".into()),
+        "loading.confining_stress" => Some("a number > 0 Pa whose isotropic overlap is 1e-9 to 0.02 of the diameter".into()),
+        "loading.strain_rate" | "loading.reduced_strain_rate" => Some("a finite number > 0 1/s".into()),
+        "loading.axial_strain" => Some("a number in (0, 0.2]".into()),
+        f if f.starts_with("loading.modes") => Some(
+            "a list of \"axisymmetric\", \"plane_strain\", \"true_triaxial\"".into(),
+        ),
+        f if f.starts_with("loading.b") => Some(format!("a list of up to {} numbers in [0, 1]", crate::cases::common::MAX_LIST)),
+        "sweep" => Some("a table with friction".into()),
+        f if f.starts_with("sweep.friction") => Some(format!(
+            "a list of 1 to {} coefficients in [0, 0.6] ([0, {MAX_FRICTION_PLANE}] with plane_strain or true_triaxial)",
+            crate::cases::common::MAX_LIST
+        )),
+        "numerics" => Some("a table with rayleigh_fraction or timestep".into()),
+        "numerics.rayleigh_fraction" => Some("a number > 0, the step at most the lattice's critical one".into()),
+        "numerics.timestep" => Some("a number > 0 s, at most the lattice's critical step".into()),
+        "numerics.local_damping" => Some("a number in [0, 1)".into()),
+        "numerics.output_points" => Some("an integer in [10, 100000], at most the steps of a run".into()),
+        f if f.starts_with("numerics.timestep_study") => Some(format!(
+            "a list of up to {} fractions of the critical step in (0, 4]",
+            crate::cases::common::MAX_LIST
+        )),
+        f if f.starts_with("numerics.confining_study") => Some(format!(
+            "a list of up to {} stresses in (0, 1e8] Pa",
+            crate::cases::common::MAX_LIST
+        )),
+        f if f.starts_with("tolerances") => Some(format!("a number in (0, {CEILING}]")),
+        f if f.starts_with("notes") => Some("a table of strings".into()),
+        _ => None,
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFccSpec {
+    id: String,
+    kind: String,
+    title: String,
+    reference: String,
+    particle: RawParticle,
+    contact: crate::cases::common::RawContact,
+    sample: RawSample,
+    loading: RawLoading,
+    sweep: RawSweep,
+    numerics: RawNumerics,
+    #[serde(default)]
+    tolerances: FccTolerances,
+    #[serde(default)]
+    notes: std::collections::BTreeMap<String, String>,
+}
+
+#[derive(Clone, Debug)]
+pub struct FccSpec {
+    pub common: Common,
+    pub diameter: f64,
+    pub density: f64,
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+    pub restitution: f64,
+    /// Full size from the study, and the reduced default.
+    pub per_layer: usize,
+    pub layers: usize,
+    pub reduced: (usize, usize),
+    pub boundary: Boundary,
+    /// Sample sizes (per_layer, layers) run at full size and by default.
+    pub sizes_full: Vec<(usize, usize)>,
+    pub sizes_reduced: Vec<(usize, usize)>,
+    pub confining_stress: f64,
+    pub strain_rate: f64,
+    pub reduced_strain_rate: Option<f64>,
+    pub axial_strain: f64,
+    pub modes: Vec<Mode>,
+    pub b: Vec<f64>,
+    pub friction: Vec<f64>,
+    pub rayleigh_fraction: Option<f64>,
+    pub timestep: f64,
+    pub local_damping: f64,
+    pub output_points: usize,
+    pub timestep_study: Vec<f64>,
+    pub confining_study: Vec<f64>,
+    pub tolerances: FccTolerances,
+    pub notes: std::collections::BTreeMap<String, String>,
+    /// Run the study's full sample rather than the reduced one.
+    pub full: bool,
+}
+
+impl FccSpec {
+    pub fn radius(&self) -> f64 {
+        0.5 * self.diameter
+    }
+
+    pub fn mass(&self) -> f64 {
+        crate::cases::common::sphere_mass(self.radius(), self.density)
+    }
+
+    pub fn shear_modulus(&self) -> f64 {
+        self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+    }
+
+    pub fn rayleigh_step(&self) -> f64 {
+        hertz::rayleigh_timestep(
+            self.radius(),
+            self.density,
+            self.shear_modulus(),
+            self.poisson_ratio,
+        )
+    }
+
+    pub fn law(&self, mu: f64) -> HertzMindlin {
+        crate::cases::common::hertz_mindlin(self.youngs_modulus, self.poisson_ratio, self.restitution, mu)
+    }
+
+    /// Sample sizes in use: (spheres per row, layers).
+    pub fn sizes(&self) -> &[(usize, usize)] {
+        if self.full {
+            &self.sizes_full
+        } else {
+            &self.sizes_reduced
+        }
+    }
+
+    /// Contact force and overlap of the isotropic state: σ = 2√2 f / l² with l = d − δ.
+    pub fn isotropic_contact(&self) -> (f64, f64) {
+        let law = self.law(0.0);
+        let r_star = self.diameter / 4.0;
+        let mut delta = 0.0;
+        for _ in 0..100 {
+            let l = self.diameter - delta;
+            let f = self.confining_stress * l * l / (2.0 * 2f64.sqrt());
+            delta = hertz::static_overlap(f, law.e_star, r_star);
+        }
+        let l = self.diameter - delta;
+        (self.confining_stress * l * l / (2.0 * 2f64.sqrt()), delta)
+    }
+
+    /// Overlap of a sphere on a wall (of the same material) that carries the z components of four
+    /// isotropic inter-layer contacts, 2√2 f.
+    pub fn wall_overlap(&self) -> f64 {
+        let (f, _) = self.isotropic_contact();
+        hertz::static_overlap(2.0 * 2f64.sqrt() * f, self.law(0.0).e_star, self.radius())
+    }
+
+    /// Critical step of the lattice with rotations blocked: 2/ω_max, ω_max² = 8(k_n + k_t)/m, with
+    /// the stiffnesses at three times the isotropic contact force (the axial contacts load up in shear).
+    pub fn critical_step(&self) -> f64 {
+        let (f, _) = self.isotropic_contact();
+        let law = self.law(0.0);
+        let delta = hertz::static_overlap(3.0 * f, law.e_star, self.diameter / 4.0);
+        let c = crate::engine::ContactLaw::coefficients(&law, delta, self.diameter / 4.0, self.mass() / 2.0);
+        2.0 / (8.0 * (c.normal_stiffness + c.tangential_stiffness) / self.mass()).sqrt()
+    }
+
+    /// The case at another confining stress. The strain to the peak scales with the overlap,
+    /// δ ∝ p0^(2/3): a higher p0 runs to a larger axial strain, a lower one at a lower rate, so
+    /// that the strain per step stays the same fraction of the strain to the peak (the servo's
+    /// error at the onset of sliding is proportional to it).
+    pub fn at_stress(&self, p0: f64) -> FccSpec {
+        let mut s = self.clone();
+        let scale = (p0 / self.confining_stress).powf(2.0 / 3.0);
+        s.axial_strain *= scale.max(1.0);
+        s.strain_rate *= scale.min(1.0);
+        s.reduced_strain_rate = s.reduced_strain_rate.map(|r| r * scale.min(1.0));
+        s.confining_stress = p0;
+        s
+    }
+
+    /// Axial strain rate of the runs (1/s): the study's, or the reduced sample's.
+    pub fn rate(&self) -> f64 {
+        match self.reduced_strain_rate {
+            Some(r) if !self.full => r,
+            _ => self.strain_rate,
+        }
+    }
+
+    pub fn steps(&self) -> u64 {
+        (self.axial_strain / (self.rate() * self.timestep)).ceil() as u64
+    }
+
+    /// The runs: every size, mode and friction (true triaxial once per b).
+    pub fn runs(&self) -> Vec<RunSpec> {
+        let mut out = Vec::new();
+        for &size in self.sizes() {
+            for &mode in &self.modes {
+                for &mu in &self.friction {
+                    let bs: Vec<Option<f64>> = match mode {
+                        Mode::TrueTriaxial => self.b.iter().map(|&b| Some(b)).collect(),
+                        _ => vec![None],
+                    };
+                    out.extend(bs.into_iter().map(|b| RunSpec {
+                        mu,
+                        mode,
+                        b,
+                        size,
+                        timestep_fraction: None,
+                        confining_stress: None,
+                    }));
+                }
+            }
+        }
+        for &f in &self.timestep_study {
+            out.push(RunSpec {
+                mu: self.friction[0],
+                mode: self.modes[0],
+                b: self
+                    .b
+                    .first()
+                    .copied()
+                    .filter(|_| self.modes[0] == Mode::TrueTriaxial),
+                size: self.sizes()[0],
+                timestep_fraction: Some(f),
+                confining_stress: None,
+            });
+        }
+        let most = self.friction.iter().copied().fold(0.0, f64::max);
+        for &p in &self.confining_study {
+            out.push(RunSpec {
+                mu: most,
+                mode: self.modes[0],
+                b: None,
+                size: self.sizes()[0],
+                timestep_fraction: None,
+                confining_stress: Some(p),
+            });
+        }
+        out
+    }
+}
+
+/// Steps of an isotropic consolidation, for the plan: 50 to 600 in the shipped cases; it is
+/// abandoned past 20,000.
+const CONSOLIDATION_ESTIMATE: u64 = 600;
+
+impl FccSpec {
+    /// Work and memory of every run; memory for one run per thread alive at once, the largest first.
+    pub fn work(&self, threads: usize) -> Plan {
+        let runs = self.runs();
+        let mut total = 0.0;
+        let mut largest = 0.0f64;
+        let mut samples = 0.0;
+        let mut sizes: Vec<f64> = Vec::new();
+        for run in &runs {
+            let spec = run
+                .confining_stress
+                .map_or_else(|| self.clone(), |p| self.at_stress(p));
+            let (k, layers) = run.size;
+            let n = (k * k * layers) as f64;
+            let steps = (spec.steps() + CONSOLIDATION_ESTIMATE) as f64;
+            total += n * steps;
+            largest = largest.max(n * steps);
+            samples += (spec.output_points as f64).min(steps) * columns().len() as f64;
+            sizes.push(n);
+        }
+        sizes.sort_by(|a, b| b.total_cmp(a));
+        let alive: f64 = sizes.iter().take(threads.max(1)).sum();
+        let biggest = sizes.first().copied().unwrap_or(1.0);
+        Plan {
+            particle_steps: total,
+            largest_run: largest,
+            runs: runs.len(),
+            samples,
+            peak_bytes: plan::BASE_BYTES + alive * plan::BYTES_PER_PARTICLE + samples * plan::BYTES_PER_SAMPLE,
+            rate: plan::fcc_rate(biggest),
+            work_fields: "sample.per_layer/layers (or sample.reduced_*, sample.sizes), loading.axial_strain / (loading.strain_rate × numerics.timestep), and the runs of sweep.friction, loading.modes, loading.b and the numerics studies",
+            memory_fields: "sample.per_layer × per_layer × layers (or their reduced_ and sizes forms) and --threads",
+        }
+    }
+}
+
+/// One test of a case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSpec {
+    pub mu: f64,
+    pub mode: Mode,
+    pub b: Option<f64>,
+    /// (spheres per row, layers).
+    pub size: (usize, usize),
+    /// Time step as a fraction of the critical step, for the time-step study.
+    pub timestep_fraction: Option<f64>,
+    /// A confining-stress study run at this p0 (Pa).
+    pub confining_stress: Option<f64>,
+}
+
+impl RunSpec {
+    pub fn timestep(&self, spec: &FccSpec) -> f64 {
+        self.timestep_fraction
+            .map(|f| f * spec.critical_step())
+            .unwrap_or(spec.timestep)
+    }
+}
+
+impl FccSpec {
+    /// Largest sample of the run list.
+    pub fn largest(&self) -> (usize, usize) {
+        self.sizes()
+            .iter()
+            .copied()
+            .max_by_key(|(k, l)| k * k * l)
+            .unwrap_or(self.reduced)
+    }
+}

@@ -1,0 +1,610 @@
+//! One FCC test on our engine: the lattice, the stress servo, consolidation and shear.
+
+use super::*;
+
+/// Builds the lattice at the isotropic overlap: positions, and the periodic cell.
+pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<HertzMindlin> {
+    let (k, layers) = size;
+    let (_, delta) = spec.isotropic_contact();
+    let a = spec.diameter - delta;
+    let h = a / 2f64.sqrt();
+    let mut world = World::new(Dimension::Three, spec.law(mu), dt);
+    world.rotations_blocked = true;
+    world.local_damping = spec.local_damping;
+    let (m, r) = (spec.mass(), spec.radius());
+    // Between walls the first layer sits at the wall overlap that carries its four upward
+    // contacts (2√2 f along z), so the column starts in equilibrium.
+    let (height, z0) = match spec.boundary {
+        Boundary::Periodic => (layers as f64 * h, 0.5 * h),
+        Boundary::WallsZ => {
+            let gap = r - spec.wall_overlap();
+            (2.0 * gap + (layers - 1) as f64 * h, gap)
+        }
+    };
+    let mut cell = Cell::periodic(Vector3::new(k as f64 * a, k as f64 * a, height));
+    if spec.boundary == Boundary::WallsZ {
+        cell.periodic[2] = false;
+        world.walls = vec![
+            Wall {
+                point: Vector3::zeros(),
+                normal: Vector3::z(),
+                velocity: Vector3::zeros(),
+            },
+            Wall {
+                point: Vector3::new(0.0, 0.0, height),
+                normal: -Vector3::z(),
+                velocity: Vector3::zeros(),
+            },
+        ];
+        world.wall_friction = Some(0.0);
+    }
+    world.cell = Some(cell);
+    for layer in 0..layers {
+        let shift = if layer % 2 == 1 { 0.5 * a } else { 0.0 };
+        for iy in 0..k {
+            for ix in 0..k {
+                let x = Vector3::new(
+                    (ix as f64 + 0.25) * a + shift,
+                    (iy as f64 + 0.25) * a + shift,
+                    match spec.boundary {
+                        Boundary::Periodic => (layer as f64 + 0.5) * h,
+                        Boundary::WallsZ => z0 + layer as f64 * h,
+                    },
+                );
+                world.particles.push(x, r, m, 0.4 * m * r * r);
+            }
+        }
+    }
+    world.neighbors.skin = 0.1 * spec.diameter;
+    world
+}
+
+/// The stress servo: a Newton step on the cell's strain. With C the cell's affine tangent
+/// stiffness (from the contacts, sliding ones without their tangential spring), the strain
+/// increments Δε of the controlled axes solve C_cc Δε_c = g_p e_c + g_i Σ e_c − C_cf Δε_f, where e is
+/// the stress error (σ − target, compression positive) and Δε_f the prescribed increments of the
+/// other axes (the axial loading, a fixed plane-strain axis). The lattice's stress follows the cell
+/// within the step, so the feed-forward term removes the lag of a steady loading and g_p = 0.9
+/// removes most of what error is left each step; the integral (0.3) takes out what the tangent
+/// misses. C is the sticking stiffness even for sliding contacts, an upper bound of the true
+/// tangent, so the step never overshoots; the price is a transient error when the contacts start
+/// to slide, proportional to the strain increment per step.
+#[derive(Clone, Debug, Default)]
+struct Servo {
+    integral: Vector3<f64>,
+}
+
+pub(super) const SERVO_PROPORTIONAL: f64 = 0.9;
+pub(super) const SERVO_INTEGRAL: f64 = 0.3;
+/// Steps between checks for a run gone unstable (non-finite state, absurd overlap).
+const HEALTH_EVERY: u64 = 10;
+/// Steps between refreshes of the servo's stiffness during shear.
+const STIFFNESS_EVERY: u64 = 8;
+/// Steps over which the axial strain rate rises from zero to its value.
+/// Consecutive steps within 1e-9 of p0 that end the isotropic consolidation.
+const SETTLED_STEPS: u32 = 50;
+const RAMP_STEPS: u64 = 100;
+
+impl Servo {
+    /// Strain rates of the three axes: `target[k]` Some for a stress-controlled axis, None for an
+    /// axis whose rate `fixed[k]` is prescribed.
+    /// With `tie_xy` the two lateral axes move together (axisymmetric loading: by the lattice's
+    /// symmetry one rate serves both, and the antisymmetric mode, which sliding contacts make
+    /// ill-conditioned, is never excited).
+    fn rates(
+        &mut self,
+        sigma: &nalgebra::Matrix3<f64>,
+        stiffness: &nalgebra::Matrix3<f64>,
+        target: [Option<f64>; 3],
+        fixed: Vector3<f64>,
+        tie_xy: bool,
+        dt: f64,
+    ) -> Vector3<f64> {
+        let mut a = nalgebra::Matrix3::<f64>::zeros();
+        let mut rhs = Vector3::zeros();
+        for i in 0..3 {
+            match target[i] {
+                Some(t) => {
+                    let e = sigma[(i, i)] - t;
+                    self.integral[i] += SERVO_INTEGRAL * e;
+                    for j in 0..3 {
+                        a[(i, j)] = stiffness[(i, j)];
+                    }
+                    rhs[i] = SERVO_PROPORTIONAL * e + self.integral[i];
+                }
+                None => {
+                    a[(i, i)] = 1.0;
+                    rhs[i] = fixed[i] * dt;
+                }
+            }
+        }
+        if tie_xy {
+            for j in 0..3 {
+                a[(0, j)] = 0.5 * (a[(0, j)] + a[(1, j)]);
+                a[(1, j)] = 0.0;
+            }
+            a[(0, 0)] += a[(0, 1)];
+            a[(0, 1)] = 0.0;
+            a[(1, 0)] = -1.0;
+            a[(1, 1)] = 1.0;
+            rhs[0] = 0.5 * (rhs[0] + rhs[1]);
+            rhs[1] = 0.0;
+        }
+        match a.lu().solve(&rhs) {
+            Some(step) if step.iter().all(|v| v.is_finite()) => step / dt,
+            _ => fixed,
+        }
+    }
+}
+
+/// Columns of an FCC series.
+pub fn columns() -> Vec<Column> {
+    [
+        ("axial_strain", "1"),
+        ("stress_ratio", "1"),
+        ("intermediate_ratio", "1"),
+        ("b", "1"),
+        ("sxx", "Pa"),
+        ("syy", "Pa"),
+        ("szz", "Pa"),
+        ("servo_error", "1"),
+        ("servo_error_max", "1"),
+        ("contacts_per_sphere", "1"),
+        ("sliding_fraction", "1"),
+        ("contact_angle", "deg"),
+        ("corrected_ratio", "1"),
+        ("corrected_intermediate", "1"),
+        ("kinetic_energy", "J"),
+        ("elastic_energy", "J"),
+    ]
+    .iter()
+    .map(|(n, u)| Column::new(n, u))
+    .collect()
+}
+
+/// The cell's lengths if one has moved by more than half from `reference`: no servo step does
+/// that to a lattice still in hand.
+fn cell_lost(world: &World<HertzMindlin>, reference: &Vector3<f64>) -> Option<[f64; 3]> {
+    let lengths = world.cell.as_ref().expect("periodic").lengths;
+    let lost = lengths
+        .iter()
+        .zip(reference.iter())
+        .any(|(l, l0)| !(l / l0 - 1.0).abs().le(&0.5));
+    lost.then(|| [lengths.x, lengths.y, lengths.z])
+}
+
+/// What a wall-bounded column says about its interior, the lattice between the centres of its
+/// first and last layers.
+struct Interior {
+    /// Love–Weber stress of that volume, A (L − 1) h̄: the inter-layer contacts in full, the in-layer
+    /// ones at (L − 1)/L (the two end layers lie on its faces and count half).
+    stress: nalgebra::Matrix3<f64>,
+    /// Mean layer spacing h̄ (m).
+    spacing: f64,
+    /// Its axial strain rate from the walls' speeds (1/s).
+    axial_rate: f64,
+    /// σzz from the wall forces over the cross-section (Pa).
+    wall_stress: f64,
+    /// Kinetic energy about the walls' linear velocity field (J).
+    fluctuation_energy: f64,
+}
+
+fn interior(world: &World<HertzMindlin>, k: usize, layers: usize) -> Interior {
+    let cell = world.cell.as_ref().expect("periodic laterally");
+    let p = &world.particles;
+    let per_layer = k * k;
+    let mean_z = |layer: usize| {
+        p.position[layer * per_layer..(layer + 1) * per_layer]
+            .iter()
+            .map(|x| x.z)
+            .sum::<f64>()
+            / per_layer as f64
+    };
+    let spacing = (mean_z(layers - 1) - mean_z(0)) / (layers - 1) as f64;
+    let area = cell.lengths.x * cell.lengths.y;
+    let mut virial = nalgebra::Matrix3::zeros();
+    let in_layer = (layers - 1) as f64 / layers as f64;
+    for ([i, j], o) in world.touching_pairs() {
+        let (i, j) = (i as usize, j as usize);
+        let branch = cell.branch(&p.position[i], &p.position[j]);
+        let weight = if i / per_layer == j / per_layer {
+            in_layer
+        } else {
+            1.0
+        };
+        virial += weight * o.force * branch.transpose();
+    }
+    let stress = virial / (area * (layers - 1) as f64 * spacing);
+    let walls = &world.walls;
+    // Both walls carry the column's axial force: their mean.
+    let wall_force: f64 = world
+        .wall_contacts
+        .iter()
+        .filter(|w| w.active)
+        .map(|w| w.force.normal)
+        .sum();
+    let (bottom, top) = (&walls[0], &walls[1]);
+    let gap = top.point.z - bottom.point.z;
+    let slope = (top.velocity.z - bottom.velocity.z) / gap;
+    let fluctuation_energy = p
+        .position
+        .iter()
+        .zip(&p.velocity)
+        .zip(&p.mass)
+        .map(|((x, v), m)| {
+            let field = bottom.velocity.z + slope * (x.z - bottom.point.z);
+            0.5 * m * (v.x * v.x + v.y * v.y + (v.z - field).powi(2))
+        })
+        .sum();
+    Interior {
+        stress,
+        spacing,
+        axial_rate: slope,
+        wall_stress: 0.5 * wall_force / area,
+        fluctuation_energy,
+    }
+}
+
+/// One test: isotropic consolidation to p0, then shear to the axial strain.
+pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result<Run, RunError> {
+    simulate_timed(spec, run, progress).map(|(r, _)| r)
+}
+
+/// `simulate`, and the wall-clock time of its shear phase (what `bench fcc` reports).
+pub fn simulate_timed(
+    spec: &FccSpec,
+    run: &RunSpec,
+    progress: &ProgressBar,
+) -> Result<(Run, std::time::Duration), RunError> {
+    let RunSpec {
+        mu, mode, b, size, ..
+    } = *run;
+    let stop = |context: String, instability: Option<crate::engine::Instability>| RunError {
+        case: spec.common.id.clone(),
+        run: format!("μ = {mu}, {}", mode.name()),
+        context,
+        instability,
+    };
+    let fail = |reason: String| stop(reason, None);
+    let unstable = |context: String, e| stop(context, Some(e));
+    let dt = run.timestep(spec);
+    let mut world = lattice(spec, mu, size, dt);
+    let p0 = spec.confining_stress;
+    world.prepare();
+    let (k, layers) = size;
+    let n = world.particles.len() as f64;
+    let volume = |w: &World<HertzMindlin>| w.cell.as_ref().map(Cell::volume).unwrap_or(1.0);
+    let mut servo = Servo::default();
+    let walls = spec.boundary == Boundary::WallsZ;
+    // Between walls the column starts in equilibrium at the isotropic overlaps; the walls stay put
+    // and the servo sets the lateral stress.
+    let controlled = if walls { 2 } else { 3 };
+    let consolidation_target = [Some(p0), Some(p0), if walls { None } else { Some(p0) }];
+
+    // (i) Isotropic: servo on all (lateral) axes until their stresses are within 1e-9 of p0 for
+    // SETTLED_STEPS steps.
+    let mut settled = 0;
+    let mut consolidation_steps = 0u64;
+    let start_lengths = world.cell.as_ref().expect("periodic").lengths;
+    while settled < SETTLED_STEPS {
+        let sigma = world.stress(volume(&world));
+        let stiffness = world.affine_stiffness / volume(&world);
+        let worst = (0..controlled)
+            .map(|a| (sigma[(a, a)] / p0 - 1.0).abs())
+            .fold(0.0, f64::max);
+        settled = if worst < 1e-9 { settled + 1 } else { 0 };
+        let rates = servo.rates(
+            &sigma,
+            &stiffness,
+            consolidation_target,
+            Vector3::zeros(),
+            false,
+            dt,
+        );
+        world.cell.as_mut().expect("periodic").strain_rate = rates;
+        // The shear's first sample reads the contacts of the last consolidation step only.
+        world.want_diagnostics = settled >= SETTLED_STEPS;
+        world.step();
+        consolidation_steps += 1;
+        if consolidation_steps.is_multiple_of(HEALTH_EVERY) {
+            world.check_health().map_err(|e| {
+                unstable(
+                    format!("unstable during consolidation (step {consolidation_steps})"),
+                    e,
+                )
+            })?;
+        }
+        if let Some(lengths) = cell_lost(&world, &start_lengths) {
+            return Err(fail(format!(
+                "the servo lost control of the cell during consolidation (step {consolidation_steps}, lengths {lengths:?} m)"
+            )));
+        }
+        if consolidation_steps > 20_000 {
+            return Err(fail(format!(
+                "isotropic consolidation did not settle (worst |σ/p0 − 1| = {worst:.2e})"
+            )));
+        }
+    }
+    let initial_lengths = world.cell.as_ref().expect("periodic").lengths;
+    let lz0 = initial_lengths.z;
+
+    // (ii) Shear.
+    // The time-step study keeps the strain per step (what the servo sees) and changes only Δt: the
+    // lattice's response does not depend on the rate.
+    let strain_rate = spec.rate() * spec.timestep / dt;
+    let steps = (spec.axial_strain / (strain_rate * dt)).ceil() as u64;
+    let every = (steps / spec.output_points as u64).max(1);
+    let mut series = Series::new(columns());
+    let mut servo = Servo::default();
+    let mut max_servo_error = 0.0f64;
+    let mut interval_servo_error = 0.0f64;
+    let mut max_dt_ratio = 0.0f64;
+    // A wall-driven column is quasi-static only after many wave transits: the walls' speed ramps
+    // up over 50 of them (a transit takes about one critical step per layer).
+    let ramp_steps = if walls {
+        RAMP_STEPS.max((50.0 * layers as f64 * spec.critical_step() / dt) as u64)
+    } else {
+        RAMP_STEPS
+    };
+    let mut max_wall_mismatch = 0.0f64;
+    let shear_clock = std::time::Instant::now();
+    for step in 0..=steps {
+        let v = volume(&world);
+        let sigma = world.stress(v);
+        let stiffness = world.affine_stiffness / v;
+        let (mut sxx, mut syy, mut szz) = (sigma[(0, 0)], sigma[(1, 1)], sigma[(2, 2)]);
+        if !(sxx.is_finite() && szz.is_finite()) || sxx <= 0.0 {
+            return Err(fail(format!(
+                "the cell lost its lateral stress at step {step} (σxx = {sxx:.3e} Pa)"
+            )));
+        }
+        let servo_error = sxx / p0 - 1.0;
+        if step > 0 {
+            max_servo_error = max_servo_error.max(servo_error.abs());
+            interval_servo_error = interval_servo_error.max(servo_error.abs());
+        }
+        if step % every == 0 || step == steps {
+            let cell = world.cell.as_ref().expect("periodic");
+            let strain = 1.0 - cell.lengths.z / lz0;
+            let mut rate = cell.strain_rate;
+            let (ax, ay, mut h) = (
+                cell.lengths.x / k as f64,
+                cell.lengths.y / k as f64,
+                cell.lengths.z / layers as f64,
+            );
+            let mut kinetic = world.kinetic_energy();
+            if walls {
+                let inner = interior(&world, k, layers);
+                (sxx, syy, szz) = (inner.stress[(0, 0)], inner.stress[(1, 1)], inner.stress[(2, 2)]);
+                h = inner.spacing;
+                rate.z = inner.axial_rate;
+                kinetic = inner.fluctuation_energy;
+                if step > ramp_steps {
+                    max_wall_mismatch = max_wall_mismatch.max((inner.wall_stress / szz - 1.0).abs());
+                }
+            }
+            let theta = thornton::interlayer_angle(ax, ay, h);
+            let (corrected, inter_layer_yy) =
+                thornton::sliding_ratios(mu, [ax, ay, h], [rate.x, rate.y, rate.z]);
+            // The in-layer y contacts add their own force to σyy (plane strain keeps them loaded).
+            let y_overlap = spec.diameter - ay;
+            let y_force = if y_overlap > 0.0 {
+                crate::engine::ContactLaw::coefficients(
+                    &world.law,
+                    y_overlap,
+                    spec.diameter / 4.0,
+                    spec.mass() / 2.0,
+                )
+                .normal_force
+            } else {
+                0.0
+            };
+            let corrected_intermediate = inter_layer_yy + y_force / (ax * h * sxx);
+            let (touching, sliding) = world.touching_pairs().fold((0usize, 0usize), |acc, (_, o)| {
+                (acc.0 + 1, acc.1 + usize::from(o.sliding))
+            });
+            series.rows.push(vec![
+                strain,
+                szz / sxx,
+                syy / sxx,
+                if szz != sxx {
+                    (syy - sxx) / (szz - sxx)
+                } else {
+                    0.0
+                },
+                sxx,
+                syy,
+                szz,
+                servo_error,
+                std::mem::take(&mut interval_servo_error),
+                2.0 * touching as f64 / n,
+                if touching > 0 {
+                    sliding as f64 / touching as f64
+                } else {
+                    0.0
+                },
+                theta.to_degrees(),
+                corrected,
+                corrected_intermediate,
+                kinetic,
+                world
+                    .touching_pairs()
+                    .map(|(_, o)| 0.4 * o.normal_force * o.overlap)
+                    .sum::<f64>(),
+            ]);
+            world
+                .check_health()
+                .map_err(|e| unstable(format!("unstable at axial strain {strain:.3e}"), e))?;
+            progress.inc(every);
+        }
+        if step == steps {
+            break;
+        }
+        // The axial rate ramps up over the first steps so the servo can follow it from rest.
+        let axial = -strain_rate * ((step + 1) as f64 / ramp_steps as f64).min(1.0);
+        let lateral = match mode {
+            Mode::Axisymmetric => Some(p0),
+            Mode::PlaneStrain => None,
+            Mode::TrueTriaxial => Some(p0 + b.unwrap_or(0.0) * (szz - p0)),
+        };
+        let tie = mode == Mode::Axisymmetric;
+        let rates = servo.rates(
+            &sigma,
+            &stiffness,
+            [Some(p0), lateral, None],
+            Vector3::new(0.0, 0.0, axial),
+            tie,
+            dt,
+        );
+        world.cell.as_mut().expect("periodic").strain_rate = rates;
+        if walls {
+            // The walls close at the axial rate, symmetrically; they move with the drift.
+            let gap = world.walls[1].point.z - world.walls[0].point.z;
+            let speed = -0.5 * axial * gap;
+            world.walls[0].velocity.z = speed;
+            world.walls[1].velocity.z = -speed;
+            for wall in world.walls.iter_mut() {
+                wall.point += wall.velocity * dt;
+            }
+            let gap = world.walls[1].point.z - world.walls[0].point.z;
+            world.cell.as_mut().expect("periodic").lengths.z = gap;
+        }
+        // The servo's stiffness changes slowly: refresh it every few steps (and at every sample).
+        let sample_next = (step + 1) % every == 0 || step + 1 == steps;
+        world.want_stiffness = step % STIFFNESS_EVERY == 0 || sample_next;
+        world.want_diagnostics = sample_next || step % every == 0;
+        world.step();
+        if step.is_multiple_of(HEALTH_EVERY) {
+            world
+                .check_health()
+                .map_err(|e| unstable(format!("unstable at step {step} of the shear"), e))?;
+        }
+        if let Some(lengths) = cell_lost(&world, &initial_lengths) {
+            return Err(fail(format!(
+                "the servo lost control of the cell at step {step} (lengths {lengths:?} m)"
+            )));
+        }
+        // Largest contact stiffness seen against the lattice's limit.
+        if step % every == 0 {
+            let kn = world
+                .touching_pairs()
+                .map(|(_, o)| o.overlap)
+                .fold(0.0f64, f64::max);
+            let c = crate::engine::ContactLaw::coefficients(
+                &world.law,
+                kn,
+                spec.diameter / 4.0,
+                spec.mass() / 2.0,
+            );
+            let omega = (8.0 * (c.normal_stiffness + c.tangential_stiffness) / spec.mass()).sqrt();
+            max_dt_ratio = max_dt_ratio.max(dt * omega / 2.0);
+        }
+    }
+    let shear_time = shear_clock.elapsed();
+    let (label, params) = identity(spec, run);
+    let mut summary = Params::new();
+    summary.insert("particles".into(), json!(world.particles.len()));
+    summary.insert("consolidation_steps".into(), json!(consolidation_steps));
+    summary.insert("shear_steps".into(), json!(steps));
+    summary.insert("max_servo_error".into(), json!(max_servo_error));
+    summary.insert("max_timestep_over_critical".into(), json!(max_dt_ratio));
+    summary.insert("neighbor_builds".into(), json!(world.neighbors.builds));
+    summary.insert(
+        "kinetic_limit".into(),
+        json!(if walls { QUASI_STATIC } else { HOMOGENEOUS }),
+    );
+    summary.insert("ramp_steps".into(), json!(ramp_steps));
+    if walls {
+        summary.insert("max_wall_stress_mismatch".into(), json!(max_wall_mismatch));
+    }
+    Ok((
+        Run {
+            label,
+            params,
+            series,
+            summary,
+        },
+        shear_time,
+    ))
+}
+
+pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, RunError> {
+    let runs: Vec<Run> = spec
+        .runs()
+        .par_iter()
+        .map(|run| {
+            match simulate(
+                &run.confining_stress
+                    .map_or_else(|| spec.clone(), |p| spec.at_stress(p)),
+                run,
+                progress,
+            ) {
+                // A study run that stops is that run's result (above the critical step it is meant
+                // to): recorded and judged, while the case's other runs stand.
+                Err(e) if run.timestep_fraction.is_some() || run.confining_stress.is_some() => {
+                    Ok(stopped_run(spec, run, &e))
+                }
+                other => other,
+            }
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(Outcome {
+        parameters: parameters(spec),
+        runs,
+        scalars: Vec::new(),
+    })
+}
+
+/// A run's label (its CSV file's name) and parameters: what tells it from the other runs.
+fn identity(spec: &FccSpec, run: &RunSpec) -> (String, Params) {
+    let RunSpec {
+        mu, mode, b, size, ..
+    } = *run;
+    let particles = size.0 * size.0 * size.1;
+    let mut params = Params::new();
+    params.insert("mu".into(), json!(mu));
+    params.insert("mode".into(), json!(mode.name()));
+    if let Some(b) = b {
+        params.insert("b".into(), json!(b));
+    }
+    if spec.sizes().len() > 1 {
+        params.insert("particles".into(), json!(particles));
+    }
+    if let Some(f) = run.timestep_fraction {
+        params.insert("dt_over_crit".into(), json!(f));
+    }
+    if let Some(p) = run.confining_stress {
+        params.insert("p0".into(), json!(p));
+    }
+    let mut label = match b {
+        Some(b) => format!("{}_mu{}_b{}", mode.name(), mu, b),
+        None => format!("{}_mu{}", mode.name(), mu),
+    }
+    .replace('.', "p");
+    if spec.sizes().len() > 1 {
+        label.push_str(&format!("_n{particles}"));
+    }
+    if let Some(f) = run.timestep_fraction {
+        label.push_str(&format!("_dt{f}").replace('.', "p"));
+    }
+    if let Some(p) = run.confining_stress {
+        label.push_str(&format!("_p{p:e}").replace('.', "p"));
+    }
+    (label, params)
+}
+
+/// A study run that stopped (unstable, or its consolidation or servo failed): no series, the
+/// reason in its summary. It is that run's failure, judged as such; the case's other runs stand.
+fn stopped_run(spec: &FccSpec, run: &RunSpec, error: &RunError) -> Run {
+    let (label, params) = identity(spec, run);
+    let mut summary = Params::new();
+    summary.insert("unstable".into(), json!(true));
+    summary.insert("reason".into(), json!(error.reason()));
+    summary.insert("timestep_s".into(), json!(run.timestep(spec)));
+    Run {
+        label,
+        params,
+        series: Series::new(columns()),
+        summary,
+    }
+}

@@ -1,0 +1,229 @@
+//! Judging an incline outcome against the rigid-body solution, from its series and scalars alone.
+
+use super::*;
+
+/// The parameters and numerics the report states, with units in the names' documentation.
+pub fn parameters(spec: &InclineSpec) -> Params {
+    let (mass, inertia) = spec.mass_inertia();
+    let overlap = with_law(spec, 0.0, InitialOverlap);
+    let mut p = Params::new();
+    let mut put = |k: &str, v: Value| {
+        p.insert(k.into(), v);
+    };
+    put("shape", json!(spec.shape.name()));
+    put("radius_m", json!(spec.radius()));
+    put("density_kg_m3", json!(spec.density));
+    put("mass_kg", json!(mass));
+    put("inertia_kg_m2", json!(inertia));
+    put("angle_deg", json!(spec.angle_deg));
+    put("friction_deg", json!(spec.friction_deg));
+    put("duration_s", json!(spec.duration));
+    put("gravity_m_s2", json!(spec.gravity));
+    put(
+        "contact",
+        serde_json::to_value(contact_json(&spec.contact)).unwrap_or(Value::Null),
+    );
+    put("initial_state", json!(spec.initial_state.name()));
+    put("initial_overlap_m", json!(overlap));
+    put("timestep_s", json!(spec.timestep));
+    put("timestep_given_as", json!(spec.timestep_given_as));
+    put("rayleigh_step_s", json!(spec.rayleigh_step));
+    put(
+        "timestep_over_rayleigh",
+        json!(spec.rayleigh_step.map(|r| spec.timestep / r)),
+    );
+    put("stability_limit_s", json!(spec.step_limit.dt));
+    put("stability_limit_mode", json!(spec.step_limit.mode));
+    put("timestep_over_limit", json!(spec.timestep / spec.step_limit.dt));
+    put("steps_per_run", json!(spec.steps()));
+    put("output_interval_s", json!(spec.output_interval));
+    put("plateau_start_s", json!(spec.plateau_start));
+    put(
+        "integrator",
+        json!("velocity Verlet; rotation accumulated by the midpoint rule"),
+    );
+    put(
+        "limiting_friction_deg",
+        json!(limiting_friction_angle(spec.shape, spec.angle()).to_degrees()),
+    );
+    if spec.shape == Shape::Disk {
+        put(
+            "seed_eq_2_1_limit_deg",
+            json!(seed_eq_2_1_disk_limit(spec.angle()).to_degrees()),
+        );
+    }
+    put("notes", json!(spec.notes));
+    p
+}
+
+fn contact_json(contact: &ContactSpec) -> Value {
+    match *contact {
+        ContactSpec::HertzMindlin {
+            youngs_modulus,
+            poisson_ratio,
+            restitution,
+        } => {
+            let (e, nu) = (youngs_modulus, poisson_ratio);
+            json!({
+                "model": "hertz-mindlin",
+                "youngs_modulus_pa": e,
+                "poisson_ratio": nu,
+                "restitution": restitution,
+                "e_star_pa": hertz::effective_modulus(e, nu, e, nu),
+                "g_star_pa": hertz::effective_shear_modulus(e, nu, e, nu),
+                "beta": hertz::restitution_beta(restitution),
+            })
+        }
+        ContactSpec::Linear {
+            normal_stiffness,
+            shear_stiffness,
+            damping_ratio,
+        } => json!({
+            "model": "linear",
+            "normal_stiffness_n_m": normal_stiffness,
+            "shear_stiffness_n_m": shear_stiffness,
+            "damping_ratio": damping_ratio,
+        }),
+    }
+}
+
+/// Judges an outcome (from our engine or read from another code's CSV) against the rigid-body
+/// solution. Needs only the series' `time`, `torque`, `angular_velocity`, `rotation`, `velocity`
+/// and `slip_velocity` columns and the runs' `friction_deg`.
+pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
+    let tol = &spec.tolerances;
+    let mut checks = Vec::new();
+    for run in &outcome.runs {
+        let phi = run
+            .params
+            .get("friction_deg")
+            .and_then(Value::as_f64)
+            .ok_or_else(|| format!("run `{}` has no friction_deg", run.label))?;
+        let col = |name: &str| {
+            run.series
+                .column(name)
+                .ok_or_else(|| format!("run `{}` has no `{name}` column", run.label))
+        };
+        let (time, torque, omega, theta, velocity, slip) = (
+            col("time")?,
+            col("torque")?,
+            col("angular_velocity")?,
+            col("rotation")?,
+            col("velocity")?,
+            col("slip_velocity")?,
+        );
+        let last = time
+            .len()
+            .checked_sub(1)
+            .ok_or_else(|| format!("run `{}` has no samples", run.label))?;
+        let t_end = time[last];
+        let a = spec.analytic(phi);
+        let params = friction_params(phi);
+        let rel = Tolerance::relative;
+        checks.push(Check::compare(
+            "rotation_at_end",
+            "rad",
+            params.clone(),
+            theta[last],
+            a.rotation(t_end),
+            rel(tol.rotation_at_end),
+            BASIS_KINEMATICS,
+        ));
+        checks.push(Check::compare(
+            "angular_velocity_at_end",
+            "rad/s",
+            params.clone(),
+            omega[last],
+            a.angular_velocity(t_end),
+            rel(tol.angular_velocity_at_end),
+            BASIS_KINEMATICS,
+        ));
+        checks.push(Check::compare(
+            "velocity_at_end",
+            "m/s",
+            params.clone(),
+            velocity[last],
+            a.velocity(t_end),
+            rel(tol.velocity_at_end),
+            BASIS_KINEMATICS,
+        ));
+        let window: Vec<f64> = time
+            .iter()
+            .zip(&torque)
+            .filter(|(t, _)| **t >= spec.plateau_start)
+            .map(|(_, q)| *q)
+            .collect();
+        if window.is_empty() {
+            return Err(format!(
+                "run `{}` has no samples after the plateau start",
+                run.label
+            ));
+        }
+        let plateau = window.iter().sum::<f64>() / window.len() as f64;
+        checks.push(Check::compare(
+            "torque_plateau",
+            "N m",
+            params.clone(),
+            plateau,
+            a.torque(),
+            rel(tol.torque_plateau),
+            BASIS_TORQUE,
+        ));
+        let (_, ratio) = classify(velocity[last], slip[last], tol.regime_threshold);
+        let analytic_ratio = a.slip_velocity(t_end) / a.velocity(t_end);
+        checks.push(Check::compare(
+            "slip_ratio_at_end",
+            "1",
+            params,
+            ratio,
+            analytic_ratio,
+            Tolerance::absolute(tol.slip_ratio),
+            BASIS_SLIP,
+        ));
+        if let Some(model) = spec.compliant_release(phi) {
+            let (theta_c, omega_c, v_c) = model.state(t_end);
+            let tol_c = rel(tol.compliant);
+            let mut p = friction_params(phi);
+            p.insert("startup_lag_s".into(), json!(model.lag(t_end)));
+            checks.push(Check::compare(
+                "rotation_at_end_compliant",
+                "rad",
+                p.clone(),
+                theta[last],
+                theta_c,
+                tol_c,
+                BASIS_COMPLIANT,
+            ));
+            checks.push(Check::compare(
+                "angular_velocity_at_end_compliant",
+                "rad/s",
+                p.clone(),
+                omega[last],
+                omega_c,
+                tol_c,
+                BASIS_COMPLIANT,
+            ));
+            checks.push(Check::compare(
+                "velocity_at_end_compliant",
+                "m/s",
+                p,
+                velocity[last],
+                v_c,
+                tol_c,
+                BASIS_COMPLIANT,
+            ));
+        }
+    }
+    if let Some(found) = outcome.scalar("transition_friction_deg") {
+        checks.push(Check::compare(
+            "transition_friction_deg",
+            "deg",
+            Params::new(),
+            found.value,
+            limiting_friction_angle(spec.shape, spec.angle()).to_degrees(),
+            Tolerance::absolute(tol.transition_friction_deg),
+            BASIS_TRANSITION,
+        ));
+    }
+    Ok(checks)
+}

@@ -1,0 +1,391 @@
+//! Case `incline`: a sphere (3D) or a disk (2D) released from rest on an inclined plane (seed
+//! section 2), for a sweep of friction angles, with the sliding–rolling transition found by
+//! simulation alone.
+//!
+//! Geometry: the plane is y = 0 with its normal +y, and gravity is tilted by β so that "downhill"
+//! is +x: g = g (sin β, -cos β, 0). The seed allows either form; tilting gravity keeps the overlap
+//! computed from a coordinate of order r rather than from the travelled distance, which keeps the
+//! normal force free of round-off as the body travels. Rolling downhill turns the body about -z, the
+//! axis the torque, angular velocity and rotation are reported about (positive downhill).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use indicatif::ProgressBar;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::Deserialize;
+use serde_json::{json, Value};
+
+use crate::analytic::hertz;
+use crate::analytic::incline::{
+    limiting_friction_angle, seed_eq_2_1_disk_limit, CompliantRelease, Incline, Regime, Shape,
+    TangentialContact,
+};
+use crate::cases::common::{ContactSpec, RawContact, RunError};
+use crate::cases::{Case, CaseKind};
+use crate::check::{Check, Tolerance};
+use crate::engine::stability::{wall_contact_limit, StepLimit};
+use crate::engine::{ContactLaw, Dimension, HertzMindlin, LinearSpring, Wall, World};
+use crate::outcome::{Column, Outcome, Params, Run, Scalar, Series};
+use crate::plan::{self, Plan};
+use crate::report::Presentation;
+use crate::spec::{Bound, Common, SpecError, Validator};
+
+mod judge;
+pub mod report;
+mod simulate;
+mod validate;
+
+pub use judge::*;
+pub use simulate::*;
+
+/// The `incline` kind.
+pub struct Kind;
+
+/// The kind's narrative template.
+pub const TEMPLATE: &str = include_str!("../../../templates/cases/incline.html");
+
+impl CaseKind for Kind {
+    fn name(&self) -> &'static str {
+        "incline"
+    }
+
+    fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError> {
+        let raw: RawInclineSpec = crate::spec::typed(path, text, allowed)?;
+        Ok(Box::new(InclineSpec::from_raw(path, raw)?))
+    }
+}
+
+impl Case for InclineSpec {
+    fn common(&self) -> &Common {
+        &self.common
+    }
+
+    fn plan(&self, _threads: usize) -> Plan {
+        self.work()
+    }
+
+    fn planned_steps(&self) -> u64 {
+        self.steps() * self.friction_deg.len() as u64
+    }
+
+    fn run(&self, progress: &ProgressBar) -> Result<Outcome, RunError> {
+        run(self, progress)
+    }
+
+    fn judge(&self, outcome: &Outcome) -> Result<Vec<Check>, String> {
+        judge(self, outcome)
+    }
+
+    fn present(&self, outcome: &Outcome, checks: &[Check]) -> Presentation {
+        report::present(self, outcome, checks)
+    }
+
+    fn clone_box(&self) -> Box<dyn Case> {
+        Box::new(self.clone())
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
+
+/// How the body starts.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialState {
+    /// Resting at the overlap where the elastic normal force carries m g cos β, with the
+    /// tangential spring unloaded: the friction then needs about a microsecond (Table 1) to rise
+    /// to μN, a lag the rigid body does not have (see `CompliantRelease`).
+    StaticOverlap,
+    /// Just touching (zero overlap), the default: the closest to the rigid-body problem. Once the
+    /// normal motion has settled, ∫N dt = m g cos β t exactly (the normal momentum is zero again),
+    /// and while N builds up the friction sits at its cap μN, so a sliding body receives exactly
+    /// the rigid body's friction impulse. Measured on Table 1: θ(0.2 s) within 4e-9 for every φ,
+    /// against 3e-6 to 1e-5 (sliding) from the static overlap.
+    Touching,
+}
+
+impl InitialState {
+    pub fn name(self) -> &'static str {
+        match self {
+            InitialState::StaticOverlap => "static-overlap",
+            InitialState::Touching => "touching",
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParticle {
+    shape: Shape,
+    diameter: f64,
+    density: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawIncline {
+    angle_deg: f64,
+    friction_deg: Vec<f64>,
+    duration: f64,
+    #[serde(default = "default_gravity")]
+    gravity: f64,
+    #[serde(default = "default_initial_state")]
+    initial_state: InitialState,
+}
+
+fn default_gravity() -> f64 {
+    9.81
+}
+
+fn default_initial_state() -> InitialState {
+    InitialState::Touching
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNumerics {
+    timestep: Option<f64>,
+    rayleigh_fraction: Option<f64>,
+    output_interval: Option<f64>,
+    plateau_start: Option<f64>,
+}
+
+/// Pass/fail tolerances. They grade other codes too, so they are set from what a correct code with
+/// a compliant contact can differ from the rigid-body solution by, not from what our engine reaches.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct InclineTolerances {
+    /// Relative, on θ(t_end).
+    pub rotation_at_end: f64,
+    /// Relative, on θ̇(t_end).
+    pub angular_velocity_at_end: f64,
+    /// Relative, on v(t_end).
+    pub velocity_at_end: f64,
+    /// Relative, on the mean torque over the plateau window.
+    pub torque_plateau: f64,
+    /// Absolute (deg), on the transition angle found by bisection.
+    pub transition_friction_deg: f64,
+    /// Absolute, on the slip ratio (v - ω r)/v at t_end.
+    pub slip_ratio: f64,
+    /// A run whose end slip ratio is under this counts as rolling.
+    pub regime_threshold: f64,
+    /// Relative, on θ, θ̇ and v at t_end against the compliant start-up solution.
+    pub compliant: f64,
+}
+
+impl Default for InclineTolerances {
+    fn default() -> Self {
+        InclineTolerances {
+            rotation_at_end: 1e-3,
+            angular_velocity_at_end: 1e-3,
+            velocity_at_end: 1e-3,
+            torque_plateau: 1e-3,
+            transition_friction_deg: 0.05,
+            slip_ratio: 1e-3,
+            regime_threshold: 1e-5,
+            compliant: 1e-6,
+        }
+    }
+}
+
+/// Why each default has its value (the report and results.json carry these sentences).
+pub const BASIS_KINEMATICS: &str = "A correct code differs from the rigid-body solution by the start-up \
+transient of its compliant contact (of order 1e-5 to 1e-4 of θ(t_end) for a release from touching, \
+a few contact periods out of t_end) and by lever-arm conventions (r or r - δ, δ/r ~ 1e-6); wrong \
+inertia, friction or integration errs by 1e-2 or more. 1e-3 separates the two.";
+pub const BASIS_TORQUE: &str = "The plateau torque is F r with F = μ m g cos β (sliding) or \
+k/(1+k) m g sin β (rolling); a lever arm of r - δ/2 instead of r changes it by δ/(2r) ~ 1e-6, a \
+normal force still ringing after a release from touching averages out over the window. 1e-3 \
+flags a wrong friction force, not a convention.";
+pub const BASIS_TRANSITION: &str = "Bisection brackets the angle to ±0.01°; with the slip ratio \
+threshold the classification moves it by under 0.005°. 0.05° leaves room for a code's start-up \
+transient near the transition, where the rolling friction need approaches μ m g cos β.";
+pub const BASIS_SLIP: &str = "The slip ratio (v - ω r)/v is 0 when rolling and 1 - α r / a when \
+sliding; the start-up lag of a compliant contact shifts it by about 3.5 lag/t_end, largest near \
+φ_L. 1e-3 flags a wrong regime or inertia.";
+pub const BASIS_COMPLIANT: &str = "Against the rigid-body motion after the compliant start-up (the \
+friction of the case's own tangential spring and dashpot rising from zero, solved in closed \
+form): what is left is the integrator's error, O(Δt²) in the rise, under 1e-7 at Δt ≤ 0.2 Δt_R; \
+1e-6 leaves a factor ten.";
+
+/// A validated incline case.
+#[derive(Clone, Debug)]
+pub struct InclineSpec {
+    pub common: Common,
+    pub shape: Shape,
+    pub diameter: f64,
+    pub density: f64,
+    pub contact: ContactSpec,
+    pub angle_deg: f64,
+    pub friction_deg: Vec<f64>,
+    pub duration: f64,
+    pub gravity: f64,
+    pub initial_state: InitialState,
+    /// Resolved time step (s).
+    pub timestep: f64,
+    /// As given: `timestep` or `rayleigh_fraction`.
+    pub timestep_given_as: &'static str,
+    pub rayleigh_step: Option<f64>,
+    pub step_limit: StepLimit,
+    pub output_interval: f64,
+    pub plateau_start: f64,
+    pub tolerances: InclineTolerances,
+    pub notes: BTreeMap<String, String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInclineSpec {
+    id: String,
+    kind: String,
+    title: String,
+    reference: String,
+    particle: RawParticle,
+    contact: RawContact,
+    incline: RawIncline,
+    numerics: RawNumerics,
+    #[serde(default)]
+    tolerances: InclineTolerances,
+    #[serde(default)]
+    notes: BTreeMap<String, String>,
+}
+
+/// The body's mass and inertia: a sphere, or a disk of unit thickness (mass per metre).
+pub fn body(shape: Shape, radius: f64, density: f64) -> (f64, f64) {
+    let mass = match shape {
+        Shape::Sphere => crate::cases::common::sphere_mass(radius, density),
+        Shape::Disk => density * std::f64::consts::PI * radius * radius,
+    };
+    (mass, shape.inertia_factor() * mass * radius * radius)
+}
+
+/// Allowed ranges of an incline case.
+pub const ANGLE: Bound = Bound::closed(0.1, 89.9, "deg");
+pub const FRICTION: Bound = Bound::closed(0.0, 89.9, "deg");
+pub const GRAVITY: Bound = Bound::closed(1e-3, 1e5, "m/s²");
+/// Relative tolerances must stay below what a wrong inertia does: a sphere taken as a disk rolls
+/// with 2/3 g sin β instead of 5/7 g sin β, 7 % less.
+pub const CEILING_RELATIVE: f64 = 0.05;
+const WHY_RELATIVE: &str = "a looser one would pass a sphere rolling with a disk's inertia (7 % slower)";
+/// The sphere's and the disk's limiting angles at β = 45° differ by 2.5°.
+pub const CEILING_TRANSITION_DEG: f64 = 1.0;
+const WHY_TRANSITION: &str = "the sphere's and the disk's limiting angles at 45° differ by 2.5°";
+
+/// What each field of an incline case file allows, for type errors and missing keys.
+pub fn allowed(field: &str) -> Option<String> {
+    let bound = |b: Bound| Some(b.describe());
+    match field {
+        "id" => Some("1–80 characters of a–z, 0–9, '-' or '_'".into()),
+        "kind" => Some("\"incline\" or \"fcc-triaxial\"".into()),
+        "title" | "reference" => Some("a non-empty string".into()),
+        "particle" => Some("a table with shape, diameter and density".into()),
+        "particle.shape" => Some("\"sphere\" or \"disk\"".into()),
+        "particle.diameter" => bound(crate::cases::common::DIAMETER),
+        "particle.density" => bound(crate::cases::common::DENSITY),
+        "contact" | "contact.model" => Some(
+            "model = \"hertz-mindlin\" with youngs_modulus, poisson_ratio and restitution, or \"linear\" with normal_stiffness, shear_stiffness and an optional damping_ratio".into(),
+        ),
+        "contact.youngs_modulus" => bound(crate::cases::common::MODULUS),
+        "contact.poisson_ratio" => bound(crate::cases::common::POISSON),
+        "contact.restitution" => bound(crate::cases::common::RESTITUTION),
+        "contact.normal_stiffness" => bound(crate::cases::common::STIFFNESS),
+        "contact.shear_stiffness" => bound(crate::cases::common::SHEAR_STIFFNESS),
+        "contact.damping_ratio" => bound(crate::cases::common::DAMPING_RATIO),
+        "incline" => Some("a table with angle_deg, friction_deg and duration".into()),
+        "incline.angle_deg" => bound(ANGLE),
+        "incline.gravity" => bound(GRAVITY),
+        "incline.duration" => Some("a finite number > 0 s, at least ten time steps".into()),
+        "incline.initial_state" => Some("\"touching\" or \"static-overlap\"".into()),
+        f if f.starts_with("incline.friction_deg") => Some(format!(
+            "a list of 1 to {} angles, each {}",
+            crate::cases::common::MAX_LIST,
+            FRICTION.describe()
+        )),
+        "numerics" => Some("a table with timestep or rayleigh_fraction".into()),
+        "numerics.timestep" => Some("a number > 0 s, at most the stability limit".into()),
+        "numerics.rayleigh_fraction" => Some("a number > 0, with a Hertz–Mindlin contact".into()),
+        "numerics.output_interval" => Some("a number of seconds from the time step to the duration".into()),
+        "numerics.plateau_start" => Some("a number of seconds in [0, duration)".into()),
+        "tolerances.transition_friction_deg" => Some(format!("a number in (0, {CEILING_TRANSITION_DEG}] deg")),
+        f if f.starts_with("tolerances") => Some(format!("a number in (0, {CEILING_RELATIVE}]")),
+        f if f.starts_with("notes") => Some("a table of strings".into()),
+        _ => None,
+    }
+}
+
+impl InclineSpec {
+    pub fn radius(&self) -> f64 {
+        0.5 * self.diameter
+    }
+
+    pub fn angle(&self) -> f64 {
+        self.angle_deg.to_radians()
+    }
+
+    pub fn mass_inertia(&self) -> (f64, f64) {
+        body(self.shape, self.radius(), self.density)
+    }
+
+    pub fn analytic(&self, friction_deg: f64) -> Incline {
+        Incline {
+            shape: self.shape,
+            radius: self.radius(),
+            mass: self.mass_inertia().0,
+            angle: self.angle(),
+            friction_angle: friction_deg.to_radians(),
+            gravity: self.gravity,
+        }
+    }
+
+    pub fn steps(&self) -> u64 {
+        (self.duration / self.timestep).round() as u64
+    }
+
+    pub fn steps_per_sample(&self) -> u64 {
+        ((self.output_interval / self.timestep).round() as u64).max(1)
+    }
+
+    /// Work and memory of the sweep and of the transition search at its longest (a bracket as wide
+    /// as β, split in three per round with two runs until it is 0.02° wide).
+    pub fn work(&self) -> Plan {
+        let steps = self.steps() as f64;
+        let runs = self.friction_deg.len();
+        let rounds = (self.angle_deg / TRANSITION_RESOLUTION_DEG)
+            .log(3.0)
+            .ceil()
+            .max(0.0);
+        let rows = (self.steps() / self.steps_per_sample() + 2) as f64;
+        let samples = rows * columns().len() as f64 * runs as f64;
+        Plan {
+            particle_steps: steps * (runs as f64 + 2.0 * rounds),
+            largest_run: steps,
+            runs,
+            samples,
+            // Every series is held until the folder is written, as numbers and as CSV text.
+            peak_bytes: plan::BASE_BYTES + samples * plan::BYTES_PER_SAMPLE,
+            rate: plan::INCLINE_RATE,
+            work_fields: "incline.duration / numerics.timestep (steps per run) and incline.friction_deg (runs)",
+            memory_fields: "incline.duration / numerics.output_interval (samples per run) and incline.friction_deg (runs)",
+        }
+    }
+
+    /// The compliant start-up solution at this friction angle; only for a release at the static
+    /// overlap (the normal contact in equilibrium), and only where its closed form applies.
+    pub fn compliant_release(&self, friction_deg: f64) -> Option<CompliantRelease> {
+        if self.initial_state != InitialState::StaticOverlap {
+            return None;
+        }
+        CompliantRelease::new(
+            self.analytic(friction_deg),
+            with_law(self, friction_deg, TangentialProbe),
+        )
+    }
+
+    /// Normal force the contact carries at rest, m g cos β (N).
+    fn resting_normal_force(&self) -> f64 {
+        self.mass_inertia().0 * self.gravity * self.angle().cos()
+    }
+}

@@ -1,0 +1,366 @@
+//! The incline on our engine: the contact law chosen once per run, the release, the samples,
+//! the regimes and the transition search.
+
+use super::*;
+
+/// Something to do with the case's contact law, whatever its type (one dispatch per run, none in
+/// the force loop).
+pub trait WithLaw {
+    type Output;
+    fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> Self::Output;
+}
+
+/// Overlap at which the elastic normal force equals a given force.
+pub trait InverseNormal {
+    fn overlap_for(&self, force: f64, eff_radius: f64) -> f64;
+}
+
+impl InverseNormal for HertzMindlin {
+    fn overlap_for(&self, force: f64, eff_radius: f64) -> f64 {
+        hertz::static_overlap(force, self.e_star, eff_radius)
+    }
+}
+
+impl InverseNormal for LinearSpring {
+    fn overlap_for(&self, force: f64, _eff_radius: f64) -> f64 {
+        force / self.normal_stiffness
+    }
+}
+
+/// Builds the contact law of the case at friction angle `friction_deg` and hands it to `job`.
+/// The wall is of the particle's material (as with one atom type in LIGGGHTS):
+/// E* = E / (2(1-ν²)), G* = E / (4(2-ν)(1+ν)).
+pub fn with_law<J: WithLaw>(spec: &InclineSpec, friction_deg: f64, job: J) -> J::Output {
+    let mu = friction_deg.to_radians().tan();
+    match spec.contact {
+        ContactSpec::HertzMindlin {
+            youngs_modulus: e,
+            poisson_ratio: nu,
+            restitution,
+        } => job.call(spec, crate::cases::common::hertz_mindlin(e, nu, restitution, mu)),
+        ContactSpec::Linear {
+            normal_stiffness,
+            shear_stiffness,
+            damping_ratio,
+        } => job.call(
+            spec,
+            LinearSpring {
+                normal_stiffness,
+                shear_stiffness,
+                damping_ratio,
+                friction: mu,
+            },
+        ),
+    }
+}
+
+pub(super) struct StepLimitProbe;
+
+impl WithLaw for StepLimitProbe {
+    type Output = StepLimit;
+    fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> StepLimit {
+        let (mass, inertia) = spec.mass_inertia();
+        // Twice the static overlap bounds the peak of a release from touching (1.84 δ0 for Hertz).
+        let overlap = 2.0 * law.overlap_for(spec.resting_normal_force(), spec.radius());
+        wall_contact_limit(&law, overlap, spec.radius(), mass, inertia)
+    }
+}
+
+pub(super) struct TangentialProbe;
+
+impl WithLaw for TangentialProbe {
+    type Output = TangentialContact;
+    fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> TangentialContact {
+        let (mass, _) = spec.mass_inertia();
+        let overlap = law.overlap_for(spec.resting_normal_force(), spec.radius());
+        let c = law.coefficients(overlap, spec.radius(), mass);
+        TangentialContact {
+            stiffness: c.tangential_stiffness,
+            damping: c.tangential_damping,
+        }
+    }
+}
+
+pub(super) struct InitialOverlap;
+
+impl WithLaw for InitialOverlap {
+    type Output = f64;
+    fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> f64 {
+        match spec.initial_state {
+            InitialState::StaticOverlap => law.overlap_for(spec.resting_normal_force(), spec.radius()),
+            InitialState::Touching => 0.0,
+        }
+    }
+}
+
+/// Columns of an incline series, in order.
+pub fn columns() -> Vec<Column> {
+    [
+        ("time", "s"),
+        ("torque", "N m"),
+        ("angular_velocity", "rad/s"),
+        ("rotation", "rad"),
+        ("velocity", "m/s"),
+        ("displacement", "m"),
+        ("normal_force", "N"),
+        ("friction_force", "N"),
+        ("slip_velocity", "m/s"),
+    ]
+    .iter()
+    .map(|(n, u)| Column::new(n, u))
+    .collect()
+}
+
+/// The state at the end of a run, and its samples when asked for.
+#[derive(Clone, Debug)]
+pub struct Simulated {
+    pub friction_deg: f64,
+    pub series: Series,
+    pub end: Vec<f64>,
+}
+
+/// One release at one friction angle.
+pub struct Release<'a> {
+    pub friction_deg: f64,
+    pub sampled: bool,
+    pub progress: &'a ProgressBar,
+}
+
+impl WithLaw for Release<'_> {
+    type Output = Result<Simulated, RunError>;
+
+    fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> Self::Output {
+        let mut world = build_world(spec, law);
+        world.prepare();
+        let mut series = Series::new(columns());
+        let sample = |world: &World<L>| sample_row(spec, world);
+        if self.sampled {
+            series.rows.push(sample(&world));
+        }
+        let total = spec.steps();
+        let chunk = spec.steps_per_sample();
+        let mut done = 0;
+        while done < total {
+            let n = chunk.min(total - done);
+            for _ in 0..n {
+                world.step();
+            }
+            done += n;
+            world.check_health().map_err(|reason| RunError {
+                case: spec.common.id.clone(),
+                run: format!("friction {}°", self.friction_deg),
+                context: format!("unstable at t = {:.6e} s", world.time),
+                instability: Some(reason),
+            })?;
+            if self.sampled {
+                series.rows.push(sample(&world));
+            }
+            self.progress.inc(n);
+        }
+        Ok(Simulated {
+            friction_deg: self.friction_deg,
+            end: sample(&world),
+            series,
+        })
+    }
+}
+
+/// The scene: one body on the plane y = 0 under tilted gravity.
+pub fn build_world<L: ContactLaw + InverseNormal + Copy>(spec: &InclineSpec, law: L) -> World<L> {
+    let dimension = match spec.shape {
+        Shape::Sphere => Dimension::Three,
+        Shape::Disk => Dimension::Two,
+    };
+    let overlap = InitialOverlap.call(spec, law);
+    let mut world = World::new(dimension, law, spec.timestep);
+    let beta = spec.angle();
+    world.gravity = Vector3::new(beta.sin(), -beta.cos(), 0.0) * spec.gravity;
+    world.walls.push(Wall {
+        point: Vector3::zeros(),
+        normal: Vector3::y(),
+        velocity: Vector3::zeros(),
+    });
+    let (mass, inertia) = spec.mass_inertia();
+    let r = spec.radius();
+    world
+        .particles
+        .push(Vector3::new(0.0, r - overlap, 0.0), r, mass, inertia);
+    world
+}
+
+/// Axis of downhill rolling: n × downhill = y × x = -z.
+const ROLLING_AXIS: Vector3<f64> = Vector3::new(0.0, 0.0, -1.0);
+
+fn sample_row<L: ContactLaw>(spec: &InclineSpec, world: &World<L>) -> Vec<f64> {
+    let p = &world.particles;
+    let contact = &world.wall_contacts[0];
+    let r = spec.radius();
+    let lever = Vector3::new(0.0, -r, 0.0);
+    let torque = if contact.active {
+        lever.cross(&contact.force.tangential).dot(&ROLLING_AXIS)
+    } else {
+        0.0
+    };
+    let slip = (p.velocity[0] + p.angular_velocity[0].cross(&lever)).x;
+    vec![
+        world.time,
+        torque,
+        p.angular_velocity[0].dot(&ROLLING_AXIS),
+        p.rotation[0].dot(&ROLLING_AXIS),
+        p.velocity[0].x,
+        p.position[0].x,
+        if contact.active { contact.force.normal } else { 0.0 },
+        // Friction acts up the slope: -x.
+        if contact.active {
+            -contact.force.tangential.x
+        } else {
+            0.0
+        },
+        slip,
+    ]
+}
+
+/// Regime from a simulated end state: rolling when the slip ratio is under the threshold.
+pub fn classify(end_velocity: f64, end_slip: f64, threshold: f64) -> (Regime, f64) {
+    let ratio = if end_velocity != 0.0 {
+        end_slip / end_velocity
+    } else {
+        0.0
+    };
+    let regime = if ratio.abs() <= threshold {
+        Regime::Rolling
+    } else {
+        Regime::Sliding
+    };
+    (regime, ratio)
+}
+
+fn end_regime(spec: &InclineSpec, sim: &Simulated) -> (Regime, f64) {
+    let idx = |name: &str| columns().iter().position(|c| c.name == name).unwrap();
+    classify(
+        sim.end[idx("velocity")],
+        sim.end[idx("slip_velocity")],
+        spec.tolerances.regime_threshold,
+    )
+}
+
+/// Bracket width at which the bisection stops: ±0.01°.
+pub const TRANSITION_RESOLUTION_DEG: f64 = 0.02;
+
+/// Finds the sliding–rolling transition from simulations alone: starts from the sweep's largest
+/// sliding and smallest rolling angle (or from 0° and β), then splits the bracket in three with two
+/// runs in parallel per round until it is under 0.02° wide.
+fn find_transition(
+    spec: &InclineSpec,
+    sweep: &[Simulated],
+    progress: &ProgressBar,
+) -> Result<Scalar, RunError> {
+    let mut lo = 0.0f64;
+    let mut hi = spec.angle_deg;
+    for sim in sweep {
+        match end_regime(spec, sim).0 {
+            Regime::Sliding => lo = lo.max(sim.friction_deg),
+            Regime::Rolling => hi = hi.min(sim.friction_deg),
+        }
+    }
+    let mut evaluations = Vec::new();
+    let consistent = lo < hi;
+    while consistent && hi - lo > TRANSITION_RESOLUTION_DEG {
+        let third = (hi - lo) / 3.0;
+        let probes = [lo + third, hi - third];
+        progress.inc_length(2 * spec.steps());
+        let found: Vec<Simulated> = probes
+            .par_iter()
+            .map(|&phi| {
+                with_law(
+                    spec,
+                    phi,
+                    Release {
+                        friction_deg: phi,
+                        sampled: false,
+                        progress,
+                    },
+                )
+            })
+            .collect::<Result<_, _>>()?;
+        let regimes: Vec<(Regime, f64)> = found.iter().map(|s| end_regime(spec, s)).collect();
+        for (phi, (regime, ratio)) in probes.iter().zip(&regimes) {
+            evaluations.push(json!({"friction_deg": phi, "regime": regime.name(), "slip_ratio": ratio}));
+        }
+        match (regimes[0].0, regimes[1].0) {
+            (Regime::Rolling, _) => hi = probes[0],
+            (Regime::Sliding, Regime::Rolling) => {
+                lo = probes[0];
+                hi = probes[1];
+            }
+            (Regime::Sliding, Regime::Sliding) => lo = probes[1],
+        }
+    }
+    Ok(Scalar {
+        quantity: "transition_friction_deg".into(),
+        unit: "deg".into(),
+        params: Params::new(),
+        value: if consistent { 0.5 * (lo + hi) } else { f64::NAN },
+        uncertainty: consistent.then_some(0.5 * (hi - lo)),
+        detail: json!({
+            "bracket_deg": [lo, hi],
+            "consistent": consistent,
+            "evaluations": evaluations,
+        }),
+    })
+}
+
+pub(super) fn friction_params(friction_deg: f64) -> Params {
+    let mut p = Params::new();
+    p.insert("friction_deg".into(), json!(friction_deg));
+    p
+}
+
+/// Label of a run's CSV file.
+pub fn run_label(friction_deg: f64) -> String {
+    format!("friction_{}deg", format!("{friction_deg}").replace('.', "p"))
+}
+
+/// Runs the sweep (in parallel) and the transition search.
+pub fn run(spec: &InclineSpec, progress: &ProgressBar) -> Result<Outcome, RunError> {
+    let sweep: Vec<Simulated> = spec
+        .friction_deg
+        .par_iter()
+        .map(|&phi| {
+            with_law(
+                spec,
+                phi,
+                Release {
+                    friction_deg: phi,
+                    sampled: true,
+                    progress,
+                },
+            )
+        })
+        .collect::<Result<_, _>>()?;
+    let transition = find_transition(spec, &sweep, progress)?;
+    let runs = sweep
+        .into_iter()
+        .map(|sim| {
+            let (regime, ratio) = end_regime(spec, &sim);
+            let mut summary = Params::new();
+            summary.insert("regime".into(), json!(regime.name()));
+            summary.insert(
+                "regime_analytic".into(),
+                json!(spec.analytic(sim.friction_deg).regime().name()),
+            );
+            summary.insert("slip_ratio_at_end".into(), json!(ratio));
+            Run {
+                label: run_label(sim.friction_deg),
+                params: friction_params(sim.friction_deg),
+                series: sim.series,
+                summary,
+            }
+        })
+        .collect();
+    Ok(Outcome {
+        parameters: parameters(spec),
+        runs,
+        scalars: vec![transition],
+    })
+}
