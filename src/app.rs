@@ -15,6 +15,8 @@ use crate::results::{CaseHead, CaseResult, Machine, Results, Status, Tool, SCHEM
 pub const EXIT_PASS: u8 = 0;
 pub const EXIT_FAIL: u8 = 1;
 pub const EXIT_INPUT: u8 = 2;
+/// The cases ran but their report could not be put in place (a full disk, a folder that changed).
+pub const EXIT_OUTPUT: u8 = 3;
 
 fn progress_bar(total: u64) -> ProgressBar {
     if !std::io::stderr().is_terminal() {
@@ -118,7 +120,7 @@ pub fn run(
     }
     if let Err(e) = claim.write(&artifacts) {
         eprintln!("error: {}: cannot write the output folder: {e}", out.display());
-        return EXIT_FAIL;
+        return EXIT_OUTPUT;
     }
     println!(
         "wrote {} and {}",
@@ -218,11 +220,17 @@ pub fn list(paths: &[PathBuf], full: bool) -> u8 {
             for f in files {
                 let c = f.spec.common();
                 let plan = f.spec.plan(threads);
+                let refused = crate::plan::refusal(&plan, threads, crate::plan::machine_memory()).is_some();
                 println!(
-                    "{:<40} {:<14} {:>8}  {}",
+                    "{:<40} {:<14} {:>8}{}  {}",
                     c.id,
                     c.kind,
                     crate::plan::duration(plan.seconds(threads)),
+                    if refused {
+                        " (beyond the bounds: needs --allow-long)"
+                    } else {
+                        ""
+                    },
                     c.title
                 );
             }

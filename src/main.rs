@@ -30,8 +30,8 @@ enum Command {
         /// the same lattice).
         #[arg(long)]
         full: bool,
-        /// Run cases beyond the work, sample and memory bounds (about three hours of one core,
-        /// 2e8 samples, the machine's memory).
+        /// Run cases beyond the work, sample and memory bounds (1e11 particle-steps or three hours
+        /// estimated, 1e7 samples, the machine's memory).
         #[arg(long)]
         allow_long: bool,
     },

@@ -12,7 +12,7 @@
 
 use std::fs::File;
 use std::io::Write;
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
@@ -50,6 +50,8 @@ struct Active {
     parent: PathBuf,
     name: String,
     lock_path: PathBuf,
+    /// The new report is in place: an interrupt now changes nothing, and the run ends as it would.
+    written: bool,
 }
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -61,34 +63,25 @@ fn staging_name(name: &str, what: &str, pid: u32) -> String {
     format!(".{name}.{what}-{pid}")
 }
 
-/// `path` made absolute and free of `.` and `..`, without requiring it to exist (a missing tail is
-/// appended to the canonical form of its nearest existing ancestor).
+/// `path` made absolute as the kernel resolves it (symbolic links and `..` in the order they
+/// appear), without requiring it to exist: a missing tail is appended to the canonical form of its
+/// nearest existing ancestor.
 fn absolute(path: &Path) -> std::io::Result<PathBuf> {
     let joined = if path.is_absolute() {
         path.to_path_buf()
     } else {
         std::env::current_dir()?.join(path)
     };
-    let mut clean = PathBuf::new();
-    for c in joined.components() {
-        match c {
-            Component::ParentDir => {
-                clean.pop();
-            }
-            Component::CurDir => {}
-            other => clean.push(other),
-        }
-    }
-    let mut existing = clean.clone();
+    let mut existing = joined.clone();
     let mut tail = Vec::new();
-    while !existing.exists() {
+    while std::fs::symlink_metadata(&existing).is_err() {
         match existing.file_name() {
             Some(n) => tail.push(n.to_os_string()),
             None => break,
         }
         existing.pop();
     }
-    let mut out = existing.canonicalize().unwrap_or(existing);
+    let mut out = existing.canonicalize()?;
     for n in tail.into_iter().rev() {
         out.push(n);
     }
@@ -98,6 +91,18 @@ fn absolute(path: &Path) -> std::io::Result<PathBuf> {
 /// Claims `out` for a run that reads `inputs`: refuses what must not be replaced, takes the lock,
 /// removes stale staging folders. Nothing of the user's is touched on refusal.
 pub fn claim(out: &Path, inputs: &[PathBuf]) -> Result<Claim, OutError> {
+    use std::os::unix::fs::MetadataExt;
+    let given = out.to_string_lossy();
+    let given = Path::new(given.trim_end_matches('/'));
+    if let Ok(meta) = std::fs::symlink_metadata(given) {
+        if meta.file_type().is_symlink() && std::fs::metadata(given).is_err() {
+            return Err(refuse(
+                out,
+                "is a symbolic link to a missing target; give a folder, e.g. --out report",
+            ));
+        }
+    }
+    // A symbolic link is followed: the rules below apply to what it points to.
     let abs = absolute(out).map_err(|e| refuse(out, e.to_string()))?;
     let name = match abs.file_name() {
         Some(n) => n.to_string_lossy().into_owned(),
@@ -108,12 +113,39 @@ pub fn claim(out: &Path, inputs: &[PathBuf]) -> Result<Claim, OutError> {
             ))
         }
     };
+    // The staging folder's name must fit where the folder's does (255 bytes).
+    if staging_name(&name, "tmp", u32::MAX).len() > 255 {
+        return Err(refuse(
+            out,
+            "is a name too long to stage the report beside it; give a shorter one",
+        ));
+    }
     let parent = abs.parent().map(Path::to_path_buf).unwrap_or_default();
     if let Ok(cwd) = std::env::current_dir().and_then(|d| d.canonicalize()) {
         if cwd.starts_with(&abs) {
             return Err(refuse(
                 out,
                 "is the current folder or one of its parents, and replacing it would delete everything in it; give a folder of its own, e.g. --out report",
+            ));
+        }
+    }
+    if let Ok(meta) = std::fs::metadata(&abs) {
+        if !meta.is_dir() {
+            let what = if inputs.iter().any(|i| absolute(i).is_ok_and(|a| a == abs)) {
+                "is a case file given to this run"
+            } else {
+                "is a file, not a folder"
+            };
+            return Err(refuse(
+                out,
+                format!("{what}; a report is a folder: give a new name, e.g. --out report"),
+            ));
+        }
+        let parent_dev = std::fs::metadata(&parent).map(|m| m.dev());
+        if parent_dev.is_ok_and(|d| d != meta.dev()) {
+            return Err(refuse(
+                out,
+                "is a mount point: a report is written beside its folder and swapped into place, which a mount point does not allow; give a folder inside it, e.g. --out DIR/report",
             ));
         }
     }
@@ -129,20 +161,6 @@ pub fn claim(out: &Path, inputs: &[PathBuf]) -> Result<Claim, OutError> {
             ));
         }
     }
-    if let Ok(meta) = std::fs::symlink_metadata(&abs) {
-        if meta.file_type().is_symlink() {
-            return Err(refuse(
-                out,
-                "is a symbolic link; give the folder it points to, or a new name",
-            ));
-        }
-        if !meta.is_dir() {
-            return Err(refuse(
-                out,
-                "is a file, not a folder; a report is a folder: give a new name, e.g. --out report",
-            ));
-        }
-    }
     std::fs::create_dir_all(&parent)
         .map_err(|e| refuse(out, format!("cannot create {}: {e}", parent.display())))?;
     let lock_path = parent.join(format!(".{name}.lock"));
@@ -151,6 +169,7 @@ pub fn claim(out: &Path, inputs: &[PathBuf]) -> Result<Claim, OutError> {
         parent: parent.clone(),
         name: name.clone(),
         lock_path: lock_path.clone(),
+        written: false,
     });
     // From here a refusal drops the claim, which removes the lock file.
     let claim = Claim {
@@ -160,11 +179,24 @@ pub fn claim(out: &Path, inputs: &[PathBuf]) -> Result<Claim, OutError> {
         lock_path,
         _lock: lock,
     };
-    // Holding the lock: the folder's content cannot change under another run.
+    // Holding the lock: no other run changes the folder or its staging folders.
+    claim.recover();
     if claim.out.is_dir() {
         check_replaceable(out, &claim.out)?;
     }
     remove_stale(&claim.parent, &claim.name);
+    // Whether the report can be staged beside the folder: found now, not after the run.
+    let probe = claim
+        .parent
+        .join(staging_name(&claim.name, "tmp", std::process::id()));
+    std::fs::create_dir(&probe)
+        .and_then(|_| std::fs::remove_dir(&probe))
+        .map_err(|e| {
+            refuse(
+                out,
+                format!("cannot write beside it in {}: {e}", claim.parent.display()),
+            )
+        })?;
     Ok(claim)
 }
 
@@ -224,13 +256,15 @@ fn lock_file(out: &Path, lock_path: &Path) -> Result<File, OutError> {
     ))
 }
 
-/// Every file below `dir`, relative to it, sorted.
+/// Every file below `dir` and every empty folder (with a trailing `/`), relative to it, sorted.
 fn files_below(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     let mut stack = vec![PathBuf::new()];
     while let Some(rel) = stack.pop() {
+        let mut empty = true;
         for entry in std::fs::read_dir(dir.join(&rel))? {
             let entry = entry?;
+            empty = false;
             let path = rel.join(entry.file_name());
             if entry.file_type()?.is_dir() {
                 stack.push(path);
@@ -238,19 +272,24 @@ fn files_below(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
                 out.push(path);
             }
         }
+        if empty && !rel.as_os_str().is_empty() {
+            out.push(PathBuf::from(format!("{}/", rel.display())));
+        }
     }
     out.sort();
     Ok(out)
 }
 
-/// Whether a file lies in the layout of a report (for folders written before manifests).
-fn in_report_layout(rel: &Path) -> bool {
-    let s = rel.to_string_lossy();
+/// Whether a file lies in the layout of a report of the cases `ids` (for folders written before
+/// manifests): index.html, results.json, data/<id>/<run>.csv, figures/<id>/<figure>.svg.
+fn in_report_layout(rel: &Path, ids: &[String]) -> bool {
+    let parts: Vec<String> = rel.iter().map(|p| p.to_string_lossy().into_owned()).collect();
     let ext = |e: &str| rel.extension().is_some_and(|x| x == e);
-    s == "index.html"
-        || s == "results.json"
-        || (s.starts_with("figures/") && ext("svg"))
-        || (s.starts_with("data/") && ext("csv"))
+    match parts.as_slice() {
+        [f] => f == "index.html" || f == "results.json",
+        [top, id, _] if ids.contains(id) => (top == "data" && ext("csv")) || (top == "figures" && ext("svg")),
+        _ => false,
+    }
 }
 
 /// A folder may be replaced when it is empty or holds an earlier report and nothing else.
@@ -285,10 +324,19 @@ fn check_replaceable(out: &Path, dir: &Path) -> Result<(), OutError> {
                 .collect()
         }
         Err(_) => {
-            let schema = std::fs::read(dir.join("results.json"))
+            let results = std::fs::read(dir.join("results.json"))
                 .ok()
-                .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+                .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
+            let schema = results
+                .as_ref()
                 .and_then(|v| v.get("schema").and_then(|s| s.as_str()).map(str::to_string));
+            let ids: Vec<String> = results
+                .as_ref()
+                .and_then(|v| v.get("cases").and_then(|c| c.as_array()).cloned())
+                .unwrap_or_default()
+                .iter()
+                .filter_map(|c| c.get("id").and_then(|i| i.as_str()).map(str::to_string))
+                .collect();
             if !schema.is_some_and(|s| s.starts_with("demverify.results/")) {
                 return Err(refuse(
                     out,
@@ -300,7 +348,11 @@ fn check_replaceable(out: &Path, dir: &Path) -> Result<(), OutError> {
                     ),
                 ));
             }
-            files.iter().filter(|f| !in_report_layout(f)).cloned().collect()
+            files
+                .iter()
+                .filter(|f| !in_report_layout(f, &ids))
+                .cloned()
+                .collect()
         }
     };
     if foreign.is_empty() {
@@ -318,21 +370,86 @@ fn check_replaceable(out: &Path, dir: &Path) -> Result<(), OutError> {
     }
 }
 
-/// Removes `.NAME.tmp-*` and `.NAME.old-*` beside the folder: with the lock held, they belong to
-/// runs that died.
-fn remove_stale(parent: &Path, name: &str) {
+/// Whether a folder holds nothing but what a run writes (a staging folder, or a report).
+fn only_report_files(dir: &Path) -> bool {
+    files_below(dir).is_ok_and(|files| {
+        files.iter().all(|f| {
+            let parts: Vec<String> = f.iter().map(|p| p.to_string_lossy().into_owned()).collect();
+            let ext = |e: &str| f.extension().is_some_and(|x| x == e);
+            match parts.as_slice() {
+                [n] => n == "index.html" || n == "results.json" || n == MANIFEST,
+                [top, _, _] => (top == "data" && ext("csv")) || (top == "figures" && ext("svg")),
+                _ => false,
+            }
+        })
+    })
+}
+
+/// `.NAME.tmp-PID` and `.NAME.old-PID` beside the folder, with their pids.
+fn staging_folders(parent: &Path, name: &str) -> Vec<(PathBuf, &'static str)> {
     let Ok(entries) = std::fs::read_dir(parent) else {
-        return;
+        return Vec::new();
     };
-    let prefixes = [format!(".{name}.tmp-"), format!(".{name}.old-")];
+    let mut found = Vec::new();
     for entry in entries.flatten() {
         let file_name = entry.file_name().to_string_lossy().into_owned();
-        if prefixes.iter().any(|p| {
-            file_name
-                .strip_prefix(p.as_str())
+        for what in ["tmp", "old"] {
+            let prefix = format!(".{name}.{what}-");
+            if file_name
+                .strip_prefix(prefix.as_str())
                 .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
-        }) {
-            let _ = std::fs::remove_dir_all(entry.path());
+                && entry.path().is_dir()
+            {
+                found.push((entry.path(), what));
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// Removes the staging folders of runs that died: with the lock held, none is in use. A folder of
+/// that name holding anything a run does not write is left alone, with a warning.
+fn remove_stale(parent: &Path, name: &str) {
+    for (path, _) in staging_folders(parent, name) {
+        if only_report_files(&path) {
+            if let Err(e) = std::fs::remove_dir_all(&path) {
+                eprintln!(
+                    "warning: cannot remove {}, left by an earlier run: {e}",
+                    path.display()
+                );
+            }
+        } else {
+            eprintln!(
+                "warning: {} is named like a staging folder but holds other files: left alone",
+                path.display()
+            );
+        }
+    }
+}
+
+impl Claim {
+    /// A run that died between the two renames of its swap leaves no folder, its new report
+    /// complete in `.NAME.tmp-PID` (the manifest is written last) and the earlier one in
+    /// `.NAME.old-PID`: the newest complete one is put back in place.
+    fn recover(&self) {
+        if std::fs::symlink_metadata(&self.out).is_ok() {
+            return;
+        }
+        let complete = |p: &Path| p.join(MANIFEST).is_file() && only_report_files(p);
+        let folders = staging_folders(&self.parent, &self.name);
+        let pick = folders
+            .iter()
+            .find(|(p, what)| *what == "tmp" && complete(p))
+            .or_else(|| folders.iter().find(|(p, what)| *what == "old" && complete(p)));
+        if let Some((path, _)) = pick {
+            if std::fs::rename(path, &self.out).is_ok() {
+                eprintln!(
+                    "note: {} was missing after an interrupted run; its report was put back from {}",
+                    self.out.display(),
+                    path.display()
+                );
+            }
         }
     }
 }
@@ -353,6 +470,10 @@ pub fn handle_interrupts() {
         if let Some(signal) = signals.forever().next() {
             INTERRUPTED.store(true, Ordering::SeqCst);
             let guard = active();
+            if guard.as_ref().is_some_and(|a| a.written) {
+                // The new report is in place; the run ends with its own exit code.
+                return;
+            }
             if let Some(a) = guard.as_ref() {
                 let pid = std::process::id();
                 let _ = std::fs::remove_dir_all(a.parent.join(staging_name(&a.name, "tmp", pid)));
@@ -369,18 +490,26 @@ pub fn handle_interrupts() {
     });
 }
 
-fn interrupted_error() -> std::io::Error {
-    std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted")
+/// Why the report could not be put in place.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    #[error("{0}")]
+    Io(std::io::Error),
+    #[error("{reason}; the new report was written to {} instead", aside.display())]
+    Changed { reason: String, aside: PathBuf },
 }
 
 impl Claim {
     /// Writes `files` (paths relative to the folder) and a manifest listing them into a fresh
     /// folder beside it, then swaps that into place: a failure or an interrupt at any point leaves
     /// the previous folder as it was.
-    pub fn write(&self, files: &[(PathBuf, Vec<u8>)]) -> std::io::Result<()> {
-        let _guard = active();
+    pub fn write(&self, files: &[(PathBuf, Vec<u8>)]) -> Result<(), WriteError> {
+        let mut guard = active();
         if interrupted() {
-            return Err(interrupted_error());
+            return Err(WriteError::Io(std::io::Error::new(
+                std::io::ErrorKind::Interrupted,
+                "interrupted",
+            )));
         }
         let pid = std::process::id();
         let staging = self.parent.join(staging_name(&self.name, "tmp", pid));
@@ -391,7 +520,10 @@ impl Claim {
             let mut manifest = format!("{MANIFEST_HEADER}\n");
             for (rel, bytes) in files {
                 if interrupted() {
-                    return Err(interrupted_error());
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::Interrupted,
+                        "interrupted",
+                    ));
                 }
                 let path = staging.join(rel);
                 if let Some(dir) = path.parent() {
@@ -405,14 +537,26 @@ impl Claim {
         })();
         if let Err(e) = written {
             let _ = std::fs::remove_dir_all(&staging);
-            return Err(e);
+            return Err(WriteError::Io(e));
+        }
+        // The folder may have gained files while the cases ran (the lock keeps out other runs,
+        // not the user): look again, and keep the new report beside it rather than replace them.
+        if self.out.is_dir() {
+            if let Err(e) = check_replaceable(&self.out, &self.out) {
+                let aside = self.parent.join(format!("{}-{pid}", self.name));
+                std::fs::rename(&staging, &aside).map_err(WriteError::Io)?;
+                return Err(WriteError::Changed {
+                    reason: e.message,
+                    aside,
+                });
+            }
         }
         let had_previous = self.out.exists();
         if had_previous {
             let _ = std::fs::remove_dir_all(&retired);
             if let Err(e) = std::fs::rename(&self.out, &retired) {
                 let _ = std::fs::remove_dir_all(&staging);
-                return Err(e);
+                return Err(WriteError::Io(e));
             }
         }
         if let Err(e) = std::fs::rename(&staging, &self.out) {
@@ -420,10 +564,18 @@ impl Claim {
                 let _ = std::fs::rename(&retired, &self.out);
             }
             let _ = std::fs::remove_dir_all(&staging);
-            return Err(e);
+            return Err(WriteError::Io(e));
+        }
+        if let Some(a) = guard.as_mut() {
+            a.written = true;
         }
         if had_previous {
-            let _ = std::fs::remove_dir_all(&retired);
+            if let Err(e) = std::fs::remove_dir_all(&retired) {
+                eprintln!(
+                    "warning: cannot remove the earlier report, moved to {}: {e}",
+                    retired.display()
+                );
+            }
         }
         Ok(())
     }
@@ -516,8 +668,8 @@ mod tests {
     fn stale_staging_folders_are_removed() {
         let root = tempfile::tempdir().unwrap();
         let stale = root.path().join(".report.tmp-999999");
-        std::fs::create_dir(&stale).unwrap();
-        std::fs::write(stale.join("big.csv"), "x").unwrap();
+        std::fs::create_dir_all(stale.join("data/case")).unwrap();
+        std::fs::write(stale.join("data/case/big.csv"), "x").unwrap();
         let keep = root.path().join(".report.tmp-notes");
         std::fs::create_dir(&keep).unwrap();
         let _claim = claim(&root.path().join("report"), &[]).unwrap();
@@ -526,12 +678,45 @@ mod tests {
     }
 
     #[test]
+    fn links_are_followed_and_empty_folders_count() {
+        let root = tempfile::tempdir().unwrap();
+        let report = root.path().join("report");
+        claim(&report, &[])
+            .unwrap()
+            .write(&[("results.json".into(), b"{}".to_vec())])
+            .unwrap();
+        let link = root.path().join("link");
+        std::os::unix::fs::symlink(&report, &link).unwrap();
+        claim(&link, &[]).unwrap();
+        let dangling = root.path().join("dangling");
+        std::os::unix::fs::symlink(root.path().join("nowhere"), &dangling).unwrap();
+        assert!(claim(&dangling, &[])
+            .unwrap_err()
+            .to_string()
+            .contains("missing target"));
+        std::fs::create_dir_all(report.join("mydata/deeper")).unwrap();
+        let e = claim(&report, &[]).unwrap_err().to_string();
+        assert!(e.contains("mydata/deeper/"), "{e}");
+    }
+
+    #[test]
     fn a_report_written_before_manifests_is_recognised() {
         let root = tempfile::tempdir().unwrap();
         let out = root.path().join("report");
         std::fs::create_dir_all(out.join("data/case")).unwrap();
-        std::fs::write(out.join("results.json"), r#"{"schema": "demverify.results/1"}"#).unwrap();
+        std::fs::write(
+            out.join("results.json"),
+            r#"{"schema": "demverify.results/1", "cases": [{"id": "case"}]}"#,
+        )
+        .unwrap();
         std::fs::write(out.join("data/case/run.csv"), "t [s]\n").unwrap();
-        claim(&out, &[]).unwrap();
+        drop(claim(&out, &[]).unwrap());
+        // A CSV of the user's outside the cases' folders makes it theirs.
+        std::fs::create_dir_all(out.join("data/mine")).unwrap();
+        std::fs::write(out.join("data/mine/thesis-data.csv"), "x\n").unwrap();
+        assert!(claim(&out, &[])
+            .unwrap_err()
+            .to_string()
+            .contains("thesis-data.csv"));
     }
 }

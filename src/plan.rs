@@ -30,6 +30,9 @@ pub const MAX_PARTICLE_STEPS: f64 = 1e11;
 /// Beyond this many samples (values kept in series) a case is refused without `--allow-long`:
 /// about 300 MB of CSV (1.26e8 samples were measured to write 3.5 GB).
 pub const MAX_SAMPLES: f64 = 1e7;
+/// Beyond this estimated time a case is refused without `--allow-long`, whatever its
+/// particle-steps (large lattices run slower per sphere).
+pub const MAX_SECONDS: f64 = 3.0 * 3600.0;
 /// A case estimated to take longer than this gets a warning with its estimate.
 pub const WARN_SECONDS: f64 = 300.0;
 /// Bytes of engine state per sphere of an FCC lattice (particles, contacts, neighbour list), measured
@@ -119,10 +122,18 @@ pub fn machine_memory() -> Option<f64> {
 /// machine's memory in bytes.
 pub fn refusal(plan: &Plan, threads: usize, machine: Option<f64>) -> Option<String> {
     let time = duration(plan.seconds(threads));
-    if plan.particle_steps > MAX_PARTICLE_STEPS {
+    let seconds = plan.seconds(threads);
+    if plan.particle_steps > MAX_PARTICLE_STEPS || seconds > MAX_SECONDS {
         return Some(format!(
-            "{:.2e} particle-steps (about {time} here) is beyond the bound of {:.0e}; the work is set by {}. Check those values, or pass --allow-long if the run is meant",
-            plan.particle_steps, MAX_PARTICLE_STEPS, plan.work_fields
+            "{:.2e} particle-steps in {} run{} of up to {:.2e} (about {time} on {threads} thread{}) is beyond the bounds of {:.0e} particle-steps and {}; the work is set by {}. Check those values, or pass --allow-long if the run is meant",
+            plan.particle_steps,
+            plan.runs,
+            if plan.runs == 1 { "" } else { "s" },
+            plan.largest_run,
+            if threads == 1 { "" } else { "s" },
+            MAX_PARTICLE_STEPS,
+            duration(MAX_SECONDS),
+            plan.work_fields
         ));
     }
     if plan.samples > MAX_SAMPLES {

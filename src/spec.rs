@@ -169,24 +169,13 @@ pub fn clip(s: &str) -> String {
     }
 }
 
-/// A number in a few characters: 0.25, 1e-308, 1.2345e12, NaN, inf.
+/// A number in a few characters: 0.25, 18.4979, 1e-308, 1.2345e12, NaN, inf.
 pub fn short(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
+    if !v.is_finite() {
         return format!("{v}");
     }
-    let plain = format!("{v}");
-    if (1e-3..1e6).contains(&v.abs()) && plain.len() <= 10 {
-        plain
-    } else {
-        let e = format!("{v:e}");
-        // Up to six significant digits: enough to recognise the number, short enough to read.
-        match e.split_once('e') {
-            Some((mantissa, exp)) if mantissa.len() > 8 => {
-                format!("{:.5}e{exp}", mantissa.parse::<f64>().unwrap_or(v))
-            }
-            _ => e,
-        }
-    }
+    // Six significant digits: enough to recognise the number, short enough to read.
+    crate::report::format::sig(v, 6)
 }
 
 /// An allowed range of a number: each end open or closed; `hi` may be infinite.
@@ -348,6 +337,22 @@ impl Validator<'_> {
                 format!("{} is not allowed: must lie in {range}{unit}", short(value)),
             ))
         }
+    }
+
+    /// No value twice in a list (the runs would repeat and their outputs collide).
+    pub fn distinct(&self, field: &str, values: &[f64]) -> Result<(), SpecError> {
+        for (k, v) in values.iter().enumerate() {
+            if let Some(first) = values[..k].iter().position(|w| w == v) {
+                return Err(self.err(
+                    &format!("{field}[{k}]"),
+                    format!(
+                        "{} is already {field}[{first}]: each value is run once",
+                        short(*v)
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// A list of at most `max` entries, at least one.

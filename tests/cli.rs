@@ -326,3 +326,88 @@ fn an_interrupt_leaves_the_earlier_report_and_no_staging() {
         assert_eq!(entries(root), ["quick.toml", "report", "slow.toml"], "{signal}");
     }
 }
+
+#[test]
+fn files_added_during_a_run_are_kept_and_the_report_goes_beside_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    let out = root.join("report");
+    let slow = write(
+        root,
+        "slow.toml",
+        &SMALL.replace("duration = 1.0", "duration = 4.0"),
+    );
+    let child = demverify()
+        .arg("run")
+        .arg(&slow)
+        .arg("--out")
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    std::fs::create_dir(&out).unwrap();
+    write(&out, "thesis.tex", "mine");
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(3), "{stderr}");
+    assert_eq!(std::fs::read_to_string(out.join("thesis.tex")).unwrap(), "mine");
+    let aside = entries(root)
+        .into_iter()
+        .find(|e| e.starts_with("report-"))
+        .expect(&stderr);
+    assert!(stderr.contains(&aside), "{stderr}");
+    assert!(root.join(&aside).join("results.json").exists());
+}
+
+#[test]
+fn a_swap_cut_short_is_recovered_and_odd_folders_are_left_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    let case = write(root, "small.toml", SMALL);
+    let out = root.join("report");
+    assert_eq!(run(&case, &out).0, 0);
+    // Killed between its two renames: the folder is gone, the earlier report is `.old`.
+    std::fs::rename(&out, root.join(".report.old-4194998")).unwrap();
+    // A folder of the user's that happens to look like a staging name.
+    std::fs::create_dir(root.join(".report.old-2024")).unwrap();
+    write(&root.join(".report.old-2024"), "backup.txt", "mine");
+    let bad = write(
+        root,
+        "bad.toml",
+        &SMALL.replace("diameter = 2.0", "diameter = 0.0"),
+    );
+    // Even a refused run does not touch them: input is read before the folder is claimed.
+    assert_eq!(run(&bad, &out).0, 2);
+    let (code, stderr) = run(&case, &out);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("put back"), "{stderr}");
+    assert!(
+        stderr.contains(".report.old-2024") && stderr.contains("left alone"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(root.join(".report.old-2024/backup.txt")).unwrap(),
+        "mine"
+    );
+    assert_eq!(
+        entries(root),
+        [".report.old-2024", "bad.toml", "report", "small.toml"]
+    );
+}
+
+#[test]
+fn a_repeated_sweep_value_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = write(
+        dir.path(),
+        "twice.toml",
+        &SMALL.replace("[10.0, 30.0]", "[10.0, 30.0, 10.0]"),
+    );
+    let (code, stderr) = run(&case, &dir.path().join("report"));
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("incline.friction_deg[2]: 10 is already incline.friction_deg[0]"),
+        "{stderr}"
+    );
+}

@@ -165,7 +165,11 @@ impl FccSpec {
                 ));
             }
         }
+        v.distinct("sweep.friction", &raw.sweep.friction)?;
+        v.distinct("loading.b", &l.b)?;
         let n = &raw.numerics;
+        v.distinct("numerics.timestep_study", &n.timestep_study)?;
+        v.distinct("numerics.confining_study", &n.confining_study)?;
         v.within(
             "numerics.local_damping",
             n.local_damping,
@@ -180,16 +184,8 @@ impl FccSpec {
             "the Rayleigh time step",
             hertz::rayleigh_timestep(radius, raw.particle.density, g, poisson_ratio),
         )?;
-        let timestep = match (n.timestep, n.rayleigh_fraction) {
-            (Some(dt), None) => v.positive("numerics.timestep", dt, "s")?,
-            (None, Some(f)) => v.positive("numerics.rayleigh_fraction", f, "")? * rayleigh,
-            _ => {
-                return Err(v.err(
-                    "numerics.rayleigh_fraction",
-                    "give exactly one of rayleigh_fraction and timestep",
-                ))
-            }
-        };
+        let (timestep, _) =
+            crate::cases::common::choose_timestep(&v, n.timestep, n.rayleigh_fraction, Some(rayleigh))?;
         for (field, len) in [
             ("numerics.confining_study", n.confining_study.len()),
             ("numerics.timestep_study", n.timestep_study.len()),

@@ -28,6 +28,7 @@ impl InclineSpec {
         for (k, &phi) in inc.friction_deg.iter().enumerate() {
             v.bounded(&format!("incline.friction_deg[{k}]"), phi, FRICTION)?;
         }
+        v.distinct("incline.friction_deg", &inc.friction_deg)?;
         v.positive("incline.duration", inc.duration, "s")?;
         v.bounded("incline.gravity", inc.gravity, GRAVITY)?;
 
@@ -50,25 +51,8 @@ impl InclineSpec {
             ContactSpec::Linear { .. } => None,
         };
         let n = &raw.numerics;
-        let (timestep, given_as) = match (n.timestep, n.rayleigh_fraction) {
-            (Some(dt), None) => (v.positive("numerics.timestep", dt, "s")?, "timestep"),
-            (None, Some(f)) => {
-                let f = v.bounded("numerics.rayleigh_fraction", f, Bound::above(0.0, 10.0, ""))?;
-                let rayleigh = rayleigh_step.ok_or_else(|| {
-                    v.err("numerics.rayleigh_fraction", "needs a shear modulus: use contact.model = \"hertz-mindlin\" or give numerics.timestep")
-                })?;
-                (f * rayleigh, "rayleigh_fraction")
-            }
-            (Some(_), Some(_)) => {
-                return Err(v.err("numerics", "give either timestep or rayleigh_fraction, not both"));
-            }
-            (None, None) => {
-                return Err(v.err(
-                    "numerics.timestep",
-                    "missing (or give numerics.rayleigh_fraction)",
-                ))
-            }
-        };
+        let (timestep, given_as) =
+            crate::cases::common::choose_timestep(&v, n.timestep, n.rayleigh_fraction, rayleigh_step)?;
         if inc.duration / timestep > crate::cases::common::MAX_STEPS {
             return Err(v.err(
                 "incline.duration",
@@ -214,7 +198,7 @@ impl InclineSpec {
                 let (x, w, u) = c.state(t);
                 if ![x, w, u].iter().all(|x| x.is_finite()) {
                     return Err(v.err(
-                        "numerics.timestep",
+                        &format!("numerics.{}", self.timestep_given_as),
                         "the compliant start-up solution is not finite with this contact and time step",
                     ));
                 }
