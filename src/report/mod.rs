@@ -127,6 +127,11 @@ fn render_error(e: tera::Error) -> String {
     msg
 }
 
+/// A table row from cell texts.
+pub fn row(cells: &[&str]) -> Vec<String> {
+    cells.iter().map(|c| c.to_string()).collect()
+}
+
 /// `k = v` for a check's parameters, with the kind's symbols where it gives them.
 pub fn params_text(
     params: &BTreeMap<String, Value>,

@@ -75,14 +75,18 @@ pub const HOMOGENEOUS: f64 = 1e-9;
 /// about √q relative: 1e-6 keeps them at the 1e-3 the wall cases grade.
 pub const QUASI_STATIC: f64 = 1e-6;
 
+/// The kinetic energy, over the elastic, under which a run of this case counts as homogeneous:
+/// from the case, not from the run, so that any code's series are judged alike.
+pub fn kinetic_limit(spec: &FccSpec) -> f64 {
+    match spec.boundary {
+        Boundary::WallsZ => QUASI_STATIC,
+        Boundary::Periodic => HOMOGENEOUS,
+    }
+}
+
 /// Number of leading samples of a run during which the lattice stays homogeneous (its kinetic
-/// energy under the run's `kinetic_limit` times the elastic energy).
-pub fn homogeneous_until(run: &Run) -> usize {
-    let limit = run
-        .summary
-        .get("kinetic_limit")
-        .and_then(Value::as_f64)
-        .unwrap_or(HOMOGENEOUS);
+/// energy under `limit` times the elastic energy).
+pub fn homogeneous_until(run: &Run, limit: f64) -> usize {
     let kinetic = run.series.column("kinetic_energy").unwrap_or_default();
     let elastic = run.series.column("elastic_energy").unwrap_or_default();
     kinetic
@@ -90,6 +94,15 @@ pub fn homogeneous_until(run: &Run) -> usize {
         .zip(&elastic)
         .position(|(k, e)| *k > limit * e)
         .unwrap_or(kinetic.len())
+}
+
+/// The peak of σzz/σxx within the homogeneous part of a run: its sample and value (the last of
+/// equal maxima).
+pub fn peak_sample(run: &Run, limit: f64) -> Option<(usize, f64)> {
+    let ratio = run.series.column("stress_ratio")?;
+    (0..homogeneous_until(run, limit).max(1).min(ratio.len()))
+        .map(|i| (i, ratio[i]))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
 /// Judges the runs against Thornton.
@@ -166,9 +179,9 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             col("corrected_intermediate")?,
             col("b")?,
         );
-        let peak = (0..homogeneous_until(run).max(1))
-            .max_by(|&a, &b| ratio[a].total_cmp(&ratio[b]))
-            .ok_or_else(|| format!("run `{}` has no samples", run.label))?;
+        let limit = kinetic_limit(spec);
+        let (peak, _) =
+            peak_sample(run, limit).ok_or_else(|| format!("run `{}` has no samples", run.label))?;
         let params = run.params.clone();
         let rel = Tolerance::relative;
         let rigid = match mode {
@@ -207,7 +220,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
         ));
         // The sliding plateau: the samples after the peak with every inter-layer contact sliding,
         // while the lattice is still homogeneous (one that has bifurcated carries kinetic energy).
-        let homogeneous = homogeneous_until(run);
+        let homogeneous = homogeneous_until(run, limit);
         let most = sliding[..homogeneous].iter().copied().fold(0.0, f64::max);
         let plateau: Vec<f64> = (peak..homogeneous)
             .filter(|&i| most > 0.0 && sliding[i] >= most - 1e-12)

@@ -28,6 +28,7 @@ use crate::plan::{self, Plan};
 use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
+mod figures;
 mod judge;
 pub mod report;
 mod simulate;

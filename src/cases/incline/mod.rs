@@ -32,8 +32,10 @@ use crate::plan::{self, Plan};
 use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
+mod figures;
 mod judge;
 pub mod report;
+mod schematic;
 mod simulate;
 mod validate;
 

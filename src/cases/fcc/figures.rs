@@ -1,0 +1,438 @@
+//! The FCC case's figures: stress ratio against strain, peaks against μ, b, size, p0 and Δt, the servo.
+
+use serde_json::Value;
+
+use super::{homogeneous_until, kinetic_limit, peak_sample, FccSpec};
+use crate::analytic::thornton;
+use crate::outcome::{Outcome, Run};
+use crate::report::figure::{Axis, Curve, Figure, Marker, Style, BLACK_INDEX};
+use crate::report::format::sig;
+
+pub(super) const MARKERS: usize = 25;
+
+pub(super) fn num(run: &Run, key: &str) -> Option<f64> {
+    run.params.get(key).and_then(Value::as_f64)
+}
+
+pub(super) fn mode(run: &Run) -> &str {
+    run.params.get("mode").and_then(Value::as_str).unwrap_or("")
+}
+
+pub(super) fn label(run: &Run) -> String {
+    let mut s = format!("μ = {}", sig(num(run, "mu").unwrap_or(f64::NAN), 3));
+    if let Some(b) = num(run, "b") {
+        s.push_str(&format!(", b = {}", sig(b, 3)));
+    }
+    if let Some(n) = num(run, "particles") {
+        s.push_str(&format!(", N = {n}"));
+    }
+    s
+}
+
+pub(super) fn points(run: &Run, x: &str, y: &str) -> Vec<(f64, f64)> {
+    match (run.series.column(x), run.series.column(y)) {
+        (Some(a), Some(b)) => a.into_iter().zip(b).collect(),
+        _ => Vec::new(),
+    }
+}
+
+pub(super) fn thin(p: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    crate::report::figure::subsample(p, MARKERS)
+}
+
+/// Index of the peak within the homogeneous part of a run (the judge's peak).
+pub(super) fn peak(spec: &FccSpec, run: &Run) -> Option<(usize, f64)> {
+    peak_sample(run, kinetic_limit(spec))
+}
+
+pub(super) fn rigid(run: &Run) -> f64 {
+    let mu = num(run, "mu").unwrap_or(f64::NAN);
+    match mode(run) {
+        "axisymmetric" => thornton::axisymmetric_ratio(mu),
+        "plane_strain" => thornton::plane_strain_ratios(mu).0,
+        _ => thornton::true_triaxial_ratio(mu, num(run, "b").unwrap_or(0.0)),
+    }
+}
+
+/// σzz/σxx against axial strain: simulation (circles), the sliding mechanism for the deformed cell
+/// where it applies (line), Thornton's rigid value (dashed).
+pub(super) fn ratio_figure(
+    spec: &FccSpec,
+    outcome: &Outcome,
+    runs: &[usize],
+    id: &str,
+    title: &str,
+) -> Figure {
+    let mut curves = Vec::new();
+    for &k in runs {
+        let run = &outcome.runs[k];
+        let sim = points(run, "axial_strain", "stress_ratio");
+        let strain_max = sim.last().map(|p| p.0).unwrap_or(0.0);
+        curves.push(Curve {
+            label: label(run),
+            colour: k,
+            style: Style::Markers,
+            points: thin(sim),
+            legend: true,
+        });
+        if let Some((at, _)) = peak(spec, run) {
+            let corrected = points(run, "axial_strain", "corrected_ratio");
+            let end = homogeneous_until(run, kinetic_limit(spec));
+            curves.push(Curve {
+                label: String::new(),
+                colour: k,
+                style: Style::Line,
+                points: corrected[at..end.max(at + 1).min(corrected.len())].to_vec(),
+                legend: false,
+            });
+        }
+        let r = rigid(run);
+        curves.push(Curve {
+            label: String::new(),
+            colour: k,
+            style: Style::Dashed,
+            points: vec![(0.0, r), (strain_max, r)],
+            legend: false,
+        });
+    }
+    Figure {
+        id: id.into(),
+        title: title.into(),
+        caption:
+            "Circles: simulation. Solid: the sliding mechanism evaluated for the deformed cell, from the \
+                  peak for as long as the lattice stays homogeneous. Dashed: Thornton's rigid-sphere value."
+                .into(),
+        x: Axis::linear("axial strain ε_zz", "1"),
+        y: Axis::linear("stress ratio σzz / σxx", "1"),
+        curves,
+        markers: Vec::new(),
+        key: vec!["circles: simulation, solid: deformed-cell mechanism, dashed: rigid".into()],
+    }
+}
+
+/// Peak ratio against μ, for the modes present: the seed's Figures 3.3 and 3.4.
+pub(super) fn peak_vs_friction(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
+    let mut curves = Vec::new();
+    let mut any = false;
+    let grid: Vec<f64> = (0..=60).map(|k| 0.6 * k as f64 / 60.0).collect();
+    let mut seen_modes: Vec<String> = Vec::new();
+    for run in outcome.runs.iter().filter(|r| is_main(r)) {
+        let key = match num(run, "b") {
+            Some(b) => format!("true_triaxial b={b}"),
+            None => mode(run).to_string(),
+        };
+        if !seen_modes.contains(&key) {
+            seen_modes.push(key);
+        }
+    }
+    for (c, key) in seen_modes.iter().enumerate() {
+        let theory: Box<dyn Fn(f64) -> f64> = match key.as_str() {
+            "axisymmetric" => Box::new(thornton::axisymmetric_ratio),
+            "plane_strain" => Box::new(|mu| thornton::plane_strain_ratios(mu).0),
+            other => {
+                let b: f64 = other
+                    .trim_start_matches("true_triaxial b=")
+                    .parse()
+                    .unwrap_or(0.0);
+                Box::new(move |mu| thornton::true_triaxial_ratio(mu, b))
+            }
+        };
+        let name = key
+            .replace("true_triaxial b=", "true triaxial, b = ")
+            .replace('_', " ");
+        curves.push(Curve {
+            label: name,
+            colour: c,
+            style: Style::Line,
+            points: grid
+                .iter()
+                .map(|&mu| (mu, theory(mu)))
+                .filter(|p| p.1.is_finite() && p.1 > 0.0 && p.1 < 40.0)
+                .collect(),
+            legend: true,
+        });
+        let sims: Vec<(f64, f64)> = outcome
+            .runs
+            .iter()
+            .filter(|r| is_main(r))
+            .filter(|r| match num(r, "b") {
+                Some(b) => *key == format!("true_triaxial b={b}"),
+                None => mode(r) == key,
+            })
+            .filter_map(|r| peak(spec, r).map(|(_, p)| (num(r, "mu").unwrap_or(f64::NAN), p)))
+            .collect();
+        any |= sims.len() > 1;
+        curves.push(Curve {
+            label: String::new(),
+            colour: c,
+            style: Style::Markers,
+            points: sims,
+            legend: false,
+        });
+    }
+    any.then(|| Figure {
+        id: "peak-vs-friction".into(),
+        title: "Peak stress ratio against the friction coefficient".into(),
+        caption: "The seed's Figures 3.3 and 3.4. Lines: Thornton (1979) for rigid spheres, 2(1+μ)/(1−μ) in \
+                  axisymmetric compression, the (a, b) failure modes in true-triaxial compression, \
+                  2(√3+√2μ)/(√3−2√2μ) in plane strain. Circles: peaks simulated."
+            .into(),
+        x: Axis::linear("friction coefficient μ", "1"),
+        y: Axis::linear("peak σzz / σxx", "1"),
+        curves,
+        markers: Vec::new(),
+        key: vec!["lines: rigid-sphere theory, circles: simulation".into()],
+    })
+}
+
+/// True triaxial: peak against b per μ, with b_max marked.
+pub(super) fn peak_vs_b(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
+    let mut mus: Vec<f64> = outcome
+        .runs
+        .iter()
+        .filter(|r| num(r, "b").is_some())
+        .filter_map(|r| num(r, "mu"))
+        .collect();
+    mus.sort_by(f64::total_cmp);
+    mus.dedup();
+    if mus.is_empty() {
+        return None;
+    }
+    let mut curves = Vec::new();
+    let mut markers = Vec::new();
+    for (c, &mu) in mus.iter().enumerate() {
+        let grid: Vec<(f64, f64)> = (0..=100)
+            .map(|k| k as f64 / 100.0)
+            .map(|b| (b, thornton::true_triaxial_ratio(mu, b)))
+            .collect();
+        curves.push(Curve {
+            label: format!("μ = {}", sig(mu, 3)),
+            colour: c,
+            style: Style::Line,
+            points: grid,
+            legend: true,
+        });
+        let sims: Vec<(f64, f64)> = outcome
+            .runs
+            .iter()
+            .filter(|r| num(r, "mu") == Some(mu) && num(r, "b").is_some())
+            .filter_map(|r| peak(spec, r).map(|(_, p)| (num(r, "b").unwrap_or(0.0), p)))
+            .collect();
+        curves.push(Curve {
+            label: String::new(),
+            colour: c,
+            style: Style::Markers,
+            points: sims,
+            legend: false,
+        });
+        if let Some(ps) = outcome
+            .runs
+            .iter()
+            .find(|r| mode(r) == "plane_strain" && num(r, "mu") == Some(mu))
+        {
+            if let Some((_, p)) = peak(spec, ps) {
+                curves.push(Curve {
+                    label: String::new(),
+                    colour: c,
+                    style: Style::Dashed,
+                    points: vec![(0.0, p), (1.0, p)],
+                    legend: false,
+                });
+            }
+        }
+        markers.push(Marker {
+            x: thornton::b_max(mu),
+            label: format!("b_max({}) = {}", sig(mu, 2), sig(thornton::b_max(mu), 3)),
+        });
+    }
+    Some(Figure {
+        id: "peak-vs-b".into(),
+        title: "True-triaxial peak stress ratio against b = (σ2 − σ3)/(σ1 − σ3)".into(),
+        caption: "Lines: the (a, b) failure modes up to b_max and, beyond it, the plane-strain value (our reading, \
+                  tested here). Circles: simulated peaks. Dashed: the simulated plane-strain peak at the same μ."
+            .into(),
+        x: Axis::linear("b", "1"),
+        y: Axis::linear("peak σzz / σxx", "1"),
+        curves,
+        markers,
+        key: vec!["lines: theory, circles: simulation, dashed: simulated plane strain".into()],
+    })
+}
+
+pub(super) fn peak_vs_size(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
+    let sized: Vec<&Run> = outcome
+        .runs
+        .iter()
+        .filter(|r| num(r, "particles").is_some())
+        .collect();
+    if sized.len() < 2 {
+        return None;
+    }
+    let pts: Vec<(f64, f64)> = sized
+        .iter()
+        .filter_map(|r| peak(spec, r).map(|(_, p)| (num(r, "particles").unwrap_or(0.0), p)))
+        .collect();
+    let (lo, hi) = pts
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |a, p| (a.0.min(p.0), a.1.max(p.0)));
+    let r = rigid(sized[0]);
+    Some(Figure {
+        id: "peak-vs-size".into(),
+        title: "Peak stress ratio against sample size".into(),
+        caption: "A perfect periodic lattice is the same at every size: the peak must not depend on N."
+            .into(),
+        x: Axis::log("number of spheres N", "1"),
+        y: Axis::linear("peak σzz / σxx", "1"),
+        curves: vec![
+            Curve {
+                label: "simulation".into(),
+                colour: 0,
+                style: Style::Markers,
+                points: pts,
+                legend: true,
+            },
+            Curve {
+                label: "rigid spheres".into(),
+                colour: BLACK_INDEX,
+                style: Style::Dashed,
+                points: vec![(lo * 0.8, r), (hi * 1.25, r)],
+                legend: true,
+            },
+        ],
+        markers: Vec::new(),
+        key: Vec::new(),
+    })
+}
+
+/// A run of the case's sweep, not of its time-step or confining-stress study.
+pub(super) fn is_main(run: &Run) -> bool {
+    num(run, "dt_over_crit").is_none() && num(run, "p0").is_none()
+}
+
+/// Confining-stress study: how far the peak falls below the rigid value (∝ δ/d ∝ p0^(2/3)) and
+/// how far it is from the deformed-cell value, against p0.
+pub(super) fn confining_figure(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
+    let study: Vec<&Run> = outcome.runs.iter().filter(|r| num(r, "p0").is_some()).collect();
+    let first = study.first()?;
+    let mu = num(first, "mu")?;
+    let p_case = outcome
+        .parameters
+        .get("confining_stress_pa")
+        .and_then(Value::as_f64)?;
+    // The sweep's run at the same μ stands for the case's own p0.
+    let own = outcome
+        .runs
+        .iter()
+        .find(|r| is_main(r) && num(r, "mu") == Some(mu) && mode(r) == mode(first));
+    let mut rigid_pts = Vec::new();
+    let mut corrected_pts = Vec::new();
+    for (p0, run) in study
+        .iter()
+        .filter_map(|r| Some((num(r, "p0")?, *r)))
+        .chain(own.map(|r| (p_case, r)))
+    {
+        let Some((at, p)) = peak(spec, run) else { continue };
+        let Some(corrected) = run.series.column("corrected_ratio").map(|c| c[at]) else {
+            continue;
+        };
+        rigid_pts.push((p0, (1.0 - p / rigid(run)).abs().max(1e-16)));
+        corrected_pts.push((p0, (p / corrected - 1.0).abs().max(1e-16)));
+    }
+    rigid_pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    corrected_pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (&(lo, _), &(hi, _)) = (rigid_pts.first()?, rigid_pts.last()?);
+    let at_case = rigid_pts.iter().find(|(p, _)| *p == p_case).map(|(_, d)| *d)?;
+    let scaling = [lo / 1.5, hi * 1.5]
+        .map(|p| (p, at_case * (p / p_case).powf(2.0 / 3.0)))
+        .to_vec();
+    Some(Figure {
+        id: "confining-study".into(),
+        title: "Peak against the confining stress".into(),
+        caption: format!(
+            "μ = {}: how far the peak falls below Thornton's rigid value, and how far it is from the deformed-cell value (values under 1e-16 drawn at 1e-16), against p0. The line is δ/d ∝ p0^(2/3) through the case's own p0: the rigid deviation is the overlap's, the mechanism holds at every p0.",
+            sig(mu, 3)
+        ),
+        x: Axis::log("confining stress p0", "Pa"),
+        y: Axis::log("|relative deviation|", "1"),
+        curves: vec![
+            Curve { label: "from the rigid value".into(), colour: 0, style: Style::Markers, points: rigid_pts, legend: true },
+            Curve { label: "∝ p0^(2/3)".into(), colour: 0, style: Style::Dashed, points: scaling, legend: true },
+            Curve { label: "from the deformed-cell value".into(), colour: 1, style: Style::Markers, points: corrected_pts, legend: true },
+        ],
+        markers: Vec::new(),
+        key: Vec::new(),
+    })
+}
+
+/// Time-step study: the peak's error against Δt/Δt_crit, with the critical step marked.
+pub(super) fn timestep_figure(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
+    let study: Vec<&Run> = outcome
+        .runs
+        .iter()
+        .filter(|r| num(r, "dt_over_crit").is_some())
+        .collect();
+    if study.is_empty() {
+        return None;
+    }
+    let pts: Vec<(f64, f64)> = study
+        .iter()
+        .filter_map(|r| {
+            let (at, p) = peak(spec, r)?;
+            let corrected = r.series.column("corrected_ratio")?[at];
+            Some((num(r, "dt_over_crit")?, (p / corrected - 1.0).abs().max(1e-16)))
+        })
+        .collect();
+    let caught: Vec<String> = study
+        .iter()
+        .filter(|r| {
+            r.summary
+                .get("unstable")
+                .and_then(Value::as_bool)
+                .unwrap_or(false)
+        })
+        .filter_map(|r| num(r, "dt_over_crit").map(|f| sig(f, 2)))
+        .collect();
+    Some(Figure {
+        id: "timestep-study".into(),
+        title: "Peak error against the time step".into(),
+        caption: format!(
+            "|peak / deformed-cell value − 1| for the runs of the time-step study (values under 1e-16 drawn at 1e-16). Runs at Δt/Δt_crit = {} went unstable and were caught: no result is drawn for them.",
+            if caught.is_empty() { "—".to_string() } else { caught.join(", ") }
+        ),
+        x: Axis::linear("Δt / Δt_crit", "1"),
+        y: Axis::log("peak error", "1"),
+        curves: vec![Curve { label: "stable runs".into(), colour: 0, style: Style::Markers, points: pts, legend: true }],
+        markers: vec![Marker { x: 1.0, label: "Δt_crit".into() }],
+        key: Vec::new(),
+    })
+}
+
+pub(super) fn servo_figure(outcome: &Outcome) -> Figure {
+    let curves = outcome
+        .runs
+        .iter()
+        .enumerate()
+        .map(|(k, run)| Curve {
+            label: label(run) + &format!(" ({})", mode(run).replace('_', " ")),
+            colour: k,
+            style: Style::Line,
+            points: points(run, "axial_strain", "servo_error_max")
+                .into_iter()
+                .skip(1)
+                .collect(),
+            legend: outcome.runs.len() <= 12,
+        })
+        .collect();
+    Figure {
+        id: "servo-error".into(),
+        title: "Servo error of the lateral stress".into(),
+        caption: "Largest |σxx/p0 − 1| over each output interval. The peaks mark the onset of sliding, where the \
+                  cell's tangent stiffness drops and the servo, which steps on the sticking stiffness, catches up."
+            .into(),
+        x: Axis::linear("axial strain ε_zz", "1"),
+        y: Axis::log("|σxx / p0 − 1|", "1"),
+        curves,
+        markers: Vec::new(),
+        key: Vec::new(),
+    }
+}
