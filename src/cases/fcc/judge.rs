@@ -57,10 +57,10 @@ pub fn parameters(spec: &FccSpec) -> Params {
     );
     put("local_damping", json!(spec.local_damping));
     put("shear_steps", json!(spec.steps()));
-    put(
-        "servo",
-        json!({"proportional": SERVO_PROPORTIONAL, "integral": SERVO_INTEGRAL}),
-    );
+    put("servo", {
+        let servo = crate::engine::StressServo::default();
+        json!({"proportional": servo.proportional, "integral": servo.integral_gain})
+    });
     put("notes", json!(spec.notes));
     p
 }

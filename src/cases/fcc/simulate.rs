@@ -59,23 +59,6 @@ pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<
     world
 }
 
-/// The stress servo: a Newton step on the cell's strain. With C the cell's affine tangent
-/// stiffness (from the contacts, sliding ones without their tangential spring), the strain
-/// increments Δε of the controlled axes solve C_cc Δε_c = g_p e_c + g_i Σ e_c − C_cf Δε_f, where e is
-/// the stress error (σ − target, compression positive) and Δε_f the prescribed increments of the
-/// other axes (the axial loading, a fixed plane-strain axis). The lattice's stress follows the cell
-/// within the step, so the feed-forward term removes the lag of a steady loading and g_p = 0.9
-/// removes most of what error is left each step; the integral (0.3) takes out what the tangent
-/// misses. C is the sticking stiffness even for sliding contacts, an upper bound of the true
-/// tangent, so the step never overshoots; the price is a transient error when the contacts start
-/// to slide, proportional to the strain increment per step.
-#[derive(Clone, Debug, Default)]
-struct Servo {
-    integral: Vector3<f64>,
-}
-
-pub(super) const SERVO_PROPORTIONAL: f64 = 0.9;
-pub(super) const SERVO_INTEGRAL: f64 = 0.3;
 /// Steps between checks for a run gone unstable (non-finite state, absurd overlap).
 const HEALTH_EVERY: u64 = 10;
 /// Steps between refreshes of the servo's stiffness during shear.
@@ -84,58 +67,6 @@ const STIFFNESS_EVERY: u64 = 8;
 /// Consecutive steps within 1e-9 of p0 that end the isotropic consolidation.
 const SETTLED_STEPS: u32 = 50;
 const RAMP_STEPS: u64 = 100;
-
-impl Servo {
-    /// Strain rates of the three axes: `target[k]` Some for a stress-controlled axis, None for an
-    /// axis whose rate `fixed[k]` is prescribed.
-    /// With `tie_xy` the two lateral axes move together (axisymmetric loading: by the lattice's
-    /// symmetry one rate serves both, and the antisymmetric mode, which sliding contacts make
-    /// ill-conditioned, is never excited).
-    fn rates(
-        &mut self,
-        sigma: &nalgebra::Matrix3<f64>,
-        stiffness: &nalgebra::Matrix3<f64>,
-        target: [Option<f64>; 3],
-        fixed: Vector3<f64>,
-        tie_xy: bool,
-        dt: f64,
-    ) -> Vector3<f64> {
-        let mut a = nalgebra::Matrix3::<f64>::zeros();
-        let mut rhs = Vector3::zeros();
-        for i in 0..3 {
-            match target[i] {
-                Some(t) => {
-                    let e = sigma[(i, i)] - t;
-                    self.integral[i] += SERVO_INTEGRAL * e;
-                    for j in 0..3 {
-                        a[(i, j)] = stiffness[(i, j)];
-                    }
-                    rhs[i] = SERVO_PROPORTIONAL * e + self.integral[i];
-                }
-                None => {
-                    a[(i, i)] = 1.0;
-                    rhs[i] = fixed[i] * dt;
-                }
-            }
-        }
-        if tie_xy {
-            for j in 0..3 {
-                a[(0, j)] = 0.5 * (a[(0, j)] + a[(1, j)]);
-                a[(1, j)] = 0.0;
-            }
-            a[(0, 0)] += a[(0, 1)];
-            a[(0, 1)] = 0.0;
-            a[(1, 0)] = -1.0;
-            a[(1, 1)] = 1.0;
-            rhs[0] = 0.5 * (rhs[0] + rhs[1]);
-            rhs[1] = 0.0;
-        }
-        match a.lu().solve(&rhs) {
-            Some(step) if step.iter().all(|v| v.is_finite()) => step / dt,
-            _ => fixed,
-        }
-    }
-}
 
 /// Columns of an FCC series.
 pub fn columns() -> Vec<Column> {
@@ -274,7 +205,7 @@ pub fn simulate_timed(
     let (k, layers) = size;
     let n = world.particles.len() as f64;
     let volume = |w: &World<HertzMindlin>| w.cell.as_ref().map(Cell::volume).unwrap_or(1.0);
-    let mut servo = Servo::default();
+    let mut servo = StressServo::default();
     let walls = spec.boundary == Boundary::WallsZ;
     // Between walls the column starts in equilibrium at the isotropic overlaps; the walls stay put
     // and the servo sets the lateral stress.
@@ -335,7 +266,7 @@ pub fn simulate_timed(
     let steps = (spec.axial_strain / (strain_rate * dt)).ceil() as u64;
     let every = (steps / spec.output_points as u64).max(1);
     let mut series = Series::new(columns());
-    let mut servo = Servo::default();
+    let mut servo = StressServo::default();
     let mut max_servo_error = 0.0f64;
     let mut interval_servo_error = 0.0f64;
     let mut max_dt_ratio = 0.0f64;
