@@ -84,6 +84,18 @@ fn report_has_every_case_check_and_figure() {
     }
     // Seven for a release from touching (no compliant start-up figure).
     assert_eq!(figures, 7);
+    // The schematic, from its SVG template, is a well-formed drawing with its labels.
+    let start = html
+        .find("aria-label=\"A disk on a plane")
+        .expect("the incline's schematic");
+    let open = html[..start].rfind("<svg").unwrap();
+    let close = open + html[open..].find("</svg>").unwrap() + "</svg>".len();
+    let doc = roxmltree::Document::parse(&html[open..close]).unwrap();
+    let labels: String = doc.descendants().filter_map(|n| n.text()).collect();
+    assert!(
+        labels.contains("β = 45°") && labels.contains("Mg") && labels.contains("θ̇"),
+        "{labels}"
+    );
     // Equations are MathML, with no renderer error inside.
     assert!(html.contains("<math") && !html.contains("<merror"));
 }

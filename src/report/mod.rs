@@ -127,6 +127,13 @@ fn render_error(e: tera::Error) -> String {
     msg
 }
 
+/// A case's schematic from its SVG template (tera) and the geometry the case computed; a template
+/// error is drawn as a note, never a panic (the templates are built in and tested).
+pub fn schematic(template: &str, ctx: &tera::Context) -> String {
+    tera::Tera::one_off(template, ctx, false)
+        .unwrap_or_else(|e| format!("<p>schematic: {}</p>", render_error(e)))
+}
+
 /// A table row from cell texts.
 pub fn row(cells: &[&str]) -> Vec<String> {
     cells.iter().map(|c| c.to_string()).collect()

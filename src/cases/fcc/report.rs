@@ -194,55 +194,41 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
 }
 
 /// Plan of a square layer and a side view of the ABAB stacking with the loading axes.
+/// The lattice in plan and side view with the loading: geometry here, markup in
+/// `templates/schematics/fcc-triaxial.svg`.
 fn schematic(walls: bool) -> String {
-    let mut s = String::from(
-        r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 560 270" role="img" aria-label="Layered FCC lattice and loading axes">
-<defs><marker id="fcc-head" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="7" markerHeight="7" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z" fill="#333"/></marker></defs>
-<text x="20" y="22" font-size="14" font-weight="600">Plan of two layers</text>
-<text x="300" y="22" font-size="14" font-weight="600">Side view (x–z), loading</text>
-"##,
-    );
     let d = 36.0;
-    for iy in 0..4 {
-        for ix in 0..4 {
-            let (x, y) = (40.0 + ix as f64 * d, 50.0 + iy as f64 * d);
-            s.push_str(&format!(
-                r##"<circle cx="{x}" cy="{y}" r="17" fill="#dfe8f3" stroke="#1d3b5a"/>"##
-            ));
-        }
-    }
-    for iy in 0..3 {
-        for ix in 0..3 {
-            let (x, y) = (40.0 + (ix as f64 + 0.5) * d, 50.0 + (iy as f64 + 0.5) * d);
-            s.push_str(&format!(
-                r##"<circle cx="{x}" cy="{y}" r="17" fill="none" stroke="#b3261e" stroke-dasharray="3 2"/>"##
-            ));
-        }
-    }
-    s.push_str(r##"<text x="20" y="215" font-size="12" fill="#1d3b5a">layer A (k × k, spacing d)</text><text x="20" y="232" font-size="12" fill="#b3261e">layer B, shifted (d/2, d/2)</text>"##);
     let h = d / 2f64.sqrt();
-    for layer in 0..5 {
-        for ix in 0..5 {
-            let shift = if layer % 2 == 1 { 0.5 * d } else { 0.0 };
-            let (x, y) = (330.0 + ix as f64 * d + shift, 225.0 - layer as f64 * h);
-            let colour = if layer % 2 == 1 { "#b3261e" } else { "#1d3b5a" };
-            s.push_str(&format!(
-                r##"<circle cx="{x:.1}" cy="{y:.1}" r="17" fill="#f4f6f9" stroke="{colour}"/>"##
-            ));
-        }
-    }
-    // The loading arrow ends on the top wall, or above the top layer.
-    let arrow_end = if walls { 98 } else { 64 };
-    s.push_str(&format!(r##"<line x1="410" y1="40" x2="410" y2="{arrow_end}" stroke="#333" stroke-width="2.2" marker-end="url(#fcc-head)"/><text x="402" y="50" font-size="14" font-style="italic" text-anchor="end">σ1 = σzz, ε̇zz imposed</text>"##));
-    s.push_str(r##"<line x1="546" y1="160" x2="528" y2="160" stroke="#333" stroke-width="2.2" marker-end="url(#fcc-head)"/><text x="552" y="150" font-size="14" font-style="italic" text-anchor="end">σxx = p0</text>"##);
-    if walls {
-        // The column's end layers on the two walls.
-        s.push_str(r##"<line x1="305" y1="243" x2="530" y2="243" stroke="#333" stroke-width="4"/><line x1="305" y1="104" x2="530" y2="104" stroke="#333" stroke-width="4"/><text x="300" y="262" font-size="12">x, y periodic; rigid frictionless walls</text></svg>"##);
-    } else {
-        s.push_str(r##"<text x="300" y="262" font-size="12">periodic cell; layers d/√2 apart; 12 contacts per sphere</text></svg>"##);
-    }
-    s
+    let grid = |n: usize, offset: f64| -> Vec<[String; 2]> {
+        (0..n)
+            .flat_map(|iy| {
+                (0..n).map(move |ix| {
+                    let (x, y): (f64, f64) =
+                        (40.0 + (ix as f64 + offset) * d, 50.0 + (iy as f64 + offset) * d);
+                    [format!("{x}"), format!("{y}")]
+                })
+            })
+            .collect()
+    };
+    let side: Vec<[String; 3]> = (0..5)
+        .flat_map(|layer| {
+            (0..5).map(move |ix| {
+                let shift = if layer % 2 == 1 { 0.5 * d } else { 0.0 };
+                let (x, y) = (330.0 + ix as f64 * d + shift, 225.0 - layer as f64 * h);
+                let colour = if layer % 2 == 1 { "#b3261e" } else { "#1d3b5a" };
+                [format!("{x:.1}"), format!("{y:.1}"), colour.to_string()]
+            })
+        })
+        .collect();
+    let mut ctx = tera::Context::new();
+    ctx.insert("layer_a", &grid(4, 0.0));
+    ctx.insert("layer_b", &grid(3, 0.5));
+    ctx.insert("side", &side);
+    ctx.insert("walls", &walls);
+    crate::report::schematic(SCHEMATIC, &ctx)
 }
+
+const SCHEMATIC: &str = include_str!("../../../templates/schematics/fcc-triaxial.svg");
 
 pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentation {
     let mut figures = Vec::new();
