@@ -52,43 +52,49 @@ impl Series {
     }
 
     pub fn to_csv(&self) -> String {
-        let mut out = self
-            .columns
-            .iter()
-            .map(Column::header)
-            .collect::<Vec<_>>()
-            .join(",");
-        out.push('\n');
-        for row in &self.rows {
-            let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
-            out.push_str(&cells.join(","));
-            out.push('\n');
-        }
-        out
+        let mut writer = csv::WriterBuilder::new()
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_writer(Vec::new());
+        let written = (|| {
+            writer.write_record(self.columns.iter().map(Column::header))?;
+            for row in &self.rows {
+                writer.write_record(row.iter().map(|v| format!("{v:e}")))?;
+            }
+            writer.flush()
+        })();
+        // Writing into memory fails only on allocation, which aborts first.
+        debug_assert!(written.is_ok());
+        String::from_utf8(writer.into_inner().unwrap_or_default()).unwrap_or_default()
     }
 
     /// Reads what `to_csv` writes (and what another code writes in the same layout).
     pub fn from_csv(text: &str) -> Result<Series, String> {
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-        let header = lines.next().ok_or("empty file")?;
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let header = reader.headers().map_err(|e| e.to_string())?.clone();
+        if header.is_empty() || header.iter().all(str::is_empty) {
+            return Err("empty file".into());
+        }
         let columns = header
-            .split(',')
-            .map(|cell| {
-                let cell = cell.trim();
-                match (cell.find('['), cell.rfind(']')) {
-                    (Some(a), Some(b)) if b > a => Ok(Column::new(cell[..a].trim(), cell[a + 1..b].trim())),
-                    _ => Err(format!("header cell `{cell}` is not `name [unit]`")),
-                }
+            .iter()
+            .map(|cell| match (cell.find('['), cell.rfind(']')) {
+                (Some(a), Some(b)) if b > a => Ok(Column::new(cell[..a].trim(), cell[a + 1..b].trim())),
+                _ => Err(format!("header cell `{cell}` is not `name [unit]`")),
             })
             .collect::<Result<Vec<_>, _>>()?;
         let mut series = Series::new(columns);
-        for (n, line) in lines.enumerate() {
-            let row = line
-                .split(',')
+        for (n, record) in reader.records().enumerate() {
+            let record = record.map_err(|e| format!("row {}: {e}", n + 1))?;
+            if record.iter().all(str::is_empty) {
+                continue;
+            }
+            let row = record
+                .iter()
                 .map(|c| {
-                    c.trim()
-                        .parse::<f64>()
-                        .map_err(|_| format!("row {}: `{}` is not a number", n + 1, c.trim()))
+                    c.parse::<f64>()
+                        .map_err(|_| format!("row {}: `{c}` is not a number", n + 1))
                 })
                 .collect::<Result<Vec<_>, _>>()?;
             if row.len() != series.columns.len() {
@@ -153,5 +159,11 @@ mod tests {
         s.rows.push(vec![1e-3, -2.5e-12]);
         assert_eq!(Series::from_csv(&s.to_csv()).unwrap(), s);
         assert!(Series::from_csv("time,torque\n1,2\n").is_err());
+        assert!(Series::from_csv("time [s],x [m]\n1,2,3\n").is_err());
+        assert!(Series::from_csv("time [s],x [m]\n1,abc\n").is_err());
+        assert_eq!(
+            Series::from_csv(" time [s] , x [m]\n 1 , 2 \n\n").unwrap().rows,
+            vec![vec![1.0, 2.0]]
+        );
     }
 }
