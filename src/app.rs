@@ -107,7 +107,7 @@ pub fn run(
         Ok(j) => j,
         Err(e) => {
             eprintln!("error: cannot encode results: {e}");
-            return EXIT_FAIL;
+            return EXIT_OUTPUT;
         }
     };
     artifacts.push(("results.json".into(), json));
@@ -115,10 +115,16 @@ pub fn run(
         Ok(files) => artifacts.extend(files),
         Err(e) => {
             eprintln!("error: cannot render the report: {e}");
-            return EXIT_FAIL;
+            return EXIT_OUTPUT;
         }
     }
     if let Err(e) = claim.write(&artifacts) {
+        if crate::output::interrupted() {
+            // The signal handler cleans up and exits with the signal's code.
+            loop {
+                std::thread::park();
+            }
+        }
         eprintln!("error: {}: cannot write the output folder: {e}", out.display());
         return EXIT_OUTPUT;
     }
@@ -317,8 +323,26 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
         Some(s) => s,
         None => return EXIT_INPUT,
     };
-    if per_layer < 3 || layers < 4 || !layers.is_multiple_of(2) || steps == 0 {
-        eprintln!("error: bench fcc: needs --per-layer ≥ 3, an even --layers ≥ 4 and --steps ≥ 1");
+    use cases::fcc::{MAX_LAYERS, MAX_PER_LAYER};
+    if !(3..=MAX_PER_LAYER).contains(&per_layer)
+        || !(4..=MAX_LAYERS).contains(&layers)
+        || !layers.is_multiple_of(2)
+        || steps == 0
+    {
+        eprintln!(
+            "error: bench fcc: needs --per-layer in [3, {MAX_PER_LAYER}], an even --layers in [4, {MAX_LAYERS}] and --steps ≥ 1"
+        );
+        return EXIT_INPUT;
+    }
+    let needed =
+        crate::plan::BASE_BYTES + (per_layer * per_layer * layers) as f64 * crate::plan::BYTES_PER_PARTICLE;
+    if let Some(total) = crate::plan::machine_memory().filter(|&t| needed > t) {
+        eprintln!(
+            "error: bench fcc: {} spheres need about {} of memory and this machine has {}",
+            per_layer * per_layer * layers,
+            crate::plan::bytes(needed),
+            crate::plan::bytes(total)
+        );
         return EXIT_INPUT;
     }
     spec.output_points = 10;

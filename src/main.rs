@@ -71,6 +71,19 @@ enum Bench {
     },
 }
 
+/// 1 to 16 threads per core: more only costs start-up time.
+fn check_threads(n: usize) -> Result<(), ExitCode> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if n == 0 || n > 16 * cores {
+        eprintln!(
+            "error: --threads {n}: allowed 1 to {} (16 per core of this machine's {cores})",
+            16 * cores
+        );
+        return Err(ExitCode::from(app::EXIT_INPUT));
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     demverify::output::handle_interrupts();
@@ -90,13 +103,8 @@ fn main() -> ExitCode {
             allow_long,
         } => {
             if let Some(n) = threads {
-                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-                if n == 0 || n > 16 * cores {
-                    eprintln!(
-                        "error: --threads {n}: allowed 1 to {} (16 per core of this machine's {cores})",
-                        16 * cores
-                    );
-                    return ExitCode::from(app::EXIT_INPUT);
+                if let Err(code) = check_threads(n) {
+                    return code;
                 }
                 if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
                     eprintln!("error: --threads {n}: {e}");
@@ -118,7 +126,12 @@ fn main() -> ExitCode {
                     steps,
                     threads,
                 },
-        } => app::bench_fcc(per_layer, layers, steps, threads),
+        } => {
+            if let Err(code) = threads.map_or(Ok(()), check_threads) {
+                return code;
+            }
+            app::bench_fcc(per_layer, layers, steps, threads)
+        }
     };
     ExitCode::from(code)
 }

@@ -437,13 +437,21 @@ impl Claim {
             return;
         }
         let complete = |p: &Path| p.join(MANIFEST).is_file() && only_report_files(p);
-        let folders = staging_folders(&self.parent, &self.name);
-        let pick = folders
-            .iter()
-            .find(|(p, what)| *what == "tmp" && complete(p))
-            .or_else(|| folders.iter().find(|(p, what)| *what == "old" && complete(p)));
+        let written = |p: &Path| {
+            std::fs::metadata(p.join(MANIFEST))
+                .and_then(|m| m.modified())
+                .unwrap_or(std::time::UNIX_EPOCH)
+        };
+        // A complete staging folder is newer than any retired one; among each, the last written.
+        let newest = |what: &str| {
+            staging_folders(&self.parent, &self.name)
+                .into_iter()
+                .filter(|(p, w)| *w == what && complete(p))
+                .max_by_key(|(p, _)| written(p))
+        };
+        let pick = newest("tmp").or_else(|| newest("old"));
         if let Some((path, _)) = pick {
-            if std::fs::rename(path, &self.out).is_ok() {
+            if std::fs::rename(&path, &self.out).is_ok() {
                 eprintln!(
                     "note: {} was missing after an interrupted run; its report was put back from {}",
                     self.out.display(),
@@ -519,6 +527,16 @@ impl Claim {
             std::fs::create_dir_all(&staging)?;
             let mut manifest = format!("{MANIFEST_HEADER}\n");
             for (rel, bytes) in files {
+                // Only plain relative paths: nothing a case names may land outside the folder.
+                if !rel
+                    .components()
+                    .all(|c| matches!(c, std::path::Component::Normal(_)))
+                {
+                    return Err(std::io::Error::other(format!(
+                        "{}: not a path inside the report",
+                        rel.display()
+                    )));
+                }
                 if interrupted() {
                     return Err(std::io::Error::new(
                         std::io::ErrorKind::Interrupted,
@@ -541,15 +559,31 @@ impl Claim {
         }
         // The folder may have gained files while the cases ran (the lock keeps out other runs,
         // not the user): look again, and keep the new report beside it rather than replace them.
-        if self.out.is_dir() {
-            if let Err(e) = check_replaceable(&self.out, &self.out) {
-                let aside = self.parent.join(format!("{}-{pid}", self.name));
-                std::fs::rename(&staging, &aside).map_err(WriteError::Io)?;
-                return Err(WriteError::Changed {
-                    reason: e.message,
-                    aside,
+        let changed = match std::fs::symlink_metadata(&self.out) {
+            Err(_) => None,
+            Ok(m) if m.is_dir() => check_replaceable(&self.out, &self.out).err().map(|e| e.message),
+            Ok(_) => Some("is now a file, not a folder".to_string()),
+        };
+        if let Some(reason) = changed {
+            let aside = (0..100)
+                .map(|n| match n {
+                    0 => self.parent.join(format!("{}-{pid}", self.name)),
+                    n => self.parent.join(format!("{}-{pid}-{n}", self.name)),
+                })
+                .find(|p| std::fs::symlink_metadata(p).is_err());
+            let moved = aside
+                .ok_or_else(|| std::io::Error::other("no free name beside it"))
+                .and_then(|aside| {
+                    std::fs::rename(&staging, &aside)?;
+                    Ok(aside)
                 });
-            }
+            return match moved {
+                Ok(aside) => Err(WriteError::Changed { reason, aside }),
+                Err(e) => {
+                    let _ = std::fs::remove_dir_all(&staging);
+                    Err(WriteError::Io(e))
+                }
+            };
         }
         let had_previous = self.out.exists();
         if had_previous {

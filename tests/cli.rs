@@ -153,6 +153,32 @@ fn run_in(cwd: &Path, args: &[&str]) -> (i32, String) {
     )
 }
 
+/// Starts `demverify run FILE --out OUT` in the background, its stderr kept.
+fn spawn_run(file: &Path, out: &Path) -> std::process::Child {
+    demverify()
+        .arg("run")
+        .arg(file)
+        .arg("--out")
+        .arg(out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits until the run writing `out` holds its lock and has had time to pass its checks (they take
+/// microseconds): it then runs its cases.
+fn wait_for_claim(out: &Path) {
+    let lock = out.with_file_name(format!(".{}.lock", out.file_name().unwrap().to_string_lossy()));
+    for _ in 0..600 {
+        if lock.exists() {
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    panic!("the run never claimed {}", out.display());
+}
+
 /// Names of the entries of `dir`.
 fn entries(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
@@ -295,22 +321,15 @@ fn an_interrupt_leaves_the_earlier_report_and_no_staging() {
     let quick = write(root, "quick.toml", SMALL);
     assert_eq!(run(&quick, &out).0, 0);
     let before = std::fs::read(out.join("results.json")).unwrap();
-    // About ten seconds of work: the interrupt arrives while it runs.
+    // About half a minute of work: the interrupt arrives while it runs.
     let slow = write(
         root,
         "slow.toml",
-        &SMALL.replace("duration = 1.0", "duration = 8.0"),
+        &SMALL.replace("duration = 1.0", "duration = 30.0"),
     );
     for signal in ["INT", "TERM"] {
-        let child = demverify()
-            .arg("run")
-            .arg(&slow)
-            .arg("--out")
-            .arg(&out)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let child = spawn_run(&slow, &out);
+        wait_for_claim(&out);
         let status = Command::new("kill")
             .arg(format!("-{signal}"))
             .arg(child.id().to_string())
@@ -335,17 +354,10 @@ fn files_added_during_a_run_are_kept_and_the_report_goes_beside_them() {
     let slow = write(
         root,
         "slow.toml",
-        &SMALL.replace("duration = 1.0", "duration = 4.0"),
+        &SMALL.replace("duration = 1.0", "duration = 8.0"),
     );
-    let child = demverify()
-        .arg("run")
-        .arg(&slow)
-        .arg("--out")
-        .arg(&out)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(500));
+    let child = spawn_run(&slow, &out);
+    wait_for_claim(&out);
     std::fs::create_dir(&out).unwrap();
     write(&out, "thesis.tex", "mine");
     let output = child.wait_with_output().unwrap();

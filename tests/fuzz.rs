@@ -247,22 +247,19 @@ fn mutated_case_files_are_refused_or_bounded() {
                         [case.spec.plan(2), full.plan(2)]
                     }))
                     .map_err(|_| TestCaseError::fail(format!("plan panics on {m:?} of {}", FILES[f])))?;
-                    let values = [
-                        planned[0].particle_steps,
-                        planned[0].samples,
-                        planned[0].peak_bytes,
-                    ];
-                    prop_assert!(
-                        values.iter().all(|v| v.is_finite()),
-                        "{m:?}: plan {:?}",
-                        planned[0]
-                    );
+                    // Both the default and the --full plan are finite numbers, whatever the mutant.
+                    for p in &planned {
+                        let values = [p.particle_steps, p.samples, p.peak_bytes, p.seconds(2)];
+                        prop_assert!(
+                            values.iter().all(|v| v.is_finite() && *v >= 0.0),
+                            "{m:?}: plan {p:?}"
+                        );
+                    }
                     if plan::refusal(&planned[0], 2, machine).is_some() {
                         t.refused_plan += 1;
                     } else {
                         t.accepted += 1;
                         t.longest_accepted_s = t.longest_accepted_s.max(planned[0].seconds(2));
-                        prop_assert!(planned[0].particle_steps <= plan::MAX_PARTICLE_STEPS);
                     }
                 }
             }

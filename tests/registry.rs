@@ -139,14 +139,6 @@ impl Case for Fall {
             context: serde_json::json!({"duration": self.duration}),
         }
     }
-
-    fn clone_box(&self) -> Box<dyn Case> {
-        Box::new(self.clone())
-    }
-
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
 }
 
 #[test]
@@ -182,21 +174,15 @@ fn a_toy_kind_runs_through_the_registry_alone() {
     let check = &results["cases"][0]["checks"][0];
     assert_eq!(check["quantity"], "height_at_end");
     assert_eq!(check["passed"], true);
-    // The check can fail: a wrong gravity in the judge is caught.
+    // The judge can fail: a fall under 9.80 m/s² judged as the 9.81 m/s² case is caught.
     let wrong = std::fs::read_to_string(&file)
         .unwrap()
         .replace("gravity = 9.81", "gravity = 9.80");
-    let case = registry.parse(&file, &wrong).unwrap();
-    let outcome = case.run(&ProgressBar::hidden()).unwrap();
-    let mut judged = case.judge(&outcome).unwrap();
-    judged[0] = Check::compare(
-        "height_at_end",
-        "m",
-        Params::new(),
-        judged[0].simulated,
-        -0.5 * 9.81 * 0.25,
-        Tolerance::relative(1e-12),
-        "",
-    );
-    assert!(!judged[0].passed);
+    let outcome = registry
+        .parse(&file, &wrong)
+        .unwrap()
+        .run(&ProgressBar::hidden())
+        .unwrap();
+    let judged = registry.load(&file).unwrap().spec.judge(&outcome).unwrap();
+    assert!(!judged[0].passed, "{:?}", judged[0]);
 }

@@ -24,14 +24,9 @@ pub const MAX_STEPS: f64 = 1e13;
 /// A time step this far below the stability limit only multiplies the work.
 pub const MIN_STEP_FRACTION: f64 = 1e-6;
 
-/// The time step against its stability limit: below it, and not absurdly far below.
+/// A time step not absurdly far below its stability limit (each kind states the limit itself when
+/// the step is above it).
 pub fn check_timestep(v: &Validator, field: &str, dt: f64, limit: f64, what: &str) -> Result<(), SpecError> {
-    if dt.is_nan() || limit.is_nan() || dt > limit {
-        return Err(v.err(
-            field,
-            format!("time step {} s is above the {what} {} s", short(dt), short(limit)),
-        ));
-    }
     if dt < MIN_STEP_FRACTION * limit {
         return Err(v.err(
             field,

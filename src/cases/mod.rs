@@ -36,8 +36,25 @@ pub trait CaseKind: Send + Sync {
     fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError>;
 }
 
+/// What every case type has without writing it: a boxed copy and its concrete type.
+pub trait CaseBase {
+    fn clone_box(&self) -> Box<dyn Case>;
+    /// The concrete spec, for code that knows its kind (benchmarks, tests).
+    fn as_any(&self) -> &dyn Any;
+}
+
+impl<T: Case + Clone + 'static> CaseBase for T {
+    fn clone_box(&self) -> Box<dyn Case> {
+        Box::new(self.clone())
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+}
+
 /// A validated case of some kind.
-pub trait Case: Send + Sync + std::fmt::Debug {
+pub trait Case: CaseBase + Send + Sync + std::fmt::Debug {
     fn common(&self) -> &Common;
     /// Applies the run options (`--full`).
     fn apply(&mut self, _options: &RunOptions) {}
@@ -52,9 +69,6 @@ pub trait Case: Send + Sync + std::fmt::Debug {
     fn judge(&self, outcome: &Outcome) -> Result<Vec<Check>, String>;
     /// What the report shows of the case.
     fn present(&self, outcome: &Outcome, checks: &[Check]) -> Presentation;
-    fn clone_box(&self) -> Box<dyn Case>;
-    /// The concrete spec, for code that knows its kind (benchmarks, tests).
-    fn as_any(&self) -> &dyn Any;
 }
 
 impl Clone for Box<dyn Case> {

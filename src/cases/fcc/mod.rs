@@ -82,14 +82,6 @@ impl Case for FccSpec {
     fn present(&self, outcome: &Outcome, checks: &[Check]) -> Presentation {
         report::present(self, outcome, checks)
     }
-
-    fn clone_box(&self) -> Box<dyn Case> {
-        Box::new(self.clone())
-    }
-
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -246,6 +238,8 @@ under deformation (a code whose springs miss the cell's deformation stays at the
 /// before these are reached.
 pub const MAX_PER_LAYER: usize = 2000;
 pub const MAX_LAYERS: usize = 20_000;
+/// Entries of a sample-size study.
+pub const MAX_SIZES: usize = 20;
 /// Overlap of the isotropic state over the diameter: Hertz's small-strain law above, and below the
 /// resolution of a position of order d in double precision (the contact force would be round-off).
 pub const OVERLAP: Bound = Bound::closed(1e-9, 0.02, "of the diameter");
@@ -264,7 +258,6 @@ pub fn allowed(field: &str) -> Option<String> {
     let size = format!("an integer, per_layer in [3, {MAX_PER_LAYER}], layers even in [4, {MAX_LAYERS}]");
     match field {
         "id" => Some("1–80 characters of a–z, 0–9, '-' or '_'".into()),
-        "kind" => Some("\"incline\" or \"fcc-triaxial\"".into()),
         "title" | "reference" => Some("a non-empty string".into()),
         "particle" => Some("a table with diameter and density".into()),
         "particle.diameter" => bound(crate::cases::common::DIAMETER),
@@ -278,7 +271,7 @@ pub fn allowed(field: &str) -> Option<String> {
         "sample" => Some("a table with per_layer, layers and boundary".into()),
         "sample.boundary" => Some("\"periodic\" or \"walls-z\"".into()),
         f if f.starts_with("sample.sizes") || f.starts_with("sample.reduced_sizes") => Some(format!(
-            "a list of 1 to 20 [per_layer, layers] pairs, each {size}"
+            "a list of 1 to {MAX_SIZES} [per_layer, layers] pairs of different sphere counts, each {size}"
         )),
         f if f.starts_with("sample.") => Some(size),
         "loading" => Some("a table with confining_stress, strain_rate, axial_strain and modes".into()),
@@ -295,7 +288,7 @@ pub fn allowed(field: &str) -> Option<String> {
             crate::cases::common::MAX_LIST
         )),
         "numerics" => Some("a table with rayleigh_fraction or timestep".into()),
-        "numerics.rayleigh_fraction" => Some("a number > 0, the step at most the lattice's critical one".into()),
+        "numerics.rayleigh_fraction" => Some("a number in (0, 10], the step at most the lattice's critical one".into()),
         "numerics.timestep" => Some("a number > 0 s, at most the lattice's critical step".into()),
         "numerics.local_damping" => Some("a number in [0, 1)".into()),
         "numerics.output_points" => Some("an integer in [10, 100000], at most the steps of a run".into()),

@@ -70,16 +70,17 @@ impl FccSpec {
                 ))
             }
         };
-        let check_size = |field: &str, k: usize, layers: usize| -> Result<(), SpecError> {
+        // `fields`: where per_layer and layers were given.
+        let check_size = |fields: [&str; 2], k: usize, layers: usize| -> Result<(), SpecError> {
             if !(3..=MAX_PER_LAYER).contains(&k) {
                 return Err(v.err(
-                    field,
+                    fields[0],
                     format!("per_layer = {k}: allowed 3 to {MAX_PER_LAYER} spheres per row"),
                 ));
             }
             if !(4..=MAX_LAYERS).contains(&layers) || !layers.is_multiple_of(2) {
                 return Err(v.err(
-                    field,
+                    fields[1],
                     format!(
                         "layers = {layers}: allowed an even number in [4, {MAX_LAYERS}] (the stacking repeats every 2 layers)"
                     ),
@@ -87,25 +88,51 @@ impl FccSpec {
             }
             Ok(())
         };
-        check_size("sample.per_layer", s.per_layer, s.layers)?;
+        check_size(["sample.per_layer", "sample.layers"], s.per_layer, s.layers)?;
         let reduced = (
             s.reduced_per_layer.unwrap_or(s.per_layer),
             s.reduced_layers.unwrap_or(s.layers),
         );
-        check_size("sample.reduced_per_layer", reduced.0, reduced.1)?;
-        let size_list = |field: &str, list: &Option<Vec<[usize; 2]>>, default: (usize, usize)| match list {
-            None => Ok(vec![default]),
-            Some(l) if l.is_empty() || l.len() > 20 => Err(v.err(
-                field,
-                format!(
-                    "has {} entries: allowed 1 to 20 [per_layer, layers] pairs",
-                    l.len()
-                ),
-            )),
-            Some(l) => l
-                .iter()
-                .map(|&[k, layers]| check_size(field, k, layers).map(|_| (k, layers)))
-                .collect(),
+        check_size(
+            ["sample.reduced_per_layer", "sample.reduced_layers"],
+            reduced.0,
+            reduced.1,
+        )?;
+        let size_list = |field: &str,
+                         list: &Option<Vec<[usize; 2]>>,
+                         default: (usize, usize)|
+         -> Result<Vec<(usize, usize)>, SpecError> {
+            let Some(l) = list else {
+                return Ok(vec![default]);
+            };
+            if l.is_empty() || l.len() > MAX_SIZES {
+                return Err(v.err(
+                    field,
+                    format!(
+                        "has {} entries: allowed 1 to {MAX_SIZES} [per_layer, layers] pairs",
+                        l.len()
+                    ),
+                ));
+            }
+            let mut sizes = Vec::new();
+            for (i, &[k, layers]) in l.iter().enumerate() {
+                let at = format!("{field}[{i}]");
+                check_size([&format!("{at}[0]"), &format!("{at}[1]")], k, layers)?;
+                // Runs are told apart (and their files named) by their sphere count.
+                if let Some(j) = sizes
+                    .iter()
+                    .position(|&(a, b): &(usize, usize)| a * a * b == k * k * layers)
+                {
+                    return Err(v.err(
+                        &at,
+                        format!(
+                            "[{k}, {layers}] has the sphere count of {field}[{j}]: each size is run once"
+                        ),
+                    ));
+                }
+                sizes.push((k, layers));
+            }
+            Ok(sizes)
         };
         let sizes_full = size_list("sample.sizes", &s.sizes, (s.per_layer, s.layers))?;
         let sizes_reduced = size_list("sample.reduced_sizes", &s.reduced_sizes, reduced)?;
@@ -314,25 +341,27 @@ impl FccSpec {
                 ),
             ));
         }
-        if spec.steps() < 10 {
+        // Both the default and the --full rate must give a run to sample.
+        let mut full = spec.clone();
+        full.full = true;
+        let fewest = spec.steps().min(full.steps());
+        if fewest < 10 {
             return Err(v.err(
                 "loading.strain_rate",
                 format!(
-                    "{} 1/s at a time step of {} s reaches the axial strain in {} steps: a run needs at least 10",
-                    crate::spec::short(spec.rate()),
+                    "{} 1/s at a time step of {} s reaches the axial strain in {fewest} steps: a run needs at least 10",
+                    crate::spec::short(spec.strain_rate.max(spec.rate())),
                     crate::spec::short(spec.timestep),
-                    spec.steps()
                 ),
             ));
         }
-        if (spec.output_points as u64) > spec.steps() {
+        if (spec.output_points as u64) > fewest {
             return Err(v.err(
                 "numerics.output_points",
                 format!(
-                    "{} samples is more than the {} steps of a run; allowed 10 to {}",
+                    "{} samples is more than the {fewest} steps of a run; allowed 10 to {}",
                     spec.output_points,
-                    spec.steps(),
-                    spec.steps().min(100_000)
+                    fewest.min(100_000)
                 ),
             ));
         }

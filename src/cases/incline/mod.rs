@@ -83,14 +83,6 @@ impl Case for InclineSpec {
     fn present(&self, outcome: &Outcome, checks: &[Check]) -> Presentation {
         report::present(self, outcome, checks)
     }
-
-    fn clone_box(&self) -> Box<dyn Case> {
-        Box::new(self.clone())
-    }
-
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
 }
 
 /// How the body starts.
@@ -281,7 +273,6 @@ pub fn allowed(field: &str) -> Option<String> {
     let bound = |b: Bound| Some(b.describe());
     match field {
         "id" => Some("1–80 characters of a–z, 0–9, '-' or '_'".into()),
-        "kind" => Some("\"incline\" or \"fcc-triaxial\"".into()),
         "title" | "reference" => Some("a non-empty string".into()),
         "particle" => Some("a table with shape, diameter and density".into()),
         "particle.shape" => Some("\"sphere\" or \"disk\"".into()),
@@ -308,7 +299,7 @@ pub fn allowed(field: &str) -> Option<String> {
         )),
         "numerics" => Some("a table with timestep or rayleigh_fraction".into()),
         "numerics.timestep" => Some("a number > 0 s, at most the stability limit".into()),
-        "numerics.rayleigh_fraction" => Some("a number > 0, with a Hertz–Mindlin contact".into()),
+        "numerics.rayleigh_fraction" => Some("a number in (0, 10], with a Hertz–Mindlin contact".into()),
         "numerics.output_interval" => Some("a number of seconds from the time step to the duration".into()),
         "numerics.plateau_start" => Some("a number of seconds in [0, duration)".into()),
         "tolerances.transition_friction_deg" => Some(format!("a number in (0, {CEILING_TRANSITION_DEG}] deg")),

@@ -55,7 +55,7 @@ impl InclineSpec {
             crate::cases::common::choose_timestep(&v, n.timestep, n.rayleigh_fraction, rayleigh_step)?;
         if inc.duration / timestep > crate::cases::common::MAX_STEPS {
             return Err(v.err(
-                "incline.duration",
+                &format!("incline.duration, numerics.{given_as}"),
                 format!(
                     "{} s is {} steps of {} s: allowed up to {} steps",
                     crate::spec::short(inc.duration),
@@ -76,8 +76,10 @@ impl InclineSpec {
                 ),
             ));
         }
-        // A thousandth of a second, or a tenth of a shorter run.
-        let output_interval = n.output_interval.unwrap_or((1e-3f64).min(0.1 * inc.duration));
+        // A thousandth of a second, or a tenth of a shorter run, and at least a step.
+        let output_interval = n
+            .output_interval
+            .unwrap_or((1e-3f64).min(0.1 * inc.duration).max(timestep));
         v.within(
             "numerics.output_interval",
             output_interval,
