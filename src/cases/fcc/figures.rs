@@ -2,7 +2,7 @@
 
 use serde_json::Value;
 
-use super::{homogeneous_until, kinetic_limit, peak_sample, FccSpec};
+use super::{homogeneous_until, kinetic_limit, peak_sample, FccSpec, Mode};
 use crate::analytic::thornton;
 use crate::outcome::{Outcome, Run};
 use crate::report::figure::{Axis, Curve, Figure, Marker, Style, BLACK_INDEX};
@@ -47,11 +47,7 @@ pub(super) fn peak(spec: &FccSpec, run: &Run) -> Option<(usize, f64)> {
 
 pub(super) fn rigid(run: &Run) -> f64 {
     let mu = num(run, "mu").unwrap_or(f64::NAN);
-    match mode(run) {
-        "axisymmetric" => thornton::axisymmetric_ratio(mu),
-        "plane_strain" => thornton::plane_strain_ratios(mu).0,
-        _ => thornton::true_triaxial_ratio(mu, num(run, "b").unwrap_or(0.0)),
-    }
+    Mode::from_name(mode(run)).map_or(f64::NAN, |m| m.rigid_ratio(mu, num(run, "b").unwrap_or(0.0)))
 }
 
 /// σzz/σxx against axial strain: simulation (circles), the sliding mechanism for the deformed cell

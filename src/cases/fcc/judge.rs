@@ -119,7 +119,8 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             .params
             .get("mode")
             .and_then(Value::as_str)
-            .ok_or("run without mode")?;
+            .and_then(Mode::from_name)
+            .ok_or_else(|| format!("run `{}` has no mode of this kind", run.label))?;
         let b = run.params.get("b").and_then(Value::as_f64);
         if run
             .params
@@ -184,11 +185,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             peak_sample(run, limit).ok_or_else(|| format!("run `{}` has no samples", run.label))?;
         let params = run.params.clone();
         let rel = Tolerance::relative;
-        let rigid = match mode {
-            "axisymmetric" => thornton::axisymmetric_ratio(mu),
-            "plane_strain" => thornton::plane_strain_ratios(mu).0,
-            _ => thornton::true_triaxial_ratio(mu, b.unwrap_or(0.0)),
-        };
+        let rigid = mode.rigid_ratio(mu, b.unwrap_or(0.0));
         // Beyond b_max no rigid failure mode exists: the plane-strain value there is a reading the
         // report tests, not a value to grade against.
         if b.is_none_or(|b| b < thornton::b_max(mu)) {
@@ -238,7 +235,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 BASIS_PLATEAU,
             ));
         }
-        if mode == "plane_strain" {
+        if mode == Mode::PlaneStrain {
             checks.push(Check::compare(
                 "intermediate_stress_ratio",
                 "1",

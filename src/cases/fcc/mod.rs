@@ -96,6 +96,22 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// The mode a run's `mode` parameter names.
+    pub fn from_name(name: &str) -> Option<Mode> {
+        [Mode::Axisymmetric, Mode::PlaneStrain, Mode::TrueTriaxial]
+            .into_iter()
+            .find(|m| m.name() == name)
+    }
+
+    /// Thornton's peak σzz/σxx of rigid spheres in this mode (true triaxial at `b`).
+    pub fn rigid_ratio(self, mu: f64, b: f64) -> f64 {
+        match self {
+            Mode::Axisymmetric => thornton::axisymmetric_ratio(mu),
+            Mode::PlaneStrain => thornton::plane_strain_ratios(mu).0,
+            Mode::TrueTriaxial => thornton::true_triaxial_ratio(mu, b),
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Mode::Axisymmetric => "axisymmetric",
