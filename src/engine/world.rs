@@ -182,13 +182,6 @@ pub struct World<L: ContactLaw> {
     /// magnitude against the particle's velocity. It acts on out-of-balance forces only.
     pub local_damping: f64,
     pub neighbors: NeighborList,
-    /// Per listed pair, in the list's order: the force on i (zero when apart) and the torques on i
-    /// and j; what the particles sum.
-    pub pair_force: Vec<Vector3<f64>>,
-    pub pair_torque: Vec<[Vector3<f64>; 2]>,
-    /// Per listed pair, what sampling reads (overlap, normal force, sliding); filled only at force
-    /// evaluations where `want_diagnostics` is set.
-    pub pair_out: Vec<PairOut>,
     pub want_diagnostics: bool,
     /// Σ f ⊗ l over pair contacts and Σ f ⊗ (r n) over wall contacts at the last force evaluation
     /// (N m). The pairs' off-diagonal (shear) terms are summed only at force evaluations where
@@ -202,6 +195,21 @@ pub struct World<L: ContactLaw> {
     /// evaluations where `want_stiffness` is set (it costs a quarter of the pair loop).
     pub affine_stiffness: Matrix3<f64>,
     pub want_stiffness: bool,
+    /// What the stepper keeps between its passes; nothing of it is state or configuration.
+    scratch: Scratch,
+}
+
+/// The stepper's own buffers and flags.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    /// Per listed pair, in the list's order: the force on i (zero when apart) and the torques on i
+    /// and j; what the particles sum.
+    pair_force: Vec<Vector3<f64>>,
+    pair_torque: Vec<[Vector3<f64>; 2]>,
+    /// Per listed pair, what sampling reads (overlap, normal force, sliding); filled only at force
+    /// evaluations where `want_diagnostics` is set.
+    pair_out: Vec<PairOut>,
+    /// The largest overlap over the radius since the last health check, and its particle.
     max_overlap_ratio: (f64, usize),
     forces_ready: bool,
     /// Spins and torques are zero (the blocked pass then leaves them alone).
@@ -431,16 +439,11 @@ impl<L: ContactLaw> World<L> {
             cell: None,
             local_damping: 0.0,
             neighbors: NeighborList::new(0.0),
-            pair_force: Vec::new(),
-            pair_torque: Vec::new(),
-            pair_out: Vec::new(),
             want_diagnostics: true,
             contact_virial: Matrix3::zeros(),
             affine_stiffness: Matrix3::zeros(),
             want_stiffness: true,
-            max_overlap_ratio: (0.0, 0),
-            forces_ready: false,
-            turning_cleared: false,
+            scratch: Scratch::default(),
         }
     }
 
@@ -450,7 +453,7 @@ impl<L: ContactLaw> World<L> {
         self.wall_contacts
             .resize(self.particles.len() * self.walls.len(), WallContact::default());
         self.compute_forces_from_rest(0.0);
-        self.forces_ready = true;
+        self.scratch.forces_ready = true;
     }
 
     /// One velocity-Verlet step: half kick, drift, forces at the new positions (with the half-step
@@ -459,7 +462,7 @@ impl<L: ContactLaw> World<L> {
     /// a constant torque). The per-particle work runs in two passes (kick, drift and the contact
     /// state; damping and kick), on all threads for large samples.
     pub fn step(&mut self) {
-        if !self.forces_ready {
+        if !self.scratch.forces_ready {
             self.prepare();
         }
         let dt = self.dt;
@@ -492,10 +495,10 @@ impl<L: ContactLaw> World<L> {
         let p = &mut self.particles;
         if blocked {
             // Spins and torques stay zero: the pass reads and writes only what translates.
-            if !self.turning_cleared {
+            if !self.scratch.turning_cleared {
                 p.spin_at_contact.fill(Vector3::zeros());
                 p.torque.fill(Vector3::zeros());
-                self.turning_cleared = true;
+                self.scratch.turning_cleared = true;
             }
             each_particle!(
                 |(_, (x, v, s, f, im)): (usize, TranslationDrift)| {
@@ -521,7 +524,7 @@ impl<L: ContactLaw> World<L> {
             );
             return;
         }
-        self.turning_cleared = false;
+        self.scratch.turning_cleared = false;
         each_particle!(
             |(_, (x, v, w, a, s, spin, f, t, im, ii)): (usize, ParticleRefs)| {
                 *v += *f * (h * im);
@@ -559,7 +562,11 @@ impl<L: ContactLaw> World<L> {
             self.dimension == Dimension::Two,
         );
         let p = &mut self.particles;
-        let (list, forces, torques) = (&self.neighbors, &self.pair_force, &self.pair_torque);
+        let (list, forces, torques) = (
+            &self.neighbors,
+            &self.scratch.pair_force,
+            &self.scratch.pair_torque,
+        );
         if blocked {
             each_particle!(
                 |(i, (v, f, s, im)): (usize, TranslationKick)| {
@@ -616,7 +623,11 @@ impl<L: ContactLaw> World<L> {
         self.compute_forces(2.0 * h);
         let (alpha, planar) = (self.local_damping, self.dimension == Dimension::Two);
         let p = &mut self.particles;
-        let (list, forces, torques) = (&self.neighbors, &self.pair_force, &self.pair_torque);
+        let (list, forces, torques) = (
+            &self.neighbors,
+            &self.scratch.pair_force,
+            &self.scratch.pair_torque,
+        );
         for (i, (f, (t, s))) in p
             .force
             .iter_mut()
@@ -629,7 +640,7 @@ impl<L: ContactLaw> World<L> {
 
     /// Wall and pair forces onto the forces `begin_contact_state` started.
     fn compute_forces(&mut self, dt: f64) {
-        let mut worst = self.max_overlap_ratio;
+        let mut worst = self.scratch.max_overlap_ratio;
         if self.walls.is_empty() {
             // No pass over the particles for nothing.
             self.contact_virial = Matrix3::zeros();
@@ -637,7 +648,7 @@ impl<L: ContactLaw> World<L> {
             self.wall_forces_dispatched(dt, &mut worst);
         }
         self.compute_pair_forces(dt, &mut worst);
-        self.max_overlap_ratio = worst;
+        self.scratch.max_overlap_ratio = worst;
     }
 
     /// `wall_forces` with hardware FMA where the CPU has it.
@@ -739,9 +750,9 @@ impl<L: ContactLaw> World<L> {
             self.neighbors
                 .build(&self.particles.position, &self.particles.radius, cell);
             let n = self.neighbors.pairs.len();
-            self.pair_out = vec![PairOut::default(); n];
-            self.pair_force.clear();
-            self.pair_torque.clear();
+            self.scratch.pair_out = vec![PairOut::default(); n];
+            self.scratch.pair_force.clear();
+            self.scratch.pair_torque.clear();
         }
         let sums = match (self.rotations_blocked, self.want_diagnostics, self.want_stiffness) {
             (true, false, false) => self.pair_loop::<true, false, false>(dt),
@@ -792,7 +803,7 @@ impl<L: ContactLaw> World<L> {
         let cross_start = list.cross_start();
         let (inner_pairs, cross_pairs) = list.pairs.split_at(cross_start);
         let (mut inner_history, cross_history) = list.history.split_at_mut(cross_start);
-        let (mut inner_out, cross_out) = self.pair_out.split_at_mut(cross_start);
+        let (mut inner_out, cross_out) = self.scratch.pair_out.split_at_mut(cross_start);
         let mut work = Vec::with_capacity(list.interior.len());
         for (b, (force, torque)) in p
             .force
@@ -815,18 +826,18 @@ impl<L: ContactLaw> World<L> {
             });
         }
         let m = cross_pairs.len();
-        if self.pair_force.len() != m {
-            self.pair_force = vec![Vector3::zeros(); m];
+        if self.scratch.pair_force.len() != m {
+            self.scratch.pair_force = vec![Vector3::zeros(); m];
             // Zeroed and left untouched when rotations are blocked: the pages are never mapped.
-            self.pair_torque = vec![[Vector3::zeros(); 2]; m];
+            self.scratch.pair_torque = vec![[Vector3::zeros(); 2]; m];
         }
         // The cross pairs join the same parallel loop, a few chunks per work item.
         let per_item = PAIR_CHUNK;
         let pieces = cross_pairs
             .chunks(per_item)
             .zip(cross_history.chunks_mut(per_item))
-            .zip(self.pair_force.chunks_mut(per_item))
-            .zip(self.pair_torque.chunks_mut(per_item))
+            .zip(self.scratch.pair_force.chunks_mut(per_item))
+            .zip(self.scratch.pair_torque.chunks_mut(per_item))
             .zip(cross_out.chunks_mut(per_item));
         for ((((pairs, history), forces), torques), out) in pieces {
             work.push(Work::Cross {
@@ -944,7 +955,7 @@ impl<L: ContactLaw> World<L> {
             .pairs
             .iter()
             .copied()
-            .zip(&self.pair_out)
+            .zip(&self.scratch.pair_out)
             .filter(|(_, o)| o.touching)
     }
 
@@ -952,7 +963,7 @@ impl<L: ContactLaw> World<L> {
     /// call, or a particle that moves by more than an admissible overlap in one step (a lattice
     /// blown apart by a too-large step may never press its contacts past the overlap limit).
     pub fn check_health(&mut self) -> Result<(), Instability> {
-        let (ratio, particle) = std::mem::replace(&mut self.max_overlap_ratio, (0.0, 0));
+        let (ratio, particle) = std::mem::replace(&mut self.scratch.max_overlap_ratio, (0.0, 0));
         if ratio > MAX_OVERLAP_RATIO || ratio.is_nan() {
             return Err(Instability::Overlap { particle, ratio });
         }
