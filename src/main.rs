@@ -20,7 +20,8 @@ enum Command {
         /// Case files or folders of them.
         #[arg(default_value = "cases")]
         paths: Vec<PathBuf>,
-        /// Output folder, replaced whole when the run has finished.
+        /// Output folder: a new or empty one, or an earlier report, replaced whole when the run has
+        /// finished (anything else is refused).
         #[arg(long, default_value = "report")]
         out: PathBuf,
         /// Worker threads (default: one per core).
