@@ -381,11 +381,6 @@ impl Validator<'_> {
         }
     }
 
-    /// Poisson's ratio of an elastic solid: −1 < ν < 0.5 (0.5 is incompressible, outside Hertz–Mindlin).
-    pub fn poisson_ratio(&self, field: &str, value: f64) -> Result<f64, SpecError> {
-        self.within(field, value, (-1.0, false), (0.5, false), "")
-    }
-
     pub fn identifier(&self, field: &str, value: &str) -> Result<(), SpecError> {
         let shown = if value.is_empty() {
             "(empty)".to_string()
