@@ -280,14 +280,17 @@ fn files_below(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Whether a file lies in the layout of a report of the cases `ids` (for folders written before
-/// manifests): index.html, results.json, data/<id>/<run>.csv, figures/<id>/<figure>.svg.
-fn in_report_layout(rel: &Path, ids: &[String]) -> bool {
+/// Whether a file lies in the layout of a report: index.html, results.json, data/<id>/<run>.csv,
+/// figures/<id>/<figure>.svg, with <id> one of `ids` where they are known (a report written
+/// before manifests names its cases in results.json), and the manifest where `manifest` allows it.
+fn in_report_layout(rel: &Path, ids: Option<&[String]>, manifest: bool) -> bool {
     let parts: Vec<String> = rel.iter().map(|p| p.to_string_lossy().into_owned()).collect();
     let ext = |e: &str| rel.extension().is_some_and(|x| x == e);
     match parts.as_slice() {
-        [f] => f == "index.html" || f == "results.json",
-        [top, id, _] if ids.contains(id) => (top == "data" && ext("csv")) || (top == "figures" && ext("svg")),
+        [f] => f == "index.html" || f == "results.json" || (manifest && f == MANIFEST),
+        [top, id, _] if ids.is_none_or(|ids| ids.contains(id)) => {
+            (top == "data" && ext("csv")) || (top == "figures" && ext("svg"))
+        }
         _ => false,
     }
 }
@@ -350,7 +353,7 @@ fn check_replaceable(out: &Path, dir: &Path) -> Result<(), OutError> {
             }
             files
                 .iter()
-                .filter(|f| !in_report_layout(f, &ids))
+                .filter(|f| !in_report_layout(f, Some(&ids), false))
                 .cloned()
                 .collect()
         }
@@ -372,17 +375,7 @@ fn check_replaceable(out: &Path, dir: &Path) -> Result<(), OutError> {
 
 /// Whether a folder holds nothing but what a run writes (a staging folder, or a report).
 fn only_report_files(dir: &Path) -> bool {
-    files_below(dir).is_ok_and(|files| {
-        files.iter().all(|f| {
-            let parts: Vec<String> = f.iter().map(|p| p.to_string_lossy().into_owned()).collect();
-            let ext = |e: &str| f.extension().is_some_and(|x| x == e);
-            match parts.as_slice() {
-                [n] => n == "index.html" || n == "results.json" || n == MANIFEST,
-                [top, _, _] => (top == "data" && ext("csv")) || (top == "figures" && ext("svg")),
-                _ => false,
-            }
-        })
-    })
+    files_below(dir).is_ok_and(|files| files.iter().all(|f| in_report_layout(f, None, true)))
 }
 
 /// `.NAME.tmp-PID` and `.NAME.old-PID` beside the folder, with their pids.

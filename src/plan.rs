@@ -121,8 +121,8 @@ pub fn machine_memory() -> Option<f64> {
 /// Why a plan is refused, if it is: over the work, sample or memory bound. `machine` is the
 /// machine's memory in bytes.
 pub fn refusal(plan: &Plan, threads: usize, machine: Option<f64>) -> Option<String> {
-    let time = duration(plan.seconds(threads));
     let seconds = plan.seconds(threads);
+    let time = duration(seconds);
     if plan.particle_steps > MAX_PARTICLE_STEPS || seconds > MAX_SECONDS {
         return Some(format!(
             "{:.2e} particle-steps in {} run{} of up to {:.2e} (about {time} on {threads} thread{}) is beyond the bounds of {:.0e} particle-steps and {}; the work is set by {}. Check those values, or pass --allow-long if the run is meant",

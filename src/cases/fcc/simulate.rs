@@ -440,10 +440,7 @@ pub fn simulate_timed(
     summary.insert("max_servo_error".into(), json!(max_servo_error));
     summary.insert("max_timestep_over_critical".into(), json!(max_dt_ratio));
     summary.insert("neighbor_builds".into(), json!(world.neighbors.builds));
-    summary.insert(
-        "kinetic_limit".into(),
-        json!(if walls { QUASI_STATIC } else { HOMOGENEOUS }),
-    );
+    summary.insert("kinetic_limit".into(), json!(kinetic_limit(spec)));
     summary.insert("ramp_steps".into(), json!(ramp_steps));
     if walls {
         summary.insert("max_wall_stress_mismatch".into(), json!(max_wall_mismatch));
