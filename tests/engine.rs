@@ -37,7 +37,7 @@ fn sphere_at_rest_on_a_flat_plane_stays_at_rest() {
     let g = 9.81;
     let overlap = hertz::static_overlap(m * g, law.e_star, RADIUS);
     let mut world = World::new(Dimension::Three, law, 1e-7);
-    world.gravity = Vector3::new(0.0, -g, 0.0);
+    world.params.gravity = Vector3::new(0.0, -g, 0.0);
     world.walls.push(floor());
     let start = Vector3::new(0.0, RADIUS - overlap, 0.0);
     world.particles.push(start, RADIUS, m, 0.4 * m * RADIUS * RADIUS);
@@ -80,7 +80,7 @@ fn impact(dt_fraction: f64) -> (f64, f64, f64) {
             last = Some(world.time);
         }
     }
-    let duration = last.unwrap() - first.unwrap() + world.dt;
+    let duration = last.unwrap() - first.unwrap() + world.params.dt;
     ((world.kinetic_energy() - e0).abs() / e0, duration, tc)
 }
 
@@ -118,7 +118,7 @@ fn two_spheres_collide_head_on_like_a_sphere_on_a_wall() {
             last = Some(world.time);
         }
     }
-    let duration = last.unwrap() - first.unwrap() + world.dt;
+    let duration = last.unwrap() - first.unwrap() + world.params.dt;
     assert!(
         (duration / tc - 1.0).abs() < 0.01,
         "t_contact {duration:e} s, Hertz {tc:e} s"
@@ -137,7 +137,7 @@ fn a_step_above_the_limit_is_caught_as_unstable() {
     let m = 1.0;
     // 2/ω = 2e-3 s: a step of 3e-3 s grows without bound. A lid keeps the disk from escaping.
     let mut world = World::new(Dimension::Two, law, 3e-3);
-    world.gravity = Vector3::new(0.0, -9.81, 0.0);
+    world.params.gravity = Vector3::new(0.0, -9.81, 0.0);
     world.walls.push(floor());
     world.walls.push(Wall {
         point: Vector3::new(0.0, 2.0 + 1e-3, 0.0),
@@ -279,7 +279,7 @@ fn parallel_passes_give_each_particle_its_own_forces() {
     for blocked in [false, true] {
         let n = 21;
         let mut world = World::new(Dimension::Three, table1_law(1.0, 0.0), 1e-8);
-        world.rotations_blocked = blocked;
+        world.params.rotations_blocked = blocked;
         let spacing = jittered_cube(&mut world, n, 11, 0.0);
         assert!(world.particles.len() > 8192 && world.particles.len() > 2 * BLOCK);
         world.cell = Some(Cell::periodic(Vector3::repeat(n as f64 * spacing)));

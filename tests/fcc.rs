@@ -112,7 +112,7 @@ fn prepared_lattice() -> (FccSpec, World<HertzMindlin>, f64) {
 fn shear_stress_is_summed_with_diagnostics_only() {
     let (_, mut world, volume) = prepared_lattice();
     let full = world.stress(volume);
-    world.want_diagnostics = false;
+    world.requests.diagnostics = false;
     world.step();
     let lean = world.stress(volume);
     for a in 0..3 {
@@ -125,7 +125,7 @@ fn shear_stress_is_summed_with_diagnostics_only() {
             );
         }
     }
-    world.want_diagnostics = true;
+    world.requests.diagnostics = true;
     world.step();
     let back = world.stress(volume);
     assert!(back.iter().all(|s| s.is_finite()), "{back:?}");

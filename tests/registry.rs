@@ -91,7 +91,7 @@ impl Case for Fall {
             friction: 0.0,
         };
         let mut world = World::new(Dimension::Three, law, self.timestep);
-        world.gravity = Vector3::new(0.0, 0.0, -self.gravity);
+        world.params.gravity = Vector3::new(0.0, 0.0, -self.gravity);
         world.particles.push(Vector3::zeros(), 0.5, 1.0, 0.1);
         world.prepare();
         let mut series = Series::new(vec![Column::new("time", "s"), Column::new("height", "m")]);

@@ -3,13 +3,21 @@
 
 pub mod cell;
 pub mod contact;
+pub mod health;
+mod integrate;
 pub mod neighbors;
 pub mod pairs;
+pub mod particles;
+mod schedule;
 pub mod servo;
 pub mod stability;
+pub mod walls;
 pub mod world;
 
 pub use cell::Cell;
 pub use contact::{ContactLaw, HertzMindlin, LinearSpring};
+pub use health::{Instability, MAX_OVERLAP_RATIO};
+pub use particles::{PairOut, Particles, PointState};
 pub use servo::StressServo;
-pub use world::{Dimension, Instability, PairOut, Particles, Wall, World};
+pub use walls::{Wall, WallContact};
+pub use world::{ContactSums, Dimension, Params, Requests, World};

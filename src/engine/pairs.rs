@@ -14,7 +14,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::cell::Cell;
 use super::contact::{mad, resolve_lanes, ContactLaw, Lanes};
-use super::world::{PairOut, PointState};
+use super::particles::{PairOut, PointState};
 
 /// Pairs per block.
 pub const W: usize = 8;

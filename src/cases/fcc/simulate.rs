@@ -9,8 +9,8 @@ pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<
     let a = spec.diameter - delta;
     let h = a / 2f64.sqrt();
     let mut world = World::new(Dimension::Three, spec.law(mu), dt);
-    world.rotations_blocked = true;
-    world.local_damping = spec.local_damping;
+    world.params.rotations_blocked = true;
+    world.params.local_damping = spec.local_damping;
     let (m, r) = (spec.mass(), spec.radius());
     // Between walls the first layer sits at the wall overlap that carries its four upward
     // contacts (2√2 f along z), so the column starts in equilibrium.
@@ -36,7 +36,7 @@ pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<
                 velocity: Vector3::zeros(),
             },
         ];
-        world.wall_friction = Some(0.0);
+        world.params.wall_friction = Some(0.0);
     }
     world.cell = Some(cell);
     for layer in 0..layers {
@@ -219,7 +219,7 @@ pub fn simulate_timed(
     let start_lengths = world.cell.as_ref().expect("periodic").lengths;
     while settled < SETTLED_STEPS {
         let sigma = world.stress(volume(&world));
-        let stiffness = world.affine_stiffness / volume(&world);
+        let stiffness = world.sums.stiffness / volume(&world);
         let worst = (0..controlled)
             .map(|a| (sigma[(a, a)] / p0 - 1.0).abs())
             .fold(0.0, f64::max);
@@ -234,7 +234,7 @@ pub fn simulate_timed(
         );
         world.cell.as_mut().expect("periodic").strain_rate = rates;
         // The shear's first sample reads the contacts of the last consolidation step only.
-        world.want_diagnostics = settled >= SETTLED_STEPS;
+        world.requests.diagnostics = settled >= SETTLED_STEPS;
         world.step();
         consolidation_steps += 1;
         if consolidation_steps.is_multiple_of(HEALTH_EVERY) {
@@ -282,7 +282,7 @@ pub fn simulate_timed(
     for step in 0..=steps {
         let v = volume(&world);
         let sigma = world.stress(v);
-        let stiffness = world.affine_stiffness / v;
+        let stiffness = world.sums.stiffness / v;
         let (mut sxx, mut syy, mut szz) = (sigma[(0, 0)], sigma[(1, 1)], sigma[(2, 2)]);
         if !(sxx.is_finite() && szz.is_finite()) || sxx <= 0.0 {
             return Err(fail(format!(
@@ -402,8 +402,8 @@ pub fn simulate_timed(
         }
         // The servo's stiffness changes slowly: refresh it every few steps (and at every sample).
         let sample_next = (step + 1) % every == 0 || step + 1 == steps;
-        world.want_stiffness = step % STIFFNESS_EVERY == 0 || sample_next;
-        world.want_diagnostics = sample_next || step % every == 0;
+        world.requests.stiffness = step % STIFFNESS_EVERY == 0 || sample_next;
+        world.requests.diagnostics = sample_next || step % every == 0;
         world.step();
         if step.is_multiple_of(HEALTH_EVERY) {
             world

@@ -174,7 +174,7 @@ pub fn build_world<L: ContactLaw + InverseNormal + Copy>(spec: &InclineSpec, law
     let overlap = InitialOverlap.call(spec, law);
     let mut world = World::new(dimension, law, spec.timestep);
     let beta = spec.angle();
-    world.gravity = Vector3::new(beta.sin(), -beta.cos(), 0.0) * spec.gravity;
+    world.params.gravity = Vector3::new(beta.sin(), -beta.cos(), 0.0) * spec.gravity;
     world.walls.push(Wall {
         point: Vector3::zeros(),
         normal: Vector3::y(),

@@ -213,7 +213,7 @@ impl InclineSpec {
     /// `MAX_OVERLAP_RATIO` of its radius in one step (its contact would be skipped over), and the
     /// rigid body's end speed says beforehand whether that happens.
     fn check_resolved(&self, v: &Validator) -> Result<(), SpecError> {
-        let limit = crate::engine::world::MAX_OVERLAP_RATIO * self.radius();
+        let limit = crate::engine::MAX_OVERLAP_RATIO * self.radius();
         let fastest = self
             .friction_deg
             .iter()
@@ -231,7 +231,7 @@ impl InclineSpec {
                     crate::spec::short(self.duration),
                     crate::spec::short(fastest),
                     crate::spec::short(fastest * self.timestep / self.radius()),
-                    crate::engine::world::MAX_OVERLAP_RATIO,
+                    crate::engine::MAX_OVERLAP_RATIO,
                     crate::spec::short(self.duration * limit / (fastest * self.timestep))
                 ),
             ));

@@ -1,0 +1,323 @@
+//! Velocity Verlet: the two per-particle passes around the force evaluation.
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use super::contact::ContactLaw;
+use super::neighbors::NeighborList;
+use super::particles::PointState;
+use super::schedule::add_cross;
+use super::world::{Dimension, World};
+
+/// Particles from which the per-particle passes run on all threads.
+pub(super) const PARALLEL_MIN: usize = 8192;
+
+/// Runs `one((index, (refs...)))` on every particle, on all threads from `PARALLEL_MIN` particles
+/// and in a plain loop below (a parallel call from outside a thread pool costs microseconds, which
+/// a single sphere cannot afford). Each array is passed `mut` (as `&mut`) or `ref` (as `&`).
+macro_rules! each_particle {
+    ($one:expr, $($name:ident: $kind:ident $array:expr),+ $(,)?) => {{
+        let n = each_particle!(@len $($array),+);
+        // Slices of one length: the loop's indexing needs no bounds checks.
+        $(let $name = each_particle!(@slice $kind $array, n);)+
+        // The closure is written out in each loop: one closure called from both would be a call
+        // per particle in the plain loop (two call sites, so it is not inlined).
+        if n >= PARALLEL_MIN {
+            // Pieces of consecutive particles, each run as the plain loop.
+            const PIECE: usize = PARALLEL_MIN / 4;
+            ($(each_particle!(@par $kind $name),)+)
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(piece, ($($name,)+))| {
+                    let m = each_particle!(@len $($name),+);
+                    $(let $name = each_particle!(@slice $kind $name, m);)+
+                    let one = $one;
+                    for k in 0..m {
+                        one((piece * PIECE + k, ($(each_particle!(@one $kind $name, k),)+)));
+                    }
+                });
+        } else {
+            let one = $one;
+            for i in 0..n {
+                one((i, ($(each_particle!(@one $kind $name, i),)+)));
+            }
+        }
+    }};
+    (@len $first:expr $(, $rest:expr)*) => { $first.len() };
+    (@slice mut $a:expr, $n:ident) => { &mut $a[..$n] };
+    (@slice ref $a:expr, $n:ident) => { &$a[..$n] };
+    (@par mut $a:ident) => { $a.par_chunks_mut(PIECE) };
+    (@par ref $a:ident) => { $a.par_chunks(PIECE) };
+    (@one mut $a:ident, $i:ident) => { &mut $a[$i] };
+    (@one ref $a:ident, $i:ident) => { &$a[$i] };
+}
+
+/// One particle's state as the first pass takes it.
+type ParticleRefs<'a> = (
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut PointState,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a f64,
+    &'a f64,
+);
+
+/// The last touches on a particle's force once the pair loop is done: its cross-block pairs, local
+/// damping (against the velocity at the force time), and the plane constraint of disks.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn finish_forces(
+    i: usize,
+    list: &NeighborList,
+    slots: (&[Vector3<f64>], &[[Vector3<f64>; 2]]),
+    blocked: bool,
+    alpha: f64,
+    planar: bool,
+    state: &PointState,
+    f: &mut Vector3<f64>,
+    t: &mut Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    // On copies, stored once and returned: a whole-vector load after stores of its components
+    // waits for them.
+    let (mut fa, mut ta) = (*f, *t);
+    add_cross(i, list, slots.0, slots.1, blocked, &mut fa, &mut ta);
+    if alpha > 0.0 {
+        for k in 0..3 {
+            // sign(v), zero at rest; without a branch, since the signs are random.
+            let v = state.velocity[k];
+            let sign = f64::from(u8::from(v > 0.0)) - f64::from(u8::from(v < 0.0));
+            fa[k] -= alpha * fa[k].abs() * sign;
+        }
+    }
+    if planar {
+        fa.z = 0.0;
+        ta.x = 0.0;
+        ta.y = 0.0;
+    }
+    *f = fa;
+    *t = ta;
+    (fa, ta)
+}
+
+/// What the first pass takes of a particle whose rotation is blocked.
+type TranslationDrift<'a> = (
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut PointState,
+    &'a mut Vector3<f64>,
+    &'a f64,
+);
+
+/// What the second pass takes of a particle whose rotation is blocked.
+type TranslationKick<'a> = (
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a PointState,
+    &'a f64,
+);
+
+/// One particle's state as the second pass takes it.
+type KickRefs<'a> = (
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a PointState,
+    &'a f64,
+    &'a f64,
+);
+
+/// What the contact loops read of one particle. The drift leaves half-step velocities; the viscous
+/// terms need those at the new time, so they are predicted `h` ahead with the last forces (a
+/// first-order lag in every damped contact otherwise: Δt/2 in the rise of a damped friction
+/// force). Then the force starts from gravity and the torque from zero.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn begin_contact_state(
+    state: &mut PointState,
+    spin: &mut Vector3<f64>,
+    force: &mut Vector3<f64>,
+    torque: &mut Vector3<f64>,
+    position: &Vector3<f64>,
+    velocity: &Vector3<f64>,
+    angular_velocity: &Vector3<f64>,
+    inv_mass: f64,
+    inv_inertia: f64,
+    h: f64,
+    blocked: bool,
+    gravity: Vector3<f64>,
+) {
+    state.position = *position;
+    state.velocity = velocity + *force * (h * inv_mass);
+    *force = gravity * state.mass;
+    *spin = if blocked {
+        Vector3::zeros()
+    } else {
+        angular_velocity + *torque * (h * inv_inertia)
+    };
+    *torque = Vector3::zeros();
+}
+
+impl<L: ContactLaw> World<L> {
+    /// Half kick, drift (with the cell's affine map and the wrap) and the state the contact loops
+    /// read, in one pass: then the forces start from gravity.
+    pub(super) fn first_half(&mut self, dt: f64) {
+        let h = 0.5 * dt;
+        let (blocked, gravity) = (self.params.rotations_blocked, self.params.gravity);
+        let mut factor = Vector3::repeat(1.0);
+        let mut frame = None;
+        if let Some(cell) = self.cell.as_mut() {
+            factor = cell.stretch(dt);
+            frame = Some(cell.clone());
+        }
+        let frame = frame.as_ref();
+        let p = &mut self.particles;
+        if blocked {
+            // Spins and torques stay zero: the pass reads and writes only what translates.
+            if !self.scratch.turning_cleared {
+                p.spin_at_contact.fill(Vector3::zeros());
+                p.torque.fill(Vector3::zeros());
+                self.scratch.turning_cleared = true;
+            }
+            each_particle!(
+                |(_, (x, v, s, f, im)): (usize, TranslationDrift)| {
+                    // On copies, as in `finish_forces`.
+                    let kick = *f * (h * im);
+                    let velocity = *v + kick;
+                    let mut position = *x + velocity * dt;
+                    if let Some(c) = frame {
+                        position = position.component_mul(&factor);
+                        c.wrap(&mut position);
+                    }
+                    *v = velocity;
+                    *x = position;
+                    s.position = position;
+                    s.velocity = velocity + kick;
+                    *f = gravity * s.mass;
+                },
+                x: mut p.position,
+                v: mut p.velocity,
+                s: mut p.at_contact,
+                f: mut p.force,
+                im: ref p.inv_mass,
+            );
+            return;
+        }
+        self.scratch.turning_cleared = false;
+        each_particle!(
+            |(_, (x, v, w, a, s, spin, f, t, im, ii)): (usize, ParticleRefs)| {
+                *v += *f * (h * im);
+                if !blocked {
+                    *w += *t * (h * ii);
+                }
+                *x += *v * dt;
+                *a += *w * dt;
+                if let Some(c) = frame {
+                    *x = x.component_mul(&factor);
+                    c.wrap(x);
+                }
+                begin_contact_state(s, spin, f, t, x, v, w, *im, *ii, h, blocked, gravity);
+            },
+            x: mut p.position,
+            v: mut p.velocity,
+            w: mut p.angular_velocity,
+            a: mut p.rotation,
+            s: mut p.at_contact,
+            spin: mut p.spin_at_contact,
+            f: mut p.force,
+            t: mut p.torque,
+            im: ref p.inv_mass,
+            ii: ref p.inv_inertia,
+        );
+    }
+
+    /// The cross-block pair forces, local damping, the plane constraint of disks, and the second
+    /// half kick, in one pass.
+    pub(super) fn second_half(&mut self, dt: f64) {
+        let h = 0.5 * dt;
+        let (alpha, blocked, planar) = (
+            self.params.local_damping,
+            self.params.rotations_blocked,
+            self.params.dimension == Dimension::Two,
+        );
+        let p = &mut self.particles;
+        let (list, forces, torques) = (
+            &self.neighbors,
+            &self.scratch.pair_force,
+            &self.scratch.pair_torque,
+        );
+        if blocked {
+            each_particle!(
+                |(i, (v, f, s, im)): (usize, TranslationKick)| {
+                    let mut t = Vector3::zeros();
+                    let (force, _) = finish_forces(i, list, (forces, torques), true, alpha, planar, s, f, &mut t);
+                    *v += force * (h * im);
+                },
+                v: mut p.velocity,
+                f: mut p.force,
+                s: ref p.at_contact,
+                im: ref p.inv_mass,
+            );
+            return;
+        }
+        each_particle!(
+            |(i, (v, w, f, t, s, im, ii)): (usize, KickRefs)| {
+                let (force, torque) = finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
+                *v += force * (h * im);
+                if !blocked {
+                    *w += torque * (h * ii);
+                }
+            },
+            v: mut p.velocity,
+            w: mut p.angular_velocity,
+            f: mut p.force,
+            t: mut p.torque,
+            s: ref p.at_contact,
+            im: ref p.inv_mass,
+            ii: ref p.inv_inertia,
+        );
+    }
+
+    /// Forces at the current state: contact state (velocities predicted `h` ahead), walls, pairs,
+    /// damping. `prepare` uses it; `step` does the first part in `first_half`.
+    pub(super) fn compute_forces_from_rest(&mut self, h: f64) {
+        let (blocked, gravity) = (self.params.rotations_blocked, self.params.gravity);
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            begin_contact_state(
+                &mut p.at_contact[i],
+                &mut p.spin_at_contact[i],
+                &mut p.force[i],
+                &mut p.torque[i],
+                &p.position[i],
+                &p.velocity[i],
+                &p.angular_velocity[i],
+                p.inv_mass[i],
+                p.inv_inertia[i],
+                h,
+                blocked,
+                gravity,
+            );
+        }
+        self.compute_forces(2.0 * h);
+        let (alpha, planar) = (self.params.local_damping, self.params.dimension == Dimension::Two);
+        let p = &mut self.particles;
+        let (list, forces, torques) = (
+            &self.neighbors,
+            &self.scratch.pair_force,
+            &self.scratch.pair_torque,
+        );
+        for (i, (f, (t, s))) in p
+            .force
+            .iter_mut()
+            .zip(p.torque.iter_mut().zip(&p.at_contact))
+            .enumerate()
+        {
+            finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
+        }
+    }
+}

@@ -1,0 +1,85 @@
+//! The state of the particles, as parallel arrays.
+
+use nalgebra::Vector3;
+
+/// Particle state as parallel arrays (structure of arrays: the loops touch only what they use).
+#[derive(Clone, Debug, Default)]
+pub struct Particles {
+    pub position: Vec<Vector3<f64>>,
+    pub velocity: Vec<Vector3<f64>>,
+    pub angular_velocity: Vec<Vector3<f64>>,
+    /// Accumulated rotation ∫ω dt (rad), about each axis.
+    pub rotation: Vec<Vector3<f64>>,
+    pub force: Vec<Vector3<f64>>,
+    pub torque: Vec<Vector3<f64>>,
+    /// What the contact loops read of each particle, in one record (one cache line per lookup):
+    /// position, and the velocity predicted at the force evaluation time that the viscous terms
+    /// see.
+    pub at_contact: Vec<PointState>,
+    /// The angular velocity predicted at the force evaluation time (zero when rotations are
+    /// blocked); apart, since irrotational runs never read it.
+    pub spin_at_contact: Vec<Vector3<f64>>,
+    pub radius: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub inertia: Vec<f64>,
+    /// 1/m and 1/I: the kicks multiply, a division costs as much as the rest of a kick.
+    pub inv_mass: Vec<f64>,
+    pub inv_inertia: Vec<f64>,
+    /// The largest radius, kept as particles are added (the list's reach needs it every step).
+    pub max_radius: f64,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Adds a particle at rest; `inertia` is the (isotropic) moment of inertia.
+    pub fn push(&mut self, position: Vector3<f64>, radius: f64, mass: f64, inertia: f64) -> usize {
+        self.position.push(position);
+        self.velocity.push(Vector3::zeros());
+        self.angular_velocity.push(Vector3::zeros());
+        self.rotation.push(Vector3::zeros());
+        self.force.push(Vector3::zeros());
+        self.torque.push(Vector3::zeros());
+        self.at_contact.push(PointState {
+            position,
+            radius,
+            velocity: Vector3::zeros(),
+            mass,
+        });
+        self.spin_at_contact.push(Vector3::zeros());
+        self.radius.push(radius);
+        self.max_radius = self.max_radius.max(radius);
+        self.mass.push(mass);
+        self.inertia.push(inertia);
+        self.inv_mass.push(1.0 / mass);
+        self.inv_inertia.push(1.0 / inertia);
+        self.len() - 1
+    }
+}
+
+/// A particle as the contact loops see it: one cache line.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct PointState {
+    pub position: Vector3<f64>,
+    pub radius: f64,
+    pub velocity: Vector3<f64>,
+    pub mass: f64,
+}
+
+/// What one listed pair did at the last force evaluation with diagnostics on.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairOut {
+    pub touching: bool,
+    pub overlap: f64,
+    /// Total contact force on i (j gets the opposite).
+    pub force: Vector3<f64>,
+    pub normal_force: f64,
+    pub sliding: bool,
+}

@@ -1,0 +1,260 @@
+//! How the pair loop is scheduled over the threads: blocks of particles with their inner pairs,
+//! the pairs across blocks through per-pair slots, and the sums in a fixed order.
+
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+use super::contact::ContactLaw;
+use super::neighbors::{NeighborList, BLOCK};
+use super::pairs::{run_chunk, ChunkSums, Frame, Inputs};
+use super::particles::PairOut;
+use super::world::World;
+
+/// whatever the number of threads.
+const PAIR_CHUNK: usize = 1024;
+
+/// or a run of cross pairs, writing their slots.
+enum Work<'a> {
+    Block {
+        base: usize,
+        pairs: &'a [[u32; 2]],
+        history: &'a mut [Vector3<f64>],
+        out: &'a mut [PairOut],
+        force: &'a mut [Vector3<f64>],
+        torque: &'a mut [Vector3<f64>],
+    },
+    Cross {
+        pairs: &'a [[u32; 2]],
+        history: &'a mut [Vector3<f64>],
+        forces: &'a mut [Vector3<f64>],
+        torques: &'a mut [[Vector3<f64>; 2]],
+        out: &'a mut [PairOut],
+    },
+}
+
+/// Adds particle `i`'s cross-block pair forces (from their slots, in list order) to its force and
+/// torque.
+#[inline(always)]
+pub(super) fn add_cross(
+    i: usize,
+    list: &NeighborList,
+    forces: &[Vector3<f64>],
+    torques: &[[Vector3<f64>; 2]],
+    blocked: bool,
+    f: &mut Vector3<f64>,
+    t: &mut Vector3<f64>,
+) {
+    if list.entries.is_empty() {
+        return;
+    }
+    let mine = &list.entries[list.offsets[i] as usize..list.offsets[i + 1] as usize];
+    // Register accumulators: adding through memory chains every term on a store.
+    let (mut fa, mut ta) = (*f, *t);
+    for &e in mine {
+        let (k, side) = ((e >> 1) as usize, (e & 1) as usize);
+        if side == 0 {
+            fa += forces[k];
+        } else {
+            fa -= forces[k];
+        }
+        if !blocked {
+            ta += torques[k][side];
+        }
+    }
+    *f = fa;
+    *t = ta;
+}
+
+impl<L: ContactLaw> World<L> {
+    /// Pair forces from the neighbour list (see `pair_loop` for the order of the sums, which does
+    /// not depend on the thread count). The lever arm is the full radius on each side (as in
+    /// LAMMPS' granular pair styles).
+    pub(super) fn compute_pair_forces(&mut self, dt: f64, worst: &mut (f64, usize)) {
+        let n = self.particles.len();
+        if n < 2 {
+            return;
+        }
+        let max_radius = self.particles.max_radius;
+        if self.neighbors.skin == 0.0 {
+            self.neighbors.skin = 0.2 * max_radius;
+        }
+        let cell = self.cell.as_ref();
+        if self
+            .neighbors
+            .needs_rebuild(&self.particles.position, max_radius, cell)
+        {
+            self.neighbors
+                .build(&self.particles.position, &self.particles.radius, cell);
+            let n = self.neighbors.pairs.len();
+            self.scratch.pair_out = vec![PairOut::default(); n];
+            self.scratch.pair_force.clear();
+            self.scratch.pair_torque.clear();
+        }
+        let sums = match (
+            self.params.rotations_blocked,
+            self.requests.diagnostics,
+            self.requests.stiffness,
+        ) {
+            (true, false, false) => self.pair_loop::<true, false, false>(dt),
+            (true, false, true) => self.pair_loop::<true, false, true>(dt),
+            (true, true, false) => self.pair_loop::<true, true, false>(dt),
+            (true, true, true) => self.pair_loop::<true, true, true>(dt),
+            (false, false, false) => self.pair_loop::<false, false, false>(dt),
+            (false, false, true) => self.pair_loop::<false, false, true>(dt),
+            (false, true, false) => self.pair_loop::<false, true, false>(dt),
+            (false, true, true) => self.pair_loop::<false, true, true>(dt),
+        };
+        if self.requests.stiffness {
+            self.sums.stiffness = Matrix3::zeros();
+        }
+        if !self.requests.diagnostics {
+            for (a, b) in [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)] {
+                self.sums.virial[(a, b)] = f64::NAN;
+            }
+        }
+        for (virial, stiffness, w) in sums {
+            self.sums.virial += virial;
+            if self.requests.stiffness {
+                self.sums.stiffness += stiffness;
+            }
+            if w.0 > worst.0 {
+                *worst = w;
+            }
+        }
+    }
+
+    /// The pair loop for one combination of what is wanted; returns the sums of each chunk of
+    /// `PAIR_CHUNK` pairs, in list order. Blocks of particles run in parallel, each adding its
+    /// inner pairs straight into its particles; the pairs across blocks then go through per-pair
+    /// slots that each particle sums in list order. The same order on any number of threads.
+    fn pair_loop<const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+        &mut self,
+        dt: f64,
+    ) -> Vec<ChunkSums> {
+        let p = &mut self.particles;
+        let inputs = Inputs {
+            law: &self.law,
+            frame: Frame::new(self.cell.as_ref()),
+            states: &p.at_contact,
+            spins: &p.spin_at_contact,
+            dt,
+        };
+        let list = &mut self.neighbors;
+        let cross_start = list.cross_start();
+        let (inner_pairs, cross_pairs) = list.pairs.split_at(cross_start);
+        let (mut inner_history, cross_history) = list.history.split_at_mut(cross_start);
+        let (mut inner_out, cross_out) = self.scratch.pair_out.split_at_mut(cross_start);
+        let mut work = Vec::with_capacity(list.interior.len());
+        for (b, (force, torque)) in p
+            .force
+            .chunks_mut(BLOCK)
+            .zip(p.torque.chunks_mut(BLOCK))
+            .enumerate()
+        {
+            let range = list.interior[b]..list.interior[b + 1];
+            let (history, rest) = std::mem::take(&mut inner_history).split_at_mut(range.len());
+            inner_history = rest;
+            let (out, rest) = std::mem::take(&mut inner_out).split_at_mut(range.len());
+            inner_out = rest;
+            work.push(Work::Block {
+                base: b * BLOCK,
+                pairs: &inner_pairs[range],
+                history,
+                out,
+                force,
+                torque,
+            });
+        }
+        let m = cross_pairs.len();
+        if self.scratch.pair_force.len() != m {
+            self.scratch.pair_force = vec![Vector3::zeros(); m];
+            // Zeroed and left untouched when rotations are blocked: the pages are never mapped.
+            self.scratch.pair_torque = vec![[Vector3::zeros(); 2]; m];
+        }
+        // The cross pairs join the same parallel loop, a few chunks per work item.
+        let per_item = PAIR_CHUNK;
+        let pieces = cross_pairs
+            .chunks(per_item)
+            .zip(cross_history.chunks_mut(per_item))
+            .zip(self.scratch.pair_force.chunks_mut(per_item))
+            .zip(self.scratch.pair_torque.chunks_mut(per_item))
+            .zip(cross_out.chunks_mut(per_item));
+        for ((((pairs, history), forces), torques), out) in pieces {
+            work.push(Work::Cross {
+                pairs,
+                history,
+                forces,
+                torques,
+                out,
+            });
+        }
+        let inputs = &inputs;
+        work.into_par_iter()
+            .flat_map_iter(|item| match item {
+                Work::Block {
+                    base,
+                    pairs,
+                    history,
+                    out,
+                    force,
+                    torque,
+                } => {
+                    let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
+                    chunks
+                        .zip(out.chunks_mut(PAIR_CHUNK))
+                        .map(|((some, history), out)| {
+                            run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, |k, c| {
+                                if let Some(c) = c {
+                                    let [i, j] = some[k];
+                                    let (i, j) = (i as usize - base, j as usize - base);
+                                    force[i] += c.force;
+                                    force[j] -= c.force;
+                                    if !BLOCKED {
+                                        torque[i] += c.torque[0];
+                                        torque[j] += c.torque[1];
+                                    }
+                                }
+                            })
+                        })
+                        .collect::<Vec<_>>()
+                }
+                Work::Cross {
+                    pairs,
+                    history,
+                    forces,
+                    torques,
+                    out,
+                } => {
+                    let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
+                    let slots = forces.chunks_mut(PAIR_CHUNK).zip(torques.chunks_mut(PAIR_CHUNK));
+                    chunks
+                        .zip(slots)
+                        .zip(out.chunks_mut(PAIR_CHUNK))
+                        .map(|(((some, history), (forces, torques)), out)| {
+                            run_chunk::<L, _, BLOCKED, DIAG, STIFF>(
+                                inputs,
+                                some,
+                                history,
+                                out,
+                                |k, c| match c {
+                                    Some(c) => {
+                                        forces[k] = c.force;
+                                        if !BLOCKED {
+                                            torques[k] = c.torque;
+                                        }
+                                    }
+                                    None => {
+                                        forces[k] = Vector3::zeros();
+                                        if !BLOCKED {
+                                            torques[k] = [Vector3::zeros(); 2];
+                                        }
+                                    }
+                                },
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                }
+            })
+            .collect()
+    }
+}
