@@ -285,6 +285,21 @@ fn wall_column_differs_from_its_interior_by_the_end_layers() {
         confining_stress: None,
     };
     let out = fcc::simulate(&spec, &run, &ProgressBar::hidden()).unwrap();
+    // The walls' check is judged from the series: the walls' σzz after the ramp, nothing else.
+    let mismatch = fcc::wall_stress_mismatch(&spec, &run, &out.series).unwrap();
+    assert!(mismatch > 0.0 && mismatch < spec.tolerances.walls, "{mismatch}");
+    let (strain, wall) = (
+        out.series.index("axial_strain").unwrap(),
+        out.series.index("wall_szz").unwrap(),
+    );
+    let after = run.after_ramp_strain(&spec);
+    let last_in_ramp = out.series.rows.iter().rposition(|r| r[strain] <= after).unwrap();
+    let mut bent = out.series.clone();
+    bent.rows[last_in_ramp][wall] *= 1.5;
+    assert_eq!(fcc::wall_stress_mismatch(&spec, &run, &bent), Some(mismatch));
+    bent.rows[last_in_ramp + 1][wall] *= 1.01;
+    let worse = fcc::wall_stress_mismatch(&spec, &run, &bent).unwrap();
+    assert!(worse > 9e-3 && worse > spec.tolerances.walls, "{worse}");
     let col = |n: &str| out.series.column(n).unwrap();
     let (ratio, sxx, servo) = (col("stress_ratio"), col("sxx"), col("servo_error"));
     let peak = (0..ratio.len())

@@ -110,47 +110,26 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
     let tol = &spec.tolerances;
     let mut checks = Vec::new();
     for run in &outcome.runs {
-        let mu = run
-            .params
-            .get("mu")
-            .and_then(Value::as_f64)
-            .ok_or("run without mu")?;
-        let mode = run
-            .params
-            .get("mode")
-            .and_then(Value::as_str)
-            .and_then(Mode::from_name)
-            .ok_or_else(|| format!("run `{}` has no mode of this kind", run.label))?;
-        let b = run.params.get("b").and_then(Value::as_f64);
-        if run
-            .params
-            .get("dt_over_crit")
-            .and_then(Value::as_f64)
-            .is_some_and(|f| f >= 1.0)
-        {
+        let this = spec
+            .run_of(&run.label)
+            .ok_or_else(|| format!("`{}` is not a run of case `{}`", run.label, spec.common.id))?;
+        let (mu, mode, b) = (this.mu, this.mode, this.b);
+        // A run without samples stopped: its code caught it going unstable, or it failed.
+        let stopped = run.series.rows.is_empty();
+        if this.timestep_fraction.is_some_and(|f| f >= 1.0) {
             // Above the critical step velocity Verlet diverges: the run must be caught, not judged.
-            let caught = run
-                .summary
-                .get("unstable")
-                .and_then(Value::as_bool)
-                .unwrap_or(false);
             checks.push(Check::compare(
                 "instability_detected",
                 "1",
                 run.params.clone(),
-                if caught { 1.0 } else { 0.0 },
+                if stopped { 1.0 } else { 0.0 },
                 1.0,
                 Tolerance::absolute(0.5),
                 BASIS_INSTABILITY,
             ));
             continue;
         }
-        if run
-            .summary
-            .get("unstable")
-            .and_then(Value::as_bool)
-            .unwrap_or(false)
-        {
+        if stopped {
             // Below the critical step a study run must finish: one that stopped fails here.
             checks.push(Check::compare(
                 "run_completed",
@@ -190,11 +169,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
         // report tests, not a value to grade against.
         if b.is_none_or(|b| b < thornton::b_max(mu)) {
             // The geometry correction grows with δ/d ∝ p0^(2/3): so does what the rigid value admits.
-            let stress = run
-                .params
-                .get("p0")
-                .and_then(Value::as_f64)
-                .unwrap_or(spec.confining_stress);
+            let stress = this.confining_stress.unwrap_or(spec.confining_stress);
             let scale = (stress / spec.confining_stress).powf(2.0 / 3.0).max(1.0);
             checks.push(Check::compare(
                 "peak_stress_ratio",
@@ -267,11 +242,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             Tolerance::absolute(tol.servo),
             BASIS_SERVO,
         ));
-        if let Some(mismatch) = run
-            .summary
-            .get("max_wall_stress_mismatch")
-            .and_then(Value::as_f64)
-        {
+        if let Some(mismatch) = wall_stress_mismatch(&this.spec(spec), &this, &run.series) {
             checks.push(Check::compare(
                 "wall_stress_mismatch",
                 "1",
@@ -284,4 +255,24 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
         }
     }
     Ok(checks)
+}
+
+/// Wall-bounded columns: max |σzz(walls)/σzz(interior) − 1| over the samples after the walls'
+/// ramp (`spec` as the run sees it). `None` for a periodic cell or a series without `wall_szz`.
+pub fn wall_stress_mismatch(spec: &FccSpec, run: &RunSpec, series: &Series) -> Option<f64> {
+    if spec.boundary != Boundary::WallsZ {
+        return None;
+    }
+    let (strain, interior, walls) = (
+        series.column("axial_strain")?,
+        series.column("szz")?,
+        series.column("wall_szz")?,
+    );
+    let after = run.after_ramp_strain(spec);
+    Some(
+        (0..strain.len())
+            .filter(|&i| strain[i] > after)
+            .map(|i| (walls[i] / interior[i] - 1.0).abs())
+            .fold(0.0, f64::max),
+    )
 }

@@ -531,15 +531,13 @@ impl FccSpec {
         let mut samples = 0.0;
         let mut sizes: Vec<f64> = Vec::new();
         for run in &runs {
-            let spec = run
-                .confining_stress
-                .map_or_else(|| self.clone(), |p| self.at_stress(p));
+            let spec = run.spec(self);
             let (k, layers) = run.size;
             let n = (k * k * layers) as f64;
             let steps = (spec.steps() + CONSOLIDATION_ESTIMATE) as f64;
             total += n * steps;
             largest = largest.max(n * steps);
-            samples += (spec.output_points as f64).min(steps) * columns().len() as f64;
+            samples += (spec.output_points as f64).min(steps) * columns(spec.boundary).len() as f64;
             sizes.push(n);
         }
         sizes.sort_by(|a, b| b.total_cmp(a));
@@ -577,6 +575,53 @@ impl RunSpec {
         self.timestep_fraction
             .map(|f| f * spec.critical_step())
             .unwrap_or(spec.timestep)
+    }
+
+    /// The case as this run sees it (a confining-stress study run at its own p0).
+    pub fn spec(&self, spec: &FccSpec) -> FccSpec {
+        self.confining_stress
+            .map_or_else(|| spec.clone(), |p| spec.at_stress(p))
+    }
+
+    /// The axial strain rate (1/s). The time-step study keeps the strain per step (what the servo
+    /// sees) and changes only Δt: the lattice's response does not depend on the rate.
+    pub fn strain_rate(&self, spec: &FccSpec) -> f64 {
+        spec.rate() * spec.timestep / self.timestep(spec)
+    }
+
+    /// Steps over which the axial rate rises from zero. A wall-driven column is quasi-static only
+    /// after many wave transits: its walls' speed ramps up over 50 of them (a transit takes about
+    /// one critical step per layer).
+    pub fn ramp_steps(&self, spec: &FccSpec) -> u64 {
+        let dt = self.timestep(spec);
+        if spec.boundary == Boundary::WallsZ {
+            RAMP_STEPS.max((50.0 * self.size.1 as f64 * spec.critical_step() / dt) as u64)
+        } else {
+            RAMP_STEPS
+        }
+    }
+
+    /// An axial strain between the strain at the end of the ramp and one step later: the samples
+    /// beyond it are those after the ramp. The ramp's strain is 1 − Π(1 − ε̇ Δt (s + 1)/R), as
+    /// the walls close.
+    pub fn after_ramp_strain(&self, spec: &FccSpec) -> f64 {
+        let (rate, dt, ramp) = (self.strain_rate(spec), self.timestep(spec), self.ramp_steps(spec));
+        let remaining = (0..ramp).fold(1.0, |gap: f64, s| {
+            gap * (1.0 - rate * dt * ((s + 1) as f64 / ramp as f64).min(1.0))
+        });
+        1.0 - remaining * (1.0 - 0.5 * rate * dt)
+    }
+}
+
+/// Steps over which the axial strain rate rises from zero to its value (periodic cells).
+pub(crate) const RAMP_STEPS: u64 = 100;
+
+impl FccSpec {
+    /// The run a recorded run is (matched by its label, the name of its CSV file).
+    pub fn run_of(&self, label: &str) -> Option<RunSpec> {
+        self.runs()
+            .into_iter()
+            .find(|r| simulate::identity(self, r).0 == label)
     }
 }
 

@@ -63,14 +63,12 @@ pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<
 const HEALTH_EVERY: u64 = 10;
 /// Steps between refreshes of the servo's stiffness during shear.
 const STIFFNESS_EVERY: u64 = 8;
-/// Steps over which the axial strain rate rises from zero to its value.
 /// Consecutive steps within 1e-9 of p0 that end the isotropic consolidation.
 const SETTLED_STEPS: u32 = 50;
-const RAMP_STEPS: u64 = 100;
 
-/// Columns of an FCC series.
-pub fn columns() -> Vec<Column> {
-    [
+/// Columns of an FCC series; a wall-bounded column adds the walls' σzz (`wall_szz`).
+pub fn columns(boundary: Boundary) -> Vec<Column> {
+    let mut columns: Vec<Column> = [
         ("axial_strain", "1"),
         ("stress_ratio", "1"),
         ("intermediate_ratio", "1"),
@@ -90,7 +88,11 @@ pub fn columns() -> Vec<Column> {
     ]
     .iter()
     .map(|(n, u)| Column::new(n, u))
-    .collect()
+    .collect();
+    if boundary == Boundary::WallsZ {
+        columns.push(Column::new("wall_szz", "Pa"));
+    }
+    columns
 }
 
 /// The cell's lengths if one has moved by more than half from `reference`: no servo step does
@@ -260,24 +262,15 @@ pub fn simulate_timed(
     let lz0 = initial_lengths.z;
 
     // (ii) Shear.
-    // The time-step study keeps the strain per step (what the servo sees) and changes only Δt: the
-    // lattice's response does not depend on the rate.
-    let strain_rate = spec.rate() * spec.timestep / dt;
+    let strain_rate = run.strain_rate(spec);
     let steps = (spec.axial_strain / (strain_rate * dt)).ceil() as u64;
     let every = (steps / spec.output_points as u64).max(1);
-    let mut series = Series::new(columns());
+    let mut series = Series::new(columns(spec.boundary));
     let mut servo = StressServo::default();
     let mut max_servo_error = 0.0f64;
     let mut interval_servo_error = 0.0f64;
     let mut max_dt_ratio = 0.0f64;
-    // A wall-driven column is quasi-static only after many wave transits: the walls' speed ramps
-    // up over 50 of them (a transit takes about one critical step per layer).
-    let ramp_steps = if walls {
-        RAMP_STEPS.max((50.0 * layers as f64 * spec.critical_step() / dt) as u64)
-    } else {
-        RAMP_STEPS
-    };
-    let mut max_wall_mismatch = 0.0f64;
+    let ramp_steps = run.ramp_steps(spec);
     let shear_clock = std::time::Instant::now();
     for step in 0..=steps {
         let v = volume(&world);
@@ -304,15 +297,14 @@ pub fn simulate_timed(
                 cell.lengths.z / layers as f64,
             );
             let mut kinetic = world.kinetic_energy();
+            let mut wall_szz = f64::NAN;
             if walls {
                 let inner = interior(&world, k, layers);
                 (sxx, syy, szz) = (inner.stress[(0, 0)], inner.stress[(1, 1)], inner.stress[(2, 2)]);
                 h = inner.spacing;
                 rate.z = inner.axial_rate;
                 kinetic = inner.fluctuation_energy;
-                if step > ramp_steps {
-                    max_wall_mismatch = max_wall_mismatch.max((inner.wall_stress / szz - 1.0).abs());
-                }
+                wall_szz = inner.wall_stress;
             }
             let theta = thornton::interlayer_angle(ax, ay, h);
             let (corrected, inter_layer_yy) =
@@ -363,6 +355,9 @@ pub fn simulate_timed(
                     .map(|(_, o)| 0.4 * o.normal_force * o.overlap)
                     .sum::<f64>(),
             ]);
+            if walls {
+                series.rows.last_mut().expect("just pushed").push(wall_szz);
+            }
             world
                 .check_health()
                 .map_err(|e| unstable(format!("unstable at axial strain {strain:.3e}"), e))?;
@@ -442,8 +437,8 @@ pub fn simulate_timed(
     summary.insert("neighbor_builds".into(), json!(world.neighbors.builds));
     summary.insert("kinetic_limit".into(), json!(kinetic_limit(spec)));
     summary.insert("ramp_steps".into(), json!(ramp_steps));
-    if walls {
-        summary.insert("max_wall_stress_mismatch".into(), json!(max_wall_mismatch));
+    if let Some(mismatch) = super::judge::wall_stress_mismatch(spec, run, &series) {
+        summary.insert("max_wall_stress_mismatch".into(), json!(mismatch));
     }
     Ok((
         Run {
@@ -461,12 +456,7 @@ pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, RunError> 
         .runs()
         .par_iter()
         .map(|run| {
-            match simulate(
-                &run.confining_stress
-                    .map_or_else(|| spec.clone(), |p| spec.at_stress(p)),
-                run,
-                progress,
-            ) {
+            match simulate(&run.spec(spec), run, progress) {
                 // A study run that stops is that run's result (above the critical step it is meant
                 // to): recorded and judged, while the case's other runs stand.
                 Err(e) if run.timestep_fraction.is_some() || run.confining_stress.is_some() => {
@@ -484,7 +474,7 @@ pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, RunError> 
 }
 
 /// A run's label (its CSV file's name) and parameters: what tells it from the other runs.
-fn identity(spec: &FccSpec, run: &RunSpec) -> (String, Params) {
+pub(super) fn identity(spec: &FccSpec, run: &RunSpec) -> (String, Params) {
     let RunSpec {
         mu, mode, b, size, ..
     } = *run;
@@ -532,7 +522,7 @@ fn stopped_run(spec: &FccSpec, run: &RunSpec, error: &RunError) -> Run {
     Run {
         label,
         params,
-        series: Series::new(columns()),
+        series: Series::new(columns(spec.boundary)),
         summary,
     }
 }
