@@ -275,29 +275,7 @@ pub fn bench_incline(steps: u64) -> u8 {
         Some(s) => s,
         None => return EXIT_INPUT,
     };
-    struct Bench(u64);
-    impl cases::incline::WithLaw for Bench {
-        type Output = f64;
-        fn call<L: crate::engine::ContactLaw + cases::incline::InverseNormal + Copy>(
-            self,
-            spec: &cases::incline::InclineSpec,
-            law: L,
-        ) -> f64 {
-            let mut best = f64::INFINITY;
-            for _ in 0..BENCH_REPEATS {
-                let mut world = cases::incline::build_world(spec, law);
-                world.prepare();
-                let start = Instant::now();
-                for _ in 0..self.0 {
-                    world.step();
-                }
-                best = best.min(start.elapsed().as_secs_f64());
-                std::hint::black_box(world.particles.position[0]);
-            }
-            best
-        }
-    }
-    let wall = cases::incline::with_law(&spec, 20.0, Bench(steps));
+    let wall = cases::incline::time_steps(&spec, 20.0, steps, BENCH_REPEATS);
     println!(
         "{}",
         json!({

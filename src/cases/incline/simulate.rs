@@ -54,6 +54,30 @@ pub fn with_law<J: WithLaw>(spec: &InclineSpec, friction_deg: f64, job: J) -> J:
     }
 }
 
+/// The best wall-clock time (s) of `repeats` runs of `steps` steps of the release at
+/// `friction_deg` (what `bench incline` reports).
+pub fn time_steps(spec: &InclineSpec, friction_deg: f64, steps: u64, repeats: usize) -> f64 {
+    struct Timed(u64, usize);
+    impl WithLaw for Timed {
+        type Output = f64;
+        fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> f64 {
+            let mut best = f64::INFINITY;
+            for _ in 0..self.1 {
+                let mut world = build_world(spec, law);
+                world.prepare();
+                let start = std::time::Instant::now();
+                for _ in 0..self.0 {
+                    world.step();
+                }
+                best = best.min(start.elapsed().as_secs_f64());
+                std::hint::black_box(world.particles.position[0]);
+            }
+            best
+        }
+    }
+    with_law(spec, friction_deg, Timed(steps, repeats))
+}
+
 pub(super) struct StepLimitProbe;
 
 impl WithLaw for StepLimitProbe {
