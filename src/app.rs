@@ -62,45 +62,96 @@ pub fn run(
     };
     let total: u64 = files.iter().map(|f| f.spec.planned_steps()).sum();
     let bar = progress_bar(total);
-    let mut results = Vec::new();
-    let mut presentations = Vec::new();
-    let mut artifacts: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut produced = Vec::new();
     for file in &files {
         bar.set_message(file.spec.common().id.clone());
         let started = Instant::now();
         let (result, outcome) = run_case(file, &bar);
-        presentations.push(outcome.as_ref().map(|o| file.spec.present(o, &result.checks)));
-        if let Some(outcome) = outcome {
-            for r in &outcome.runs {
-                let path = CaseResult::series_path(&result.id, &r.label);
-                artifacts.push((path.into(), r.series.to_csv().into_bytes()));
-            }
-        }
-        let line = format!(
-            "{:<40} {:<5} {}  ({:.1} s)",
-            result.id,
-            match result.status {
-                Status::Pass => "pass",
-                Status::Fail => "FAIL",
-                Status::Error => "ERROR",
-            },
-            summary_line(&result),
-            started.elapsed().as_secs_f64()
-        );
+        let case = Produced::new(file, result, outcome, started.elapsed().as_secs_f64());
+        let line = case.line();
         if bar.is_hidden() {
             eprintln!("{line}");
         } else {
             bar.println(line);
         }
-        results.push(result);
+        produced.push(case);
     }
     bar.finish_and_clear();
+    finish(claim, out, produced, command, None)
+}
+
+/// One case's result, its outcome (when it has one) and what the report shows of it.
+struct Produced {
+    result: CaseResult,
+    outcome: Option<crate::outcome::Outcome>,
+    presentation: Option<crate::report::Presentation>,
+    seconds: f64,
+}
+
+impl Produced {
+    fn new(file: &CaseFile, result: CaseResult, outcome: Option<crate::outcome::Outcome>, seconds: f64) -> Produced {
+        let presentation = outcome.as_ref().map(|o| file.spec.present(o, &result.checks));
+        Produced {
+            result,
+            outcome,
+            presentation,
+            seconds,
+        }
+    }
+
+    fn line(&self) -> String {
+        format!(
+            "{:<40} {:<5} {}  ({:.1} s)",
+            self.result.id,
+            match self.result.status {
+                Status::Pass => "pass",
+                Status::Fail => "FAIL",
+                Status::Error => "ERROR",
+            },
+            summary_line(&self.result),
+            self.seconds
+        )
+    }
+}
+
+/// Writes the output folder whole: the series (with our own `submission.toml` beside each case's,
+/// when the engine produced them), results.json, junit.xml and the report. Exit code as for `run`.
+fn finish(
+    claim: crate::output::Claim,
+    out: &Path,
+    produced: Vec<Produced>,
+    command: String,
+    code: Option<crate::grade::CodeInfo>,
+) -> u8 {
+    let mut artifacts: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut seconds = std::collections::BTreeMap::new();
+    for case in &produced {
+        seconds.insert(case.result.id.clone(), case.seconds);
+        let Some(outcome) = &case.outcome else {
+            continue;
+        };
+        for r in &outcome.runs {
+            let path = CaseResult::series_path(&case.result.id, &r.label);
+            artifacts.push((path.into(), r.series.to_csv().into_bytes()));
+        }
+        if code.is_none() {
+            let mut settings = std::collections::BTreeMap::new();
+            settings.insert("source".to_string(), toml::Value::String("demverify run (its own engine)".into()));
+            settings.insert("case_sha256".to_string(), toml::Value::String(case.result.sha256.clone()));
+            let text = crate::grade::own_submission(&outcome.scalars, settings);
+            let path = format!("data/{}/{}", case.result.id, crate::grade::SUBMISSION);
+            artifacts.push((path.into(), text.into_bytes()));
+        }
+    }
+    let (results, presentations): (Vec<CaseResult>, Vec<_>) =
+        produced.into_iter().map(|c| (c.result, c.presentation)).unzip();
     let results = Results {
         schema: SCHEMA,
         tool: Tool::this(),
         generated_utc: crate::results::utc_now(),
         command,
         machine: Machine::this(rayon::current_num_threads()),
+        code,
         cases: results,
     };
     let json = match serde_json::to_vec_pretty(&results) {
@@ -111,6 +162,13 @@ pub fn run(
         }
     };
     artifacts.push(("results.json".into(), json));
+    match crate::junit::render(&results, &seconds) {
+        Ok(xml) => artifacts.push(("junit.xml".into(), xml.into_bytes())),
+        Err(e) => {
+            eprintln!("error: cannot encode junit.xml: {e}");
+            return EXIT_OUTPUT;
+        }
+    }
     match crate::report::render(&results, &presentations) {
         Ok(files) => artifacts.extend(files),
         Err(e) => {
@@ -129,15 +187,57 @@ pub fn run(
         return EXIT_OUTPUT;
     }
     println!(
-        "wrote {} and {}",
+        "wrote {}, {} and {}",
         out.join("index.html").display(),
-        out.join("results.json").display()
+        out.join("results.json").display(),
+        out.join("junit.xml").display()
     );
     if results.cases.iter().all(|c| c.status == Status::Pass) {
         EXIT_PASS
     } else {
         EXIT_FAIL
     }
+}
+
+/// `demverify grade`: judges another code's results for one case with the case's own checks.
+/// Reads everything first (bad input writes nothing).
+pub fn grade(registry: &Registry, case_path: &Path, results_dir: &Path, code_name: Option<String>, out: &Path, command: String) -> u8 {
+    let file = match registry.load(case_path) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let started = Instant::now();
+    let (submission, outcome) = match crate::grade::outcome(file.spec.as_ref(), &file.path, results_dir) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let mut code = submission.code.clone();
+    if let Some(name) = code_name {
+        code.name = name;
+    }
+    let inputs = vec![case_path.to_path_buf(), results_dir.to_path_buf()];
+    let claim = match crate::output::claim(out, &inputs) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let head = case_head(&file);
+    let (result, outcome) = match file.spec.judge(&outcome) {
+        Ok(checks) => (CaseResult::from_outcome(head, &outcome, checks), Some(outcome)),
+        Err(e) => (CaseResult::from_error(head, e), None),
+    };
+    let mut case = Produced::new(&file, result, outcome, started.elapsed().as_secs_f64());
+    case.result.graded = Some(format!("{} ({})", code.label(), results_dir.display()));
+    eprintln!("{}", case.line());
+    finish(claim, out, vec![case], command, Some(code))
 }
 
 fn apply(files: &mut [CaseFile], full: bool) {
@@ -181,16 +281,20 @@ fn admit(files: &[CaseFile], allow_long: bool) -> bool {
     true
 }
 
-fn run_case(file: &CaseFile, bar: &ProgressBar) -> (CaseResult, Option<crate::outcome::Outcome>) {
+fn case_head(file: &CaseFile) -> CaseHead {
     let common = file.spec.common();
-    let head = CaseHead {
+    CaseHead {
         id: common.id.clone(),
         kind: common.kind.clone(),
         title: common.title.clone(),
         reference: common.reference.clone(),
         file: file.path.display().to_string(),
         sha256: file.sha256.clone(),
-    };
+    }
+}
+
+fn run_case(file: &CaseFile, bar: &ProgressBar) -> (CaseResult, Option<crate::outcome::Outcome>) {
+    let head = case_head(file);
     match file.spec.run(bar) {
         Ok(outcome) => match file.spec.judge(&outcome) {
             Ok(checks) => (CaseResult::from_outcome(head, &outcome, checks), Some(outcome)),

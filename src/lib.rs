@@ -5,6 +5,8 @@ pub mod app;
 pub mod cases;
 pub mod check;
 pub mod engine;
+pub mod grade;
+pub mod junit;
 pub mod outcome;
 pub mod output;
 pub mod plan;

@@ -36,6 +36,20 @@ enum Command {
         #[arg(long)]
         allow_long: bool,
     },
+    /// Judge another code's results for a case with the same checks `run` applies: RESULTS is a
+    /// folder with a submission.toml and one file per run (see the README).
+    Grade {
+        /// The case file the results are for.
+        case: PathBuf,
+        /// The folder of results.
+        results: PathBuf,
+        /// The code's name, over the one in submission.toml.
+        #[arg(long)]
+        code: Option<String>,
+        /// Output folder, as for `run`.
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+    },
     /// List the cases found in case files or folders, with each one's estimated time.
     List {
         #[arg(default_value = "cases")]
@@ -115,6 +129,19 @@ fn main() -> ExitCode {
             let registry = demverify::cases::Registry::builtin();
             app::run(&registry, &paths, &out, full, allow_long, command_line)
         }
+        Command::Grade {
+            case,
+            results,
+            code,
+            out,
+        } => app::grade(
+            &demverify::cases::Registry::builtin(),
+            &case,
+            &results,
+            code,
+            &out,
+            command_line,
+        ),
         Command::List { paths, full } => app::list(&paths, full),
         Command::Bench {
             which: Bench::Incline { steps },

@@ -280,16 +280,17 @@ fn files_below(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Whether a file lies in the layout of a report: index.html, results.json, data/<id>/<run>.csv,
+/// Whether a file lies in the layout of a report: index.html, results.json, junit.xml,
+/// data/<id>/<run>.csv and data/<id>/submission.toml,
 /// figures/<id>/<figure>.svg, with <id> one of `ids` where they are known (a report written
 /// before manifests names its cases in results.json), and the manifest where `manifest` allows it.
 fn in_report_layout(rel: &Path, ids: Option<&[String]>, manifest: bool) -> bool {
     let parts: Vec<String> = rel.iter().map(|p| p.to_string_lossy().into_owned()).collect();
     let ext = |e: &str| rel.extension().is_some_and(|x| x == e);
     match parts.as_slice() {
-        [f] => f == "index.html" || f == "results.json" || (manifest && f == MANIFEST),
-        [top, id, _] if ids.is_none_or(|ids| ids.contains(id)) => {
-            (top == "data" && ext("csv")) || (top == "figures" && ext("svg"))
+        [f] => f == "index.html" || f == "results.json" || f == "junit.xml" || (manifest && f == MANIFEST),
+        [top, id, name] if ids.is_none_or(|ids| ids.contains(id)) => {
+            (top == "data" && (ext("csv") || name == "submission.toml")) || (top == "figures" && ext("svg"))
         }
         _ => false,
     }

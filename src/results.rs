@@ -14,6 +14,9 @@ pub struct Results {
     pub generated_utc: String,
     pub command: String,
     pub machine: Machine,
+    /// The code whose results were graded (`demverify grade`); absent for our own engine's runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub code: Option<crate::grade::CodeInfo>,
     pub cases: Vec<CaseResult>,
 }
 
@@ -92,6 +95,9 @@ pub struct CaseResult {
     pub checks: Vec<Check>,
     pub scalars: Vec<Scalar>,
     pub series: Vec<SeriesRef>,
+    /// Whose series were judged, when not our engine's (`demverify grade`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub graded: Option<String>,
 }
 
 impl CaseResult {
@@ -129,6 +135,7 @@ impl CaseResult {
             checks,
             scalars: outcome.scalars.clone(),
             series,
+            graded: None,
         }
     }
 
@@ -146,6 +153,7 @@ impl CaseResult {
             checks: Vec::new(),
             scalars: Vec::new(),
             series: Vec::new(),
+            graded: None,
         }
     }
 }

@@ -14,7 +14,7 @@ use indicatif::ProgressBar;
 use sha2::{Digest, Sha256};
 
 use crate::check::Check;
-use crate::outcome::Outcome;
+use crate::outcome::{Column, Outcome, Params, Run, Scalar, Series};
 use crate::plan::Plan;
 use crate::report::Presentation;
 use crate::spec::{clip, Common, SpecError};
@@ -69,6 +69,19 @@ pub trait Case: CaseBase + Send + Sync + std::fmt::Debug {
     fn judge(&self, outcome: &Outcome) -> Result<Vec<Check>, String>;
     /// What the report shows of the case.
     fn present(&self, outcome: &Outcome, checks: &[Check]) -> Presentation;
+    /// The parameters and numerics the report states.
+    fn parameters(&self) -> Params;
+    /// The runs a result of the case holds: each one's label (its file's stem) and parameters.
+    fn expected_runs(&self) -> Vec<(String, Params)>;
+    /// The columns a series may have (our runs write them; another code's are mapped onto them).
+    fn series_columns(&self) -> Vec<Column>;
+    /// Completes another code's series of run `label`: derives what it need not write from what
+    /// it did and returns what was derived, or says what is missing.
+    fn complete(&self, label: &str, series: &mut Series) -> Result<Vec<String>, String>;
+    /// Scalars a run finds beyond its series, from another code's runs where it reported none.
+    fn derived_scalars(&self, _runs: &[Run]) -> Vec<Scalar> {
+        Vec::new()
+    }
 }
 
 impl Clone for Box<dyn Case> {

@@ -29,6 +29,7 @@ use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
 mod figures;
+mod grade;
 mod judge;
 pub mod report;
 mod simulate;
@@ -81,6 +82,22 @@ impl Case for FccSpec {
 
     fn present(&self, outcome: &Outcome, checks: &[Check]) -> Presentation {
         report::present(self, outcome, checks)
+    }
+
+    fn parameters(&self) -> Params {
+        parameters(self)
+    }
+
+    fn expected_runs(&self) -> Vec<(String, Params)> {
+        grade::expected_runs(self)
+    }
+
+    fn series_columns(&self) -> Vec<Column> {
+        grade::series_columns(self)
+    }
+
+    fn complete(&self, label: &str, series: &mut Series) -> Result<Vec<String>, String> {
+        grade::complete(self, label, series)
     }
 }
 

@@ -37,6 +37,7 @@ mod judge;
 pub mod report;
 mod schematic;
 mod simulate;
+mod grade;
 mod validate;
 
 pub use judge::*;
@@ -82,6 +83,26 @@ impl Case for InclineSpec {
 
     fn present(&self, outcome: &Outcome, checks: &[Check]) -> Presentation {
         report::present(self, outcome, checks)
+    }
+
+    fn parameters(&self) -> Params {
+        parameters(self)
+    }
+
+    fn expected_runs(&self) -> Vec<(String, Params)> {
+        grade::expected_runs(self)
+    }
+
+    fn series_columns(&self) -> Vec<Column> {
+        columns()
+    }
+
+    fn complete(&self, _label: &str, series: &mut Series) -> Result<Vec<String>, String> {
+        grade::complete(self, series)
+    }
+
+    fn derived_scalars(&self, runs: &[Run]) -> Vec<Scalar> {
+        grade::bracket(self, runs)
     }
 }
 

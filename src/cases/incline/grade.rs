@@ -1,0 +1,79 @@
+//! Another code's incline series: what it need not write, derived from what it did.
+
+use super::*;
+use crate::grade::trapezoid;
+
+/// The runs a result holds: one per friction angle of the sweep.
+pub fn expected_runs(spec: &InclineSpec) -> Vec<(String, Params)> {
+    spec.friction_deg
+        .iter()
+        .map(|&phi| (run_label(phi), friction_params(phi)))
+        .collect()
+}
+
+/// Completes a submitted series: the accumulated rotation is integrated from ω by the trapezoid
+/// rule where the code has none (LAMMPS and LIGGGHTS spheres), the contact point's slip is
+/// v − ω r. Returns what was derived.
+pub fn complete(spec: &InclineSpec, series: &mut Series) -> Result<Vec<String>, String> {
+    let needed = ["time", "torque", "angular_velocity", "velocity"];
+    let missing: Vec<&str> = needed.iter().copied().filter(|n| series.index(n).is_none()).collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "no {} column (an incline series needs time, torque, angular_velocity and velocity; \
+             rotation, normal_force and friction_force are optional)",
+            missing.join(", ")
+        ));
+    }
+    let mut derived = Vec::new();
+    let time = series.column("time").unwrap_or_default();
+    let omega = series.column("angular_velocity").unwrap_or_default();
+    if series.index("rotation").is_none() {
+        push(series, Column::new("rotation", "rad"), trapezoid(&time, &omega));
+        derived.push("rotation (trapezoid rule on angular_velocity)".to_string());
+    }
+    if series.index("slip_velocity").is_none() {
+        let v = series.column("velocity").unwrap_or_default();
+        let r = spec.radius();
+        let slip = v.iter().zip(&omega).map(|(v, w)| v - w * r).collect();
+        push(series, Column::new("slip_velocity", "m/s"), slip);
+        derived.push("slip_velocity (velocity − r angular_velocity)".to_string());
+    }
+    Ok(derived)
+}
+
+/// Without a transition search, the transition lies between the sweep's largest sliding and
+/// smallest rolling angle (regimes classified from the series as for our runs).
+pub fn bracket(spec: &InclineSpec, runs: &[Run]) -> Vec<Scalar> {
+    let (mut lo, mut hi) = (0.0f64, spec.angle_deg);
+    for run in runs {
+        let (Some(phi), Some(v), Some(slip)) = (
+            run.params.get("friction_deg").and_then(Value::as_f64),
+            run.series.column("velocity").and_then(|c| c.last().copied()),
+            run.series.column("slip_velocity").and_then(|c| c.last().copied()),
+        ) else {
+            continue;
+        };
+        match classify(v, slip, spec.tolerances.regime_threshold).0 {
+            Regime::Sliding => lo = lo.max(phi),
+            Regime::Rolling => hi = hi.min(phi),
+        }
+    }
+    vec![Scalar {
+        quantity: "transition_friction_bracket_deg".into(),
+        unit: "deg".into(),
+        params: Params::new(),
+        value: 0.5 * (lo + hi),
+        uncertainty: Some(0.5 * (hi - lo)),
+        detail: json!({
+            "bracket_deg": [lo, hi],
+            "source": "bracketed from the regimes of the submitted sweep: the code made no transition search",
+        }),
+    }]
+}
+
+fn push(series: &mut Series, column: Column, values: Vec<f64>) {
+    series.columns.push(column);
+    for (row, v) in series.rows.iter_mut().zip(values) {
+        row.push(v);
+    }
+}

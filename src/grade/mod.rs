@@ -1,0 +1,397 @@
+//! Grading another code's results: its `submission.toml` (who computed what, and how its files
+//! map onto a case's series) and one file per run, read into the same `Outcome` our engine
+//! produces, then judged by the case's own `judge`.
+
+pub mod read;
+pub mod units;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::cases::Case;
+use crate::outcome::{Column, Outcome, Params, Run, Scalar, Series};
+use read::{Format, Table};
+
+/// The file a results folder describes itself in.
+pub const SUBMISSION: &str = "submission.toml";
+
+/// Who computed the results and with what: shown on the report's front page and on every case.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CodeInfo {
+    pub name: String,
+    pub version: String,
+    /// Everything else the submission states (contact model, integrator, Δt, damping, units...).
+    #[serde(flatten)]
+    pub settings: BTreeMap<String, toml::Value>,
+}
+
+impl CodeInfo {
+    pub fn label(&self) -> String {
+        format!("{} {}", self.name, self.version)
+    }
+}
+
+/// How one column of the case's series is found in a file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColumnMap {
+    /// The file's name of the column (default: the series' name).
+    pub source: Option<String>,
+    /// The unit the file writes it in (default: the one its header gives; one of them is needed).
+    pub unit: Option<String>,
+    /// A factor applied before the unit conversion (default 1).
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// +1 or −1: the code's sign convention against the series' (default +1).
+    #[serde(default = "one")]
+    pub sign: f64,
+}
+
+/// What each field of `submission.toml` takes.
+fn allowed(field: &str) -> Option<String> {
+    Some(match field {
+        "code" => "a table with name, version and the code's settings".into(),
+        "code.name" | "code.version" => "a string".into(),
+        "files.format" => format!("one of {}", Format::ALLOWED),
+        "files.timestep_s" => "a time step > 0 (s)".into(),
+        f if f.starts_with("files.runs") => "a table of run label = \"file name\"".into(),
+        f if f.starts_with("columns") => "a table per series column: source, unit, scale, sign".into(),
+        f if f.starts_with("scalars") => "an array of tables with quantity, value, uncertainty".into(),
+        _ => return None,
+    })
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Files {
+    #[serde(default)]
+    pub format: Format,
+    /// The code's time step (s): turns a `TimeStep` column (LAMMPS `fix ave/time`) into time.
+    pub timestep_s: Option<f64>,
+    /// Run label → file (relative to the folder); default `<label>.csv`.
+    #[serde(default)]
+    pub runs: BTreeMap<String, String>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScalarEntry {
+    pub quantity: String,
+    pub value: f64,
+    pub uncertainty: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Submission {
+    pub code: CodeInfo,
+    #[serde(default)]
+    pub files: Files,
+    #[serde(default)]
+    pub columns: BTreeMap<String, ColumnMap>,
+    /// Numbers the code found beyond its series (a transition search, say).
+    #[serde(default)]
+    pub scalars: Vec<ScalarEntry>,
+}
+
+/// Why a results folder cannot be graded: the file, and where in it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GradeError {
+    pub file: PathBuf,
+    pub message: String,
+}
+
+impl std::fmt::Display for GradeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.file.display(), self.message)
+    }
+}
+
+fn error(file: &Path, message: impl Into<String>) -> GradeError {
+    GradeError {
+        file: file.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+impl Submission {
+    pub fn load(dir: &Path) -> Result<Submission, GradeError> {
+        let path = dir.join(SUBMISSION);
+        let text = std::fs::read_to_string(&path).map_err(|e| error(&path, e.to_string()))?;
+        let sub: Submission = crate::spec::typed(&path, &text, allowed).map_err(|e| GradeError {
+            file: path.clone(),
+            message: e.to_string().trim_start_matches(&format!("{}: ", path.display())).to_string(),
+        })?;
+        if let Some(dt) = sub.files.timestep_s {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(error(&path, format!("field `files.timestep_s`: {dt} is not a positive time step (s)")));
+            }
+        }
+        for (name, map) in &sub.columns {
+            if map.sign != 1.0 && map.sign != -1.0 {
+                return Err(error(&path, format!("field `columns.{name}.sign`: {} (allowed: 1 or -1)", map.sign)));
+            }
+            if !(map.scale.is_finite() && map.scale != 0.0) {
+                return Err(error(&path, format!("field `columns.{name}.scale`: {} (allowed: a finite non-zero factor)", map.scale)));
+            }
+        }
+        Ok(sub)
+    }
+
+    fn file_of(&self, dir: &Path, label: &str) -> PathBuf {
+        dir.join(self.files.runs.get(label).cloned().unwrap_or_else(|| format!("{label}.csv")))
+    }
+}
+
+/// Reads a results folder for `case` (`case_file` names the case in errors): every run the case
+/// asks for, each file's columns mapped and converted onto the case's series, what the code did
+/// not write derived where the case can (and named), and the scalars it reported.
+pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submission, Outcome), GradeError> {
+    let sub = Submission::load(dir)?;
+    let sub_path = dir.join(SUBMISSION);
+    let expected = case.expected_runs();
+    let targets = case.series_columns();
+    for name in sub.columns.keys() {
+        if !targets.iter().any(|c| &c.name == name) {
+            let allowed: Vec<&str> = targets.iter().map(|c| c.name.as_str()).collect();
+            return Err(error(
+                &sub_path,
+                format!("field `columns.{name}`: not a column of this case's series (allowed: {})", allowed.join(", ")),
+            ));
+        }
+    }
+    for label in sub.files.runs.keys() {
+        if !expected.iter().any(|(l, _)| l == label) {
+            return Err(error(
+                &sub_path,
+                format!(
+                    "field `files.runs.{label}`: case {} has no such run (its runs: {})",
+                    case_file.display(),
+                    labels(&expected)
+                ),
+            ));
+        }
+    }
+    refuse_strays(dir, &sub, &expected, case_file)?;
+    let mut runs = Vec::new();
+    for (label, params) in &expected {
+        let path = sub.file_of(dir, label);
+        if !path.is_file() {
+            return Err(error(
+                &path,
+                format!("missing: case {} asks for run `{label}`", case_file.display()),
+            ));
+        }
+        let table = read::read(&path, sub.files.format).map_err(|m| GradeError {
+            file: path.clone(),
+            message: m.trim_start_matches(&format!("{}: ", path.display())).to_string(),
+        })?;
+        let (mut series, mut derived) = map_table(&table, &targets, &sub, &path)?;
+        increasing(&series, &table, &path)?;
+        derived.extend(case.complete(label, &mut series).map_err(|m| error(&path, m))?);
+        let mut summary = Params::new();
+        summary.insert("source_file".into(), path.file_name().map(|f| f.to_string_lossy().into_owned()).into());
+        if !derived.is_empty() {
+            summary.insert("derived".into(), derived.into());
+        }
+        runs.push(Run {
+            label: label.clone(),
+            params: params.clone(),
+            series,
+            summary,
+        });
+    }
+    let mut scalars: Vec<Scalar> = sub
+        .scalars
+        .iter()
+        .map(|s| Scalar {
+            quantity: s.quantity.clone(),
+            unit: String::new(),
+            params: Params::new(),
+            value: s.value,
+            uncertainty: s.uncertainty,
+            detail: serde_json::json!({"source": "reported by the code in submission.toml"}),
+        })
+        .collect();
+    for s in case.derived_scalars(&runs) {
+        if !scalars.iter().any(|r| r.quantity == s.quantity) {
+            scalars.push(s);
+        }
+    }
+    let outcome = Outcome {
+        parameters: case.parameters(),
+        runs,
+        scalars,
+    };
+    Ok((sub, outcome))
+}
+
+fn labels(expected: &[(String, Params)]) -> String {
+    expected.iter().map(|(l, _)| l.as_str()).collect::<Vec<_>>().join(", ")
+}
+
+/// A data file in the folder that no run of the case reads is a run the case does not ask for.
+fn refuse_strays(dir: &Path, sub: &Submission, expected: &[(String, Params)], case_file: &Path) -> Result<(), GradeError> {
+    let wanted: Vec<PathBuf> = expected.iter().map(|(l, _)| sub.file_of(dir, l)).collect();
+    let entries = std::fs::read_dir(dir).map_err(|e| error(dir, e.to_string()))?;
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let data = path
+            .extension()
+            .is_some_and(|x| ["csv", "txt", "dat", "gz"].iter().any(|e| x == *e));
+        if data && path.is_file() && !wanted.iter().any(|w| w == &path) {
+            return Err(error(
+                &path,
+                format!(
+                    "not a run of case {} (its runs: {}); map it in [files.runs] or remove it",
+                    case_file.display(),
+                    labels(expected)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The case's columns found in `table`, converted to the series' units; returns the names it
+/// derived (time from a step column).
+fn map_table(table: &Table, targets: &[Column], sub: &Submission, path: &Path) -> Result<(Series, Vec<String>), GradeError> {
+    let mut series = Series::new(Vec::new());
+    let mut derived = Vec::new();
+    let mut values: Vec<Vec<f64>> = Vec::new();
+    let has: Vec<&str> = table.names.iter().map(String::as_str).collect();
+    for target in targets {
+        let map = sub.columns.get(&target.name);
+        let source = map.and_then(|m| m.source.clone()).unwrap_or_else(|| target.name.clone());
+        let Some(index) = table.index(&source) else {
+            if map.is_some() {
+                return Err(error(
+                    path,
+                    format!("no column `{source}` (mapped to `{}`; the file has: {})", target.name, has.join(", ")),
+                ));
+            }
+            if target.name == "time" {
+                if let (Some(step), Some(dt)) = (table.index("TimeStep"), sub.files.timestep_s) {
+                    series.columns.push(target.clone());
+                    values.push(table.rows.iter().map(|r| r[step] * dt).collect());
+                    derived.push("time (TimeStep × files.timestep_s)".to_string());
+                }
+            }
+            continue;
+        };
+        let unit = match (map.and_then(|m| m.unit.clone()), &table.units[index]) {
+            (Some(u), _) => u,
+            (None, Some(u)) => u.clone(),
+            (None, None) => {
+                return Err(error(
+                    path,
+                    format!(
+                        "column `{source}` has no unit: declare it as [columns.{}] unit = \"...\" in {SUBMISSION} (the series needs {})",
+                        target.name, target.unit
+                    ),
+                ))
+            }
+        };
+        let factor = units::factor(&unit, &target.unit)
+            .map_err(|m| error(path, format!("column `{source}` (`{}`): {m}", target.name)))?;
+        let (scale, sign) = map.map_or((1.0, 1.0), |m| (m.scale, m.sign));
+        let k = scale * sign * factor;
+        series.columns.push(target.clone());
+        // Exactly the file's numbers when nothing converts them.
+        values.push(
+            table
+                .rows
+                .iter()
+                .map(|r| if k == 1.0 { r[index] } else { r[index] * k })
+                .collect(),
+        );
+    }
+    series.rows = (0..table.rows.len())
+        .map(|i| values.iter().map(|c| c[i]).collect())
+        .collect();
+    Ok((series, derived))
+}
+
+/// The series' first column (time, or axial strain) must increase from row to row, and every
+/// value must be finite.
+fn increasing(series: &Series, table: &Table, path: &Path) -> Result<(), GradeError> {
+    for (r, row) in series.rows.iter().enumerate() {
+        if let Some(c) = row.iter().position(|v| !v.is_finite()) {
+            return Err(error(
+                path,
+                format!("line {}: `{}` is not a finite number", table.lines[r], series.columns[c].name),
+            ));
+        }
+    }
+    let Some(first) = series.columns.first() else {
+        return Ok(());
+    };
+    for r in 1..series.rows.len() {
+        if series.rows[r][0] <= series.rows[r - 1][0] {
+            return Err(error(
+                path,
+                format!(
+                    "line {}: `{}` does not increase ({:e} after {:e} on line {})",
+                    table.lines[r],
+                    first.name,
+                    series.rows[r][0],
+                    series.rows[r - 1][0],
+                    table.lines[r - 1]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Integrates `rate` over `time` by the trapezoid rule, from zero.
+pub fn trapezoid(time: &[f64], rate: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(time.len());
+    let mut acc = 0.0;
+    for i in 0..time.len() {
+        if i > 0 {
+            acc += 0.5 * (rate[i] + rate[i - 1]) * (time[i] - time[i - 1]);
+        }
+        out.push(acc);
+    }
+    out
+}
+
+/// The submission demverify writes beside its own series: grading `data/<case>/` reproduces the
+/// run's verdicts.
+pub fn own_submission(scalars: &[Scalar], settings: BTreeMap<String, toml::Value>) -> String {
+    #[derive(Serialize)]
+    struct Own<'a> {
+        code: CodeInfo,
+        scalars: Vec<OwnScalar<'a>>,
+    }
+    #[derive(Serialize)]
+    struct OwnScalar<'a> {
+        quantity: &'a str,
+        value: f64,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        uncertainty: Option<f64>,
+    }
+    let own = Own {
+        code: CodeInfo {
+            name: "demverify".into(),
+            version: format!("{} ({})", env!("CARGO_PKG_VERSION"), env!("DEMVERIFY_COMMIT")),
+            settings,
+        },
+        scalars: scalars
+            .iter()
+            .map(|s| OwnScalar {
+                quantity: &s.quantity,
+                value: s.value,
+                uncertainty: s.uncertainty,
+            })
+            .collect(),
+    };
+    toml::to_string(&own).unwrap_or_default()
+}
