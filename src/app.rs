@@ -89,7 +89,12 @@ struct Produced {
 }
 
 impl Produced {
-    fn new(file: &CaseFile, result: CaseResult, outcome: Option<crate::outcome::Outcome>, seconds: f64) -> Produced {
+    fn new(
+        file: &CaseFile,
+        result: CaseResult,
+        outcome: Option<crate::outcome::Outcome>,
+        seconds: f64,
+    ) -> Produced {
         let presentation = outcome.as_ref().map(|o| file.spec.present(o, &result.checks));
         Produced {
             result,
@@ -136,8 +141,14 @@ fn finish(
         }
         if code.is_none() {
             let mut settings = std::collections::BTreeMap::new();
-            settings.insert("source".to_string(), toml::Value::String("demverify run (its own engine)".into()));
-            settings.insert("case_sha256".to_string(), toml::Value::String(case.result.sha256.clone()));
+            settings.insert(
+                "source".to_string(),
+                toml::Value::String("demverify run (its own engine)".into()),
+            );
+            settings.insert(
+                "case_sha256".to_string(),
+                toml::Value::String(case.result.sha256.clone()),
+            );
             let text = crate::grade::own_submission(&outcome.scalars, settings);
             let path = format!("data/{}/{}", case.result.id, crate::grade::SUBMISSION);
             artifacts.push((path.into(), text.into_bytes()));
@@ -201,7 +212,14 @@ fn finish(
 
 /// `demverify grade`: judges another code's results for one case with the case's own checks.
 /// Reads everything first (bad input writes nothing).
-pub fn grade(registry: &Registry, case_path: &Path, results_dir: &Path, code_name: Option<String>, out: &Path, command: String) -> u8 {
+pub fn grade(
+    registry: &Registry,
+    case_path: &Path,
+    results_dir: &Path,
+    code_name: Option<String>,
+    out: &Path,
+    command: String,
+) -> u8 {
     let file = match registry.load(case_path) {
         Ok(f) => f,
         Err(e) => {

@@ -52,7 +52,10 @@ pub fn render(results: &Results, seconds: &BTreeMap<String, f64>) -> Result<Stri
         let mut suite = TestSuite::new(case.id.as_str());
         let time = Duration::from_secs_f64(seconds.get(&case.id).copied().unwrap_or(0.0).max(0.0));
         suite.set_time(time);
-        suite.add_property(Property::new("tool", format!("{} {}", results.tool.name, results.tool.version)));
+        suite.add_property(Property::new(
+            "tool",
+            format!("{} {}", results.tool.name, results.tool.version),
+        ));
         suite.add_property(Property::new("tool_commit", results.tool.commit));
         suite.add_property(Property::new("case_file", case.file.as_str()));
         suite.add_property(Property::new("case_sha256", case.sha256.as_str()));

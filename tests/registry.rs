@@ -128,6 +128,25 @@ impl Case for Fall {
         )])
     }
 
+    fn parameters(&self) -> Params {
+        Params::new()
+    }
+
+    fn expected_runs(&self) -> Vec<(String, Params)> {
+        vec![("fall".into(), Params::new())]
+    }
+
+    fn series_columns(&self) -> Vec<Column> {
+        vec![Column::new("time", "s"), Column::new("height", "m")]
+    }
+
+    fn complete(&self, _label: &str, series: &mut Series) -> Result<Vec<String>, String> {
+        match (series.index("time"), series.index("height")) {
+            (Some(_), Some(_)) => Ok(Vec::new()),
+            _ => Err("a fall series needs time and height".into()),
+        }
+    }
+
     fn present(&self, _outcome: &Outcome, _checks: &[Check]) -> Presentation {
         Presentation {
             template: "<p class=\"toy\">A sphere falls for {{ p.duration }} s.</p>{% include \"partials/checks.html\" %}",

@@ -126,26 +126,47 @@ impl Submission {
         let text = std::fs::read_to_string(&path).map_err(|e| error(&path, e.to_string()))?;
         let sub: Submission = crate::spec::typed(&path, &text, allowed).map_err(|e| GradeError {
             file: path.clone(),
-            message: e.to_string().trim_start_matches(&format!("{}: ", path.display())).to_string(),
+            message: e
+                .to_string()
+                .trim_start_matches(&format!("{}: ", path.display()))
+                .to_string(),
         })?;
         if let Some(dt) = sub.files.timestep_s {
             if !(dt.is_finite() && dt > 0.0) {
-                return Err(error(&path, format!("field `files.timestep_s`: {dt} is not a positive time step (s)")));
+                return Err(error(
+                    &path,
+                    format!("field `files.timestep_s`: {dt} is not a positive time step (s)"),
+                ));
             }
         }
         for (name, map) in &sub.columns {
             if map.sign != 1.0 && map.sign != -1.0 {
-                return Err(error(&path, format!("field `columns.{name}.sign`: {} (allowed: 1 or -1)", map.sign)));
+                return Err(error(
+                    &path,
+                    format!("field `columns.{name}.sign`: {} (allowed: 1 or -1)", map.sign),
+                ));
             }
             if !(map.scale.is_finite() && map.scale != 0.0) {
-                return Err(error(&path, format!("field `columns.{name}.scale`: {} (allowed: a finite non-zero factor)", map.scale)));
+                return Err(error(
+                    &path,
+                    format!(
+                        "field `columns.{name}.scale`: {} (allowed: a finite non-zero factor)",
+                        map.scale
+                    ),
+                ));
             }
         }
         Ok(sub)
     }
 
     fn file_of(&self, dir: &Path, label: &str) -> PathBuf {
-        dir.join(self.files.runs.get(label).cloned().unwrap_or_else(|| format!("{label}.csv")))
+        dir.join(
+            self.files
+                .runs
+                .get(label)
+                .cloned()
+                .unwrap_or_else(|| format!("{label}.csv")),
+        )
     }
 }
 
@@ -162,7 +183,10 @@ pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submiss
             let allowed: Vec<&str> = targets.iter().map(|c| c.name.as_str()).collect();
             return Err(error(
                 &sub_path,
-                format!("field `columns.{name}`: not a column of this case's series (allowed: {})", allowed.join(", ")),
+                format!(
+                    "field `columns.{name}`: not a column of this case's series (allowed: {})",
+                    allowed.join(", ")
+                ),
             ));
         }
     }
@@ -196,7 +220,10 @@ pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submiss
         increasing(&series, &table, &path)?;
         derived.extend(case.complete(label, &mut series).map_err(|m| error(&path, m))?);
         let mut summary = Params::new();
-        summary.insert("source_file".into(), path.file_name().map(|f| f.to_string_lossy().into_owned()).into());
+        summary.insert(
+            "source_file".into(),
+            path.file_name().map(|f| f.to_string_lossy().into_owned()).into(),
+        );
         if !derived.is_empty() {
             summary.insert("derived".into(), derived.into());
         }
@@ -233,11 +260,20 @@ pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submiss
 }
 
 fn labels(expected: &[(String, Params)]) -> String {
-    expected.iter().map(|(l, _)| l.as_str()).collect::<Vec<_>>().join(", ")
+    expected
+        .iter()
+        .map(|(l, _)| l.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A data file in the folder that no run of the case reads is a run the case does not ask for.
-fn refuse_strays(dir: &Path, sub: &Submission, expected: &[(String, Params)], case_file: &Path) -> Result<(), GradeError> {
+fn refuse_strays(
+    dir: &Path,
+    sub: &Submission,
+    expected: &[(String, Params)],
+    case_file: &Path,
+) -> Result<(), GradeError> {
     let wanted: Vec<PathBuf> = expected.iter().map(|(l, _)| sub.file_of(dir, l)).collect();
     let entries = std::fs::read_dir(dir).map_err(|e| error(dir, e.to_string()))?;
     for entry in entries.flatten() {
@@ -261,19 +297,30 @@ fn refuse_strays(dir: &Path, sub: &Submission, expected: &[(String, Params)], ca
 
 /// The case's columns found in `table`, converted to the series' units; returns the names it
 /// derived (time from a step column).
-fn map_table(table: &Table, targets: &[Column], sub: &Submission, path: &Path) -> Result<(Series, Vec<String>), GradeError> {
+fn map_table(
+    table: &Table,
+    targets: &[Column],
+    sub: &Submission,
+    path: &Path,
+) -> Result<(Series, Vec<String>), GradeError> {
     let mut series = Series::new(Vec::new());
     let mut derived = Vec::new();
     let mut values: Vec<Vec<f64>> = Vec::new();
     let has: Vec<&str> = table.names.iter().map(String::as_str).collect();
     for target in targets {
         let map = sub.columns.get(&target.name);
-        let source = map.and_then(|m| m.source.clone()).unwrap_or_else(|| target.name.clone());
+        let source = map
+            .and_then(|m| m.source.clone())
+            .unwrap_or_else(|| target.name.clone());
         let Some(index) = table.index(&source) else {
             if map.is_some() {
                 return Err(error(
                     path,
-                    format!("no column `{source}` (mapped to `{}`; the file has: {})", target.name, has.join(", ")),
+                    format!(
+                        "no column `{source}` (mapped to `{}`; the file has: {})",
+                        target.name,
+                        has.join(", ")
+                    ),
                 ));
             }
             if target.name == "time" {
@@ -298,8 +345,14 @@ fn map_table(table: &Table, targets: &[Column], sub: &Submission, path: &Path) -
                 ))
             }
         };
-        let factor = units::factor(&unit, &target.unit)
-            .map_err(|m| error(path, format!("column `{source}` (`{}`): {m}", target.name)))?;
+        let factor = units::factor(&unit, &target.unit).map_err(|m| {
+            let what = if source == target.name {
+                format!("column `{source}`")
+            } else {
+                format!("column `{source}` (mapped to `{}`)", target.name)
+            };
+            error(path, format!("{what}: {m}"))
+        })?;
         let (scale, sign) = map.map_or((1.0, 1.0), |m| (m.scale, m.sign));
         let k = scale * sign * factor;
         series.columns.push(target.clone());
@@ -325,7 +378,10 @@ fn increasing(series: &Series, table: &Table, path: &Path) -> Result<(), GradeEr
         if let Some(c) = row.iter().position(|v| !v.is_finite()) {
             return Err(error(
                 path,
-                format!("line {}: `{}` is not a finite number", table.lines[r], series.columns[c].name),
+                format!(
+                    "line {}: `{}` is not a finite number",
+                    table.lines[r], series.columns[c].name
+                ),
             ));
         }
     }

@@ -71,7 +71,10 @@ pub fn read(path: &Path, format: Format) -> Result<Table, String> {
 /// A header cell: `name [unit]` or a bare name.
 fn header_cell(cell: &str) -> (String, Option<String>) {
     match (cell.find('['), cell.rfind(']')) {
-        (Some(a), Some(b)) if b > a => (cell[..a].trim().to_string(), Some(cell[a + 1..b].trim().to_string())),
+        (Some(a), Some(b)) if b > a => (
+            cell[..a].trim().to_string(),
+            Some(cell[a + 1..b].trim().to_string()),
+        ),
         _ => (cell.trim().to_string(), None),
     }
 }
@@ -159,7 +162,11 @@ fn whitespace_table(text: &str, header: Header) -> Result<Table, String> {
             };
             if names_line {
                 let cells: Vec<&str> = if header == Header::Yade && comment.contains('\t') {
-                    comment.split('\t').map(str::trim).filter(|c| !c.is_empty()).collect()
+                    comment
+                        .split('\t')
+                        .map(str::trim)
+                        .filter(|c| !c.is_empty())
+                        .collect()
                 } else {
                     comment.split_whitespace().collect()
                 };

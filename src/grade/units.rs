@@ -4,8 +4,7 @@ use std::f64::consts::PI;
 
 /// (dimension, factor to the SI unit of that dimension).
 fn lookup(unit: &str) -> Option<(&'static str, f64)> {
-    let u: String = unit.split_whitespace().collect::<Vec<_>>().join(" ");
-    let u = u.replace('*', " ").replace('·', " ").replace("µ", "u");
+    let u = unit.replace(['*', '·'], " ").replace('µ', "u");
     let u = u.split_whitespace().collect::<Vec<_>>().join(" ");
     Some(match u.as_str() {
         "1" | "-" | "" => ("dimensionless", 1.0),
@@ -47,23 +46,34 @@ fn lookup(unit: &str) -> Option<(&'static str, f64)> {
 
 /// The factor that turns a value in `from` into one in `to`, or why it cannot.
 pub fn factor(from: &str, to: &str) -> Result<f64, String> {
-    let (dim_from, f_from) = lookup(from).ok_or_else(|| format!("unit `{from}` is not known (allowed: {})", known(to)))?;
+    let (dim_from, f_from) =
+        lookup(from).ok_or_else(|| format!("unit `{from}` is not known (allowed: {})", known(to)))?;
     let (dim_to, f_to) = lookup(to).ok_or_else(|| format!("unit `{to}` is not known"))?;
     if dim_from != dim_to {
         return Err(format!(
-            "unit `{from}` is a {dim_from}, the column needs a {dim_to} (allowed: {})",
+            "unit `{from}` is {} {dim_from}, the column needs {} {dim_to} (allowed: {})",
+            article(dim_from),
+            article(dim_to),
             known(to)
         ));
     }
     Ok(f_from / f_to)
 }
 
+fn article(word: &str) -> &'static str {
+    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    }
+}
+
 /// The units of `to`'s dimension.
 fn known(to: &str) -> String {
     const ALL: [&str; 36] = [
-        "1", "%", "s", "ms", "us", "m", "cm", "mm", "um", "rad", "deg", "rev", "rad/s", "deg/s",
-        "rev/s", "rpm", "m/s", "cm/s", "mm/s", "N", "mN", "kN", "N m", "N mm", "mN m", "kN m", "Pa",
-        "kPa", "MPa", "GPa", "J", "mJ", "kJ", "-", "Nm", "Nmm",
+        "1", "%", "s", "ms", "us", "m", "cm", "mm", "um", "rad", "deg", "rev", "rad/s", "deg/s", "rev/s",
+        "rpm", "m/s", "cm/s", "mm/s", "N", "mN", "kN", "N m", "N mm", "mN m", "kN m", "Pa", "kPa", "MPa",
+        "GPa", "J", "mJ", "kJ", "-", "Nm", "Nmm",
     ];
     let Some((dim, _)) = lookup(to) else {
         return ALL.join(", ");
@@ -86,7 +96,10 @@ mod tests {
         assert_eq!(factor("MPa", "Pa").unwrap(), 1e6);
         assert_eq!(factor("N*m", "N m").unwrap(), 1.0);
         let e = factor("deg", "rad/s").unwrap_err();
-        assert!(e.contains("angle") && e.contains("angular velocity") && e.contains("`rpm`"), "{e}");
+        assert!(
+            e.contains("angle") && e.contains("angular velocity") && e.contains("`rpm`"),
+            "{e}"
+        );
         assert!(factor("furlong", "m").unwrap_err().contains("`mm`"));
     }
 }

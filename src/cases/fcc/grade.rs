@@ -24,10 +24,16 @@ pub fn series_columns(spec: &FccSpec) -> Vec<Column> {
 /// cannot be derived (energies, sliding fraction) is left NaN and said: the run is then taken as
 /// homogeneous throughout and the plateau is not judged.
 pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<String>, String> {
-    let run = spec.run_of(label).ok_or_else(|| format!("`{label}` is not a run of this case"))?;
+    let run = spec
+        .run_of(label)
+        .ok_or_else(|| format!("`{label}` is not a run of this case"))?;
     let view = run.spec(spec);
     let needed = ["axial_strain", "sxx", "syy", "szz"];
-    let missing: Vec<&str> = needed.iter().copied().filter(|n| series.index(n).is_none()).collect();
+    let missing: Vec<&str> = needed
+        .iter()
+        .copied()
+        .filter(|n| series.index(n).is_none())
+        .collect();
     if !missing.is_empty() {
         return Err(format!(
             "no {} column (an FCC series needs axial_strain, sxx, syy and szz, compression positive)",
@@ -50,13 +56,41 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
     let n = sxx.len();
     let each = |f: &dyn Fn(usize) -> f64| (0..n).map(f).collect::<Vec<f64>>();
     fill(series, "stress_ratio", "1", "szz/sxx", each(&|i| szz[i] / sxx[i]));
-    fill(series, "intermediate_ratio", "1", "syy/sxx", each(&|i| syy[i] / sxx[i]));
-    fill(series, "b", "1", "(syy − sxx)/(szz − sxx)", each(&|i| {
-        if szz[i] != sxx[i] { (syy[i] - sxx[i]) / (szz[i] - sxx[i]) } else { 0.0 }
-    }));
-    fill(series, "servo_error", "1", "sxx/p0 − 1", each(&|i| sxx[i] / p0 - 1.0));
+    fill(
+        series,
+        "intermediate_ratio",
+        "1",
+        "syy/sxx",
+        each(&|i| syy[i] / sxx[i]),
+    );
+    fill(
+        series,
+        "b",
+        "1",
+        "(syy − sxx)/(szz − sxx)",
+        each(&|i| {
+            if szz[i] != sxx[i] {
+                (syy[i] - sxx[i]) / (szz[i] - sxx[i])
+            } else {
+                0.0
+            }
+        }),
+    );
+    fill(
+        series,
+        "servo_error",
+        "1",
+        "sxx/p0 − 1",
+        each(&|i| sxx[i] / p0 - 1.0),
+    );
     let servo = col(series, "servo_error");
-    fill(series, "servo_error_max", "1", "|servo_error| at the samples: the code gave no maximum between them", each(&|i| servo[i].abs()));
+    fill(
+        series,
+        "servo_error_max",
+        "1",
+        "|servo_error| at the samples: the code gave no maximum between them",
+        each(&|i| servo[i].abs()),
+    );
     let have_lengths = ["lx", "ly", "lz"].iter().all(|c| series.index(c).is_some());
     if have_lengths {
         let (k, layers) = run.size;
@@ -70,34 +104,71 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
         };
         let mu = run.mu;
         let law = view.law(mu);
-        fill(series, "contact_angle", "deg", "from the cell lengths", each(&|i| {
-            let [ax, ay, h] = spacing(i);
-            thornton::interlayer_angle(ax, ay, h).to_degrees()
-        }));
-        let ratios: Vec<(f64, f64)> = (0..n).map(|i| thornton::sliding_ratios(mu, spacing(i), rate(i))).collect();
-        fill(series, "corrected_ratio", "1", "Thornton's mechanism at the cell's spacings", ratios.iter().map(|r| r.0).collect());
+        fill(
+            series,
+            "contact_angle",
+            "deg",
+            "from the cell lengths",
+            each(&|i| {
+                let [ax, ay, h] = spacing(i);
+                thornton::interlayer_angle(ax, ay, h).to_degrees()
+            }),
+        );
+        let ratios: Vec<(f64, f64)> = (0..n)
+            .map(|i| thornton::sliding_ratios(mu, spacing(i), rate(i)))
+            .collect();
+        fill(
+            series,
+            "corrected_ratio",
+            "1",
+            "Thornton's mechanism at the cell's spacings",
+            ratios.iter().map(|r| r.0).collect(),
+        );
         let corrected_intermediate = (0..n)
             .map(|i| {
                 let [ax, ay, h] = spacing(i);
                 let y_overlap = view.diameter - ay;
                 let y_force = if y_overlap > 0.0 {
-                    crate::engine::ContactLaw::coefficients(&law, y_overlap, view.diameter / 4.0, view.mass() / 2.0)
-                        .normal_force
+                    crate::engine::ContactLaw::coefficients(
+                        &law,
+                        y_overlap,
+                        view.diameter / 4.0,
+                        view.mass() / 2.0,
+                    )
+                    .normal_force
                 } else {
                     0.0
                 };
                 ratios[i].1 + y_force / (ax * h * sxx[i])
             })
             .collect();
-        fill(series, "corrected_intermediate", "1", "as corrected_ratio, with the in-layer y contacts' force", corrected_intermediate);
+        fill(
+            series,
+            "corrected_intermediate",
+            "1",
+            "as corrected_ratio, with the in-layer y contacts' force",
+            corrected_intermediate,
+        );
     } else if series.index("corrected_ratio").is_none() {
         return Err(
             "no cell lengths lx, ly, lz (nor corrected_ratio): the deformed-cell reference is computed from them".into(),
         );
     }
     let nan = vec![f64::NAN; n];
-    fill(series, "sliding_fraction", "1", "not given: the plateau is not judged", nan.clone());
-    fill(series, "kinetic_energy", "J", "not given: the run is taken as homogeneous throughout", nan.clone());
+    fill(
+        series,
+        "sliding_fraction",
+        "1",
+        "not given: the plateau is not judged",
+        nan.clone(),
+    );
+    fill(
+        series,
+        "kinetic_energy",
+        "J",
+        "not given: the run is taken as homogeneous throughout",
+        nan.clone(),
+    );
     fill(series, "elastic_energy", "J", "not given", nan.clone());
     fill(series, "contacts_per_sphere", "1", "not given", nan);
     Ok(derived)

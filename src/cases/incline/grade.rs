@@ -16,7 +16,11 @@ pub fn expected_runs(spec: &InclineSpec) -> Vec<(String, Params)> {
 /// v − ω r. Returns what was derived.
 pub fn complete(spec: &InclineSpec, series: &mut Series) -> Result<Vec<String>, String> {
     let needed = ["time", "torque", "angular_velocity", "velocity"];
-    let missing: Vec<&str> = needed.iter().copied().filter(|n| series.index(n).is_none()).collect();
+    let missing: Vec<&str> = needed
+        .iter()
+        .copied()
+        .filter(|n| series.index(n).is_none())
+        .collect();
     if !missing.is_empty() {
         return Err(format!(
             "no {} column (an incline series needs time, torque, angular_velocity and velocity; \

@@ -33,11 +33,11 @@ use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
 mod figures;
+mod grade;
 mod judge;
 pub mod report;
 mod schematic;
 mod simulate;
-mod grade;
 mod validate;
 
 pub use judge::*;

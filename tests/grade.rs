@@ -1,0 +1,335 @@
+//! Grading other codes' results: our own series reproduce our verdicts, LAMMPS- and
+//! LIGGGHTS-style files (other names, units, signs, no accumulated rotation) grade through their
+//! submission.toml, and bad files are refused with the file and line.
+
+mod common;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use demverify::cases::{self, Case};
+use demverify::check::Check;
+use demverify::grade;
+use demverify::outcome::Outcome;
+use indicatif::ProgressBar;
+
+fn run(path: &str) -> (Box<dyn Case>, Outcome, Vec<Check>) {
+    let file = cases::load(Path::new(path)).unwrap();
+    let outcome = file.spec.run(&ProgressBar::hidden()).unwrap();
+    let checks = file.spec.judge(&outcome).unwrap();
+    (file.spec, outcome, checks)
+}
+
+/// Writes what `run` writes for a case's series: one CSV per run and our own submission.toml.
+fn write_own(dir: &Path, outcome: &Outcome) {
+    for r in &outcome.runs {
+        std::fs::write(dir.join(format!("{}.csv", r.label)), r.series.to_csv()).unwrap();
+    }
+    let text = grade::own_submission(&outcome.scalars, Default::default());
+    std::fs::write(dir.join(grade::SUBMISSION), text).unwrap();
+}
+
+fn grade_dir(case: &dyn Case, dir: &Path) -> Result<Vec<Check>, String> {
+    let (_, outcome) = grade::outcome(case, Path::new("case.toml"), dir).map_err(|e| e.to_string())?;
+    case.judge(&outcome)
+}
+
+fn as_json(checks: &[Check]) -> String {
+    serde_json::to_string(checks).unwrap()
+}
+
+#[test]
+fn grading_our_own_series_reproduces_the_verdicts_bit_for_bit() {
+    for path in [
+        "cases/incline-sphere-artigaut2019.toml",
+        "cases/fcc-walls-otsubo2016.toml",
+    ] {
+        let (case, outcome, checks) = run(path);
+        let dir = tempfile::tempdir().unwrap();
+        write_own(dir.path(), &outcome);
+        let graded = grade_dir(case.as_ref(), dir.path()).unwrap();
+        assert_eq!(as_json(&graded), as_json(&checks), "{path}");
+    }
+}
+
+/// What LAMMPS' `fix print` writes for the sphere: time in ms, the spin about z with LAMMPS' sign
+/// (negative when rolling down +x), velocity in mm/s, no accumulated rotation.
+fn lammps_print(outcome: &Outcome, dir: &Path, rotation_factor: f64) -> PathBuf {
+    for r in &outcome.runs {
+        let col = |n: &str| r.series.column(n).unwrap();
+        let (t, w, v, torque, theta) = (
+            col("time"),
+            col("angular_velocity"),
+            col("velocity"),
+            col("torque"),
+            col("rotation"),
+        );
+        let mut text =
+            String::from("# Fix print output for fix out\n# t_ms omega_z_rad_s vx_mm_s tq_z theta_rad\n");
+        for i in 0..t.len() {
+            writeln!(
+                text,
+                "{:e} {:e} {:e} {:e} {:e}",
+                t[i] * 1e3,
+                -w[i],
+                v[i] * 1e3,
+                -torque[i],
+                theta[i] * rotation_factor
+            )
+            .unwrap();
+        }
+        std::fs::write(dir.join(format!("{}.txt", r.label)), text).unwrap();
+    }
+    let mut sub = String::from(
+        r#"[code]
+name = "LAMMPS"
+version = "29 Sep 2021"
+contact_model = "granular hertz/material"
+integrator = "velocity Verlet"
+
+[files]
+format = "lammps-print"
+
+[columns.time]
+source = "t_ms"
+unit = "ms"
+
+[columns.angular_velocity]
+source = "omega_z_rad_s"
+unit = "rad/s"
+sign = -1
+
+[columns.velocity]
+source = "vx_mm_s"
+unit = "mm/s"
+
+[columns.torque]
+source = "tq_z"
+unit = "N m"
+sign = -1
+"#,
+    );
+    if rotation_factor != 0.0 {
+        sub.push_str("\n[columns.rotation]\nsource = \"theta_rad\"\nunit = \"rad\"\n");
+    }
+    sub.push_str("\n[files.runs]\n");
+    for r in &outcome.runs {
+        writeln!(sub, "{} = \"{}.txt\"", r.label, r.label).unwrap();
+    }
+    std::fs::write(dir.join(grade::SUBMISSION), sub).unwrap();
+    dir.to_path_buf()
+}
+
+#[test]
+fn a_lammps_style_incline_grades_and_a_rotation_off_by_one_percent_fails() {
+    let (case, outcome, checks) = run("cases/incline-sphere-artigaut2019.toml");
+    // No rotation column: integrated from ω by the trapezoid rule.
+    let dir = tempfile::tempdir().unwrap();
+    lammps_print(&outcome, dir.path(), 0.0);
+    let (_, graded_outcome) = grade::outcome(case.as_ref(), Path::new("case.toml"), dir.path()).unwrap();
+    assert!(graded_outcome.runs[0].summary["derived"]
+        .to_string()
+        .contains("rotation"));
+    let graded = case.judge(&graded_outcome).unwrap();
+    assert!(
+        common::failures(&graded).is_empty(),
+        "{:#?}",
+        common::failures(&graded)
+    );
+    // Every check of ours has its counterpart, save the transition (a bracket without a search).
+    assert_eq!(graded.len(), checks.len() - 1);
+    let bracket = graded_outcome.scalar("transition_friction_bracket_deg").unwrap();
+    let found = outcome.scalar("transition_friction_deg").unwrap().value;
+    assert!(
+        (bracket.value - found).abs() <= bracket.uncertainty.unwrap(),
+        "{bracket:?}"
+    );
+
+    // The code's own rotation, 1 % too large: its checks fail, with the numbers.
+    let dir = tempfile::tempdir().unwrap();
+    lammps_print(&outcome, dir.path(), 1.01);
+    let graded = grade_dir(case.as_ref(), dir.path()).unwrap();
+    let failed: Vec<&Check> = graded.iter().filter(|c| !c.passed).collect();
+    assert!(
+        !failed.is_empty() && failed.iter().all(|c| c.quantity.contains("rotation")),
+        "{:#?}",
+        common::failures(&graded)
+    );
+    let worst = failed.iter().map(|c| c.rel_error.unwrap()).fold(0.0, f64::max);
+    assert!((worst - 0.01).abs() < 1e-3, "{worst}");
+}
+
+#[test]
+fn bad_results_are_refused_with_file_line_and_column() {
+    let (case, outcome, _) = run("cases/incline-sphere-artigaut2019.toml");
+    let dir = tempfile::tempdir().unwrap();
+    write_own(dir.path(), &outcome);
+    let first = dir.path().join(format!("{}.csv", outcome.runs[0].label));
+    let text = std::fs::read_to_string(&first).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+
+    // A truncated last row.
+    let cut = format!(
+        "{}\n{}\n",
+        lines[..lines.len() - 1].join("\n"),
+        &lines[lines.len() - 1][..10]
+    );
+    std::fs::write(&first, cut).unwrap();
+    let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+    assert!(
+        e.contains(&first.display().to_string()) && e.contains(&format!("line {}", lines.len())),
+        "{e}"
+    );
+
+    // A word where a number belongs.
+    let bad = text.replacen(
+        lines[3],
+        &lines[3].replacen(|c: char| c.is_ascii_digit(), "x", 1),
+        1,
+    );
+    std::fs::write(&first, bad).unwrap();
+    let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+    assert!(
+        e.contains("line 4, column 1 (`time [s]`)") || e.contains("line 4, column"),
+        "{e}"
+    );
+
+    // Time that goes back.
+    let back = text.replacen(lines[3], lines[2], 1);
+    std::fs::write(&first, back).unwrap();
+    let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+    assert!(e.contains("line 4") && e.contains("does not increase"), "{e}");
+
+    // A unit of the wrong dimension.
+    std::fs::write(&first, text.replacen("time [s]", "time [deg]", 1)).unwrap();
+    let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+    assert!(e.contains("`deg` is an angle, the column needs a time"), "{e}");
+
+    // A run the case does not ask for, and one it asks for that is missing.
+    std::fs::write(&first, &text).unwrap();
+    std::fs::write(dir.path().join("friction_99deg.csv"), &text).unwrap();
+    let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+    assert!(e.contains("friction_99deg.csv") && e.contains("not a run"), "{e}");
+    std::fs::remove_file(dir.path().join("friction_99deg.csv")).unwrap();
+    std::fs::remove_file(&first).unwrap();
+    let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+    assert!(e.contains("missing") && e.contains(&outcome.runs[0].label), "{e}");
+}
+
+/// What a LIGGGHTS deck's `fix ave/time` writes for an FCC cell: a step column, the pressure
+/// tensor's diagonal in MPa with tension positive (the sign is declared), and the box lengths.
+#[test]
+fn a_liggghts_style_fcc_series_grades_from_its_stresses_and_box() {
+    let (case, outcome, checks) = run("cases/fcc-triaxial-huang2014.toml");
+    let file = cases::load(Path::new("cases/fcc-triaxial-huang2014.toml")).unwrap();
+    let spec = file
+        .spec
+        .as_any()
+        .downcast_ref::<cases::fcc::FccSpec>()
+        .unwrap()
+        .clone();
+    let dir = tempfile::tempdir().unwrap();
+    let (_, delta0) = spec.isotropic_contact();
+    let h0 = (spec.diameter - delta0) / 2f64.sqrt();
+    let mut sub = String::from(
+        "[code]\nname = \"LIGGGHTS\"\nversion = \"3.8.0\"\n\n[files]\nformat = \"lammps-ave-time\"\ntimestep_s = 1e-7\n\n",
+    );
+    for (axis, name) in [("sxx", "c_p[1]"), ("syy", "c_p[2]"), ("szz", "c_p[3]")] {
+        writeln!(
+            sub,
+            "[columns.{axis}]\nsource = \"{name}\"\nunit = \"MPa\"\nsign = -1\n"
+        )
+        .unwrap();
+    }
+    sub.push_str("[columns.axial_strain]\nsource = \"v_ez\"\nunit = \"1\"\n\n");
+    for l in ["lx", "ly", "lz"] {
+        writeln!(sub, "[columns.{l}]\nsource = \"v_{l}\"\nunit = \"mm\"\n").unwrap();
+    }
+    sub.push_str("[files.runs]\n");
+    for r in &outcome.runs {
+        let run = spec.run_of(&r.label).unwrap();
+        let (k, layers) = run.size;
+        let col = |n: &str| r.series.column(n).unwrap();
+        let (e, sxx, syy, szz, angle) = (
+            col("axial_strain"),
+            col("sxx"),
+            col("syy"),
+            col("szz"),
+            col("contact_angle"),
+        );
+        let mut text = String::from(
+            "# Time-averaged data for fix s\n# TimeStep v_ez c_p[1] c_p[2] c_p[3] v_lx v_ly v_lz\n",
+        );
+        for i in 0..e.len() {
+            // The box from the contact angle and the axial strain (a = b in the axisymmetric mode).
+            let h = h0 * (1.0 - e[i]);
+            let a = 2.0 * h * angle[i].to_radians().tan() / 2f64.sqrt();
+            writeln!(
+                text,
+                "{} {:e} {:e} {:e} {:e} {:e} {:e} {:e}",
+                i * 1000,
+                e[i],
+                -sxx[i] / 1e6,
+                -syy[i] / 1e6,
+                -szz[i] / 1e6,
+                a * k as f64 * 1e3,
+                a * k as f64 * 1e3,
+                h * layers as f64 * 1e3,
+            )
+            .unwrap();
+        }
+        std::fs::write(dir.path().join(format!("{}.txt", r.label)), text).unwrap();
+        writeln!(sub, "{} = \"{}.txt\"", r.label, r.label).unwrap();
+    }
+    std::fs::write(dir.path().join(grade::SUBMISSION), sub).unwrap();
+    let (_, graded_outcome) = grade::outcome(case.as_ref(), Path::new("case.toml"), dir.path()).unwrap();
+    let graded = case.judge(&graded_outcome).unwrap();
+    assert!(
+        common::failures(&graded).is_empty(),
+        "{:#?}",
+        common::failures(&graded)
+    );
+    let peak = |cs: &[Check]| {
+        cs.iter()
+            .filter(|c| c.quantity == "peak_stress_ratio")
+            .map(|c| c.simulated)
+            .collect::<Vec<_>>()
+    };
+    // The peaks are read from the same stresses: the same numbers, though in MPa and negated.
+    let (ours, theirs) = (peak(&checks), peak(&graded));
+    assert_eq!(ours.len(), theirs.len());
+    for (a, b) in ours.iter().zip(&theirs) {
+        assert!((a / b - 1.0).abs() < 1e-12, "{a} {b}");
+    }
+}
+
+#[test]
+fn junit_holds_one_testcase_per_check_and_parses_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let code = demverify::app::run(
+        &cases::Registry::builtin(),
+        &[PathBuf::from("cases/incline-disk-kebray1995.toml")],
+        &out,
+        false,
+        false,
+        "test".into(),
+    );
+    assert_eq!(code, 0);
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let checks = results["cases"][0]["checks"].as_array().unwrap().len();
+    let xml = std::fs::read_to_string(out.join("junit.xml")).unwrap();
+    let report = quick_junit::Report::deserialize_from_str(&xml).unwrap();
+    assert_eq!(report.test_suites.len(), 1);
+    let suite = &report.test_suites[0];
+    assert_eq!(suite.test_cases.len(), checks);
+    let mut names: Vec<&str> = suite.test_cases.iter().map(|t| t.name.as_str()).collect();
+    names.sort();
+    names.dedup();
+    assert_eq!(names.len(), checks, "testcase names are unique");
+    assert!(suite
+        .test_cases
+        .iter()
+        .all(|t| t.classname.as_ref().map(|c| c.as_str()) == Some("incline-disk-kebray1995")));
+}
