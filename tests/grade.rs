@@ -333,3 +333,23 @@ fn junit_holds_one_testcase_per_check_and_parses_back() {
         .iter()
         .all(|t| t.classname.as_ref().map(|c| c.as_str()) == Some("incline-disk-kebray1995")));
 }
+
+/// Output of LAMMPS 29 Sep 2021 (Debian's package) for the Table 1 sphere, from the deck beside
+/// it (`fix print`, no accumulated rotation, the spin about y): every check passes, and the
+/// transition is bracketed from the sweep's regimes.
+#[test]
+fn real_lammps_output_of_the_sphere_grades() {
+    let file = cases::load(Path::new("cases/incline-sphere-artigaut2019.toml")).unwrap();
+    let dir = Path::new("tests/fixtures/lammps-incline");
+    let (sub, outcome) = grade::outcome(file.spec.as_ref(), &file.path, dir).unwrap();
+    assert_eq!(sub.code.name, "LAMMPS");
+    let checks = file.spec.judge(&outcome).unwrap();
+    assert_eq!(checks.len(), 35);
+    assert!(
+        common::failures(&checks).is_empty(),
+        "{:#?}",
+        common::failures(&checks)
+    );
+    let bracket = &outcome.scalar("transition_friction_bracket_deg").unwrap().detail["bracket_deg"];
+    assert_eq!(bracket, &serde_json::json!([15.0, 17.0]));
+}
