@@ -139,20 +139,17 @@ fn finish(
             let path = CaseResult::series_path(&case.result.id, &r.label);
             artifacts.push((path.into(), r.series.to_csv().into_bytes()));
         }
-        if code.is_none() {
+        let written = code.clone().unwrap_or_else(|| {
             let mut settings = std::collections::BTreeMap::new();
             settings.insert(
                 "source".to_string(),
                 toml::Value::String("demverify run (its own engine)".into()),
             );
-            settings.insert(
-                "case_sha256".to_string(),
-                toml::Value::String(case.result.sha256.clone()),
-            );
-            let text = crate::grade::own_submission(&outcome.scalars, settings);
-            let path = format!("data/{}/{}", case.result.id, crate::grade::SUBMISSION);
-            artifacts.push((path.into(), text.into_bytes()));
-        }
+            crate::grade::own_code(settings)
+        });
+        let text = crate::grade::submission_text(&written, &outcome.scalars);
+        let path = format!("data/{}/{}", case.result.id, crate::grade::SUBMISSION);
+        artifacts.push((path.into(), text.into_bytes()));
     }
     let (results, presentations): (Vec<CaseResult>, Vec<_>) =
         produced.into_iter().map(|c| (c.result, c.presentation)).unzip();
@@ -337,6 +334,66 @@ fn summary_line(result: &CaseResult) -> String {
         result.checks.len(),
         worst
     )
+}
+
+/// `demverify package`: the archive is written beside its name and moved into place whole; an
+/// existing file is replaced only if it is a package itself.
+pub fn package(report: &Path, meta: &Path, out: &Path, inputs: Option<&Path>) -> u8 {
+    if out.exists() {
+        let is_package = std::fs::File::open(out)
+            .ok()
+            .and_then(|f| zip::ZipArchive::new(f).ok())
+            .is_some_and(|mut a| a.by_name(crate::package::MANIFEST).is_ok());
+        if !is_package {
+            eprintln!(
+                "error: {}: exists and is not a demverify package: refusing to replace it",
+                out.display()
+            );
+            return EXIT_INPUT;
+        }
+    }
+    let bytes = match crate::package::build(report, meta, inputs) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let dir = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let written = tempfile::NamedTempFile::new_in(dir).and_then(|mut tmp| {
+        use std::io::Write;
+        tmp.write_all(&bytes)?;
+        tmp.as_file().sync_all()?;
+        tmp.persist(out).map_err(|e| e.error)?;
+        Ok(())
+    });
+    match written {
+        Ok(()) => {
+            println!("wrote {} ({} bytes)", out.display(), bytes.len());
+            EXIT_PASS
+        }
+        Err(e) => {
+            eprintln!("error: {}: {e}", out.display());
+            EXIT_OUTPUT
+        }
+    }
+}
+
+/// `demverify verify-package`: exit 0 only when every checksum, schema and required field holds
+/// and the series re-judged from the case files give the recorded checks.
+pub fn verify_package(registry: &Registry, package: &Path) -> u8 {
+    let problems = crate::package::verify(registry, package);
+    if problems.is_empty() {
+        println!("{}: verified", package.display());
+        return EXIT_PASS;
+    }
+    for p in &problems {
+        eprintln!("error: {}: {p}", package.display());
+    }
+    EXIT_FAIL
 }
 
 /// `demverify list`.

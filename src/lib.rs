@@ -9,6 +9,7 @@ pub mod grade;
 pub mod junit;
 pub mod outcome;
 pub mod output;
+pub mod package;
 pub mod plan;
 pub mod report;
 pub mod results;

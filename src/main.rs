@@ -50,6 +50,23 @@ enum Command {
         #[arg(long, default_value = "report")]
         out: PathBuf,
     },
+    /// Pack a report folder, its case files and the participant's metadata into one zip for a
+    /// round robin, with a manifest of every file's SHA-256.
+    Package {
+        /// A folder `run` or `grade` wrote.
+        report: PathBuf,
+        /// The participant's metadata (TOML; the README lists the required fields).
+        #[arg(long)]
+        meta: PathBuf,
+        /// The archive to write (a new file, or an earlier package, replaced).
+        #[arg(long)]
+        out: PathBuf,
+        /// A folder of the code's own inputs and outputs, kept under submitted/.
+        #[arg(long)]
+        inputs: Option<PathBuf>,
+    },
+    /// Check a package: checksums, schemas, metadata, and its series re-judged from its case files.
+    VerifyPackage { package: PathBuf },
     /// List the cases found in case files or folders, with each one's estimated time.
     List {
         #[arg(default_value = "cases")]
@@ -142,6 +159,15 @@ fn main() -> ExitCode {
             &out,
             command_line,
         ),
+        Command::Package {
+            report,
+            meta,
+            out,
+            inputs,
+        } => app::package(&report, &meta, &out, inputs.as_deref()),
+        Command::VerifyPackage { package } => {
+            app::verify_package(&demverify::cases::Registry::builtin(), &package)
+        }
         Command::List { paths, full } => app::list(&paths, full),
         Command::Bench {
             which: Bench::Incline { steps },

@@ -419,35 +419,46 @@ pub fn trapezoid(time: &[f64], rate: &[f64]) -> Vec<f64> {
     out
 }
 
-/// The submission demverify writes beside its own series: grading `data/<case>/` reproduces the
-/// run's verdicts.
-pub fn own_submission(scalars: &[Scalar], settings: BTreeMap<String, toml::Value>) -> String {
+/// Our own engine, as a submission names it.
+pub fn own_code(settings: BTreeMap<String, toml::Value>) -> CodeInfo {
+    CodeInfo {
+        name: "demverify".into(),
+        version: format!("{} ({})", env!("CARGO_PKG_VERSION"), env!("DEMVERIFY_COMMIT")),
+        settings,
+    }
+}
+
+/// The `submission.toml` written beside a report's series (ours, or another code's after
+/// mapping): the series are then in our layout, so grading `data/<case>/` gives the verdicts
+/// again.
+pub fn submission_text(code: &CodeInfo, scalars: &[Scalar]) -> String {
     #[derive(Serialize)]
-    struct Own<'a> {
-        code: CodeInfo,
-        scalars: Vec<OwnScalar<'a>>,
+    struct Written<'a> {
+        code: &'a CodeInfo,
+        scalars: Vec<WrittenScalar<'a>>,
     }
     #[derive(Serialize)]
-    struct OwnScalar<'a> {
+    struct WrittenScalar<'a> {
         quantity: &'a str,
         value: f64,
         #[serde(skip_serializing_if = "Option::is_none")]
         uncertainty: Option<f64>,
     }
-    let own = Own {
-        code: CodeInfo {
-            name: "demverify".into(),
-            version: format!("{} ({})", env!("CARGO_PKG_VERSION"), env!("DEMVERIFY_COMMIT")),
-            settings,
-        },
+    let written = Written {
+        code,
         scalars: scalars
             .iter()
-            .map(|s| OwnScalar {
+            .map(|s| WrittenScalar {
                 quantity: &s.quantity,
                 value: s.value,
                 uncertainty: s.uncertainty,
             })
             .collect(),
     };
-    toml::to_string(&own).unwrap_or_default()
+    toml::to_string(&written).unwrap_or_default()
+}
+
+/// Ours, with no settings (tests).
+pub fn own_submission(scalars: &[Scalar], settings: BTreeMap<String, toml::Value>) -> String {
+    submission_text(&own_code(settings), scalars)
 }
