@@ -339,6 +339,23 @@ fn summary_line(result: &CaseResult) -> String {
 /// `demverify package`: the archive is written beside its name and moved into place whole; an
 /// existing file is replaced only if it is a package itself.
 pub fn package(report: &Path, meta: &Path, out: &Path, inputs: Option<&Path>) -> u8 {
+    let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let out_dir = absolute(
+        out.parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new(".")),
+    );
+    let inside = [Some(report), inputs]
+        .into_iter()
+        .flatten()
+        .any(|d| out_dir.starts_with(absolute(d)));
+    if inside {
+        eprintln!(
+            "error: {}: inside the folder being packaged: give --out a place outside it",
+            out.display()
+        );
+        return EXIT_INPUT;
+    }
     if out.exists() {
         let is_package = std::fs::File::open(out)
             .ok()
@@ -366,6 +383,12 @@ pub fn package(report: &Path, meta: &Path, out: &Path, inputs: Option<&Path>) ->
     let written = tempfile::NamedTempFile::new_in(dir).and_then(|mut tmp| {
         use std::io::Write;
         tmp.write_all(&bytes)?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            tmp.as_file()
+                .set_permissions(std::fs::Permissions::from_mode(0o644))?;
+        }
         tmp.as_file().sync_all()?;
         tmp.persist(out).map_err(|e| e.error)?;
         Ok(())
@@ -394,6 +417,30 @@ pub fn verify_package(registry: &Registry, package: &Path) -> u8 {
         eprintln!("error: {}: {p}", package.display());
     }
     EXIT_FAIL
+}
+
+/// `demverify compare`.
+pub fn compare(registry: &Registry, reports: &[PathBuf], out: &Path) -> u8 {
+    let files = match crate::compare::build(registry, reports) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let claim = match crate::output::claim(out, reports) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    if let Err(e) = claim.write(&files) {
+        eprintln!("error: {}: cannot write the output folder: {e}", out.display());
+        return EXIT_OUTPUT;
+    }
+    println!("wrote {}", out.join("index.html").display());
+    EXIT_PASS
 }
 
 /// `demverify list`.

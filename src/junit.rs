@@ -11,18 +11,22 @@ use crate::results::{Results, Status};
 
 /// A check's testcase name: its quantity and the parameters that tell it from the others.
 pub fn check_name(check: &Check) -> String {
-    if check.params.is_empty() {
-        return check.quantity.clone();
+    name_of(&check.quantity, &check.params)
+}
+
+/// `quantity [key=value, ...]`.
+pub fn name_of(quantity: &str, params: &crate::outcome::Params) -> String {
+    if params.is_empty() {
+        return quantity.to_string();
     }
-    let params: Vec<String> = check
-        .params
+    let params: Vec<String> = params
         .iter()
         .map(|(k, v)| match v {
             serde_json::Value::String(s) => format!("{k}={s}"),
             other => format!("{k}={other}"),
         })
         .collect();
-    format!("{} [{}]", check.quantity, params.join(", "))
+    format!("{quantity} [{}]", params.join(", "))
 }
 
 /// The numbers of a check, as one line.

@@ -4,6 +4,7 @@ pub mod analytic;
 pub mod app;
 pub mod cases;
 pub mod check;
+pub mod compare;
 pub mod engine;
 pub mod grade;
 pub mod junit;

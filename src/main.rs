@@ -67,6 +67,16 @@ enum Command {
     },
     /// Check a package: checksums, schemas, metadata, and its series re-judged from its case files.
     VerifyPackage { package: PathBuf },
+    /// Set several codes' results of the same cases side by side: one page with every code's
+    /// curves against the analytic ones and every code's error per check.
+    Compare {
+        /// Folders `run` or `grade` wrote; the first one's cases are compared.
+        #[arg(required = true)]
+        reports: Vec<PathBuf>,
+        /// Output folder, as for `run`.
+        #[arg(long, default_value = "compare")]
+        out: PathBuf,
+    },
     /// List the cases found in case files or folders, with each one's estimated time.
     List {
         #[arg(default_value = "cases")]
@@ -167,6 +177,9 @@ fn main() -> ExitCode {
         } => app::package(&report, &meta, &out, inputs.as_deref()),
         Command::VerifyPackage { package } => {
             app::verify_package(&demverify::cases::Registry::builtin(), &package)
+        }
+        Command::Compare { reports, out } => {
+            app::compare(&demverify::cases::Registry::builtin(), &reports, &out)
         }
         Command::List { paths, full } => app::list(&paths, full),
         Command::Bench {

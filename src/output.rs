@@ -18,7 +18,7 @@ use std::sync::Mutex;
 
 /// The manifest's name and its first line.
 pub const MANIFEST: &str = ".demverify-report";
-const MANIFEST_HEADER: &str = "demverify.report/1";
+pub const MANIFEST_HEADER: &str = "demverify.report/1";
 
 /// Why an output folder cannot be used; said before anything runs.
 #[derive(Debug, thiserror::Error)]

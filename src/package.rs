@@ -19,6 +19,10 @@ pub const METADATA: &str = "metadata.toml";
 
 /// The metadata a round robin asks of every participant, by table: (table, fields), and the kinds
 /// of case that make a table required (none: always).
+/// At most this many bytes in one entry, and in all, when a package is read back.
+const MAX_ENTRY: u64 = 1 << 30;
+const MAX_TOTAL: u64 = 4 << 30;
+
 const REQUIRED: [(&str, &[&str], Option<&str>); 8] = [
     ("participant", &["name", "affiliation", "email"], None),
     ("code", &["name", "version", "source_modified", "parallel"], None),
@@ -58,9 +62,13 @@ pub fn missing_metadata(meta: &toml::Table, kinds: &[String]) -> Vec<String> {
         }
         let section = meta.get(table).and_then(toml::Value::as_table);
         for field in fields {
+            // A statement: text, a number ≥ 0, a flag or a date; not an empty or a nested value.
             let present = section.and_then(|s| s.get(*field)).is_some_and(|v| match v {
-                toml::Value::String(s) => !s.trim().is_empty(),
-                _ => true,
+                toml::Value::String(s) => !s.trim().is_empty() && !s.chars().any(char::is_control),
+                toml::Value::Integer(i) => *i >= 0,
+                toml::Value::Float(f) => f.is_finite() && *f >= 0.0,
+                toml::Value::Boolean(_) | toml::Value::Datetime(_) => true,
+                toml::Value::Array(_) | toml::Value::Table(_) => false,
             });
             if !present {
                 missing.push(format!("{table}.{field}"));
@@ -86,6 +94,18 @@ pub struct Manifest {
     pub results_schema: String,
     pub files: Vec<Entry>,
     pub metadata: Value,
+}
+
+/// The kinds of the cases a results.json holds.
+fn case_kinds(results: &Value) -> Vec<String> {
+    results["cases"]
+        .as_array()
+        .map(|c| {
+            c.iter()
+                .filter_map(|c| c["kind"].as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 fn sha256(bytes: &[u8]) -> String {
@@ -138,32 +158,45 @@ pub fn build(report: &Path, meta: &Path, inputs: Option<&Path>) -> Result<Vec<u8
     }
     let meta_text = std::fs::read_to_string(meta).map_err(|e| at(meta, e.to_string()))?;
     let meta_table: toml::Table = toml::from_str(&meta_text).map_err(|e| at(meta, e.to_string()))?;
-    let kinds: Vec<String> = results["cases"]
-        .as_array()
-        .map(|c| {
-            c.iter()
-                .filter_map(|c| c["kind"].as_str().map(String::from))
-                .collect()
-        })
-        .unwrap_or_default();
+    let kinds = case_kinds(&results);
     let missing = missing_metadata(&meta_table, &kinds);
     if !missing.is_empty() {
         return Err(at(meta, format!("missing metadata: {}", missing.join(", "))));
     }
     let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
-    let mut found = Vec::new();
-    files_below(report, report, &mut found).map_err(|e| at(report, e.to_string()))?;
-    for (name, path) in found {
-        // The output folder's own bookkeeping is not part of the report.
-        if name.starts_with('.') || name == MANIFEST {
-            continue;
+    // Exactly the files the report's own manifest lists: nothing a user put beside them, and no
+    // symbolic link.
+    let listed = report.join(crate::output::MANIFEST);
+    let listing = std::fs::read_to_string(&listed).map_err(|e| {
+        at(
+            &listed,
+            format!("{e}: not a report folder written by this demverify"),
+        )
+    })?;
+    let mut lines = listing.lines();
+    if lines.next() != Some(crate::output::MANIFEST_HEADER) {
+        return Err(at(&listed, "not a demverify report manifest".into()));
+    }
+    for name in lines.filter(|l| !l.is_empty()) {
+        let path = report.join(name);
+        let meta = std::fs::symlink_metadata(&path).map_err(|e| at(&path, e.to_string()))?;
+        if !meta.file_type().is_file() {
+            return Err(at(&path, "not a regular file (a link?): refused".into()));
         }
-        files.insert(name, std::fs::read(&path).map_err(|e| at(&path, e.to_string()))?);
+        files.insert(
+            name.to_string(),
+            std::fs::read(&path).map_err(|e| at(&path, e.to_string()))?,
+        );
     }
     for case in results["cases"].as_array().into_iter().flatten() {
         let file = PathBuf::from(case["file"].as_str().unwrap_or_default());
-        let bytes =
-            std::fs::read(&file).map_err(|e| at(&file, format!("the case file of `{}`: {e}", case["id"])))?;
+        let id = case["id"].as_str().unwrap_or_default();
+        let bytes = std::fs::read(&file).map_err(|e| {
+            at(
+                &file,
+                format!("the case file of `{id}`: {e} (paths in results.json are as given to run or grade: package from the folder they ran in)"),
+            )
+        })?;
         if sha256(&bytes) != case["sha256"].as_str().unwrap_or_default() {
             return Err(at(
                 &file,
@@ -228,6 +261,24 @@ pub fn build(report: &Path, meta: &Path, inputs: Option<&Path>) -> Result<Vec<u8
     Ok(zip.finish().map_err(|e| e.to_string())?.into_inner())
 }
 
+/// The number of records the end of a zip's central directory states (None if not found).
+fn central_directory_records(path: &Path) -> Option<usize> {
+    use std::io::{Seek, SeekFrom};
+    let mut file = std::fs::File::open(path).ok()?;
+    let len = file.metadata().ok()?.len();
+    // The end record is 22 bytes plus a comment of at most 65,535.
+    let tail = len.min(22 + 65_535);
+    file.seek(SeekFrom::Start(len - tail)).ok()?;
+    let mut bytes = Vec::new();
+    file.read_to_end(&mut bytes).ok()?;
+    let at = (0..bytes.len().saturating_sub(21))
+        .rev()
+        .find(|&i| bytes[i..i + 4] == [0x50, 0x4b, 0x05, 0x06])?;
+    let records = u16::from_le_bytes([bytes[at + 10], bytes[at + 11]]);
+    // 0xFFFF: the count is in the zip64 record; the reader's count is then taken as it is.
+    (records != u16::MAX).then_some(records as usize)
+}
+
 /// What `verify` found: every problem, each naming its file.
 pub fn verify(registry: &Registry, package: &Path) -> Vec<String> {
     let mut problems = Vec::new();
@@ -239,7 +290,19 @@ pub fn verify(registry: &Registry, package: &Path) -> Vec<String> {
         Ok(a) => a,
         Err(e) => return vec![format!("{}: not a zip archive: {e}", package.display())],
     };
+    // The reader indexes entries by name, so a doubled name hides one copy: count the central
+    // directory's records against the entries the reader keeps.
+    if let Some(records) = central_directory_records(package) {
+        if records != archive.len() {
+            problems.push(format!(
+                "the archive's directory has {records} records for {} names: an entry is stored twice (readers disagree on which copy counts): refused",
+                archive.len()
+            ));
+            return problems;
+        }
+    }
     let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    let mut total = 0u64;
     for i in 0..archive.len() {
         let mut entry = match archive.by_index(i) {
             Ok(e) => e,
@@ -255,10 +318,24 @@ pub fn verify(registry: &Registry, package: &Path) -> Vec<String> {
             ));
             continue;
         }
+        if files.contains_key(&name) {
+            problems.push(format!(
+                "{name}: stored twice in the archive (readers disagree on which copy counts): refused"
+            ));
+            continue;
+        }
         let mut bytes = Vec::new();
-        if let Err(e) = entry.read_to_end(&mut bytes) {
+        let read = (&mut entry).take(MAX_ENTRY + 1).read_to_end(&mut bytes);
+        if let Err(e) = read {
             problems.push(format!("{name}: cannot be read: {e}"));
             continue;
+        }
+        total += bytes.len() as u64;
+        if bytes.len() as u64 > MAX_ENTRY || total > MAX_TOTAL {
+            problems.push(format!(
+                "{name}: larger than a package holds (1 GiB an entry, 4 GiB in all): refused"
+            ));
+            return problems;
         }
         files.insert(name, bytes);
     }
@@ -328,14 +405,7 @@ pub fn verify(registry: &Registry, package: &Path) -> Vec<String> {
             crate::results::SCHEMA
         ));
     }
-    let kinds: Vec<String> = results["cases"]
-        .as_array()
-        .map(|c| {
-            c.iter()
-                .filter_map(|c| c["kind"].as_str().map(String::from))
-                .collect()
-        })
-        .unwrap_or_default();
+    let kinds = case_kinds(&results);
     match files
         .get(METADATA)
         .map(|b| toml::from_str::<toml::Table>(&String::from_utf8_lossy(b)))
@@ -381,6 +451,13 @@ fn rejudge(registry: &Registry, files: &BTreeMap<String, Vec<u8>>, results: &Val
             problems.push(format!(
                 "{case_name}: its SHA-256 differs from the one results.json records"
             ));
+        }
+        if let Some((_, shipped)) = crate::cases::SHIPPED.iter().find(|(i, _)| *i == id) {
+            if shipped.as_bytes() != case_bytes.as_slice() {
+                problems.push(format!(
+                    "{case_name}: carries the id of a shipped case but not its text (changed parameters or tolerances?); a case of one's own needs an id of its own"
+                ));
+            }
         }
         if case["status"] == json!("error") {
             continue;

@@ -353,3 +353,41 @@ fn real_lammps_output_of_the_sphere_grades() {
     let bracket = &outcome.scalar("transition_friction_bracket_deg").unwrap().detail["bracket_deg"];
     assert_eq!(bracket, &serde_json::json!([15.0, 17.0]));
 }
+
+/// A submission's own ratios and reference are recomputed from its stresses and geometry, never
+/// taken on trust; a run that stops short of the case's end is refused.
+#[test]
+fn derived_columns_must_agree_and_runs_must_reach_their_end() {
+    let (case, outcome, _) = run("cases/fcc-triaxial-huang2014.toml");
+    let dir = tempfile::tempdir().unwrap();
+    write_own(dir.path(), &outcome);
+    let sub = dir.path().join(grade::SUBMISSION);
+    let text = std::fs::read_to_string(&sub).unwrap();
+    std::fs::write(&sub, format!("{text}\n[columns.szz]\nscale = 1.5\n")).unwrap();
+    let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+    assert!(e.contains("`stress_ratio`") && e.contains("szz/sxx gives"), "{e}");
+    std::fs::write(&sub, &text).unwrap();
+    // The reference bent by 1 % near the peak.
+    let first = dir.path().join(format!("{}.csv", outcome.runs[0].label));
+    let mut series = outcome.runs[0].series.clone();
+    let c = series.index("corrected_ratio").unwrap();
+    for row in series.rows.iter_mut() {
+        row[c] *= 1.01;
+    }
+    std::fs::write(&first, series.to_csv()).unwrap();
+    let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+    assert!(
+        e.contains("`corrected_ratio`") && e.contains("Thornton's mechanism"),
+        "{e}"
+    );
+
+    let (case, outcome, _) = run("cases/incline-disk-kebray1995.toml");
+    let dir = tempfile::tempdir().unwrap();
+    write_own(dir.path(), &outcome);
+    let first = dir.path().join(format!("{}.csv", outcome.runs[0].label));
+    let mut series = outcome.runs[0].series.clone();
+    series.rows.truncate(60);
+    std::fs::write(&first, series.to_csv()).unwrap();
+    let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+    assert!(e.contains("short of the case's duration"), "{e}");
+}

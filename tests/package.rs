@@ -81,6 +81,25 @@ fn rezip(files: &BTreeMap<String, Vec<u8>>, path: &Path) {
     zip.finish().unwrap();
 }
 
+/// Recomputes the manifest's checksums and id over `files`, as a forger would.
+fn reseal(files: &mut BTreeMap<String, Vec<u8>>) {
+    let mut manifest: package::Manifest = serde_json::from_slice(&files[package::MANIFEST]).unwrap();
+    for entry in manifest.files.iter_mut() {
+        entry.sha256 = sha(&files[&entry.path]);
+        entry.size = files[&entry.path].len() as u64;
+    }
+    let listing: String = manifest
+        .files
+        .iter()
+        .map(|e| format!("{} {}\n", e.path, e.sha256))
+        .collect();
+    manifest.package_id = sha(listing.as_bytes());
+    files.insert(
+        package::MANIFEST.into(),
+        serde_json::to_vec_pretty(&manifest).unwrap(),
+    );
+}
+
 fn sha(bytes: &[u8]) -> String {
     use sha2::Digest;
     format!("{:x}", sha2::Sha256::digest(bytes))
@@ -148,21 +167,7 @@ fn an_edited_verdict_is_caught_even_with_a_consistent_manifest() {
         "results.json".into(),
         serde_json::to_vec_pretty(&results).unwrap(),
     );
-    let mut manifest: package::Manifest = serde_json::from_slice(&files[package::MANIFEST]).unwrap();
-    for entry in manifest.files.iter_mut() {
-        entry.sha256 = sha(&files[&entry.path]);
-        entry.size = files[&entry.path].len() as u64;
-    }
-    let listing: String = manifest
-        .files
-        .iter()
-        .map(|e| format!("{} {}\n", e.path, e.sha256))
-        .collect();
-    manifest.package_id = sha(listing.as_bytes());
-    files.insert(
-        package::MANIFEST.into(),
-        serde_json::to_vec_pretty(&manifest).unwrap(),
-    );
+    reseal(&mut files);
     let path = dir.path().join("edited.zip");
     rezip(&files, &path);
     let problems = package::verify(&Registry::builtin(), &path);
@@ -201,6 +206,72 @@ fn missing_metadata_and_escaping_entries_are_refused() {
         problems
             .iter()
             .any(|p| p.contains("../outside.txt") && p.contains("escapes")),
+        "{problems:?}"
+    );
+}
+
+#[test]
+fn only_the_reports_own_files_are_packed_and_doubled_or_foreign_cases_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = report(dir.path());
+    let meta = dir.path().join("meta.toml");
+    std::fs::write(&meta, META).unwrap();
+    std::fs::write(out.join("notes.txt"), "private").unwrap();
+    let files = unzip(&package::build(&out, &meta, None).unwrap());
+    assert!(
+        !files.contains_key("notes.txt"),
+        "a file the report did not write was packed"
+    );
+
+    // A doubled entry: the tampered copy first.
+    let mut bytes_of = files.clone();
+    let csv = files.keys().find(|k| k.ends_with(".csv")).unwrap().clone();
+    let path = dir.path().join("doubled.zip");
+    {
+        // The writer refuses a doubled name: the copy goes in under a name of the same length,
+        // renamed in the finished bytes (names are not checksummed).
+        let stand_in = csv.replace(".csv", ".csx");
+        let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+        let options = zip::write::SimpleFileOptions::default();
+        zip.start_file(stand_in.as_str(), options).unwrap();
+        zip.write_all(b"time [s]\n").unwrap();
+        for (name, bytes) in &bytes_of {
+            zip.start_file(name.as_str(), options).unwrap();
+            zip.write_all(bytes).unwrap();
+        }
+        let mut raw = zip.finish().unwrap().into_inner();
+        let (from, to) = (stand_in.as_bytes(), csv.as_bytes());
+        let mut i = 0;
+        while i + from.len() <= raw.len() {
+            if &raw[i..i + from.len()] == from {
+                raw[i..i + from.len()].copy_from_slice(to);
+            }
+            i += 1;
+        }
+        std::fs::write(&path, raw).unwrap();
+    }
+    let problems = package::verify(&Registry::builtin(), &path);
+    assert!(
+        problems.iter().any(|p| p.contains("stored twice")),
+        "{problems:?}"
+    );
+
+    // The shipped id over other text (a looser tolerance), everything else consistent.
+    let case = "cases/incline-disk-kebray1995.toml";
+    let looser = String::from_utf8(bytes_of[case].clone()).unwrap() + "\n# edited\n";
+    bytes_of.insert(case.into(), looser.into_bytes());
+    let mut results: serde_json::Value = serde_json::from_slice(&bytes_of["results.json"]).unwrap();
+    results["cases"][0]["sha256"] = serde_json::json!(sha(&bytes_of[case]));
+    bytes_of.insert(
+        "results.json".into(),
+        serde_json::to_vec_pretty(&results).unwrap(),
+    );
+    reseal(&mut bytes_of);
+    let path = dir.path().join("foreign.zip");
+    rezip(&bytes_of, &path);
+    let problems = package::verify(&Registry::builtin(), &path);
+    assert!(
+        problems.iter().any(|p| p.contains(case) && p.contains("shipped")),
         "{problems:?}"
     );
 }

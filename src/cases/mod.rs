@@ -21,6 +21,35 @@ use crate::spec::{clip, Common, SpecError};
 
 pub use common::RunError;
 
+/// The case files shipped in `cases/`, by id: a package whose case carries one of these ids must
+/// carry its text.
+pub const SHIPPED: [(&str, &str); 6] = [
+    (
+        "incline-sphere-artigaut2019",
+        include_str!("../../cases/incline-sphere-artigaut2019.toml"),
+    ),
+    (
+        "incline-disk-kebray1995",
+        include_str!("../../cases/incline-disk-kebray1995.toml"),
+    ),
+    (
+        "fcc-triaxial-knight2014",
+        include_str!("../../cases/fcc-triaxial-knight2014.toml"),
+    ),
+    (
+        "fcc-triaxial-huang2014",
+        include_str!("../../cases/fcc-triaxial-huang2014.toml"),
+    ),
+    (
+        "fcc-truetriaxial-barreto2009",
+        include_str!("../../cases/fcc-truetriaxial-barreto2009.toml"),
+    ),
+    (
+        "fcc-walls-otsubo2016",
+        include_str!("../../cases/fcc-walls-otsubo2016.toml"),
+    ),
+];
+
 /// What the command line asks of every kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RunOptions {
@@ -80,6 +109,11 @@ pub trait Case: CaseBase + Send + Sync + std::fmt::Debug {
     fn complete(&self, label: &str, series: &mut Series) -> Result<Vec<String>, String>;
     /// Scalars a run finds beyond its series, from another code's runs where it reported none.
     fn derived_scalars(&self, _runs: &[Run]) -> Vec<Scalar> {
+        Vec::new()
+    }
+    /// The figures that set several codes' results of the case side by side (`demverify
+    /// compare`), each code in its own colour against the analytic curve.
+    fn compare_figures(&self, _codes: &[(String, Outcome)]) -> Vec<crate::report::figure::Figure> {
         Vec::new()
     }
 }

@@ -156,6 +156,43 @@ impl Submission {
                 ));
             }
         }
+        for (label, file) in &sub.files.runs {
+            let plain = Path::new(file)
+                .components()
+                .all(|c| matches!(c, std::path::Component::Normal(_)));
+            if !plain || file.is_empty() {
+                return Err(error(
+                    &path,
+                    format!("field `files.runs.{label}`: `{file}` is not a file name inside the folder"),
+                ));
+            }
+        }
+        for (i, s) in sub.scalars.iter().enumerate() {
+            if !s.value.is_finite() {
+                return Err(error(
+                    &path,
+                    format!("field `scalars[{i}].value`: {} is not a finite number", s.value),
+                ));
+            }
+            if s.uncertainty.is_some_and(|u| !(u.is_finite() && u >= 0.0)) {
+                return Err(error(
+                    &path,
+                    format!("field `scalars[{i}].uncertainty`: must be a finite number ≥ 0"),
+                ));
+            }
+            if sub.scalars[..i].iter().any(|o| o.quantity == s.quantity) {
+                return Err(error(
+                    &path,
+                    format!("field `scalars[{i}]`: `{}` is given twice", s.quantity),
+                ));
+            }
+        }
+        if sub.code.name.trim().is_empty() || sub.code.version.trim().is_empty() {
+            return Err(error(
+                &path,
+                "fields `code.name` and `code.version`: must not be empty",
+            ));
+        }
         Ok(sub)
     }
 
@@ -217,8 +254,11 @@ pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submiss
             message: m.trim_start_matches(&format!("{}: ", path.display())).to_string(),
         })?;
         let (mut series, mut derived) = map_table(&table, &targets, &sub, &path)?;
-        increasing(&series, &table, &path)?;
+        finite(&series, &table, &path)?;
+        let abscissa = &targets[0].name;
+        let first_rows = series.clone();
         derived.extend(case.complete(label, &mut series).map_err(|m| error(&path, m))?);
+        increasing(&first_rows, abscissa, &table, &path)?;
         let mut summary = Params::new();
         summary.insert(
             "source_file".into(),
@@ -278,9 +318,11 @@ fn refuse_strays(
     let entries = std::fs::read_dir(dir).map_err(|e| error(dir, e.to_string()))?;
     for entry in entries.flatten() {
         let path = entry.path();
-        let data = path
-            .extension()
-            .is_some_and(|x| ["csv", "txt", "dat", "gz"].iter().any(|e| x == *e));
+        let data = path.extension().is_some_and(|x| {
+            ["csv", "txt", "dat", "gz"]
+                .iter()
+                .any(|e| x.eq_ignore_ascii_case(e))
+        });
         if data && path.is_file() && !wanted.iter().any(|w| w == &path) {
             return Err(error(
                 &path,
@@ -333,6 +375,12 @@ fn map_table(
             continue;
         };
         let unit = match (map.and_then(|m| m.unit.clone()), &table.units[index]) {
+            (Some(u), Some(h)) if units::factor(&u, h).ok() != Some(1.0) => {
+                return Err(error(
+                    path,
+                    format!("column `{source}`: its header says `{h}`, [columns.{}] says `{u}`: which is it?", target.name),
+                ))
+            }
             (Some(u), _) => u,
             (None, Some(u)) => u.clone(),
             (None, None) => {
@@ -371,9 +419,8 @@ fn map_table(
     Ok((series, derived))
 }
 
-/// The series' first column (time, or axial strain) must increase from row to row, and every
-/// value must be finite.
-fn increasing(series: &Series, table: &Table, path: &Path) -> Result<(), GradeError> {
+/// Every value read must be finite.
+fn finite(series: &Series, table: &Table, path: &Path) -> Result<(), GradeError> {
     for (r, row) in series.rows.iter().enumerate() {
         if let Some(c) = row.iter().position(|v| !v.is_finite()) {
             return Err(error(
@@ -385,25 +432,43 @@ fn increasing(series: &Series, table: &Table, path: &Path) -> Result<(), GradeEr
             ));
         }
     }
-    let Some(first) = series.columns.first() else {
+    Ok(())
+}
+
+/// The series' abscissa (time, or axial strain) must increase from row to row.
+fn increasing(series: &Series, abscissa: &str, table: &Table, path: &Path) -> Result<(), GradeError> {
+    let Some(x) = series.column(abscissa) else {
         return Ok(());
     };
-    for r in 1..series.rows.len() {
-        if series.rows[r][0] <= series.rows[r - 1][0] {
+    for r in 1..x.len() {
+        if x[r] <= x[r - 1] {
             return Err(error(
                 path,
                 format!(
-                    "line {}: `{}` does not increase ({:e} after {:e} on line {})",
+                    "line {}: `{abscissa}` does not increase ({:e} after {:e} on line {})",
                     table.lines[r],
-                    first.name,
-                    series.rows[r][0],
-                    series.rows[r - 1][0],
+                    x[r],
+                    x[r - 1],
                     table.lines[r - 1]
                 ),
             ));
         }
     }
     Ok(())
+}
+
+/// The columns of `needed` that `series` lacks, as an error that says what the kind needs.
+pub fn require(series: &Series, needed: &[&str], needs: &str) -> Result<(), String> {
+    let missing: Vec<&str> = needed
+        .iter()
+        .copied()
+        .filter(|n| series.index(n).is_none())
+        .collect();
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("no {} column ({needs})", missing.join(", ")))
+    }
 }
 
 /// Integrates `rate` over `time` by the trapezoid rule, from zero.

@@ -48,9 +48,9 @@ pub fn read(path: &Path, format: Format) -> Result<Table, String> {
     let bytes = std::fs::read(path).map_err(|e| at(e.to_string()))?;
     let bytes = if path.extension().is_some_and(|x| x == "gz") {
         let mut text = Vec::new();
-        flate2::read::GzDecoder::new(&bytes[..])
+        flate2::read::MultiGzDecoder::new(&bytes[..])
             .read_to_end(&mut text)
-            .map_err(|e| at(format!("not a gzip file: {e}")))?;
+            .map_err(|e| at(format!("cannot be read as gzip (truncated or not gzip): {e}")))?;
         text
     } else {
         bytes
@@ -63,6 +63,13 @@ pub fn read(path: &Path, format: Format) -> Result<Table, String> {
         Format::Yade => whitespace_table(&text, Header::Yade),
     }
     .map_err(at)?;
+    for (i, name) in table.names.iter().enumerate() {
+        if table.names[..i].contains(name) {
+            return Err(at(format!(
+                "column `{name}` appears twice in the header: which one is meant?"
+            )));
+        }
+    }
     // A header without rows is a run that stopped (its code caught it going unstable): the judge
     // decides whether that was expected.
     Ok(table)
@@ -80,9 +87,14 @@ fn header_cell(cell: &str) -> (String, Option<String>) {
 }
 
 fn number(cell: &str, line: usize, column: usize, name: &str) -> Result<f64, String> {
-    cell.trim()
-        .parse::<f64>()
-        .map_err(|_| format!("line {line}, column {column} (`{name}`): `{cell}` is not a number"))
+    cell.trim().parse::<f64>().map_err(|_| {
+        let hint = if cell.contains(';') {
+            " (semicolon-separated? the csv format is comma-separated)"
+        } else {
+            ""
+        };
+        format!("line {line}, column {column} (`{name}`): `{cell}` is not a number{hint}")
+    })
 }
 
 fn csv_table(text: &str) -> Result<Table, String> {

@@ -37,6 +37,7 @@ fn lookup(unit: &str) -> Option<(&'static str, f64)> {
         "kPa" => ("stress", 1e3),
         "MPa" => ("stress", 1e6),
         "GPa" => ("stress", 1e9),
+        "1/s" | "s^-1" => ("strain rate", 1.0),
         "J" => ("energy", 1.0),
         "mJ" => ("energy", 1e-3),
         "kJ" => ("energy", 1e3),
@@ -51,7 +52,7 @@ pub fn factor(from: &str, to: &str) -> Result<f64, String> {
     let (dim_to, f_to) = lookup(to).ok_or_else(|| format!("unit `{to}` is not known"))?;
     if dim_from != dim_to {
         return Err(format!(
-            "unit `{from}` is {} {dim_from}, the column needs {} {dim_to} (allowed: {})",
+            "unit `{from}` is {}{dim_from}, the column needs {}{dim_to} (allowed: {})",
             article(dim_from),
             article(dim_to),
             known(to)
@@ -61,19 +62,21 @@ pub fn factor(from: &str, to: &str) -> Result<f64, String> {
 }
 
 fn article(word: &str) -> &'static str {
-    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
-        "an"
+    if word == "dimensionless" {
+        ""
+    } else if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an "
     } else {
-        "a"
+        "a "
     }
 }
 
 /// The units of `to`'s dimension.
 fn known(to: &str) -> String {
-    const ALL: [&str; 36] = [
+    const ALL: [&str; 37] = [
         "1", "%", "s", "ms", "us", "m", "cm", "mm", "um", "rad", "deg", "rev", "rad/s", "deg/s", "rev/s",
         "rpm", "m/s", "cm/s", "mm/s", "N", "mN", "kN", "N m", "N mm", "mN m", "kN m", "Pa", "kPa", "MPa",
-        "GPa", "J", "mJ", "kJ", "-", "Nm", "Nmm",
+        "GPa", "J", "mJ", "kJ", "-", "Nm", "Nmm", "1/s",
     ];
     let Some((dim, _)) = lookup(to) else {
         return ALL.join(", ");

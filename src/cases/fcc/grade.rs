@@ -8,62 +8,122 @@ pub fn expected_runs(spec: &FccSpec) -> Vec<(String, Params)> {
     spec.runs().iter().map(|r| simulate::identity(spec, r)).collect()
 }
 
-/// The columns a submission may give: our series', and the cell's lengths (from which the
-/// deformed-cell reference is computed).
+/// The columns a submission may give: our series', and the cell's height `lz` (the layer spacing
+/// is then lz / layers).
 pub fn series_columns(spec: &FccSpec) -> Vec<Column> {
     let mut columns = columns(spec.boundary);
-    for name in ["lx", "ly", "lz"] {
-        columns.push(Column::new(name, "m"));
-    }
+    columns.push(Column::new("lz", "m"));
     columns
 }
 
-/// Completes a submitted series from its stresses: the ratios, b, the servo's error against p0,
-/// and, from the cell lengths, the contact angle and the deformed-cell ratios (Thornton's
-/// mechanism at the cell's actual spacings, the sliding direction from its strain rates). What
-/// cannot be derived (energies, sliding fraction) is left NaN and said: the run is then taken as
-/// homogeneous throughout and the plateau is not judged.
+/// How far a submitted deformed-cell reference may differ from the one recomputed from its own
+/// geometry: the recomputation takes the sliding direction from the lengths' differences between
+/// samples, not from the instantaneous strain rates.
+const REFERENCE_AGREEMENT: f64 = 1e-3;
+/// Columns computed from the stresses agree to round-off.
+const EXACT: f64 = 1e-12;
+
+/// Completes a submitted series from its stresses and its geometry: the ratios, b and the servo's
+/// error against p0 are computed from the stresses, the contact angle and the deformed-cell
+/// ratios (Thornton's mechanism at the cell's actual spacings, the sliding direction from its
+/// strain rates) from the lengths. A file that gives any of them too must agree with the
+/// recomputation: the reference is never taken on trust. What cannot be derived (energies,
+/// sliding fraction) is left NaN and said: the run is then taken as homogeneous throughout and
+/// the plateau is not judged. A run must reach the case's axial strain (less what its loading
+/// ramp leaves out); a run without samples is one that stopped.
 pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<String>, String> {
     let run = spec
         .run_of(label)
         .ok_or_else(|| format!("`{label}` is not a run of this case"))?;
     let view = run.spec(spec);
-    let needed = ["axial_strain", "sxx", "syy", "szz"];
-    let missing: Vec<&str> = needed
-        .iter()
-        .copied()
-        .filter(|n| series.index(n).is_none())
-        .collect();
-    if !missing.is_empty() {
-        return Err(format!(
-            "no {} column (an FCC series needs axial_strain, sxx, syy and szz, compression positive)",
-            missing.join(", ")
-        ));
-    }
+    crate::grade::require(
+        series,
+        &["axial_strain", "sxx", "syy", "szz"],
+        "an FCC series needs axial_strain, sxx, syy and szz, compression positive, and lx, ly and lz",
+    )?;
     let col = |s: &Series, n: &str| s.column(n).unwrap_or_default();
-    let (sxx, syy, szz) = (col(series, "sxx"), col(series, "syy"), col(series, "szz"));
-    let p0 = view.confining_stress;
-    let mut derived = Vec::new();
-    let mut fill = |series: &mut Series, name: &str, unit: &str, why: &str, values: Vec<f64>| {
-        if series.index(name).is_none() {
-            series.columns.push(Column::new(name, unit));
-            for (row, v) in series.rows.iter_mut().zip(values) {
-                row.push(v);
-            }
-            derived.push(format!("{name} ({why})"));
-        }
-    };
+    let (strain, sxx, syy, szz) = (
+        col(series, "axial_strain"),
+        col(series, "sxx"),
+        col(series, "syy"),
+        col(series, "szz"),
+    );
     let n = sxx.len();
+    if let Some(&last) = strain.last() {
+        // The loading's true strain, less what the ramp leaves out, as a nominal strain 1 − L/L0.
+        let true_strain = view.axial_strain
+            - run.strain_rate(&view) * run.timestep(&view) * (run.ramp_steps(&view) as f64 / 2.0 + 1.0);
+        let floor = -(-true_strain).exp_m1();
+        if last < floor * (1.0 - 1e-9) {
+            return Err(format!(
+                "the run ends at axial strain {last:e}, short of the case's {:e} (a truncated run?)",
+                view.axial_strain
+            ));
+        }
+    }
+    let p0 = view.confining_stress;
+    let ratio: Vec<f64> = (0..n).map(|i| szz[i] / sxx[i]).collect();
+    let top = ratio.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let near_peak: Vec<bool> = ratio.iter().map(|r| *r >= 0.9 * top).collect();
+    let walls = view.boundary == Boundary::WallsZ;
+    let mut lagging = false;
+    if walls && series.index("servo_error").is_none() {
+        return Err("a wall-bounded column needs `servo_error` (the whole column's σxx/p0 − 1: the servo holds the column, the series' σxx is its interior)".into());
+    }
+    let mut derived = Vec::new();
     let each = |f: &dyn Fn(usize) -> f64| (0..n).map(f).collect::<Vec<f64>>();
-    fill(series, "stress_ratio", "1", "szz/sxx", each(&|i| szz[i] / sxx[i]));
-    fill(
+    let mut put = |series: &mut Series,
+                   name: &str,
+                   unit: &str,
+                   why: &str,
+                   values: Vec<f64>,
+                   agreement: f64|
+     -> Result<(), String> {
+        match series.index(name) {
+            Some(c) => {
+                for (i, (row, v)) in series.rows.iter().zip(&values).enumerate() {
+                    // The reference is read at the peak and on the plateau; before them the
+                    // sliding direction is still turning and its differences lag the rates.
+                    if agreement > EXACT && !near_peak[i] {
+                        continue;
+                    }
+                    let given = row[c];
+                    if (given - v).abs() > agreement * v.abs().max(1e-300) && (given - v).abs() > 1e-15 {
+                        return Err(format!(
+                            "`{name}` at sample {} (axial strain {:e}) is {given:e}, but {why} gives {v:e}",
+                            i + 1,
+                            strain[i]
+                        ));
+                    }
+                }
+            }
+            None => {
+                series.columns.push(Column::new(name, unit));
+                for (row, v) in series.rows.iter_mut().zip(values) {
+                    row.push(v);
+                }
+                derived.push(format!("{name} ({why})"));
+            }
+        }
+        Ok(())
+    };
+    put(
+        series,
+        "stress_ratio",
+        "1",
+        "szz/sxx",
+        each(&|i| szz[i] / sxx[i]),
+        EXACT,
+    )?;
+    put(
         series,
         "intermediate_ratio",
         "1",
         "syy/sxx",
         each(&|i| syy[i] / sxx[i]),
-    );
-    fill(
+        EXACT,
+    )?;
+    put(
         series,
         "b",
         "1",
@@ -75,101 +135,215 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
                 0.0
             }
         }),
-    );
-    fill(
-        series,
-        "servo_error",
-        "1",
-        "sxx/p0 − 1",
-        each(&|i| sxx[i] / p0 - 1.0),
-    );
+        EXACT,
+    )?;
+    if !walls {
+        put(
+            series,
+            "servo_error",
+            "1",
+            "sxx/p0 − 1",
+            each(&|i| sxx[i] / p0 - 1.0),
+            EXACT,
+        )?;
+    }
     let servo = col(series, "servo_error");
-    fill(
+    if series.index("servo_error_max").is_none() {
+        put(
+            series,
+            "servo_error_max",
+            "1",
+            "|servo_error| at the samples: the code gave no maximum between them",
+            each(&|i| servo[i].abs()),
+            EXACT,
+        )?;
+    }
+    let (k, layers) = run.size;
+    let (lx, ly) = (col(series, "lx"), col(series, "ly"));
+    let h = match (series.column("layer_spacing"), series.column("lz")) {
+        (Some(h), _) => h,
+        (None, Some(lz)) => lz.iter().map(|l| l / layers as f64).collect(),
+        _ => Vec::new(),
+    };
+    if lx.len() != n || ly.len() != n || h.len() != n {
+        return Err("no cell lengths lx, ly and lz (or layer_spacing): the deformed-cell reference is computed from them".into());
+    }
+    if let Some(i) = (0..n).find(|&i| !(lx[i] > 0.0 && ly[i] > 0.0 && h[i] > 0.0)) {
+        return Err(format!(
+            "sample {}: the cell lengths must be positive (lx {:e}, ly {:e}, layer spacing {:e} m)",
+            i + 1,
+            lx[i],
+            ly[i],
+            h[i]
+        ));
+    }
+    let spacing = |i: usize| [lx[i] / k as f64, ly[i] / k as f64, h[i]];
+    // The strain rates where the code gives them; otherwise their direction from the spacings'
+    // logarithms (central differences), which lags where the direction turns (about 1e-3 on the
+    // reference near the peak in plane strain and true triaxial; exact in axisymmetric runs).
+    let rates: Option<Vec<Vec<f64>>> = ["strain_rate_x", "strain_rate_y", "strain_rate_z"]
+        .iter()
+        .map(|c| series.column(c))
+        .collect();
+    if rates.is_none() && run.mode != Mode::Axisymmetric {
+        lagging = true;
+    }
+    let given_rates = rates.is_some();
+    let differenced = |i: usize| {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        let d = |x: f64, y: f64| if b > a { (y / x).ln() } else { 0.0 };
+        let (sa, sb) = (spacing(a), spacing(b));
+        [d(sa[0], sb[0]), d(sa[1], sb[1]), d(sa[2], sb[2])]
+    };
+    let rate = |i: usize| match &rates {
+        Some(r) => [r[0][i], r[1][i], r[2][i]],
+        None => differenced(i),
+    };
+    // With the code's rates the reference is recomputed to round-off; without them, to the lag of
+    // the differences.
+    let agreement = if given_rates { 1e-9 } else { REFERENCE_AGREEMENT };
+    let mu = run.mu;
+    let law = view.law(mu);
+    put(
         series,
-        "servo_error_max",
+        "contact_angle",
+        "deg",
+        "the cell's spacings",
+        each(&|i| {
+            let [ax, ay, h] = spacing(i);
+            thornton::interlayer_angle(ax, ay, h).to_degrees()
+        }),
+        EXACT,
+    )?;
+    let ratios: Vec<(f64, f64)> = (0..n)
+        .map(|i| thornton::sliding_ratios(mu, spacing(i), rate(i)))
+        .collect();
+    put(
+        series,
+        "corrected_ratio",
         "1",
-        "|servo_error| at the samples: the code gave no maximum between them",
-        each(&|i| servo[i].abs()),
-    );
-    let have_lengths = ["lx", "ly", "lz"].iter().all(|c| series.index(c).is_some());
-    if have_lengths {
-        let (k, layers) = run.size;
-        let (lx, ly, lz) = (col(series, "lx"), col(series, "ly"), col(series, "lz"));
-        let spacing = |i: usize| [lx[i] / k as f64, ly[i] / k as f64, lz[i] / layers as f64];
-        // The direction of the strain rate from the lengths' logarithms (central differences).
-        let rate = |i: usize| {
-            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-            let d = |l: &[f64]| if b > a { (l[b] / l[a]).ln() } else { 0.0 };
-            [d(&lx), d(&ly), d(&lz)]
-        };
-        let mu = run.mu;
-        let law = view.law(mu);
-        fill(
-            series,
-            "contact_angle",
-            "deg",
-            "from the cell lengths",
-            each(&|i| {
-                let [ax, ay, h] = spacing(i);
-                thornton::interlayer_angle(ax, ay, h).to_degrees()
-            }),
-        );
-        let ratios: Vec<(f64, f64)> = (0..n)
-            .map(|i| thornton::sliding_ratios(mu, spacing(i), rate(i)))
-            .collect();
-        fill(
-            series,
-            "corrected_ratio",
-            "1",
-            "Thornton's mechanism at the cell's spacings",
-            ratios.iter().map(|r| r.0).collect(),
-        );
-        let corrected_intermediate = (0..n)
-            .map(|i| {
-                let [ax, ay, h] = spacing(i);
-                let y_overlap = view.diameter - ay;
-                let y_force = if y_overlap > 0.0 {
-                    crate::engine::ContactLaw::coefficients(
-                        &law,
-                        y_overlap,
-                        view.diameter / 4.0,
-                        view.mass() / 2.0,
-                    )
-                    .normal_force
-                } else {
-                    0.0
-                };
-                ratios[i].1 + y_force / (ax * h * sxx[i])
-            })
-            .collect();
-        fill(
-            series,
-            "corrected_intermediate",
-            "1",
-            "as corrected_ratio, with the in-layer y contacts' force",
-            corrected_intermediate,
-        );
-    } else if series.index("corrected_ratio").is_none() {
-        return Err(
-            "no cell lengths lx, ly, lz (nor corrected_ratio): the deformed-cell reference is computed from them".into(),
+        "Thornton's mechanism at the cell's spacings",
+        ratios.iter().map(|r| r.0).collect(),
+        agreement,
+    )?;
+    let corrected_intermediate = (0..n)
+        .map(|i| {
+            let [ax, ay, h] = spacing(i);
+            let y_overlap = view.diameter - ay;
+            let y_force = if y_overlap > 0.0 {
+                crate::engine::ContactLaw::coefficients(
+                    &law,
+                    y_overlap,
+                    view.diameter / 4.0,
+                    view.mass() / 2.0,
+                )
+                .normal_force
+            } else {
+                0.0
+            };
+            ratios[i].1 + y_force / (ax * h * sxx[i])
+        })
+        .collect();
+    put(
+        series,
+        "corrected_intermediate",
+        "1",
+        "the mechanism with the in-layer y contacts' force",
+        corrected_intermediate,
+        agreement,
+    )?;
+    let nan = vec![f64::NAN; n];
+
+    for (name, unit, why) in [
+        ("sliding_fraction", "1", "not given: the plateau is not judged"),
+        (
+            "kinetic_energy",
+            "J",
+            "not given: the run is taken as homogeneous throughout",
+        ),
+        ("elastic_energy", "J", "not given"),
+        ("contacts_per_sphere", "1", "not given"),
+    ] {
+        if series.index(name).is_none() {
+            put(series, name, unit, why, nan.clone(), EXACT)?;
+        }
+    }
+    if lagging {
+        derived.push(
+            "the sliding direction, from the differences of the cell lengths (no strain_rate_x/y/z given)"
+                .into(),
         );
     }
-    let nan = vec![f64::NAN; n];
-    fill(
-        series,
-        "sliding_fraction",
-        "1",
-        "not given: the plateau is not judged",
-        nan.clone(),
-    );
-    fill(
-        series,
-        "kinetic_energy",
-        "J",
-        "not given: the run is taken as homogeneous throughout",
-        nan.clone(),
-    );
-    fill(series, "elastic_energy", "J", "not given", nan.clone());
-    fill(series, "contacts_per_sphere", "1", "not given", nan);
     Ok(derived)
+}
+
+/// The peak stress ratio against μ for several codes, each mode in its own figure, against the
+/// rigid-lattice value (Thornton 1979; Barreto for the other modes).
+pub fn compare(spec: &FccSpec, codes: &[(String, Outcome)]) -> Vec<crate::report::figure::Figure> {
+    use crate::report::figure::{Axis, Curve, Figure, Style, BLACK_INDEX};
+    let limit = kinetic_limit(spec);
+    let mut figures = Vec::new();
+    for &mode in &spec.modes {
+        let bs: Vec<Option<f64>> = match mode {
+            Mode::TrueTriaxial => spec.b.iter().map(|&b| Some(b)).collect(),
+            _ => vec![None],
+        };
+        for b in bs {
+            let top = spec.friction.iter().copied().fold(0.0, f64::max) * 1.1;
+            let line: Vec<(f64, f64)> = (0..=200)
+                .map(|k| {
+                    let mu = top * k as f64 / 200.0;
+                    (mu, mode.rigid_ratio(mu, b.unwrap_or(0.0)))
+                })
+                .filter(|p| p.1.is_finite())
+                .collect();
+            let mut curves = vec![Curve {
+                label: "rigid lattice (analytic)".into(),
+                colour: BLACK_INDEX,
+                style: Style::Line,
+                points: line,
+                legend: true,
+            }];
+            for (k, (code, outcome)) in codes.iter().enumerate() {
+                let points: Vec<(f64, f64)> = outcome
+                    .runs
+                    .iter()
+                    .filter_map(|run| {
+                        let this = spec.run_of(&run.label)?;
+                        if this.mode != mode
+                            || this.b != b
+                            || this.timestep_fraction.is_some()
+                            || this.confining_stress.is_some()
+                        {
+                            return None;
+                        }
+                        Some((this.mu, peak_sample(run, limit)?.1))
+                    })
+                    .collect();
+                curves.push(Curve {
+                    label: code.clone(),
+                    colour: k,
+                    style: Style::Markers,
+                    points,
+                    legend: true,
+                });
+            }
+            let name = match b {
+                Some(b) => format!("{}, b = {b}", mode.name()),
+                None => mode.name().to_string(),
+            };
+            figures.push(Figure {
+                id: format!("compare-peak-{}", name.replace([' ', ',', '=', '.'], "")),
+                title: format!("Peak stress ratio against friction coefficient ({name})"),
+                caption: "Every code's peak σzz/σxx (markers, one colour per code) against the rigid lattice's value."
+                    .into(),
+                x: Axis::linear("friction coefficient μ", "1"),
+                y: Axis::linear("peak σzz/σxx", "1"),
+                curves,
+                markers: Vec::new(),
+                key: Vec::new(),
+            });
+        }
+    }
+    figures
 }

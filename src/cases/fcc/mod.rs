@@ -99,6 +99,10 @@ impl Case for FccSpec {
     fn complete(&self, label: &str, series: &mut Series) -> Result<Vec<String>, String> {
         grade::complete(self, label, series)
     }
+
+    fn compare_figures(&self, codes: &[(String, Outcome)]) -> Vec<crate::report::figure::Figure> {
+        grade::compare(self, codes)
+    }
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]

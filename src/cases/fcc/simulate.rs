@@ -89,6 +89,13 @@ pub fn columns(boundary: Boundary) -> Vec<Column> {
     .iter()
     .map(|(n, u)| Column::new(n, u))
     .collect();
+    // The lattice's geometry, from which a grader recomputes the deformed-cell reference.
+    columns.push(Column::new("lx", "m"));
+    columns.push(Column::new("ly", "m"));
+    columns.push(Column::new("layer_spacing", "m"));
+    for axis in ["x", "y", "z"] {
+        columns.push(Column::new(&format!("strain_rate_{axis}"), "1/s"));
+    }
     if boundary == Boundary::WallsZ {
         columns.push(Column::new("wall_szz", "Pa"));
     }
@@ -355,8 +362,10 @@ pub fn simulate_timed(
                     .map(|(_, o)| 0.4 * o.normal_force * o.overlap)
                     .sum::<f64>(),
             ]);
+            let row = series.rows.last_mut().expect("just pushed");
+            row.extend([cell.lengths.x, cell.lengths.y, h, rate.x, rate.y, rate.z]);
             if walls {
-                series.rows.last_mut().expect("just pushed").push(wall_szz);
+                row.push(wall_szz);
             }
             world
                 .check_health()

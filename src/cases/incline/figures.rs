@@ -210,3 +210,36 @@ pub(super) fn rotation_vs_friction(spec: &InclineSpec, outcome: &Outcome) -> Fig
         key: vec!["circles: simulation".into()],
     }
 }
+
+/// θ(t_end) against φ for several codes: the analytic curve and each code's runs in its colour.
+pub(super) fn compare(spec: &InclineSpec, codes: &[(String, Outcome)]) -> Vec<Figure> {
+    let Some((_, first)) = codes.first() else {
+        return Vec::new();
+    };
+    let mut fig = rotation_vs_friction(spec, first);
+    fig.curves.retain(|c| c.colour == BLACK_INDEX);
+    for (k, (code, outcome)) in codes.iter().enumerate() {
+        let points: Vec<(f64, f64)> = outcome
+            .runs
+            .iter()
+            .filter_map(|run| Some((friction_of(run), *run.series.column("rotation")?.last()?)))
+            .collect();
+        fig.curves.push(Curve {
+            label: code.clone(),
+            colour: k,
+            style: Style::Markers,
+            points,
+            legend: true,
+        });
+    }
+    fig.markers.truncate(1);
+    fig.markers[0].label = format!(
+        "φ_L = {}°",
+        sig(spec.analytic(0.0).limiting_friction_angle().to_degrees(), 5)
+    );
+    fig.caption = "The seed's Figure 2.3 with every code: θ grows with tan φ while the body slides and is \
+                   independent of φ once it rolls. Markers: each code's runs, one colour per code."
+        .into();
+    fig.key = Vec::new();
+    vec![fig]
+}

@@ -15,21 +15,18 @@ pub fn expected_runs(spec: &InclineSpec) -> Vec<(String, Params)> {
 /// rule where the code has none (LAMMPS and LIGGGHTS spheres), the contact point's slip is
 /// v − ω r. Returns what was derived.
 pub fn complete(spec: &InclineSpec, series: &mut Series) -> Result<Vec<String>, String> {
-    let needed = ["time", "torque", "angular_velocity", "velocity"];
-    let missing: Vec<&str> = needed
-        .iter()
-        .copied()
-        .filter(|n| series.index(n).is_none())
-        .collect();
-    if !missing.is_empty() {
-        return Err(format!(
-            "no {} column (an incline series needs time, torque, angular_velocity and velocity; \
-             rotation, normal_force and friction_force are optional)",
-            missing.join(", ")
-        ));
-    }
+    crate::grade::require(series, &["time", "torque", "angular_velocity", "velocity"], "an incline series needs time, torque, angular_velocity and velocity; rotation, normal_force and friction_force are optional")?;
     let mut derived = Vec::new();
     let time = series.column("time").unwrap_or_default();
+    // The at-end checks read the last sample: it must be the case's end.
+    if let Some(&last) = time.last() {
+        if last < spec.duration - 0.5 * spec.output_interval {
+            return Err(format!(
+                "the run ends at t = {last:e} s, short of the case's duration {:e} s (a truncated run?)",
+                spec.duration
+            ));
+        }
+    }
     let omega = series.column("angular_velocity").unwrap_or_default();
     if series.index("rotation").is_none() {
         push(series, Column::new("rotation", "rad"), trapezoid(&time, &omega));

@@ -104,6 +104,10 @@ impl Case for InclineSpec {
     fn derived_scalars(&self, runs: &[Run]) -> Vec<Scalar> {
         grade::bracket(self, runs)
     }
+
+    fn compare_figures(&self, codes: &[(String, Outcome)]) -> Vec<crate::report::figure::Figure> {
+        figures::compare(self, codes)
+    }
 }
 
 /// How the body starts.
