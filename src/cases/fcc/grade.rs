@@ -66,7 +66,6 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
     let top = ratio.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let near_peak: Vec<bool> = ratio.iter().map(|r| *r >= 0.9 * top).collect();
     let walls = view.boundary == Boundary::WallsZ;
-    let mut lagging = false;
     if walls && series.index("servo_error").is_none() {
         return Err("a wall-bounded column needs `servo_error` (the whole column's σxx/p0 − 1: the servo holds the column, the series' σxx is its interior)".into());
     }
@@ -178,15 +177,19 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
         ));
     }
     let spacing = |i: usize| [lx[i] / k as f64, ly[i] / k as f64, h[i]];
-    // The strain rates where the code gives them; otherwise their direction from the spacings'
-    // logarithms (central differences), which lags where the direction turns (about 1e-3 on the
-    // reference near the peak in plane strain and true triaxial; exact in axisymmetric runs).
+    // The strain rates where the code gives them; otherwise (axisymmetric runs only, where the
+    // sliding direction is fixed by symmetry) their direction from the spacings' logarithms.
     let rates: Option<Vec<Vec<f64>>> = ["strain_rate_x", "strain_rate_y", "strain_rate_z"]
         .iter()
         .map(|c| series.column(c))
         .collect();
     if rates.is_none() && run.mode != Mode::Axisymmetric {
-        lagging = true;
+        // Measured on Barreto's runs: the differences put the reference up to 2.5e-3 off near
+        // the peak, beyond the check's 1.5e-3.
+        return Err(format!(
+            "a {} run needs strain_rate_x, strain_rate_y and strain_rate_z: its sliding direction, and so its reference, depends on their ratios, which the differences of the cell lengths give only to about 2.5e-3",
+            run.mode.name()
+        ));
     }
     let given_rates = rates.is_some();
     let differenced = |i: usize| {
@@ -267,12 +270,6 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
         if series.index(name).is_none() {
             put(series, name, unit, why, nan.clone(), EXACT)?;
         }
-    }
-    if lagging {
-        derived.push(
-            "the sliding direction, from the differences of the cell lengths (no strain_rate_x/y/z given)"
-                .into(),
-        );
     }
     Ok(derived)
 }
