@@ -157,6 +157,19 @@ fn legend_entries(fig: &Figure) -> Vec<(Option<(usize, Style)>, String)> {
 
 /// Draws a figure to a standalone SVG document.
 pub fn draw(fig: &Figure) -> Result<String, String> {
+    // A submitted series may have millions of samples: no page needs more points per curve than
+    // a figure has pixels many times over.
+    let thinned;
+    let fig = if fig.curves.iter().any(|c| c.points.len() > MAX_POINTS) {
+        let mut f = fig.clone();
+        for c in f.curves.iter_mut() {
+            c.points = subsample(std::mem::take(&mut c.points), MAX_POINTS);
+        }
+        thinned = f;
+        &thinned
+    } else {
+        fig
+    };
     let entries = legend_entries(fig);
     let swatches = entries.iter().filter(|e| e.0.is_some()).count();
     let rows = (swatches.div_ceil(LEGEND_COLUMNS) + (entries.len() - swatches)) as u32;
@@ -323,6 +336,9 @@ fn draw_legend(
     }
     Ok(())
 }
+
+/// Points per curve beyond which a curve is thinned for drawing.
+const MAX_POINTS: usize = 4000;
 
 /// At most `count` points, evenly spread, first and last kept: enough markers to read a curve
 /// by, few enough to see the line under them.
