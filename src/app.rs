@@ -234,6 +234,10 @@ pub fn grade(
     };
     let mut code = submission.code.clone();
     if let Some(name) = code_name {
+        if name.trim().is_empty() || name.chars().any(char::is_control) {
+            eprintln!("error: --code: a code's name, not empty and without control characters");
+            return EXIT_INPUT;
+        }
         code.name = name;
     }
     let inputs = vec![case_path.to_path_buf(), results_dir.to_path_buf()];
