@@ -306,16 +306,7 @@ fn a_liggghts_style_fcc_series_grades_from_its_stresses_and_box() {
 #[test]
 fn junit_holds_one_testcase_per_check_and_parses_back() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("report");
-    let code = demverify::app::run(
-        &cases::Registry::builtin(),
-        &[PathBuf::from("cases/incline-disk-kebray1995.toml")],
-        &out,
-        false,
-        false,
-        "test".into(),
-    );
-    assert_eq!(code, 0);
+    let out = common::disk_report(dir.path());
     let results: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
     let checks = results["cases"][0]["checks"].as_array().unwrap().len();

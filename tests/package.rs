@@ -1,6 +1,8 @@
 //! The round-robin package: built reproducibly, verified, and refused when any byte of it changes,
 //! when a verdict is edited (even with a consistent manifest), or when metadata is missing.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -46,17 +48,7 @@ peak_memory_mb = 20
 "#;
 
 fn report(dir: &Path) -> PathBuf {
-    let out = dir.join("report");
-    let code = demverify::app::run(
-        &Registry::builtin(),
-        &[PathBuf::from("cases/incline-disk-kebray1995.toml")],
-        &out,
-        false,
-        false,
-        "test".into(),
-    );
-    assert_eq!(code, 0);
-    out
+    common::disk_report(dir)
 }
 
 fn unzip(bytes: &[u8]) -> BTreeMap<String, Vec<u8>> {

@@ -16,6 +16,22 @@ pub fn run_case(path: &str) -> (Box<dyn Case>, Vec<Check>) {
     (file.spec, checks)
 }
 
+/// Runs the disk of Ke & Bray through `demverify run` into `dir/report` (it passes): a report
+/// folder as users get one.
+pub fn disk_report(dir: &Path) -> std::path::PathBuf {
+    let out = dir.join("report");
+    let code = demverify::app::run(
+        &cases::Registry::builtin(),
+        &[std::path::PathBuf::from("cases/incline-disk-kebray1995.toml")],
+        &out,
+        false,
+        false,
+        "test".into(),
+    );
+    assert_eq!(code, 0);
+    out
+}
+
 /// One line per failed check, for assertion messages.
 pub fn failures(checks: &[Check]) -> Vec<String> {
     checks
