@@ -256,9 +256,9 @@ pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submiss
         let (mut series, mut derived) = map_table(&table, &targets, &sub, &path)?;
         finite(&series, &table, &path)?;
         let abscissa = &targets[0].name;
-        let first_rows = series.clone();
         derived.extend(case.complete(label, &mut series).map_err(|m| error(&path, m))?);
-        increasing(&first_rows, abscissa, &table, &path)?;
+        // `complete` only appends columns: the rows are still the file's.
+        increasing(&series, abscissa, &table, &path)?;
         let mut summary = Params::new();
         summary.insert(
             "source_file".into(),
