@@ -255,6 +255,9 @@ pub fn grade(
     };
     let mut case = Produced::new(&file, result, outcome, started.elapsed().as_secs_f64());
     case.result.graded = Some(format!("{} ({})", code.label(), results_dir.display()));
+    if let Some(p) = case.presentation.as_mut() {
+        p.tables.insert("numerics".into(), code.numerics_table());
+    }
     eprintln!("{}", case.line());
     finish(claim, out, vec![case], command, Some(code))
 }

@@ -102,9 +102,10 @@ pub fn build(registry: &Registry, dirs: &[PathBuf]) -> Result<Vec<(PathBuf, Vec<
             let svg = crate::report::figure::draw(&fig)?;
             figures.push(json!({"title": fig.title, "caption": fig.caption, "svg": svg}));
         }
-        // Rows: every check of any code, matched by name.
+        // Rows: every check of any code, matched by name, in the judge's order (φ = 5° before
+        // 10°, not as text).
         let mut names: Vec<String> = Vec::new();
-        let checks_of = |s: &Source| -> BTreeMap<String, Value> {
+        let checks_of = |s: &Source| -> Vec<(String, Value)> {
             let c = s.results["cases"]
                 .as_array()
                 .and_then(|cs| cs.iter().find(|c| c["id"] == json!(id)));
@@ -119,25 +120,23 @@ pub fn build(registry: &Registry, dirs: &[PathBuf]) -> Result<Vec<(PathBuf, Vec<
                 })
                 .collect()
         };
-        let per_code: Vec<BTreeMap<String, Value>> = sources.iter().map(checks_of).collect();
+        let per_code: Vec<Vec<(String, Value)>> = sources.iter().map(checks_of).collect();
         for m in &per_code {
-            for k in m.keys() {
+            for (k, _) in m {
                 if !names.contains(k) {
                     names.push(k.clone());
                 }
             }
         }
+        let find =
+            |m: &[(String, Value)], name: &str| m.iter().find(|(k, _)| k == name).map(|(_, c)| c.clone());
         let mut rows = Vec::new();
         for name in &names {
-            let any = per_code
-                .iter()
-                .find_map(|m| m.get(name))
-                .cloned()
-                .unwrap_or(Value::Null);
+            let any = per_code.iter().find_map(|m| find(m, name)).unwrap_or(Value::Null);
             let cells: Vec<Value> = per_code
                 .iter()
                 .zip(&sources)
-                .map(|(m, s)| match m.get(name) {
+                .map(|(m, s)| match find(m, name) {
                     Some(c) => {
                         let ratio = c["tolerance"].as_f64().map(|t| {
                             let err = if c["tolerance_kind"] == json!("relative") {

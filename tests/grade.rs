@@ -343,6 +343,20 @@ fn real_lammps_output_of_the_sphere_grades() {
     );
     let bracket = &outcome.scalar("transition_friction_bracket_deg").unwrap().detail["bracket_deg"];
     assert_eq!(bracket, &serde_json::json!([15.0, 17.0]));
+    // Each run's regime is classified from its series, as for our runs.
+    let regimes: Vec<&str> = outcome
+        .runs
+        .iter()
+        .map(|r| r.summary["regime"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        regimes,
+        ["sliding", "sliding", "sliding", "rolling", "rolling", "rolling", "rolling"]
+    );
+    assert!(outcome
+        .runs
+        .iter()
+        .all(|r| r.summary["regime"] == r.summary["regime_analytic"]));
 }
 
 /// A submission's own ratios and reference are recomputed from its stresses and geometry, never

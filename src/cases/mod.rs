@@ -107,6 +107,11 @@ pub trait Case: CaseBase + Send + Sync + std::fmt::Debug {
     /// Completes another code's series of run `label`: derives what it need not write from what
     /// it did and returns what was derived, or says what is missing.
     fn complete(&self, label: &str, series: &mut Series) -> Result<Vec<String>, String>;
+    /// What a run's summary states that another code's series shows too (the incline's regime,
+    /// classified from the series' end as for our runs).
+    fn summarize(&self, _label: &str, _series: &Series) -> Params {
+        Params::new()
+    }
     /// Scalars a run finds beyond its series, from another code's runs where it reported none.
     fn derived_scalars(&self, _runs: &[Run]) -> Vec<Scalar> {
         Vec::new()

@@ -31,6 +31,44 @@ impl CodeInfo {
     pub fn label(&self) -> String {
         format!("{} {}", self.name, self.version)
     }
+
+    /// The settings as the report states them: key in words, value as written (a number in
+    /// significant digits, not tera's fixed-point `0.0000001`).
+    pub fn settings_text(&self) -> Vec<(String, String)> {
+        self.settings
+            .iter()
+            .map(|(k, v)| (k.replace('_', " "), setting_text(v)))
+            .collect()
+    }
+
+    /// The Numerics table of a graded case: the code's own, as its submission states them,
+    /// since demverify's numerics for the case (time step, damping, servo) are not what ran.
+    pub fn numerics_table(&self) -> crate::report::Table {
+        let mut rows = vec![vec!["Code".to_string(), self.label(), String::new()]];
+        rows.extend(
+            self.settings_text()
+                .into_iter()
+                .map(|(k, v)| vec![k, v, SUBMISSION.to_string()]),
+        );
+        crate::report::Table {
+            caption: format!(
+                "Numerics of {}, as its {SUBMISSION} states them (the case file's numerics are demverify's own and did not run here)",
+                self.name
+            ),
+            header: vec!["Setting".into(), "Value".into(), "Source".into()],
+            rows,
+            math_columns: vec![],
+        }
+    }
+}
+
+fn setting_text(value: &toml::Value) -> String {
+    match value {
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Float(f) => crate::report::format::sig(*f, 6),
+        toml::Value::Array(items) => items.iter().map(setting_text).collect::<Vec<_>>().join(", "),
+        other => other.to_string(),
+    }
 }
 
 /// How one column of the case's series is found in a file.
@@ -259,7 +297,7 @@ pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submiss
         derived.extend(case.complete(label, &mut series).map_err(|m| error(&path, m))?);
         // `complete` only appends columns: the rows are still the file's.
         increasing(&series, abscissa, &table, &path)?;
-        let mut summary = Params::new();
+        let mut summary = case.summarize(label, &series);
         summary.insert(
             "source_file".into(),
             path.file_name().map(|f| f.to_string_lossy().into_owned()).into(),

@@ -108,6 +108,24 @@ const WIDTH: u32 = 760;
 const PLOT_HEIGHT: u32 = 430;
 const LEGEND_ROW: u32 = 22;
 const LEGEND_COLUMNS: usize = 3;
+/// Width of one character of the legend's 14 px sans-serif, generously: a label wider than its
+/// column would run into the next one.
+const LEGEND_CHAR_PX: f64 = 7.5;
+
+/// Legend columns: three, fewer where a label would not fit its column.
+fn legend_columns(entries: &[(Option<(usize, Style)>, String)]) -> usize {
+    let widest = entries
+        .iter()
+        .filter(|e| e.0.is_some())
+        .map(|e| e.1.chars().count())
+        .max()
+        .unwrap_or(0) as f64
+        * LEGEND_CHAR_PX;
+    (1..=LEGEND_COLUMNS)
+        .rev()
+        .find(|&n| widest <= ((WIDTH - 100) / n as u32 - 32) as f64)
+        .unwrap_or(1)
+}
 const FONT: &str = "sans-serif";
 
 /// Axis bounds from the data, padded; positive-only for log axes.
@@ -172,7 +190,7 @@ pub fn draw(fig: &Figure) -> Result<String, String> {
     };
     let entries = legend_entries(fig);
     let swatches = entries.iter().filter(|e| e.0.is_some()).count();
-    let rows = (swatches.div_ceil(LEGEND_COLUMNS) + (entries.len() - swatches)) as u32;
+    let rows = (swatches.div_ceil(legend_columns(&entries)) + (entries.len() - swatches)) as u32;
     let height = PLOT_HEIGHT + rows * LEGEND_ROW + if rows > 0 { 12 } else { 0 };
     let mut svg = String::new();
     {
@@ -290,14 +308,15 @@ fn draw_legend(
     entries: &[(Option<(usize, Style)>, String)],
 ) -> Result<(), String> {
     let err = |e: DrawingAreaErrorKind<_>| e.to_string();
-    let column = (WIDTH as i32 - 100) / LEGEND_COLUMNS as i32;
+    let columns = legend_columns(entries);
+    let column = (WIDTH as i32 - 100) / columns as i32;
     // Curves fill the columns row by row; key lines (no swatch) follow, one full-width row each.
     let swatches = entries.iter().filter(|e| e.0.is_some()).count();
-    let first_key_row = swatches.div_ceil(LEGEND_COLUMNS);
+    let first_key_row = swatches.div_ceil(columns);
     let mut keys = 0;
     for (k, (swatch, label)) in entries.iter().enumerate() {
         let (col, row) = if swatch.is_some() {
-            (k % LEGEND_COLUMNS, k / LEGEND_COLUMNS)
+            (k % columns, k / columns)
         } else {
             keys += 1;
             (0, first_key_row + keys - 1)

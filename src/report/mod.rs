@@ -317,6 +317,14 @@ pub fn render(
         "all_passed",
         &results.cases.iter().all(|c| c.status == Status::Pass),
     );
+    ctx.insert(
+        "code_settings",
+        &results
+            .code
+            .as_ref()
+            .map(|c| c.settings_text())
+            .unwrap_or_default(),
+    );
     ctx.insert("css", TEMPLATES[1].1);
     let html = tera.render("base.html", &ctx).map_err(render_error)?;
     files.push((PathBuf::from("index.html"), html.into_bytes()));

@@ -238,7 +238,8 @@ pub(super) fn compare(spec: &InclineSpec, codes: &[(String, Outcome)]) -> Vec<Fi
         sig(spec.analytic(0.0).limiting_friction_angle().to_degrees(), 5)
     );
     fig.caption = "The seed's Figure 2.3 with every code: θ grows with tan φ while the body slides and is \
-                   independent of φ once it rolls. Markers: each code's runs, one colour per code."
+                   independent of φ once it rolls. Markers: each code's runs, one colour per code; a code's \
+                   marker hidden under another's agrees with it within the marker's size."
         .into();
     fig.key = Vec::new();
     vec![fig]

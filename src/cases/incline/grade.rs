@@ -42,6 +42,26 @@ pub fn complete(spec: &InclineSpec, series: &mut Series) -> Result<Vec<String>, 
     Ok(derived)
 }
 
+/// The regime at the series' end, classified as for our runs, and the analytic one.
+pub fn summarize(spec: &InclineSpec, label: &str, series: &Series) -> Params {
+    let mut summary = Params::new();
+    let phi = expected_runs(spec)
+        .into_iter()
+        .find(|(l, _)| l == label)
+        .and_then(|(_, p)| p.get("friction_deg").and_then(Value::as_f64));
+    let end = |name: &str| series.column(name).and_then(|c| c.last().copied());
+    if let (Some(phi), Some(v), Some(slip)) = (phi, end("velocity"), end("slip_velocity")) {
+        let (regime, ratio) = classify(v, slip, spec.tolerances.regime_threshold);
+        summary.insert("regime".into(), json!(regime.name()));
+        summary.insert(
+            "regime_analytic".into(),
+            json!(spec.analytic(phi).regime().name()),
+        );
+        summary.insert("slip_ratio_at_end".into(), json!(ratio));
+    }
+    summary
+}
+
 /// Without a transition search, the transition lies between the sweep's largest sliding and
 /// smallest rolling angle (regimes classified from the series as for our runs).
 pub fn bracket(spec: &InclineSpec, runs: &[Run]) -> Vec<Scalar> {

@@ -101,6 +101,10 @@ impl Case for InclineSpec {
         grade::complete(self, series)
     }
 
+    fn summarize(&self, label: &str, series: &Series) -> Params {
+        grade::summarize(self, label, series)
+    }
+
     fn derived_scalars(&self, runs: &[Run]) -> Vec<Scalar> {
         grade::bracket(self, runs)
     }

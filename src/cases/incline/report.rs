@@ -372,7 +372,7 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         .filter(|r| r.summary.get("regime") != r.summary.get("regime_analytic"))
         .count();
     let regime_sentence = format!(
-        "Regimes found by the simulation (end slip ratio against {}): {}. {}",
+        "Regimes at the end of each run (slip ratio |v − ω r| / v against {}): {}. {}",
         sci(spec.tolerances.regime_threshold),
         regimes.join("; "),
         if mismatched == 0 {
