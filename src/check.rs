@@ -47,6 +47,10 @@ pub struct Check {
     pub passed: bool,
     /// Why the tolerance has its value.
     pub basis: String,
+    /// The numbers behind a tolerance computed for the run (the servo error it includes, an
+    /// estimated interpolation error), or what else the check measured.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub detail: Option<serde_json::Value>,
 }
 
 impl Check {
@@ -79,7 +83,13 @@ impl Check {
             tolerance_kind: tolerance.kind,
             passed: measured.is_finite() && measured <= tolerance.value,
             basis: basis.into(),
+            detail: None,
         }
+    }
+
+    pub fn with_detail(mut self, detail: serde_json::Value) -> Check {
+        self.detail = Some(detail);
+        self
     }
 
     /// The error in the measure the tolerance is stated in.

@@ -1,5 +1,6 @@
 //! Closed-form solutions: pure functions of parameters, independent of the engine.
 
+pub mod affine;
 pub mod hertz;
 pub mod incline;
 pub mod thornton;

@@ -432,3 +432,88 @@ pub(super) fn servo_figure(outcome: &Outcome) -> Figure {
         key: Vec::new(),
     }
 }
+
+/// Where the per-mille go, for one run of a mode (the largest μ; in true triaxial the smallest
+/// b above zero): the run's relative deviation, sample by sample, from Thornton's rigid value,
+/// from the deformed-cell mechanism (from the peak on, where it applies) and from the exact
+/// affine reference. `None` between walls or without such a run.
+pub(super) fn exact_figure(spec: &FccSpec, outcome: &Outcome, mode_name: &str) -> Option<Figure> {
+    let candidates: Vec<&Run> = outcome
+        .runs
+        .iter()
+        .filter(|r| mode(r) == mode_name && is_main(r) && !r.series.rows.is_empty())
+        .filter(|r| mode_name != "true_triaxial" || num(r, "b").is_some_and(|b| b > 0.0))
+        .collect();
+    let top = candidates
+        .iter()
+        .filter_map(|r| num(r, "mu"))
+        .fold(f64::NAN, f64::max);
+    let run = candidates
+        .iter()
+        .filter(|r| num(r, "mu") == Some(top))
+        .min_by(|a, b| num(a, "b").unwrap_or(0.0).total_cmp(&num(b, "b").unwrap_or(0.0)))?;
+    let this = spec.run_of(&run.label)?;
+    let reference = super::exact::reference(spec, &this)?.ok()?;
+    let (strain, ratio, corrected) = (
+        run.series.column("axial_strain")?,
+        run.series.column("stress_ratio")?,
+        run.series.column("corrected_ratio")?,
+    );
+    let (at, _) = peak(spec, run)?;
+    let end = homogeneous_until(run, kinetic_limit(spec)).min(strain.len());
+    let r = rigid(run);
+    // A log axis: a deviation of exactly zero is drawn at the floor.
+    let floor = 1e-13;
+    let dev = |i: usize, x: f64| (i, (ratio[i] / x - 1.0).abs().max(floor));
+    let curve = |label: &str, colour: usize, style: Style, pts: Vec<(usize, f64)>| Curve {
+        label: label.into(),
+        colour,
+        style,
+        points: thin(pts.into_iter().map(|(i, d)| (strain[i], d)).collect()),
+        legend: true,
+    };
+    let rigid_points: Vec<(usize, f64)> = if r.is_finite() {
+        (at..end).map(|i| dev(i, r)).collect()
+    } else {
+        Vec::new()
+    };
+    let mut curves = vec![
+        curve(
+            "from the exact reference",
+            0,
+            Style::Markers,
+            (0..end).map(|i| dev(i, reference.ratio_at(strain[i]))).collect(),
+        ),
+        curve(
+            "from the deformed-cell mechanism",
+            1,
+            Style::Line,
+            (at..end).map(|i| dev(i, corrected[i])).collect(),
+        ),
+    ];
+    if !rigid_points.is_empty() {
+        curves.push(curve(
+            "from Thornton's rigid value",
+            2,
+            Style::Dashed,
+            rigid_points,
+        ));
+    }
+    Some(Figure {
+        id: format!("exact-{}", mode_name.replace('_', "-")),
+        title: format!("Where the run departs from each theory ({}, {})", mode_name.replace('_', " "), label(run)),
+        caption: format!(
+            "|σzz/σxx (run) / theory − 1| along the run, log scale. Thornton's value is for rigid spheres and the \
+             deformed-cell mechanism assumes the friction aligned with the sliding direction; both are drawn from \
+             the peak on, where they apply. The exact reference integrates the contact law over the affine lattice \
+             in the run's strain per step ({}), solving the mode's stress conditions: what remains against it is \
+             the servo and round-off. Deviations of exactly zero sit at {floor:e}.",
+            sig(reference.increment, 3)
+        ),
+        x: Axis::linear("axial strain ε_zz", "1"),
+        y: Axis::log("relative deviation", "1"),
+        curves,
+        markers: vec![Marker { x: strain[at], label: "peak".into() }],
+        key: Vec::new(),
+    })
+}

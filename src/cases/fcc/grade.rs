@@ -39,7 +39,7 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
     crate::grade::require(
         series,
         &["axial_strain", "sxx", "syy", "szz"],
-        "an FCC series needs axial_strain, sxx, syy and szz, compression positive, and lx, ly and lz",
+        "an FCC series needs axial_strain, sxx, syy and szz, compression positive (and lx, ly and lz between walls)",
     )?;
     let col = |s: &Series, n: &str| s.column(n).unwrap_or_default();
     let (strain, sxx, syy, szz) = (
@@ -158,6 +158,57 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
         )?;
     }
     let (k, layers) = run.size;
+    let lengths_given = series.index("lx").is_some() || series.index("ly").is_some();
+    if !lengths_given && !walls && series.index("layer_spacing").is_none() && series.index("lz").is_none() {
+        // No geometry: the periodic cell's is that of the exact affine reference at each
+        // sample's axial strain (from the case's material and p0 alone).
+        let reference = super::exact::reference(spec, &run)
+            .expect("a periodic cell has a reference")
+            .map_err(|e| format!("the exact reference: {e}"))?;
+        let rate = run.strain_rate(spec);
+        let geometry: Vec<([f64; 3], [f64; 3])> =
+            strain.iter().map(|&e| reference.geometry_at(e, rate)).collect();
+        let why = "not given: the exact affine reference's cell at the sample's axial strain";
+        put(
+            series,
+            "lx",
+            "m",
+            why,
+            geometry.iter().map(|g| g.0[0] * k as f64).collect(),
+            EXACT,
+        )?;
+        put(
+            series,
+            "ly",
+            "m",
+            why,
+            geometry.iter().map(|g| g.0[1] * k as f64).collect(),
+            EXACT,
+        )?;
+        put(
+            series,
+            "layer_spacing",
+            "m",
+            why,
+            geometry.iter().map(|g| g.0[2]).collect(),
+            EXACT,
+        )?;
+        for (axis, name) in ["strain_rate_x", "strain_rate_y", "strain_rate_z"]
+            .iter()
+            .enumerate()
+        {
+            if series.index(name).is_none() {
+                put(
+                    series,
+                    name,
+                    "1/s",
+                    why,
+                    geometry.iter().map(|g| g.1[axis]).collect(),
+                    EXACT,
+                )?;
+            }
+        }
+    }
     let (lx, ly) = (col(series, "lx"), col(series, "ly"));
     let h = match (series.column("layer_spacing"), series.column("lz")) {
         (Some(h), _) => h,
@@ -165,7 +216,11 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
         _ => Vec::new(),
     };
     if lx.len() != n || ly.len() != n || h.len() != n {
-        return Err("no cell lengths lx, ly and lz (or layer_spacing): the deformed-cell reference is computed from them".into());
+        return Err(if walls {
+            "no cell lengths lx, ly and lz (or layer_spacing): between walls the deformed-cell reference is computed from them".into()
+        } else {
+            "the cell lengths lx, ly and lz (or layer_spacing) go together: give all three or none".into()
+        });
     }
     if let Some(i) = (0..n).find(|&i| !(lx[i] > 0.0 && ly[i] > 0.0 && h[i] > 0.0)) {
         return Err(format!(

@@ -164,62 +164,127 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             peak_sample(run, limit).ok_or_else(|| format!("run `{}` has no samples", run.label))?;
         let params = run.params.clone();
         let rel = Tolerance::relative;
+        let strain = col("axial_strain")?;
+        let reference = super::exact::reference(spec, &this)
+            .transpose()
+            .map_err(|e| format!("run `{}`: the exact reference: {e}", run.label))?;
+        // What the deformed-cell mechanism leaves out (the friction turning into a new sliding
+        // direction, plane strain and true triaxial), measured on the exact reference at the
+        // sample: the checks against that mechanism, and against Thornton, admit it besides
+        // their own tolerance. Zero between walls, where there is no reference.
+        let turning = |i: usize| {
+            reference
+                .as_ref()
+                .map_or(0.0, |r| (r.ratio_at(strain[i]) / corrected[i] - 1.0).abs())
+        };
         let rigid = mode.rigid_ratio(mu, b.unwrap_or(0.0));
         // Beyond b_max no rigid failure mode exists: the plane-strain value there is a reading the
         // report tests, not a value to grade against.
         if b.is_none_or(|b| b < thornton::b_max(mu)) {
-            // The geometry correction grows with δ/d ∝ p0^(2/3): so does what the rigid value admits.
-            let stress = this.confining_stress.unwrap_or(spec.confining_stress);
-            let scale = (stress / spec.confining_stress).powf(2.0 / 3.0).max(1.0);
-            checks.push(Check::compare(
-                "peak_stress_ratio",
+            // The compliant lattice departs from the rigid one (its normals tilt, its friction
+            // turns): by what the exact reference shows at the peak where there is one, else by
+            // the geometry correction's growth with δ/d ∝ p0^(2/3).
+            let (allowed, detail) = match &reference {
+                Some(r) => {
+                    let compliance = (r.ratio_at(strain[peak]) / rigid - 1.0).abs();
+                    (
+                        tol.peak_rigid + compliance,
+                        json!({"case_tolerance": tol.peak_rigid, "compliance": compliance}),
+                    )
+                }
+                None => {
+                    let stress = this.confining_stress.unwrap_or(spec.confining_stress);
+                    let scale = (stress / spec.confining_stress).powf(2.0 / 3.0).max(1.0);
+                    (
+                        tol.peak_rigid * scale,
+                        json!({"case_tolerance": tol.peak_rigid, "stress_scale": scale}),
+                    )
+                }
+            };
+            checks.push(
+                Check::compare(
+                    "peak_stress_ratio",
+                    "1",
+                    params.clone(),
+                    ratio[peak],
+                    rigid,
+                    rel(allowed),
+                    if reference.is_some() {
+                        BASIS_RIGID
+                    } else {
+                        BASIS_RIGID_WALLS
+                    },
+                )
+                .with_detail(detail),
+            );
+        }
+        checks.push(
+            Check::compare(
+                "peak_stress_ratio_corrected",
                 "1",
                 params.clone(),
                 ratio[peak],
-                rigid,
-                rel(tol.peak_rigid * scale),
-                BASIS_RIGID,
-            ));
-        }
-        checks.push(Check::compare(
-            "peak_stress_ratio_corrected",
-            "1",
-            params.clone(),
-            ratio[peak],
-            corrected[peak],
-            rel(tol.peak_corrected),
-            BASIS_CORRECTED,
-        ));
+                corrected[peak],
+                rel(tol.peak_corrected + turning(peak)),
+                BASIS_CORRECTED,
+            )
+            .with_detail(json!({"case_tolerance": tol.peak_corrected, "friction_turning": turning(peak)})),
+        );
         // The sliding plateau: the samples after the peak with every inter-layer contact sliding,
         // while the lattice is still homogeneous (one that has bifurcated carries kinetic energy).
         let homogeneous = homogeneous_until(run, limit);
         let most = sliding[..homogeneous].iter().copied().fold(0.0, f64::max);
-        let plateau: Vec<f64> = (peak..homogeneous)
+        let on_plateau: Vec<usize> = (peak..homogeneous)
             .filter(|&i| most > 0.0 && sliding[i] >= most - 1e-12)
-            .map(|i| ratio[i] / corrected[i] - 1.0)
             .collect();
-        if !plateau.is_empty() {
-            let rms = (plateau.iter().map(|d| d * d).sum::<f64>() / plateau.len() as f64).sqrt();
-            checks.push(Check::compare(
-                "plateau_deviation",
-                "1",
-                params.clone(),
-                rms,
-                0.0,
-                Tolerance::absolute(tol.plateau),
-                BASIS_PLATEAU,
-            ));
+        if !on_plateau.is_empty() {
+            let rms = |d: &dyn Fn(usize) -> f64| {
+                (on_plateau.iter().map(|&i| d(i) * d(i)).sum::<f64>() / on_plateau.len() as f64).sqrt()
+            };
+            let deviation = rms(&|i| ratio[i] / corrected[i] - 1.0);
+            let turned = rms(&turning);
+            checks.push(
+                Check::compare(
+                    "plateau_deviation",
+                    "1",
+                    params.clone(),
+                    deviation,
+                    0.0,
+                    Tolerance::absolute(tol.plateau + turned),
+                    BASIS_PLATEAU,
+                )
+                .with_detail(json!({"case_tolerance": tol.plateau, "friction_turning": turned})),
+            );
         }
         if mode == Mode::PlaneStrain {
-            checks.push(Check::compare(
-                "intermediate_stress_ratio",
-                "1",
-                params.clone(),
-                inter[peak],
-                corrected_inter[peak],
-                rel(tol.intermediate),
-                BASIS_INTERMEDIATE,
-            ));
+            let exact_inter = reference.as_ref().map(|r| {
+                let s = r.stress_at(strain[peak]);
+                s[1] / s[0]
+            });
+            let turned = exact_inter.map_or(0.0, |x| (x / corrected_inter[peak] - 1.0).abs());
+            checks.push(
+                Check::compare(
+                    "intermediate_stress_ratio",
+                    "1",
+                    params.clone(),
+                    inter[peak],
+                    corrected_inter[peak],
+                    rel(tol.intermediate + turned),
+                    BASIS_INTERMEDIATE,
+                )
+                .with_detail(json!({"case_tolerance": tol.intermediate, "friction_turning": turned})),
+            );
+            if let Some(x) = exact_inter {
+                checks.push(Check::compare(
+                    "intermediate_stress_ratio_exact",
+                    "1",
+                    params.clone(),
+                    inter[peak],
+                    x,
+                    rel(tol.exact),
+                    BASIS_EXACT,
+                ));
+            }
         }
         if let Some(target) = b {
             checks.push(Check::compare(
@@ -242,6 +307,79 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             Tolerance::absolute(tol.servo),
             BASIS_SERVO,
         ));
+        if let Some(reference) = &reference {
+            let exact_detail = |extra: Value| {
+                json!({
+                    "step_strain": reference.increment,
+                    "step_error": reference.step_error,
+                    "continuum_peak": reference.continuum_peak,
+                    "extra": extra,
+                })
+            };
+            let at_peak = reference.ratio_at(strain[peak]);
+            checks.push(
+                Check::compare(
+                    "peak_stress_ratio_exact",
+                    "1",
+                    params.clone(),
+                    ratio[peak],
+                    at_peak,
+                    rel(tol.exact),
+                    BASIS_EXACT,
+                )
+                .with_detail(exact_detail(json!({"axial_strain": strain[peak]}))),
+            );
+            // Along the path, what the sample's own servo error does not explain.
+            let servo_now = col("servo_error")?;
+            let (mut excess, mut at) = (0.0f64, 0usize);
+            for i in 0..homogeneous.min(ratio.len()) {
+                let d = (ratio[i] / reference.ratio_at(strain[i]) - 1.0).abs() - 2.0 * servo_now[i].abs();
+                if d > excess {
+                    (excess, at) = (d, i);
+                }
+            }
+            checks.push(
+                Check::compare(
+                    "stress_ratio_path_exact",
+                    "1",
+                    params.clone(),
+                    excess,
+                    0.0,
+                    Tolerance::absolute(tol.exact),
+                    BASIS_EXACT,
+                )
+                .with_detail(exact_detail(
+                    json!({"worst_sample": at, "axial_strain": strain[at]}),
+                )),
+            );
+            // A cell the grader took from the reference itself drives nothing.
+            let own_cell = !run
+                .summary
+                .get("derived")
+                .and_then(Value::as_array)
+                .is_some_and(|d| d.iter().any(|x| x.as_str().is_some_and(|x| x.starts_with("lx "))));
+            let driven = own_cell
+                .then(|| super::exact::strain_driven_deviation(spec, &this, &run.series, homogeneous))
+                .flatten();
+            if let Some(driven) = driven {
+                checks.push(
+                    Check::compare(
+                        "stress_strain_driven",
+                        "1",
+                        params.clone(),
+                        driven.deviation,
+                        0.0,
+                        Tolerance::absolute(tol.strain_driven + driven.interpolation),
+                        BASIS_STRAIN_DRIVEN,
+                    )
+                    .with_detail(json!({
+                        "interpolation_bound": driven.interpolation,
+                        "worst_sample": driven.sample,
+                        "worst_component": driven.component,
+                    })),
+                );
+            }
+        }
         if let Some(mismatch) = wall_stress_mismatch(&this.spec(spec), &this, &run.series) {
             checks.push(Check::compare(
                 "wall_stress_mismatch",

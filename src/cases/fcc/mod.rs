@@ -28,6 +28,7 @@ use crate::plan::{self, Plan};
 use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
+mod exact;
 mod figures;
 mod grade;
 mod judge;
@@ -225,6 +226,12 @@ pub struct FccTolerances {
     pub walls: f64,
     /// Absolute, rms relative deviation from the geometry-corrected value over the sliding plateau.
     pub plateau: f64,
+    /// Relative, σzz/σxx against the exact affine reference (periodic cells), at the peak, and
+    /// along the path beyond twice the sample's servo error.
+    pub exact: f64,
+    /// Absolute, of p0: each stress component against the contact law driven through the run's
+    /// recorded cell; the interpolation's estimated error between samples is added.
+    pub strain_driven: f64,
 }
 
 impl Default for FccTolerances {
@@ -236,24 +243,36 @@ impl Default for FccTolerances {
             servo: 5e-4,
             walls: 2e-3,
             plateau: 1e-4,
+            exact: 1e-5,
+            strain_driven: 1e-6,
         }
     }
 }
 
-pub const BASIS_RIGID: &str = "Thornton's value is for rigid spheres; compliant contacts tilt the \
-inter-layer normals away from 45° by an angle of order δ/d, which moves the peak by about \
-2δ/d relative (1e-4 to 2e-3 for these samples and stresses). 2e-3 admits that and nothing else.";
+pub const BASIS_RIGID: &str = "Thornton's value is for rigid spheres. A compliant lattice departs \
+from it: its inter-layer normals tilt from 45° by an angle of order δ/d, amplified by the \
+denominator sin θ − μ cos θ, and where the sliding direction differs from the elastic one the \
+friction turns into it over a slip of about μ f / k_t. The exact reference measures that departure \
+at the run's peak (up to 5.6e-3 in plane strain at μ = 0.3 and 100 kPa); the tolerance is that \
+departure plus 2e-3 for what a code may add.";
+pub const BASIS_RIGID_WALLS: &str = "Thornton's value is for rigid spheres; compliant contacts tilt \
+the inter-layer normals away from 45° by an angle of order δ/d, amplified by the denominator \
+sin θ − μ cos θ. Between walls there is no exact lattice reference, so the case states the \
+tolerance, grown with δ/d ∝ p0^(2/3) for a confining-stress study run.";
 pub const BASIS_CORRECTED: &str = "Against the same failure mechanism evaluated for the deformed \
 cell at the peak (inter-layer normals from the actual spacings, sliding directions from the \
 actual strain rates, in-layer x contacts open), only the discretisation of the loading and the \
-servo remain: 2e-4 leaves room for a servo error of 5e-4 in the lateral stresses. Where the \
-sliding direction differs from the elastic one (plane strain, true triaxial) the friction force \
-turns into it over a slip of about μ f / k_t after sliding starts and the peak falls inside that \
-turn, about 1e-3 below the aligned value: such cases state a looser tolerance.";
+servo remain: 2e-4 leaves room for a servo error of 5e-4 in the lateral stresses. The mechanism \
+assumes the friction aligned with the sliding direction; where that direction differs from the \
+elastic one (plane strain, true triaxial) the friction turns into it over a slip of about \
+μ f / k_t and the peak falls inside that turn. The exact reference measures what that costs at \
+the sample (`friction_turning`, up to 4.9e-4), and the tolerance adds it.";
 pub const BASIS_INTERMEDIATE: &str = "In plane strain the in-layer y contacts neither open nor \
 slide: they keep the force of their fixed overlap (the isotropic one), which adds about p0/2 to \
 σyy beyond the rigid-sphere value √3/(√3 − 2√2μ) of the PFC manual. Compared with the inter-layer \
-part at the cell's geometry plus that contact force; 2e-3 as for the peak.";
+part at the cell's geometry plus that contact force; 2e-3 as for the peak, plus what the \
+friction's turn into the plane-strain sliding direction does to σyy (measured on the exact \
+reference at the peak, `friction_turning`).";
 pub const BASIS_INSTABILITY: &str = "Velocity Verlet is unstable above 2/ω_max: the lattice's \
 round-off grows by a factor above 2 per step and must be caught (overlap beyond 5 % of the \
 radius, or a non-finite state) and reported, never judged as a result.";
@@ -267,9 +286,26 @@ pub const BASIS_WALLS: &str = "In a quasi-static column the force on each wall p
 interior's σzz. Waves of the loading make the two differ; the run's kinetic energy is held under \
 1e-6 of the elastic energy, which bounds wave stresses at about 1e-3 relative: 2e-3 allows that and \
 the difference between an instantaneous wall force and a volume average.";
+pub const BASIS_EXACT: &str = "The exact reference integrates the contact law over the affine \
+lattice in the run's own strain per step, solving the mode's stress conditions at every step, \
+with no dynamics: the run and it then differ only by the servo's error at that sample (a σxx off \
+by e moves σzz/σxx by at most 2e, the lattice's cross stiffness being below its direct one), the \
+reference's interpolation between its steps and the stress of the inertial number (about I², \
+1e-8). 1e-5 admits those at the peak, where the servo has settled; along the whole path the \
+check takes what exceeds twice the sample's own servo error. What the step itself costs against the continuous law \
+(halving it) is stated beside the check, not charged to the run.";
+pub const BASIS_STRAIN_DRIVEN: &str = "The run's recorded cell (in-layer and layer spacings, \
+stretching rates), fed through the contact law, gives the stresses the run must carry whatever \
+its servo did: this isolates the force computation from the control. Between samples the path is \
+interpolated (cubic in the layer spacing); since the friction's history depends on the path's \
+shape, that costs an error which the same comparison at half the sample density bounds (the \
+error falls at least in proportion to the sample spacing). 1e-6 of p0 is added for the \
+quasi-static error of the run.";
 pub const BASIS_PLATEAU: &str = "Once every inter-layer contact slides, the ratio is fixed by \
 μ and the contact angle alone; what it deviates by measures the engine's tangential history \
-under deformation (a code whose springs miss the cell's deformation stays at the frictionless 2).";
+under deformation (a code whose springs miss the cell's deformation stays at the frictionless 2). \
+The friction's turn into a new sliding direction, measured on the exact reference over the same \
+samples (rms), is added to the tolerance.";
 
 /// Largest lattice dimensions: k² L stays far inside usize, and the memory bound refuses long
 /// before these are reached.

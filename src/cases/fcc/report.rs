@@ -257,6 +257,9 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
             figures.push(ratio_figure(spec, outcome, &runs, id, title));
         }
     }
+    for m in ["axisymmetric", "plane_strain", "true_triaxial"] {
+        figures.extend(exact_figure(spec, outcome, m));
+    }
     figures.extend(peak_vs_friction(spec, outcome));
     figures.extend(peak_vs_b(spec, outcome));
     figures.extend(peak_vs_size(spec, outcome));
@@ -310,10 +313,22 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         })
         .collect();
     let bases = [
-        ("peak_stress_ratio", BASIS_RIGID),
+        (
+            "peak_stress_ratio",
+            if spec.boundary == Boundary::WallsZ {
+                super::BASIS_RIGID_WALLS
+            } else {
+                BASIS_RIGID
+            },
+        ),
         ("peak_stress_ratio_corrected", BASIS_CORRECTED),
         ("plateau_deviation", BASIS_PLATEAU),
         ("intermediate_stress_ratio", BASIS_INTERMEDIATE),
+        (
+            "peak_stress_ratio_exact, stress_ratio_path_exact, intermediate_stress_ratio_exact",
+            super::BASIS_EXACT,
+        ),
+        ("stress_strain_driven", super::BASIS_STRAIN_DRIVEN),
         ("servo_stress_error, b_at_peak", BASIS_SERVO),
         ("instability_detected", super::BASIS_INSTABILITY),
     ]
@@ -339,6 +354,19 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
                 "the wall stress against the interior's σzz",
             ),
             ("b_at_peak", "the b value held at the peak"),
+            ("peak_stress_ratio_exact", "the peak ratio against the exact affine reference"),
+            (
+                "stress_ratio_path_exact",
+                "the ratio along the path, beyond twice the sample's servo error, against the exact reference",
+            ),
+            (
+                "stress_strain_driven",
+                "each stress, the run's recorded cell fed through the contact law,",
+            ),
+            (
+                "intermediate_stress_ratio_exact",
+                "σyy/σxx at the peak against the exact reference",
+            ),
             (
                 "instability_detected",
                 "the run above the critical step, which was not caught,",

@@ -373,6 +373,8 @@ impl FccSpec {
             ("servo", t.servo),
             ("walls", t.walls),
             ("plateau", t.plateau),
+            ("exact", t.exact),
+            ("strain_driven", t.strain_driven),
         ] {
             crate::cases::common::check_tolerance(
                 &v,

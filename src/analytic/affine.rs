@@ -1,0 +1,475 @@
+//! The exact quasi-static response of the layered FCC lattice of equal spheres with rotations
+//! blocked: a Bravais lattice, so every contact has a partner −l and every sphere stays in
+//! equilibrium while the lattice deforms affinely (until it bifurcates). Its stress path is then
+//! that of one sphere's six contacts (two in-layer, four inter-layer) under the cell's stretch,
+//! integrated in strain from the contact law itself, with no dynamics.
+//!
+//! Written from the formulas, sharing no code with the engine it checks. Compression positive;
+//! the axial strain is ε = 1 − h/h0 (h the layer spacing).
+
+/// The contact law of the lattice: simplified Hertz–Mindlin between equal spheres, Fn =
+/// 4/3 E* √R* δ^(3/2), kt = 8 G* √(R* δ) acting on the total tangential displacement (turned with
+/// the contact, capped at μ Fn with the spring shrunk to the capped force), and the viscous
+/// terms −2√(5/6) β √(S m*) v at the affine relative velocity.
+#[derive(Clone, Copy, Debug)]
+pub struct Lattice {
+    pub diameter: f64,
+    pub e_star: f64,
+    pub g_star: f64,
+    /// β = ln e / √(ln² e + π²) ≤ 0 (0: undamped).
+    pub beta: f64,
+    /// Mass of one sphere (kg).
+    pub mass: f64,
+    pub friction: f64,
+}
+
+/// The six contacts of a sphere in lattice coordinates: the branch is diag(a_x, a_y, h) u.
+const BRANCHES: [[f64; 3]; 6] = [
+    [1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.5, 0.5, 1.0],
+    [0.5, -0.5, 1.0],
+    [-0.5, 0.5, 1.0],
+    [-0.5, -0.5, 1.0],
+];
+
+/// The lattice at one instant: in-layer spacings, layer spacing, and each contact's tangential
+/// displacement (of the sphere at +l relative to the one at the origin).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    pub spacing: [f64; 3],
+    pub history: [[f64; 3]; 6],
+}
+
+/// What the lattice carries after an increment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Response {
+    /// σxx, σyy, σzz (Pa).
+    pub stress: [f64; 3],
+    /// Contacts at their Coulomb cap, and contacts touching.
+    pub sliding: usize,
+    pub touching: usize,
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn branch(spacing: [f64; 3], u: [f64; 3]) -> [f64; 3] {
+    [spacing[0] * u[0], spacing[1] * u[1], spacing[2] * u[2]]
+}
+
+impl Lattice {
+    /// The isotropic state under p0: every contact l = d − δ, 3√2 f / l² = ... solved by fixed
+    /// point from σ = 2√2 f / l² (the twelve contacts of a sphere in the volume l³/√2).
+    pub fn isotropic(&self, p0: f64) -> State {
+        let r_star = self.diameter / 4.0;
+        let mut l = self.diameter;
+        for _ in 0..200 {
+            let f = p0 * l * l / (2.0 * 2f64.sqrt());
+            let delta = (3.0 * f / (4.0 * self.e_star * r_star.sqrt())).powf(2.0 / 3.0);
+            l = self.diameter - delta;
+        }
+        State {
+            spacing: [l, l, l / 2f64.sqrt()],
+            history: [[0.0; 3]; 6],
+        }
+    }
+
+    /// Moves the lattice from `state` to `spacing`, the cell stretching at `rates` (1/s,
+    /// extension positive) at the end of the move: the viscous terms act on the affine relative
+    /// velocity rates ∘ l (zero rates: the quasi-static path).
+    pub fn advance(&self, state: &State, spacing: [f64; 3], rates: [f64; 3]) -> (State, Response) {
+        let r_star = self.diameter / 4.0;
+        let m_star = self.mass / 2.0;
+        let damping = -2.0 * (5.0f64 / 6.0).sqrt() * self.beta;
+        let mut next = State {
+            spacing,
+            history: [[0.0; 3]; 6],
+        };
+        let mut stress = [0.0; 3];
+        let (mut sliding, mut touching) = (0, 0);
+        for (c, u) in BRANCHES.iter().enumerate() {
+            let old = branch(state.spacing, *u);
+            let l = branch(spacing, *u);
+            let len = dot(l, l).sqrt();
+            let delta = self.diameter - len;
+            if delta <= 0.0 {
+                continue;
+            }
+            touching += 1;
+            let n = [l[0] / len, l[1] / len, l[2] / len];
+            let step = [l[0] - old[0], l[1] - old[1], l[2] - old[2]];
+            let along = dot(step, n);
+            let slip = [
+                step[0] - along * n[0],
+                step[1] - along * n[1],
+                step[2] - along * n[2],
+            ];
+            let a = (r_star * delta).sqrt();
+            let (sn, kt) = (2.0 * self.e_star * a, 8.0 * self.g_star * a);
+            let (gn, gt) = (damping * (sn * m_star).sqrt(), damping * (kt * m_star).sqrt());
+            let v = [rates[0] * l[0], rates[1] * l[1], rates[2] * l[2]];
+            let vn = dot(v, n);
+            let vt = [v[0] - vn * n[0], v[1] - vn * n[1], v[2] - vn * n[2]];
+            // The spheres separate along n as the branch grows: the contact closes when vn < 0.
+            let normal = (2.0 / 3.0 * sn * delta - gn * vn).max(0.0);
+            // The old displacement turned into the new tangent plane, its length kept.
+            let h = state.history[c];
+            let off = dot(h, n);
+            let mut turned = [h[0] - off * n[0], h[1] - off * n[1], h[2] - off * n[2]];
+            let (before, after) = (dot(h, h).sqrt(), dot(turned, turned).sqrt());
+            if after > 0.0 {
+                turned = turned.map(|t| t * before / after);
+            }
+            let spring = [turned[0] + slip[0], turned[1] + slip[1], turned[2] + slip[2]];
+            let mut force = [0.0; 3];
+            for k in 0..3 {
+                force[k] = -(kt * spring[k] + gt * vt[k]);
+            }
+            let magnitude = dot(force, force).sqrt();
+            let cap = self.friction * normal;
+            let mut held = spring;
+            if magnitude > cap {
+                sliding += 1;
+                let scale = if magnitude > 0.0 { cap / magnitude } else { 0.0 };
+                for k in 0..3 {
+                    force[k] *= scale;
+                    // The spring then holds the capped force (beside the dashpot's share).
+                    held[k] = -(force[k] + gt * vt[k]) / kt;
+                }
+            }
+            next.history[c] = held;
+            // Force on the sphere at +l; σ = (1/V) Σ f ⊗ l, V = a_x a_y h per sphere.
+            for k in 0..3 {
+                stress[k] += (normal * n[k] + force[k]) * l[k];
+            }
+        }
+        let volume = spacing[0] * spacing[1] * spacing[2];
+        (
+            next,
+            Response {
+                stress: stress.map(|s| s / volume),
+                sliding,
+                touching,
+            },
+        )
+    }
+}
+
+/// The stress conditions of a test (the axial strain is imposed, the lateral spacings solved).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Conditions {
+    /// σxx = σyy = p0.
+    Axisymmetric,
+    /// ε_yy = 0, σxx = p0.
+    PlaneStrain,
+    /// σxx = p0 and (σyy − σxx) = b (σzz − σxx).
+    TrueTriaxial(f64),
+}
+
+/// One point of a stress path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathPoint {
+    pub axial_strain: f64,
+    pub state: State,
+    pub response: Response,
+}
+
+/// The ideal test: from the isotropic state at p0, compress along z at `rate` (1/s; ∞ for the
+/// rate-independent path, which an undamped law always follows) in increments of `increment` of axial strain up to `strain`, solving
+/// the lateral spacings for the conditions at every increment (Newton's method on the
+/// increment's stresses). Returns the path, one point per increment.
+pub fn stress_path(
+    lattice: &Lattice,
+    p0: f64,
+    conditions: Conditions,
+    rate: f64,
+    strain: f64,
+    increment: f64,
+) -> Result<Vec<PathPoint>, String> {
+    let start = lattice.isotropic(p0);
+    let (_, first) = lattice.advance(&start, start.spacing, [0.0; 3]);
+    let h0 = start.spacing[2];
+    let steps = (strain / increment).ceil() as usize;
+    let mut path = vec![PathPoint {
+        axial_strain: 0.0,
+        state: start,
+        response: first,
+    }];
+    let mut state = start;
+    let mut lateral = [start.spacing[0], start.spacing[1]];
+    for i in 1..=steps {
+        let eps = strain * i as f64 / steps as f64;
+        let dt = if rate.is_finite() {
+            (strain / steps as f64) / rate
+        } else {
+            f64::INFINITY
+        };
+        let h = h0 * (1.0 - eps);
+        let residual = |x: [f64; 2]| -> ([f64; 2], State, Response) {
+            let spacing = match conditions {
+                Conditions::PlaneStrain => [x[0], start.spacing[1], h],
+                _ => [x[0], x[1], h],
+            };
+            let rates = [0, 1, 2].map(|k| (spacing[k] / state.spacing[k] - 1.0) / dt);
+            let (next, r) = lattice.advance(&state, spacing, rates);
+            let [sx, sy, sz] = r.stress;
+            let second = match conditions {
+                Conditions::Axisymmetric => (sy - p0) / p0,
+                Conditions::PlaneStrain => x[1] - start.spacing[1],
+                Conditions::TrueTriaxial(b) => (sy - sx - b * (sz - sx)) / p0,
+            };
+            ([(sx - p0) / p0, second], next, r)
+        };
+        // Newton on the two lateral spacings, the Jacobian by central differences. The spacings
+        // resolve the overlap to δ/d ulps only, so it stops when a step no longer moves them.
+        let scale = lattice.diameter * 1e-9;
+        let mut x = lateral;
+        let mut best: Option<(f64, State, Response)> = None;
+        for _ in 0..50 {
+            let (r, next, resp) = residual(x);
+            let size = r[0].abs().max(r[1].abs());
+            if best.as_ref().is_none_or(|b| size < b.0) {
+                best = Some((size, next, resp));
+            }
+            if size == 0.0 {
+                break;
+            }
+            let mut j = [[0.0; 2]; 2];
+            for k in 0..2 {
+                let (mut up, mut down) = (x, x);
+                up[k] += scale;
+                down[k] -= scale;
+                let (ru, _, _) = residual(up);
+                let (rd, _, _) = residual(down);
+                for row in 0..2 {
+                    j[row][k] = (ru[row] - rd[row]) / (2.0 * scale);
+                }
+            }
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            if det == 0.0 || !det.is_finite() {
+                return Err(format!("the lattice has no stiffness left at ε = {eps:e}"));
+            }
+            let dx = [
+                (j[1][1] * r[0] - j[0][1] * r[1]) / det,
+                (j[0][0] * r[1] - j[1][0] * r[0]) / det,
+            ];
+            x[0] -= dx[0];
+            x[1] -= dx[1];
+            if dx[0].abs().max(dx[1].abs()) < 4.0 * f64::EPSILON * lattice.diameter {
+                break;
+            }
+        }
+        let Some((size, next, response)) = best else {
+            unreachable!("one iteration at least")
+        };
+        if size > 1e-9 {
+            return Err(format!(
+                "the stress conditions cannot be met at ε = {eps:e} (residual {size:.1e} of p0)"
+            ));
+        }
+        state = next;
+        lateral = [state.spacing[0], state.spacing[1]];
+        path.push(PathPoint {
+            axial_strain: eps,
+            state,
+            response,
+        });
+    }
+    Ok(path)
+}
+
+/// The lattice driven through given spacings (a run's recorded cell, sample by sample) at the
+/// recorded stretching rates, each interval cut into `substeps` parts: the stresses the contact
+/// law gives on that path, from `start`'s tangential displacements.
+///
+/// The friction's history depends on the path's shape, not only on its ends: between samples the
+/// layer spacing moves linearly and the in-layer spacings follow the cubic through the four
+/// nearest samples, as functions of it (chords instead cost 2e-6 of p0 at 10 steps per sample,
+/// 2e-4 at 100, in plane strain).
+pub fn strain_path(
+    lattice: &Lattice,
+    start: &State,
+    spacings: &[[f64; 3]],
+    rates: &[[f64; 3]],
+    substeps: usize,
+) -> Vec<Response> {
+    let mut state = State {
+        spacing: spacings.first().copied().unwrap_or(start.spacing),
+        ..*start
+    };
+    let mut out = Vec::with_capacity(spacings.len());
+    let (_, first) = lattice.advance(&state, state.spacing, rates.first().copied().unwrap_or([0.0; 3]));
+    out.push(first);
+    let n = spacings.len();
+    for i in 1..n {
+        let (a, b) = (spacings[i - 1], spacings[i]);
+        let (ra, rb) = (rates[i - 1], rates[i]);
+        // Four samples around the interval [i − 1, i], shifted inward at the ends.
+        let lo = (i as isize - 2).clamp(0, n.saturating_sub(4) as isize) as usize;
+        let near: Vec<[f64; 3]> = spacings[lo..(lo + 4).min(n)].to_vec();
+        let mut response = first;
+        for s in 1..=substeps {
+            let f = s as f64 / substeps as f64;
+            let h = a[2] + (b[2] - a[2]) * f;
+            let lateral = |k: usize| -> f64 {
+                if s == substeps {
+                    return b[k];
+                }
+                if near.len() < 4 || near.windows(2).any(|w| w[0][2] == w[1][2]) {
+                    return a[k] + (b[k] - a[k]) * f;
+                }
+                // Lagrange's cubic in h through the four samples.
+                (0..4)
+                    .map(|j| {
+                        let weight: f64 = (0..4)
+                            .filter(|&m| m != j)
+                            .map(|m| (h - near[m][2]) / (near[j][2] - near[m][2]))
+                            .product();
+                        weight * near[j][k]
+                    })
+                    .sum()
+            };
+            let at = [lateral(0), lateral(1), h];
+            let rate = [0, 1, 2].map(|k| ra[k] + (rb[k] - ra[k]) * f);
+            let (next, r) = lattice.advance(&state, at, rate);
+            state = next;
+            response = r;
+        }
+        out.push(response);
+    }
+    out
+}
+
+/// The largest σzz/σxx of a path, with its point.
+pub fn peak(path: &[PathPoint]) -> Option<&PathPoint> {
+    path.iter().max_by(|a, b| {
+        let ra = a.response.stress[2] / a.response.stress[0];
+        let rb = b.response.stress[2] / b.response.stress[0];
+        ra.total_cmp(&rb)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analytic::thornton;
+
+    fn knight(mu: f64) -> Lattice {
+        // Knight's material: G = 29.2 GPa, ν = 0.2, d = 2 m, ρ = 1e4 (effective moduli of a pair).
+        let (g, nu) = (2.92e10, 0.2);
+        let e = 2.0 * g * (1.0 + nu);
+        let d: f64 = 2.0;
+        Lattice {
+            diameter: d,
+            e_star: e / (2.0 * (1.0 - nu * nu)),
+            g_star: g / (2.0 * (2.0 - nu)),
+            beta: 0.0,
+            mass: 1e4 * std::f64::consts::PI * d.powi(3) / 6.0,
+            friction: mu,
+        }
+    }
+
+    #[test]
+    fn the_isotropic_state_carries_p0_on_every_axis() {
+        let lattice = knight(0.3);
+        let s = lattice.isotropic(1e5);
+        let (_, r) = lattice.advance(&s, s.spacing, [0.0; 3]);
+        for k in 0..3 {
+            assert!((r.stress[k] / 1e5 - 1.0).abs() < 1e-12, "{:?}", r.stress);
+        }
+        assert_eq!((r.touching, r.sliding), (6, 0));
+    }
+
+    #[test]
+    fn the_axisymmetric_peak_is_thorntons_as_the_contacts_stiffen() {
+        // Deep in sliding the ratio follows the deformed cell's angle; at a vanishing stress the
+        // overlaps vanish and it is Thornton's rigid value.
+        for (mu, p0) in [(0.1, 1e3), (0.3, 1e3), (0.5, 1e3)] {
+            let lattice = knight(mu);
+            let path =
+                stress_path(&lattice, p0, Conditions::Axisymmetric, f64::INFINITY, 2e-4, 1e-7).unwrap();
+            let top = peak(&path).unwrap();
+            let ratio = top.response.stress[2] / top.response.stress[0];
+            let rigid = thornton::axisymmetric_ratio(mu);
+            assert!((ratio / rigid - 1.0).abs() < 2e-4, "μ = {mu}: {ratio} vs {rigid}");
+            let [ax, ay, h] = top.state.spacing;
+            let theta = thornton::interlayer_angle(ax, ay, h);
+            let corrected = thornton::axisymmetric_ratio_at_angle(mu, theta);
+            assert!(
+                (ratio / corrected - 1.0).abs() < 1e-6,
+                "μ = {mu}: {ratio} vs {corrected}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_path_converges_at_first_order_in_the_increment() {
+        // Where the friction turns into a new sliding direction (plane strain), the incremental
+        // law lags the continuous one by about half an increment's slip: halving the increment
+        // halves the error, which Richardson's 2 f(h/2) − f(h) removes.
+        let lattice = knight(0.25);
+        let at = |inc: f64| {
+            let path = stress_path(&lattice, 1e5, Conditions::PlaneStrain, f64::INFINITY, 1e-3, inc).unwrap();
+            let top = peak(&path).unwrap();
+            top.response.stress[2] / top.response.stress[0]
+        };
+        let (f1, f2, f4) = (at(4e-7), at(2e-7), at(1e-7));
+        let ratio = (f2 - f1) / (f4 - f2);
+        assert!((ratio - 2.0).abs() < 0.1, "{f1} {f2} {f4}: {ratio}");
+        assert!(f4 - f2 > 0.0 && (f4 - f2) < 1e-5 * f4);
+    }
+
+    #[test]
+    fn the_true_triaxial_conditions_hold_and_b_zero_is_axisymmetric() {
+        let lattice = knight(0.3);
+        let axi = stress_path(&lattice, 1e5, Conditions::Axisymmetric, f64::INFINITY, 1e-3, 1e-6).unwrap();
+        let tt = stress_path(
+            &lattice,
+            1e5,
+            Conditions::TrueTriaxial(0.0),
+            f64::INFINITY,
+            1e-3,
+            1e-6,
+        )
+        .unwrap();
+        for (a, t) in axi.iter().zip(&tt) {
+            for k in 0..3 {
+                assert!(
+                    (a.response.stress[k] - t.response.stress[k]).abs() < 1e-6,
+                    "{a:?} {t:?}"
+                );
+            }
+        }
+        let b = stress_path(
+            &lattice,
+            1e5,
+            Conditions::TrueTriaxial(0.5),
+            f64::INFINITY,
+            1e-3,
+            1e-6,
+        )
+        .unwrap();
+        for p in &b[1..] {
+            let [sx, sy, sz] = p.response.stress;
+            assert!(((sx - 1e5) / 1e5).abs() < 1e-10);
+            // The spacings resolve the stresses to about 1e-12 of p0.
+            assert!(((sy - sx) - 0.5 * (sz - sx)).abs() < 1e-10 * 1e5);
+        }
+    }
+
+    #[test]
+    fn a_strain_path_through_the_stress_paths_spacings_gives_its_stresses() {
+        let lattice = knight(0.3);
+        let path = stress_path(&lattice, 1e5, Conditions::PlaneStrain, f64::INFINITY, 2e-3, 1e-6).unwrap();
+        let spacings: Vec<[f64; 3]> = path.iter().map(|p| p.state.spacing).collect();
+        let rates = vec![[0.0; 3]; spacings.len()];
+        let again = strain_path(&lattice, &path[0].state, &spacings, &rates, 1);
+        for (p, r) in path.iter().zip(&again) {
+            for k in 0..3 {
+                assert!((p.response.stress[k] - r.stress[k]).abs() < 1e-9 * 1e5);
+            }
+        }
+    }
+}

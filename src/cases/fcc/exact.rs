@@ -1,0 +1,194 @@
+//! The exact reference of a periodic FCC run: the affine lattice's stress path
+//! (`analytic::affine`), integrated in the run's own strain per step, and the run's series judged
+//! against it stress-driven (the ideal test under the mode's conditions) and strain-driven (the
+//! run's recorded cell fed through the contact law).
+
+use super::*;
+use crate::analytic::affine::{self, Conditions, Lattice, PathPoint};
+
+/// The lattice of a run: the case's material, from the closed forms (not the engine's law).
+pub fn lattice(spec: &FccSpec, mu: f64) -> Lattice {
+    let (e, nu) = (spec.youngs_modulus, spec.poisson_ratio);
+    Lattice {
+        diameter: spec.diameter,
+        e_star: hertz::effective_modulus(e, nu, e, nu),
+        g_star: hertz::effective_shear_modulus(e, nu, e, nu),
+        beta: if spec.restitution < 1.0 {
+            hertz::restitution_beta(spec.restitution)
+        } else {
+            0.0
+        },
+        mass: spec.mass(),
+        friction: mu,
+    }
+}
+
+/// A run's mode as the reference's stress conditions.
+pub fn conditions(run: &RunSpec) -> Conditions {
+    match run.mode {
+        Mode::Axisymmetric => Conditions::Axisymmetric,
+        Mode::PlaneStrain => Conditions::PlaneStrain,
+        Mode::TrueTriaxial => Conditions::TrueTriaxial(run.b.unwrap_or(0.0)),
+    }
+}
+
+/// The ideal test of one run.
+#[derive(Clone, Debug)]
+pub struct Reference {
+    /// Strain per increment: the run's strain per step.
+    pub increment: f64,
+    pub path: Vec<PathPoint>,
+    /// Largest |R(h) − R(h→0)| / R along the path up to the peak (Richardson from h and h/2):
+    /// what integrating the incremental law at the run's step costs against the continuous law.
+    pub step_error: f64,
+    /// The continuous law's peak σzz/σxx (Richardson).
+    pub continuum_peak: f64,
+}
+
+impl Reference {
+    /// σxx, σyy, σzz at axial strain `eps`, linear between increments.
+    pub fn stress_at(&self, eps: f64) -> [f64; 3] {
+        let i = ((eps / self.increment).floor().max(0.0) as usize).min(self.path.len() - 2);
+        let (a, b) = (&self.path[i], &self.path[i + 1]);
+        let f = ((eps - a.axial_strain) / (b.axial_strain - a.axial_strain)).clamp(0.0, 1.0);
+        [0, 1, 2].map(|k| a.response.stress[k] + (b.response.stress[k] - a.response.stress[k]) * f)
+    }
+
+    /// In-layer and layer spacings at axial strain `eps`, and the stretching rates there (1/s).
+    pub fn geometry_at(&self, eps: f64, rate: f64) -> ([f64; 3], [f64; 3]) {
+        let i = ((eps / self.increment).floor().max(0.0) as usize).min(self.path.len() - 2);
+        let (a, b) = (&self.path[i], &self.path[i + 1]);
+        let f = ((eps - a.axial_strain) / (b.axial_strain - a.axial_strain)).clamp(0.0, 1.0);
+        let dt = (b.axial_strain - a.axial_strain) / rate;
+        let (sa, sb) = (a.state.spacing, b.state.spacing);
+        (
+            [0, 1, 2].map(|k| sa[k] + (sb[k] - sa[k]) * f),
+            [0, 1, 2].map(|k| (sb[k] / sa[k]).ln() / dt),
+        )
+    }
+
+    pub fn ratio_at(&self, eps: f64) -> f64 {
+        let s = self.stress_at(eps);
+        s[2] / s[0]
+    }
+}
+
+/// The reference of a periodic run (`None` between walls: the column is not one lattice cell).
+pub fn reference(spec: &FccSpec, run: &RunSpec) -> Option<Result<Reference, String>> {
+    if spec.boundary != Boundary::Periodic {
+        return None;
+    }
+    let seen = run.spec(spec);
+    let lattice = lattice(&seen, run.mu);
+    let rate = run.strain_rate(spec);
+    let increment = rate * run.timestep(spec);
+    // A little beyond the run's strain: its last sample is at most a step past it.
+    let strain = seen.axial_strain * (1.0 + 1e-3) + 2.0 * increment;
+    let p0 = seen.confining_stress;
+    let path = |inc: f64| affine::stress_path(&lattice, p0, conditions(run), rate, strain, inc);
+    Some((|| {
+        let coarse = path(increment)?;
+        let fine = path(0.5 * increment)?;
+        let top = affine::peak(&coarse).expect("a path has its start").axial_strain;
+        let ratio = |p: &PathPoint| p.response.stress[2] / p.response.stress[0];
+        // fine[2i] is at coarse[i]'s strain.
+        let step_error = coarse
+            .iter()
+            .zip(fine.iter().step_by(2))
+            .take_while(|(c, _)| c.axial_strain <= top)
+            .map(|(c, f)| (ratio(f) - ratio(c)).abs() / ratio(c))
+            .fold(0.0, f64::max);
+        let continuum_peak =
+            2.0 * ratio(affine::peak(&fine).expect("start")) - ratio(affine::peak(&coarse).expect("start"));
+        Ok(Reference {
+            increment,
+            path: coarse,
+            step_error,
+            continuum_peak,
+        })
+    })())
+}
+
+/// The run's recorded cell through the contact law: σxx, σyy, σzz at every sample (or every
+/// other one, `stride` 2), from the first sample's cell with no tangential displacement
+/// (isotropic consolidation leaves none). `None` when the series has no cell lengths.
+fn strain_driven(spec: &FccSpec, run: &RunSpec, series: &Series, stride: usize) -> Option<Vec<[f64; 3]>> {
+    let k = run.size.0 as f64;
+    let (lx, ly, h) = (
+        series.column("lx")?,
+        series.column("ly")?,
+        series.column("layer_spacing")?,
+    );
+    let rate = |axis: &str| series.column(&format!("strain_rate_{axis}"));
+    let rates: Vec<[f64; 3]> = match (rate("x"), rate("y"), rate("z")) {
+        (Some(x), Some(y), Some(z)) => (0..x.len()).map(|i| [x[i], y[i], z[i]]).collect(),
+        _ => vec![[0.0; 3]; lx.len()],
+    };
+    let picked: Vec<usize> = (0..lx.len()).step_by(stride).collect();
+    let spacings: Vec<[f64; 3]> = picked.iter().map(|&i| [lx[i] / k, ly[i] / k, h[i]]).collect();
+    let rates: Vec<[f64; 3]> = picked.iter().map(|&i| rates[i]).collect();
+    let start = affine::State {
+        spacing: *spacings.first()?,
+        history: [[0.0; 3]; 6],
+    };
+    // Sub-steps of about the run's strain per step between samples.
+    let per_sample = (run.spec(spec).steps() as usize * stride / lx.len().max(1)).max(1);
+    let responses = affine::strain_path(
+        &lattice(&run.spec(spec), run.mu),
+        &start,
+        &spacings,
+        &rates,
+        per_sample,
+    );
+    Some(responses.iter().map(|r| r.stress).collect())
+}
+
+/// The strain-driven comparison of a run over its first `homogeneous` samples.
+pub struct Driven {
+    /// max over samples and components of |σ_run − σ_law| / p0.
+    pub deviation: f64,
+    /// The same reference at half the sample density, against the full one: a bound on what
+    /// interpolating between samples costs, / p0.
+    pub interpolation: f64,
+    pub sample: usize,
+    pub component: &'static str,
+}
+
+pub fn strain_driven_deviation(
+    spec: &FccSpec,
+    run: &RunSpec,
+    series: &Series,
+    homogeneous: usize,
+) -> Option<Driven> {
+    if spec.boundary != Boundary::Periodic {
+        return None;
+    }
+    let full = strain_driven(spec, run, series, 1)?;
+    let half = strain_driven(spec, run, series, 2)?;
+    let p0 = run.spec(spec).confining_stress;
+    let simulated = [
+        series.column("sxx")?,
+        series.column("syy")?,
+        series.column("szz")?,
+    ];
+    let n = homogeneous.min(full.len());
+    let mut out = Driven {
+        deviation: 0.0,
+        interpolation: 0.0,
+        sample: 0,
+        component: "sxx",
+    };
+    for i in 0..n {
+        for (c, name) in ["sxx", "syy", "szz"].into_iter().enumerate() {
+            let d = (simulated[c][i] - full[i][c]).abs() / p0;
+            if d > out.deviation {
+                (out.deviation, out.sample, out.component) = (d, i, name);
+            }
+            if i % 2 == 0 {
+                let e = (half[i / 2][c] - full[i][c]).abs() / p0;
+                out.interpolation = out.interpolation.max(e);
+            }
+        }
+    }
+    Some(out)
+}
