@@ -342,13 +342,16 @@ pub fn strain_path(
     out
 }
 
-/// The largest σzz/σxx of a path, with its point.
+impl PathPoint {
+    /// σzz/σxx.
+    pub fn ratio(&self) -> f64 {
+        self.response.stress[2] / self.response.stress[0]
+    }
+}
+
+/// The point of a path with the largest σzz/σxx.
 pub fn peak(path: &[PathPoint]) -> Option<&PathPoint> {
-    path.iter().max_by(|a, b| {
-        let ra = a.response.stress[2] / a.response.stress[0];
-        let rb = b.response.stress[2] / b.response.stress[0];
-        ra.total_cmp(&rb)
-    })
+    path.iter().max_by(|a, b| a.ratio().total_cmp(&b.ratio()))
 }
 
 #[cfg(test)]
@@ -391,7 +394,7 @@ mod tests {
             let path =
                 stress_path(&lattice, p0, Conditions::Axisymmetric, f64::INFINITY, 2e-4, 1e-7).unwrap();
             let top = peak(&path).unwrap();
-            let ratio = top.response.stress[2] / top.response.stress[0];
+            let ratio = top.ratio();
             let rigid = thornton::axisymmetric_ratio(mu);
             assert!((ratio / rigid - 1.0).abs() < 2e-4, "μ = {mu}: {ratio} vs {rigid}");
             let [ax, ay, h] = top.state.spacing;
@@ -413,7 +416,7 @@ mod tests {
         let at = |inc: f64| {
             let path = stress_path(&lattice, 1e5, Conditions::PlaneStrain, f64::INFINITY, 1e-3, inc).unwrap();
             let top = peak(&path).unwrap();
-            top.response.stress[2] / top.response.stress[0]
+            top.ratio()
         };
         let (f1, f2, f4) = (at(4e-7), at(2e-7), at(1e-7));
         let ratio = (f2 - f1) / (f4 - f2);

@@ -38,27 +38,33 @@ pub struct Reference {
     /// Strain per increment: the run's strain per step.
     pub increment: f64,
     pub path: Vec<PathPoint>,
-    /// Largest |R(h) − R(h→0)| / R along the path up to the peak (Richardson from h and h/2):
-    /// what integrating the incremental law at the run's step costs against the continuous law.
+    /// Largest |R(h) − R(h→0)| / R along the path up to the peak, with R(h→0) = 2 R(h/2) − R(h)
+    /// (the error is first order): what integrating the incremental law at the run's step costs
+    /// against the continuous law.
     pub step_error: f64,
     /// The continuous law's peak σzz/σxx (Richardson).
     pub continuum_peak: f64,
 }
 
 impl Reference {
-    /// σxx, σyy, σzz at axial strain `eps`, linear between increments.
-    pub fn stress_at(&self, eps: f64) -> [f64; 3] {
+    /// The increment holding axial strain `eps` (the last one beyond the path), and how far
+    /// along it `eps` lies.
+    fn segment(&self, eps: f64) -> (&PathPoint, &PathPoint, f64) {
         let i = ((eps / self.increment).floor().max(0.0) as usize).min(self.path.len() - 2);
         let (a, b) = (&self.path[i], &self.path[i + 1]);
         let f = ((eps - a.axial_strain) / (b.axial_strain - a.axial_strain)).clamp(0.0, 1.0);
+        (a, b, f)
+    }
+
+    /// σxx, σyy, σzz at axial strain `eps`, linear between increments.
+    pub fn stress_at(&self, eps: f64) -> [f64; 3] {
+        let (a, b, f) = self.segment(eps);
         [0, 1, 2].map(|k| a.response.stress[k] + (b.response.stress[k] - a.response.stress[k]) * f)
     }
 
     /// In-layer and layer spacings at axial strain `eps`, and the stretching rates there (1/s).
     pub fn geometry_at(&self, eps: f64, rate: f64) -> ([f64; 3], [f64; 3]) {
-        let i = ((eps / self.increment).floor().max(0.0) as usize).min(self.path.len() - 2);
-        let (a, b) = (&self.path[i], &self.path[i + 1]);
-        let f = ((eps - a.axial_strain) / (b.axial_strain - a.axial_strain)).clamp(0.0, 1.0);
+        let (a, b, f) = self.segment(eps);
         let dt = (b.axial_strain - a.axial_strain) / rate;
         let (sa, sb) = (a.state.spacing, b.state.spacing);
         (
@@ -89,17 +95,16 @@ pub fn reference(spec: &FccSpec, run: &RunSpec) -> Option<Result<Reference, Stri
     Some((|| {
         let coarse = path(increment)?;
         let fine = path(0.5 * increment)?;
+        let peak = |p: &[PathPoint]| affine::peak(p).expect("a path has its start").ratio();
         let top = affine::peak(&coarse).expect("a path has its start").axial_strain;
-        let ratio = |p: &PathPoint| p.response.stress[2] / p.response.stress[0];
         // fine[2i] is at coarse[i]'s strain.
         let step_error = coarse
             .iter()
             .zip(fine.iter().step_by(2))
             .take_while(|(c, _)| c.axial_strain <= top)
-            .map(|(c, f)| (ratio(f) - ratio(c)).abs() / ratio(c))
+            .map(|(c, f)| 2.0 * (f.ratio() - c.ratio()).abs() / c.ratio())
             .fold(0.0, f64::max);
-        let continuum_peak =
-            2.0 * ratio(affine::peak(&fine).expect("start")) - ratio(affine::peak(&coarse).expect("start"));
+        let continuum_peak = 2.0 * peak(&fine) - peak(&coarse);
         Ok(Reference {
             increment,
             path: coarse,
