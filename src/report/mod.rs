@@ -178,6 +178,13 @@ pub fn verdict(check: &Check, meaning: &str) -> String {
         } else {
             "Passes: simulated and analytic values agree to the last digit.".into()
         }
+    } else if let Some(finding) = check
+        .detail
+        .as_ref()
+        .and_then(|d| d.get("finding"))
+        .and_then(|f| f.as_str())
+    {
+        format!("Fails: {finding}.")
     } else if !check.simulated.is_finite() {
         format!("Fails: {meaning} came out non-finite.")
     } else {

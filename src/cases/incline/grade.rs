@@ -42,22 +42,41 @@ pub fn complete(spec: &InclineSpec, series: &mut Series) -> Result<Vec<String>, 
     Ok(derived)
 }
 
-/// The regime at the series' end, classified as for our runs, and the analytic one.
+/// A series' regime, classified as for our runs: from the contact over the regime window where
+/// it gives the normal and friction forces (with the fraction of samples it sticks), else from
+/// the kinematic slip ratio at its end; and that ratio.
+pub fn series_regime(spec: &InclineSpec, phi: f64, series: &Series) -> Option<(Regime, Option<f64>, f64)> {
+    let end = |name: &str| series.column(name).and_then(|c| c.last().copied());
+    let (kinematic, ratio) = classify(
+        end("velocity")?,
+        end("slip_velocity")?,
+        spec.tolerances.regime_threshold,
+    );
+    Some(
+        match window_of(spec, series).and_then(|w| contact_regime(phi, &w)) {
+            Some((regime, sticking)) => (regime, Some(sticking), ratio),
+            None => (kinematic, None, ratio),
+        },
+    )
+}
+
+/// The regime of a submitted run, as `run` states it, and the analytic one.
 pub fn summarize(spec: &InclineSpec, label: &str, series: &Series) -> Params {
     let mut summary = Params::new();
     let phi = expected_runs(spec)
         .into_iter()
         .find(|(l, _)| l == label)
         .and_then(|(_, p)| p.get("friction_deg").and_then(Value::as_f64));
-    let end = |name: &str| series.column(name).and_then(|c| c.last().copied());
-    if let (Some(phi), Some(v), Some(slip)) = (phi, end("velocity"), end("slip_velocity")) {
-        let (regime, ratio) = classify(v, slip, spec.tolerances.regime_threshold);
-        summary.insert("regime".into(), json!(regime.name()));
-        summary.insert(
-            "regime_analytic".into(),
-            json!(spec.analytic(phi).regime().name()),
-        );
-        summary.insert("slip_ratio_at_end".into(), json!(ratio));
+    if let Some(phi) = phi {
+        if let Some((regime, sticking, ratio)) = series_regime(spec, phi, series) {
+            summary.insert("regime".into(), json!(regime.name()));
+            summary.insert("sticking_fraction".into(), json!(sticking.unwrap_or(f64::NAN)));
+            summary.insert(
+                "regime_analytic".into(),
+                json!(spec.analytic(phi).regime().name()),
+            );
+            summary.insert("slip_ratio_at_end".into(), json!(ratio));
+        }
     }
     summary
 }
@@ -66,29 +85,39 @@ pub fn summarize(spec: &InclineSpec, label: &str, series: &Series) -> Params {
 /// smallest rolling angle (regimes classified from the series as for our runs).
 pub fn bracket(spec: &InclineSpec, runs: &[Run]) -> Vec<Scalar> {
     let (mut lo, mut hi) = (0.0f64, spec.angle_deg);
+    let (mut slid, mut rolled) = (false, false);
     for run in runs {
-        let (Some(phi), Some(v), Some(slip)) = (
-            run.params.get("friction_deg").and_then(Value::as_f64),
-            run.series.column("velocity").and_then(|c| c.last().copied()),
-            run.series.column("slip_velocity").and_then(|c| c.last().copied()),
-        ) else {
+        let Some(phi) = run.params.get("friction_deg").and_then(Value::as_f64) else {
             continue;
         };
-        match classify(v, slip, spec.tolerances.regime_threshold).0 {
-            Regime::Sliding => lo = lo.max(phi),
-            Regime::Rolling => hi = hi.min(phi),
+        match series_regime(spec, phi, &run.series).map(|r| r.0) {
+            Some(Regime::Sliding) => {
+                lo = lo.max(phi);
+                slid = true;
+            }
+            Some(Regime::Rolling) => {
+                hi = hi.min(phi);
+                rolled = true;
+            }
+            None => {}
         }
+    }
+    let found = slid && rolled && lo < hi;
+    let mut detail = json!({
+        "bracket_deg": [lo, hi],
+        "found": found,
+        "source": "bracketed from the regimes of the submitted sweep: the code made no transition search",
+    });
+    if !found {
+        detail["finding"] = json!(no_transition(spec, slid, rolled));
     }
     vec![Scalar {
         quantity: "transition_friction_bracket_deg".into(),
         unit: "deg".into(),
         params: Params::new(),
-        value: 0.5 * (lo + hi),
-        uncertainty: Some(0.5 * (hi - lo)),
-        detail: json!({
-            "bracket_deg": [lo, hi],
-            "source": "bracketed from the regimes of the submitted sweep: the code made no transition search",
-        }),
+        value: if found { 0.5 * (lo + hi) } else { f64::NAN },
+        uncertainty: found.then_some(0.5 * (hi - lo)),
+        detail,
     }]
 }
 

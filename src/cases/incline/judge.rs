@@ -215,7 +215,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
         }
     }
     if let Some(found) = outcome.scalar("transition_friction_deg") {
-        checks.push(Check::compare(
+        let check = Check::compare(
             "transition_friction_deg",
             "deg",
             Params::new(),
@@ -223,7 +223,12 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             limiting_friction_angle(spec.shape, spec.angle()).to_degrees(),
             Tolerance::absolute(tol.transition_friction_deg),
             BASIS_TRANSITION,
-        ));
+        );
+        // A search that never saw both regimes has no value to compare: it says so and fails.
+        checks.push(match found.detail.get("finding") {
+            Some(finding) => check.with_detail(json!({"finding": finding})),
+            None => check,
+        });
     }
     Ok(checks)
 }

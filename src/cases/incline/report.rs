@@ -10,7 +10,7 @@ use crate::cases::common::ContactSpec;
 use crate::check::Check;
 use crate::outcome::Outcome;
 use crate::report::figure::Axis;
-use crate::report::format::{sci, sig};
+use crate::report::format::{percent, sci, sig};
 use crate::report::{Presentation, Table};
 
 use super::figures::*;
@@ -359,11 +359,18 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         .runs
         .iter()
         .map(|r| {
-            format!(
-                "φ = {}°: {}",
-                sig(friction_of(r), 4),
-                r.summary.get("regime").and_then(Value::as_str).unwrap_or("?")
-            )
+            let regime = r.summary.get("regime").and_then(Value::as_str).unwrap_or("?");
+            let sticking = r.summary.get("sticking_fraction").and_then(Value::as_f64);
+            let how = match sticking {
+                Some(f) if regime == "rolling" && f < 1.0 => {
+                    format!(
+                        "rolling, with intermittent slip (sticks at {} of the samples)",
+                        percent(f)
+                    )
+                }
+                _ => regime.to_string(),
+            };
+            format!("φ = {}°: {how}", sig(friction_of(r), 4))
         })
         .collect();
     let mismatched = outcome
@@ -371,9 +378,26 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         .iter()
         .filter(|r| r.summary.get("regime") != r.summary.get("regime_analytic"))
         .count();
+    let from_contact = outcome.runs.iter().all(|r| {
+        r.summary
+            .get("sticking_fraction")
+            .and_then(Value::as_f64)
+            .is_some()
+    });
     let regime_sentence = format!(
-        "Regimes at the end of each run (slip ratio |v − ω r| / v against {}): {}. {}",
-        sci(spec.tolerances.regime_threshold),
+        "Regimes {}: {}. {}",
+        if from_contact {
+            format!(
+                "from the contact over the last {} of each run (sliding when the Coulomb cap μN holds at every sample, \
+                 rolling when the contact sticks at some; the slip ratio |v − ω r| / v is reported beside it)",
+                percent(super::simulate::REGIME_WINDOW)
+            )
+        } else {
+            format!(
+                "at the end of each run, from the slip ratio |v − ω r| / v against {} (the series gives no contact forces)",
+                sci(spec.tolerances.regime_threshold)
+            )
+        },
         regimes.join("; "),
         if mismatched == 0 {
             "Each agrees with the analytic regime.".to_string()

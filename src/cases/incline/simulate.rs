@@ -141,6 +141,58 @@ pub struct Simulated {
     pub friction_deg: f64,
     pub series: Series,
     pub end: Vec<f64>,
+    /// (normal force, friction force) at the sample instants of the regime window, also when
+    /// the series is not kept: the regime is read from them.
+    pub window: Vec<(f64, f64)>,
+}
+
+/// The regimes are read over the last fifth of a run.
+pub const REGIME_WINDOW: f64 = 0.2;
+
+/// Relative margin under the Coulomb cap μN at which a contact counts as sticking: the capped
+/// force sits at μN to round-off.
+const CAP_MARGIN: f64 = 1e-9;
+
+/// Whether the contact sticks: it carries a normal force and its friction stays under the cap.
+pub fn sticks(mu: f64, normal: f64, friction: f64) -> bool {
+    normal > 0.0 && friction.abs() < mu * normal * (1.0 - CAP_MARGIN)
+}
+
+/// The regime from the contact over the window: sliding when the Coulomb cap holds at every
+/// sample (or the body is off the plane), rolling when the contact sticks at some; and the
+/// fraction of the samples at which it sticks. This is what the rigid-body regimes mean, and it
+/// survives an undamped contact's oscillation, where the kinematic slip never settles.
+pub fn contact_regime(friction_deg: f64, window: &[(f64, f64)]) -> Option<(Regime, f64)> {
+    if window.is_empty() {
+        return None;
+    }
+    let mu = friction_deg.to_radians().tan();
+    let sticking = window.iter().filter(|(n, f)| sticks(mu, *n, *f)).count();
+    let fraction = sticking as f64 / window.len() as f64;
+    Some((
+        if sticking == 0 {
+            Regime::Sliding
+        } else {
+            Regime::Rolling
+        },
+        fraction,
+    ))
+}
+
+/// (normal force, friction force) of a series' samples in the regime window, where it has both.
+pub fn window_of(spec: &InclineSpec, series: &Series) -> Option<Vec<(f64, f64)>> {
+    let (t, n, f) = (
+        series.column("time")?,
+        series.column("normal_force")?,
+        series.column("friction_force")?,
+    );
+    let start = (1.0 - REGIME_WINDOW) * spec.duration;
+    Some(
+        (0..t.len())
+            .filter(|&i| t[i] >= start)
+            .map(|i| (n[i], f[i]))
+            .collect(),
+    )
 }
 
 /// One release at one friction angle.
@@ -163,6 +215,18 @@ impl WithLaw for Release<'_> {
         }
         let total = spec.steps();
         let chunk = spec.steps_per_sample();
+        let window_start = (1.0 - REGIME_WINDOW) * spec.duration;
+        let (normal_col, friction_col) = (
+            columns()
+                .iter()
+                .position(|c| c.name == "normal_force")
+                .expect("a column"),
+            columns()
+                .iter()
+                .position(|c| c.name == "friction_force")
+                .expect("a column"),
+        );
+        let mut window = Vec::new();
         let mut done = 0;
         while done < total {
             let n = chunk.min(total - done);
@@ -176,8 +240,14 @@ impl WithLaw for Release<'_> {
                 context: format!("unstable at t = {:.6e} s", world.time),
                 instability: Some(reason),
             })?;
-            if self.sampled {
-                series.rows.push(sample(&world));
+            if self.sampled || world.time >= window_start {
+                let row = sample(&world);
+                if world.time >= window_start {
+                    window.push((row[normal_col], row[friction_col]));
+                }
+                if self.sampled {
+                    series.rows.push(row);
+                }
             }
             self.progress.inc(n);
         }
@@ -185,6 +255,7 @@ impl WithLaw for Release<'_> {
             friction_deg: self.friction_deg,
             end: sample(&world),
             series,
+            window,
         })
     }
 }
@@ -259,13 +330,17 @@ pub fn classify(end_velocity: f64, end_slip: f64, threshold: f64) -> (Regime, f6
     (regime, ratio)
 }
 
-fn end_regime(spec: &InclineSpec, sim: &Simulated) -> (Regime, f64) {
+/// A run's regime from its contact over the window, its sticking fraction, and its kinematic
+/// slip ratio at the end (reported beside it).
+fn end_regime(spec: &InclineSpec, sim: &Simulated) -> (Regime, f64, f64) {
     let idx = |name: &str| columns().iter().position(|c| c.name == name).unwrap();
-    classify(
+    let (kinematic, ratio) = classify(
         sim.end[idx("velocity")],
         sim.end[idx("slip_velocity")],
         spec.tolerances.regime_threshold,
-    )
+    );
+    let (regime, sticking) = contact_regime(sim.friction_deg, &sim.window).unwrap_or((kinematic, f64::NAN));
+    (regime, sticking, ratio)
 }
 
 /// Bracket width at which the bisection stops: ±0.01°.
@@ -273,7 +348,8 @@ pub const TRANSITION_RESOLUTION_DEG: f64 = 0.02;
 
 /// Finds the sliding–rolling transition from simulations alone: starts from the sweep's largest
 /// sliding and smallest rolling angle (or from 0° and β), then splits the bracket in three with two
-/// runs in parallel per round until it is under 0.02° wide.
+/// runs in parallel per round until it is under 0.02° wide. Found only when runs of both regimes
+/// bound it: a bracket that still ends at 0° or β is "no transition within" it, never a value.
 fn find_transition(
     spec: &InclineSpec,
     sweep: &[Simulated],
@@ -281,10 +357,17 @@ fn find_transition(
 ) -> Result<Scalar, RunError> {
     let mut lo = 0.0f64;
     let mut hi = spec.angle_deg;
+    let (mut slid, mut rolled) = (false, false);
     for sim in sweep {
         match end_regime(spec, sim).0 {
-            Regime::Sliding => lo = lo.max(sim.friction_deg),
-            Regime::Rolling => hi = hi.min(sim.friction_deg),
+            Regime::Sliding => {
+                lo = lo.max(sim.friction_deg);
+                slid = true;
+            }
+            Regime::Rolling => {
+                hi = hi.min(sim.friction_deg);
+                rolled = true;
+            }
         }
     }
     let mut evaluations = Vec::new();
@@ -307,9 +390,12 @@ fn find_transition(
                 )
             })
             .collect::<Result<_, _>>()?;
-        let regimes: Vec<(Regime, f64)> = found.iter().map(|s| end_regime(spec, s)).collect();
-        for (phi, (regime, ratio)) in probes.iter().zip(&regimes) {
-            evaluations.push(json!({"friction_deg": phi, "regime": regime.name(), "slip_ratio": ratio}));
+        let regimes: Vec<(Regime, f64, f64)> = found.iter().map(|s| end_regime(spec, s)).collect();
+        for (phi, (regime, sticking, ratio)) in probes.iter().zip(&regimes) {
+            evaluations.push(json!({"friction_deg": phi, "regime": regime.name(),
+                "sticking_fraction": sticking, "slip_ratio": ratio}));
+            slid |= *regime == Regime::Sliding;
+            rolled |= *regime == Regime::Rolling;
         }
         match (regimes[0].0, regimes[1].0) {
             (Regime::Rolling, _) => hi = probes[0],
@@ -320,18 +406,34 @@ fn find_transition(
             (Regime::Sliding, Regime::Sliding) => lo = probes[1],
         }
     }
+    let found = consistent && slid && rolled;
+    let mut detail = json!({
+        "bracket_deg": [lo, hi],
+        "consistent": consistent,
+        "found": found,
+        "evaluations": evaluations,
+    });
+    if !found {
+        detail["finding"] = json!(no_transition(spec, slid, rolled));
+    }
     Ok(Scalar {
         quantity: "transition_friction_deg".into(),
         unit: "deg".into(),
         params: Params::new(),
-        value: if consistent { 0.5 * (lo + hi) } else { f64::NAN },
-        uncertainty: consistent.then_some(0.5 * (hi - lo)),
-        detail: json!({
-            "bracket_deg": [lo, hi],
-            "consistent": consistent,
-            "evaluations": evaluations,
-        }),
+        value: if found { 0.5 * (lo + hi) } else { f64::NAN },
+        uncertainty: found.then_some(0.5 * (hi - lo)),
+        detail,
     })
+}
+
+/// What a search without both regimes says instead of a value.
+pub fn no_transition(spec: &InclineSpec, slid: bool, rolled: bool) -> String {
+    let seen = match (slid, rolled) {
+        (true, false) => "every run slid",
+        (false, true) => "every run rolled",
+        _ => "the regimes did not order by friction angle",
+    };
+    format!("no transition within [0°, {}°]: {seen}", spec.angle_deg)
 }
 
 pub(super) fn friction_params(friction_deg: f64) -> Params {
@@ -366,9 +468,10 @@ pub fn run(spec: &InclineSpec, progress: &ProgressBar) -> Result<Outcome, RunErr
     let runs = sweep
         .into_iter()
         .map(|sim| {
-            let (regime, ratio) = end_regime(spec, &sim);
+            let (regime, sticking, ratio) = end_regime(spec, &sim);
             let mut summary = Params::new();
             summary.insert("regime".into(), json!(regime.name()));
+            summary.insert("sticking_fraction".into(), json!(sticking));
             summary.insert(
                 "regime_analytic".into(),
                 json!(spec.analytic(sim.friction_deg).regime().name()),

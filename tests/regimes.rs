@@ -1,0 +1,97 @@
+//! Regimes from the contact's state: an undamped soft disk, whose kinematic slip never settles,
+//! still finds its transition; a search without both regimes says so instead of a value.
+
+mod common;
+
+use std::path::Path;
+
+use demverify::cases;
+use demverify::grade;
+use indicatif::ProgressBar;
+
+const SOFT: &str = "tests/fixtures/incline-disk-soft-undamped.toml";
+
+#[test]
+fn an_undamped_soft_disk_finds_its_transition_from_the_contact() {
+    let file = cases::load(Path::new(SOFT)).unwrap();
+    let outcome = file.spec.run(&ProgressBar::hidden()).unwrap();
+    let found = outcome.scalar("transition_friction_deg").unwrap();
+    let limit = (30f64.to_radians().tan() / 3.0).atan().to_degrees();
+    assert!((found.value - limit).abs() < 0.05, "{} vs {limit}", found.value);
+    for run in &outcome.runs {
+        let phi = run.params["friction_deg"].as_f64().unwrap();
+        let sticking = run.summary["sticking_fraction"].as_f64().unwrap();
+        if phi > limit {
+            // Above φ_L the contact sticks at times and slips while N passes through zero.
+            assert_eq!(run.summary["regime"], "rolling", "φ = {phi}");
+            assert!(sticking > 0.0 && sticking < 1.0, "φ = {phi}: {sticking}");
+        } else {
+            assert_eq!(run.summary["regime"], "sliding", "φ = {phi}");
+            assert_eq!(sticking, 0.0);
+        }
+        // The kinematic slip ratio, which the regimes were once read from, never settles here.
+        assert!(
+            run.summary["slip_ratio_at_end"].as_f64().unwrap().abs() > 1e-3,
+            "φ = {phi}"
+        );
+    }
+    let checks = file.spec.judge(&outcome).unwrap();
+    let transition = checks
+        .iter()
+        .find(|c| c.quantity == "transition_friction_deg")
+        .unwrap();
+    assert!(transition.passed, "{transition:#?}");
+}
+
+/// A submitted sweep that only ever slides bounds no transition: no value, and the sentence.
+#[test]
+fn a_sweep_of_one_regime_reports_no_transition() {
+    let text = std::fs::read_to_string(SOFT).unwrap().replace(
+        "friction_deg = [5.0, 10.0, 10.8, 10.95, 15.0, 20.0, 25.0]",
+        "friction_deg = [5.0, 10.0]",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let case_path = dir.path().join("case.toml");
+    std::fs::write(&case_path, text).unwrap();
+    let file = cases::load(&case_path).unwrap();
+    let outcome = file.spec.run(&ProgressBar::hidden()).unwrap();
+    let results = dir.path().join("results");
+    std::fs::create_dir(&results).unwrap();
+    for r in &outcome.runs {
+        std::fs::write(results.join(format!("{}.csv", r.label)), r.series.to_csv()).unwrap();
+    }
+    // Another code's submission: no transition search of its own.
+    std::fs::write(
+        results.join(grade::SUBMISSION),
+        "[code]\nname = \"other\"\nversion = \"1\"\n",
+    )
+    .unwrap();
+    let (_, graded) = grade::outcome(file.spec.as_ref(), &case_path, &results).unwrap();
+    let bracket = graded.scalar("transition_friction_bracket_deg").unwrap();
+    assert!(bracket.value.is_nan() && bracket.uncertainty.is_none());
+    assert_eq!(
+        bracket.detail["finding"],
+        "no transition within [0°, 30°]: every run slid"
+    );
+
+    // The same sentence is a search's failed check, never a bound printed as a value.
+    let mut ours = outcome.clone();
+    let scalar = ours
+        .scalars
+        .iter_mut()
+        .find(|s| s.quantity == "transition_friction_deg")
+        .unwrap();
+    scalar.value = f64::NAN;
+    scalar.uncertainty = None;
+    scalar.detail["finding"] = "no transition within [0°, 30°]: every run slid".into();
+    let checks = file.spec.judge(&ours).unwrap();
+    let check = checks
+        .iter()
+        .find(|c| c.quantity == "transition_friction_deg")
+        .unwrap();
+    assert!(!check.passed);
+    assert_eq!(
+        demverify::report::verdict(check, "the transition"),
+        "Fails: no transition within [0°, 30°]: every run slid."
+    );
+}
