@@ -41,6 +41,28 @@ fn an_undamped_soft_disk_finds_its_transition_from_the_contact() {
         .find(|c| c.quantity == "transition_friction_deg")
         .unwrap();
     assert!(transition.passed, "{transition:#?}");
+    // The rigid checks fail, and say why: the undamped contact, estimated from the case.
+    for c in checks.iter().filter(|c| c.quantity == "angular_velocity_at_end") {
+        assert!(!c.passed, "{c:#?}");
+        let v = demverify::report::verdict(c, "ω at the end");
+        assert!(
+            v.contains("undamped contact") && !v.contains("does not reproduce"),
+            "{v}"
+        );
+        // Sliding: the estimate is an upper bound on what the run shows.
+        if let Some(cost) = c.detail.as_ref().unwrap()["elastic_cost"].as_f64() {
+            assert!(c.rel_error.unwrap() <= cost, "{c:#?}");
+        }
+    }
+}
+
+/// A damped contact's checks carry no such note.
+#[test]
+fn a_damped_disk_has_no_elastic_note() {
+    let (_, checks) = common::run_case("cases/incline-disk-kebray1995.toml");
+    assert!(checks
+        .iter()
+        .all(|c| c.detail.as_ref().is_none_or(|d| d.get("note").is_none())));
 }
 
 /// A submitted sweep that only ever slides bounds no transition: no value, and the sentence.

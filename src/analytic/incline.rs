@@ -305,6 +305,54 @@ impl CompliantRelease {
     }
 }
 
+/// A release, just touching, on undamped linear springs (normal k_n, tangential k_t): the body
+/// drops onto the plane and the normal force never settles, N = m g cos β (1 − cos ω_n t) with
+/// ω_n = √(k_n/m), between 0 and twice its rigid value for the whole run. What that costs the
+/// rigid body, estimated before any run:
+/// - sliding with the friction at μN throughout, ω = μ r m g cos β / I · (t − sin ω_n t / ω_n)
+///   and so on: the oscillation leaves up to 2/(ω_n t)² of θ, 1/(ω_n t) of ω and
+///   μ g cos β/(ω_n v) of v;
+/// - but the friction follows a rising cap only while k_t s > μ dN/dt, s the slip velocity: with
+///   the rigid slip s = ṡ t that holds after t* = μ m g cos β ω_n / (k_t ṡ), and before it the
+///   friction lags μN. Up to t*/t of the friction impulse is missing (measured on a soft disk,
+///   ks/kn = 0.1 on 30°: ω off by 3.7e-3 at 5° against t*/t = 8.5e-3, 8.8e-3 at 10° against 0.11);
+/// - rolling: the contact slips every time N passes through zero, so rigid rolling is out of
+///   reach (no estimate).
+#[derive(Clone, Copy, Debug)]
+pub struct UndampedRelease {
+    pub rigid: Incline,
+    pub normal_frequency: f64,
+    pub tangential_stiffness: f64,
+}
+
+impl UndampedRelease {
+    /// t*: until then the friction lags its rising cap (sliding; infinite without slip).
+    pub fn catch_up_time(&self) -> f64 {
+        let r = &self.rigid;
+        let slip_rate = r.acceleration() - r.angular_acceleration() * r.radius;
+        let mu = r.friction_angle.tan();
+        mu * r.normal_force() * self.normal_frequency / (self.tangential_stiffness * slip_rate.abs())
+    }
+
+    /// Upper estimate of the relative departure from the rigid body at t, for (θ, ω, v), of a
+    /// sliding release; `None` rolling.
+    pub fn elastic_cost(&self, t: f64) -> Option<(f64, f64, f64)> {
+        let r = &self.rigid;
+        if r.regime() == Regime::Rolling {
+            return None;
+        }
+        let wt = self.normal_frequency * t;
+        let lag = self.catch_up_time().min(t) / t;
+        let mu = r.friction_angle.tan();
+        let drop = mu * r.gravity * r.angle.cos();
+        Some((
+            2.0 / (wt * wt) + lag,
+            1.0 / wt + lag,
+            (drop / self.normal_frequency + drop * lag * t) / r.velocity(t).abs(),
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

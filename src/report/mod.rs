@@ -161,7 +161,17 @@ pub fn params_text(
 }
 
 /// One plain sentence on what a check's outcome means.
+/// The check's verdict in a sentence. A failure says why where the case knows it (a `finding`
+/// instead of a value, a `note` on what the physics leaves within reach); else that the code does
+/// not reproduce the analytic value.
 pub fn verdict(check: &Check, meaning: &str) -> String {
+    let said = |key: &str| {
+        check
+            .detail
+            .as_ref()
+            .and_then(|d| d.get(key))
+            .and_then(|n| n.as_str())
+    };
     let measure = match check.tolerance_kind {
         crate::check::ToleranceKind::Relative => "relative error",
         crate::check::ToleranceKind::Absolute => "error",
@@ -178,21 +188,17 @@ pub fn verdict(check: &Check, meaning: &str) -> String {
         } else {
             "Passes: simulated and analytic values agree to the last digit.".into()
         }
-    } else if let Some(finding) = check
-        .detail
-        .as_ref()
-        .and_then(|d| d.get("finding"))
-        .and_then(|f| f.as_str())
-    {
+    } else if let Some(finding) = said("finding") {
         format!("Fails: {finding}.")
     } else if !check.simulated.is_finite() {
         format!("Fails: {meaning} came out non-finite.")
     } else {
         format!(
-            "Fails: {meaning} is off by a {measure} of {}, {}× the tolerance {}; the code does not reproduce the analytic value here.",
+            "Fails: {meaning} is off by a {measure} of {}, {}× the tolerance {}; {}.",
             sci(check.error()),
             sig(ratio, 3),
-            sci(check.tolerance)
+            sci(check.tolerance),
+            said("note").unwrap_or("the code does not reproduce the analytic value here")
         )
     }
 }

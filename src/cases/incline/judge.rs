@@ -1,6 +1,7 @@
 //! Judging an incline outcome against the rigid-body solution, from its series and scalars alone.
 
 use super::*;
+use crate::report::format::{sci, sig};
 
 /// The parameters and numerics the report states, with units in the names' documentation.
 pub fn parameters(spec: &InclineSpec) -> Params {
@@ -120,32 +121,67 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
         let a = spec.analytic(phi);
         let params = friction_params(phi);
         let rel = Tolerance::relative;
-        checks.push(Check::compare(
-            "rotation_at_end",
-            "rad",
-            params.clone(),
-            theta[last],
-            a.rotation(t_end),
-            rel(tol.rotation_at_end),
-            BASIS_KINEMATICS,
+        // What an undamped normal contact leaves of the rigid body, estimated from the case
+        // before any run: said beside each rigid check, and in its verdict where it exceeds the
+        // tolerance.
+        let undamped = spec.undamped_release(phi);
+        let elastic = |cost: Option<f64>, tolerance: f64| -> Option<Value> {
+            let model = undamped.as_ref()?;
+            let note = match cost {
+                Some(c) if c > tolerance => format!(
+                    "undamped contact: the normal force oscillates by ±100 % at {} rad/s for the whole run and the friction lags its rising cap for the first {} s, which leaves up to {} of the rigid body here (estimated from the case); add contact damping",
+                    sig(model.normal_frequency, 3),
+                    sig(model.catch_up_time().min(t_end), 2),
+                    sci(c)
+                ),
+                Some(_) => return Some(json!({"elastic_cost": cost})),
+                None => "undamped contact: the normal force passes through zero every normal period and the contact slips while it does, so rigid rolling is out of reach; add contact damping".into(),
+            };
+            Some(json!({"elastic_cost": cost, "note": note}))
+        };
+        let costs = undamped.and_then(|m| m.elastic_cost(t_end));
+        let with = |check: Check, cost: Option<f64>, tolerance: f64| match elastic(cost, tolerance) {
+            Some(d) => check.with_detail(d),
+            None => check,
+        };
+        checks.push(with(
+            Check::compare(
+                "rotation_at_end",
+                "rad",
+                params.clone(),
+                theta[last],
+                a.rotation(t_end),
+                rel(tol.rotation_at_end),
+                BASIS_KINEMATICS,
+            ),
+            costs.map(|c| c.0),
+            tol.rotation_at_end,
         ));
-        checks.push(Check::compare(
-            "angular_velocity_at_end",
-            "rad/s",
-            params.clone(),
-            omega[last],
-            a.angular_velocity(t_end),
-            rel(tol.angular_velocity_at_end),
-            BASIS_KINEMATICS,
+        checks.push(with(
+            Check::compare(
+                "angular_velocity_at_end",
+                "rad/s",
+                params.clone(),
+                omega[last],
+                a.angular_velocity(t_end),
+                rel(tol.angular_velocity_at_end),
+                BASIS_KINEMATICS,
+            ),
+            costs.map(|c| c.1),
+            tol.angular_velocity_at_end,
         ));
-        checks.push(Check::compare(
-            "velocity_at_end",
-            "m/s",
-            params.clone(),
-            velocity[last],
-            a.velocity(t_end),
-            rel(tol.velocity_at_end),
-            BASIS_KINEMATICS,
+        checks.push(with(
+            Check::compare(
+                "velocity_at_end",
+                "m/s",
+                params.clone(),
+                velocity[last],
+                a.velocity(t_end),
+                rel(tol.velocity_at_end),
+                BASIS_KINEMATICS,
+            ),
+            costs.map(|c| c.2),
+            tol.velocity_at_end,
         ));
         let window: Vec<f64> = time
             .iter()

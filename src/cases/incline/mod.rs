@@ -20,7 +20,7 @@ use serde_json::{json, Value};
 use crate::analytic::hertz;
 use crate::analytic::incline::{
     limiting_friction_angle, seed_eq_2_1_disk_limit, CompliantRelease, Incline, Regime, Shape,
-    TangentialContact,
+    TangentialContact, UndampedRelease,
 };
 use crate::cases::common::{ContactSpec, RawContact, RunError};
 use crate::cases::{Case, CaseKind};
@@ -404,6 +404,25 @@ impl InclineSpec {
             self.analytic(friction_deg),
             with_law(self, friction_deg, TangentialProbe),
         )
+    }
+
+    /// The undamped normal oscillation of a release from touching on undamped linear springs,
+    /// where it never settles; `None` for any other contact or start.
+    pub fn undamped_release(&self, friction_deg: f64) -> Option<UndampedRelease> {
+        match self.contact {
+            ContactSpec::Linear {
+                normal_stiffness,
+                shear_stiffness,
+                damping_ratio,
+            } if damping_ratio == 0.0 && self.initial_state == InitialState::Touching => {
+                Some(UndampedRelease {
+                    rigid: self.analytic(friction_deg),
+                    normal_frequency: (normal_stiffness / self.mass_inertia().0).sqrt(),
+                    tangential_stiffness: shear_stiffness,
+                })
+            }
+            _ => None,
+        }
     }
 
     /// Normal force the contact carries at rest, m g cos β (N).
