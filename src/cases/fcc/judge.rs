@@ -116,7 +116,8 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
         let (mu, mode, b) = (this.mu, this.mode, this.b);
         // A run without samples stopped: its code caught it going unstable, or it failed.
         let stopped = run.series.rows.is_empty();
-        if this.timestep_fraction.is_some_and(|f| f >= 1.0) {
+        let dt = this.timestep(spec);
+        if this.timestep_fraction.is_some() && dt > spec.isotropic_critical_step() {
             // Above the critical step velocity Verlet diverges: the run must be caught, not judged.
             checks.push(Check::compare(
                 "instability_detected",
@@ -127,6 +128,11 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 Tolerance::absolute(0.5),
                 BASIS_INSTABILITY,
             ));
+            continue;
+        }
+        if stopped && this.timestep_fraction.is_some_and(|f| f >= 1.0) {
+            // Between Δt_crit and the isotropic lattice's critical step a caught run is physics,
+            // not a failure (see BASIS_INSTABILITY): nothing to judge.
             continue;
         }
         if stopped {

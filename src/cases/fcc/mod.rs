@@ -273,9 +273,13 @@ slide: they keep the force of their fixed overlap (the isotropic one), which add
 part at the cell's geometry plus that contact force; 2e-3 as for the peak, plus what the \
 friction's turn into the plane-strain sliding direction does to σyy (measured on the exact \
 reference at the peak, `friction_turning`).";
-pub const BASIS_INSTABILITY: &str = "Velocity Verlet is unstable above 2/ω_max: the lattice's \
-round-off grows by a factor above 2 per step and must be caught (overlap beyond 5 % of the \
-radius, or a non-finite state) and reported, never judged as a result.";
+pub const BASIS_INSTABILITY: &str = "Velocity Verlet is unstable above 2/ω_max: above the \
+isotropic lattice's critical step (1.20 times the stated Δt_crit, which takes the stiffness at \
+3 f0) the lattice's round-off grows by a factor above 2 per step from the first step, and must be \
+caught (overlap beyond 5 % of the radius, a cell the servo loses, or a non-finite state) and \
+reported, never judged as a result. Between 1 and 1.20 Δt_crit whether a run goes unstable \
+depends on how far the shear stiffens the fastest mode's contacts: one that completes is judged \
+as any run, one that is caught has nothing to judge.";
 pub const BASIS_STOPPED: &str = "A run below the critical step that stops before its end (an \
 instability caught, a consolidation that does not settle, a cell the servo loses) has no peak to \
 judge: it is one failed check, its reason in the run's summary, and the case's other runs are \
@@ -492,9 +496,21 @@ impl FccSpec {
     /// Critical step of the lattice with rotations blocked: 2/ω_max, ω_max² = 8(k_n + k_t)/m, with
     /// the stiffnesses at three times the isotropic contact force (the axial contacts load up in shear).
     pub fn critical_step(&self) -> f64 {
+        self.critical_step_at(3.0)
+    }
+
+    /// The critical step of the isotropic lattice, where every run starts: all twelve contacts at
+    /// f0. A step above it is unstable from the first step, whatever the size (Hertz: ω ∝ f^(1/6),
+    /// so it is 3^(1/6) = 1.20 times `critical_step`); between the two, whether a run goes unstable
+    /// depends on how far its shear stiffens the contacts of the fastest mode.
+    pub fn isotropic_critical_step(&self) -> f64 {
+        self.critical_step_at(1.0)
+    }
+
+    fn critical_step_at(&self, force_factor: f64) -> f64 {
         let (f, _) = self.isotropic_contact();
         let law = self.law(0.0);
-        let delta = hertz::static_overlap(3.0 * f, law.e_star, self.diameter / 4.0);
+        let delta = hertz::static_overlap(force_factor * f, law.e_star, self.diameter / 4.0);
         let c = crate::engine::ContactLaw::coefficients(&law, delta, self.diameter / 4.0, self.mass() / 2.0);
         2.0 / (8.0 * (c.normal_stiffness + c.tangential_stiffness) / self.mass()).sqrt()
     }
