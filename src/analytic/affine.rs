@@ -199,6 +199,8 @@ pub fn stress_path(
     }];
     let mut state = start;
     let mut lateral = [start.spacing[0], start.spacing[1]];
+    // What the spacings resolve of the stress: σ ∝ δ^(3/2), δ = d − l.
+    let resolution = 16.0 * f64::EPSILON * lattice.diameter / (lattice.diameter - start.spacing[0]);
     for i in 1..=steps {
         let eps = strain * i as f64 / steps as f64;
         let dt = if rate.is_finite() {
@@ -264,7 +266,7 @@ pub fn stress_path(
         let Some((size, next, response)) = best else {
             unreachable!("one iteration at least")
         };
-        if size > 1e-9 {
+        if size > resolution.max(1e-9) {
             return Err(format!(
                 "the stress conditions cannot be met at ε = {eps:e} (residual {size:.1e} of p0)"
             ));
@@ -386,24 +388,44 @@ mod tests {
     }
 
     #[test]
-    fn the_axisymmetric_peak_is_thorntons_as_the_contacts_stiffen() {
-        // Deep in sliding the ratio follows the deformed cell's angle; at a vanishing stress the
-        // overlaps vanish and it is Thornton's rigid value.
-        for (mu, p0) in [(0.1, 1e3), (0.3, 1e3), (0.5, 1e3)] {
+    fn the_axisymmetric_peak_tends_to_thorntons_as_the_overlap_vanishes() {
+        // The peak is the deformed cell's value to round-off at every stress, and Thornton's rigid
+        // value as δ/d ∝ p0^(2/3) → 0: a tenth of p0 takes a 4.64th of the deviation.
+        for mu in [0.1, 0.3, 0.5] {
             let lattice = knight(mu);
-            let path =
-                stress_path(&lattice, p0, Conditions::Axisymmetric, f64::INFINITY, 2e-4, 1e-7).unwrap();
-            let top = peak(&path).unwrap();
-            let ratio = top.ratio();
-            let rigid = thornton::axisymmetric_ratio(mu);
-            assert!((ratio / rigid - 1.0).abs() < 2e-4, "μ = {mu}: {ratio} vs {rigid}");
-            let [ax, ay, h] = top.state.spacing;
-            let theta = thornton::interlayer_angle(ax, ay, h);
-            let corrected = thornton::axisymmetric_ratio_at_angle(mu, theta);
-            assert!(
-                (ratio / corrected - 1.0).abs() < 1e-6,
-                "μ = {mu}: {ratio} vs {corrected}"
-            );
+            let mut last = f64::NAN;
+            for p0 in [1e5, 1e4, 1e3, 1e2] {
+                // The strain to the peak scales with the overlap too.
+                let strain = 4e-3 * (p0 / 1e5f64).powf(2.0 / 3.0);
+                let path = stress_path(
+                    &lattice,
+                    p0,
+                    Conditions::Axisymmetric,
+                    f64::INFINITY,
+                    strain,
+                    strain / 4000.0,
+                )
+                .unwrap();
+                let top = peak(&path).unwrap();
+                let [ax, ay, h] = top.state.spacing;
+                let corrected =
+                    thornton::axisymmetric_ratio_at_angle(mu, thornton::interlayer_angle(ax, ay, h));
+                assert!(
+                    (top.ratio() / corrected - 1.0).abs() < 1e-9,
+                    "μ = {mu}, p0 = {p0}: {} vs {corrected}",
+                    top.ratio()
+                );
+                let deviation = 1.0 - top.ratio() / thornton::axisymmetric_ratio(mu);
+                if last.is_finite() {
+                    let fall = last / deviation;
+                    assert!(
+                        (fall / 10f64.powf(2.0 / 3.0) - 1.0).abs() < 0.02,
+                        "μ = {mu}, p0 = {p0}: {fall}"
+                    );
+                }
+                last = deviation;
+            }
+            assert!(last > 0.0 && last < 5e-5, "μ = {mu}: {last}");
         }
     }
 
