@@ -56,6 +56,56 @@ fn an_undamped_soft_disk_finds_its_transition_from_the_contact() {
     }
 }
 
+/// The undamped contact's exact motion (normal force 1 − cos ω_n t, the friction elastic or at
+/// its cap, in closed form phase by phase) is what such a run measures the integrator against:
+/// the `*_compliant` checks pass at velocity Verlet's (ω Δt)²/24, and a friction one step off
+/// (what a first-order spring update does) fails them.
+#[test]
+fn an_undamped_soft_disk_meets_its_exact_motion() {
+    let file = cases::load(Path::new(SOFT)).unwrap();
+    let outcome = file.spec.run(&ProgressBar::hidden()).unwrap();
+    let checks = file.spec.judge(&outcome).unwrap();
+    let compliant: Vec<_> = checks
+        .iter()
+        .filter(|c| c.quantity.ends_with("_compliant"))
+        .collect();
+    // Three per run, every run: sliding and rolling with intermittent slip alike.
+    assert_eq!(compliant.len(), 3 * outcome.runs.len());
+    // ω_n = √(1e8/8325.0), Ω = √(3e7/8325.0), Δt = 2e-5: ((ω_n Δt)² + (Ω Δt)²)/24 + 1e-10.
+    let mass = 2650.0 * std::f64::consts::PI;
+    let expected = (1e8 / mass + 3e7 / mass) * 4e-10 / 24.0 + 1e-10;
+    for c in &compliant {
+        assert!(c.passed, "{c:#?}");
+        assert!((c.tolerance / expected - 1.0).abs() < 1e-12, "{c:#?}");
+        assert!(c.basis.contains("(ω Δt)²/24"), "{}", c.basis);
+    }
+    // Worst measured: ω at 5°, 10.8° and 10°, about 0.37 of the tolerance.
+    let worst = compliant
+        .iter()
+        .map(|c| c.rel_error.unwrap() / c.tolerance)
+        .fold(0.0, f64::max);
+    assert!(worst > 0.05 && worst < 0.6, "{worst}");
+
+    // The same runs with the friction acting one step early: ω and θ gain Δt/t and 2Δt/t.
+    let mut early = outcome.clone();
+    for run in &mut early.runs {
+        let t_end = run.series.column("time").unwrap().last().copied().unwrap();
+        let lead = 2e-5 / t_end;
+        for (name, factor) in [("angular_velocity", 1.0 + lead), ("rotation", 1.0 + 2.0 * lead)] {
+            let col = run.series.columns.iter().position(|c| c.name == name).unwrap();
+            for row in &mut run.series.rows {
+                row[col] *= factor;
+            }
+        }
+    }
+    let checks = file.spec.judge(&early).unwrap();
+    for c in checks.iter().filter(|c| {
+        c.quantity == "angular_velocity_at_end_compliant" || c.quantity == "rotation_at_end_compliant"
+    }) {
+        assert!(!c.passed, "{c:#?}");
+    }
+}
+
 /// A damped contact's checks carry no such note.
 #[test]
 fn a_damped_disk_has_no_elastic_note() {

@@ -4,3 +4,4 @@ pub mod affine;
 pub mod hertz;
 pub mod incline;
 pub mod thornton;
+pub mod undamped;

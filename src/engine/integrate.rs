@@ -134,7 +134,11 @@ type KickRefs<'a> = (
 /// What the contact loops read of one particle. The drift leaves half-step velocities; the viscous
 /// terms need those at the new time, so they are predicted `h` ahead with the last forces (a
 /// first-order lag in every damped contact otherwise: Δt/2 in the rise of a damped friction
-/// force). Then the force starts from gravity and the torque from zero.
+/// force). The tangential spring advances by the same velocity times Δt, which is centred only
+/// without the prediction: an undamped world predicts nothing (`h` = 0), so its springs are
+/// second order (with the prediction an undamped friction force leads by about Δt/2 while it
+/// builds up, measured as 0.76 Δt of ω̇ on a soft disk). Then the force starts from gravity and the
+/// torque from zero.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn begin_contact_state(
@@ -167,6 +171,12 @@ impl<L: ContactLaw> World<L> {
     /// read, in one pass: then the forces start from gravity.
     pub(super) fn first_half(&mut self, dt: f64) {
         let h = 0.5 * dt;
+        // How far ahead the contact loops see the velocities: see `begin_contact_state`.
+        let lead = if self.law.viscous() || self.params.local_damping > 0.0 {
+            h
+        } else {
+            0.0
+        };
         let (blocked, gravity) = (self.params.rotations_blocked, self.params.gravity);
         let mut factor = Vector3::repeat(1.0);
         let mut frame = None;
@@ -186,8 +196,7 @@ impl<L: ContactLaw> World<L> {
             each_particle!(
                 |(_, (x, v, s, f, im)): (usize, TranslationDrift)| {
                     // On copies, as in `finish_forces`.
-                    let kick = *f * (h * im);
-                    let velocity = *v + kick;
+                    let velocity = *v + *f * (h * im);
                     let mut position = *x + velocity * dt;
                     if let Some(c) = frame {
                         position = position.component_mul(&factor);
@@ -196,7 +205,7 @@ impl<L: ContactLaw> World<L> {
                     *v = velocity;
                     *x = position;
                     s.position = position;
-                    s.velocity = velocity + kick;
+                    s.velocity = velocity + *f * (lead * im);
                     *f = gravity * s.mass;
                 },
                 x: mut p.position,
@@ -220,7 +229,7 @@ impl<L: ContactLaw> World<L> {
                     *x = x.component_mul(&factor);
                     c.wrap(x);
                 }
-                begin_contact_state(s, spin, f, t, x, v, w, *im, *ii, h, blocked, gravity);
+                begin_contact_state(s, spin, f, t, x, v, w, *im, *ii, lead, blocked, gravity);
             },
             x: mut p.position,
             v: mut p.velocity,

@@ -82,19 +82,30 @@ pub(super) fn error_figure(spec: &InclineSpec, outcome: &Outcome, compliant: boo
     let mut curves = Vec::new();
     for (k, run) in outcome.runs.iter().enumerate() {
         let phi = friction_of(run);
-        let reference: Box<dyn Fn(f64) -> f64> = if compliant {
-            match spec.compliant_release(phi) {
-                Some(model) => Box::new(move |t| model.state(t).0),
-                None => continue,
+        let simulated: Vec<(f64, f64)> = column_points(run, "rotation")
+            .into_iter()
+            .filter(|&(t, _)| t > 0.0)
+            .collect();
+        let times: Vec<f64> = simulated.iter().map(|p| p.0).collect();
+        let reference: Vec<f64> = if compliant {
+            if let Some(motion) = spec.undamped_motion(phi) {
+                match motion.samples(&times) {
+                    Some(samples) => samples.iter().map(|s| s.rotation).collect(),
+                    None => continue,
+                }
+            } else if let Some(model) = spec.compliant_release(phi) {
+                times.iter().map(|&t| model.state(t).0).collect()
+            } else {
+                continue;
             }
         } else {
             let a = spec.analytic(phi);
-            Box::new(move |t| a.rotation(t))
+            times.iter().map(|&t| a.rotation(t)).collect()
         };
-        let points: Vec<(f64, f64)> = column_points(run, "rotation")
-            .into_iter()
-            .filter(|&(t, _)| t > 0.0)
-            .map(|(t, theta)| (t, (theta / reference(t) - 1.0).abs()))
+        let points: Vec<(f64, f64)> = simulated
+            .iter()
+            .zip(&reference)
+            .map(|(&(t, theta), r)| (t, (theta / r - 1.0).abs()))
             .collect();
         curves.push(Curve {
             label: run_label(spec, phi),
@@ -104,7 +115,18 @@ pub(super) fn error_figure(spec: &InclineSpec, outcome: &Outcome, compliant: boo
             legend: true,
         });
     }
-    let (id, title, caption) = if compliant {
+    let (id, title, caption) = if compliant && spec.undamped_release(0.0).is_some() {
+        (
+            "rotation-error-compliant",
+            "Relative error of the accumulated rotation against the undamped contact's exact motion",
+            "What is left once the undamped contact's own motion is accounted for (the normal force \
+             oscillating between 0 and 2 M g cos β, the friction lagging its rising cap and slipping \
+             near every touch): the integrator's error. The dashed level is the tolerance, applied \
+             at the end of the run; in the first tens of milliseconds θ is still small (it grows as \
+             t⁴ while the friction builds up with the normal force), so the same second-order error \
+             is a larger fraction of it. Values of exactly zero are not drawn on the log axis.",
+        )
+    } else if compliant {
         (
             "rotation-error-compliant",
             "Relative error of the accumulated rotation against the compliant start-up solution",
@@ -131,6 +153,15 @@ pub(super) fn error_figure(spec: &InclineSpec, outcome: &Outcome, compliant: boo
             },
         )
     };
+    if let (true, Some((tolerance, _, _))) = (compliant, spec.undamped_tolerance()) {
+        curves.push(Curve {
+            label: "tolerance (at the end)".into(),
+            colour: outcome.runs.len(),
+            style: Style::Dashed,
+            points: vec![(0.0, tolerance), (spec.duration, tolerance)],
+            legend: true,
+        });
+    }
     Figure {
         id: id.into(),
         title: title.into(),

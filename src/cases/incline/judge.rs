@@ -216,7 +216,39 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             Tolerance::absolute(tol.slip_ratio),
             BASIS_SLIP,
         ));
-        if let Some(model) = spec.compliant_release(phi) {
+        if let (Some(motion), Some((tolerance, normal, slip))) =
+            (spec.undamped_motion(phi), spec.undamped_tolerance())
+        {
+            let exact = motion.samples(&[t_end]).ok_or_else(|| {
+                format!(
+                    "run `{}`: the undamped contact's exact motion did not resolve",
+                    run.label
+                )
+            })?[0];
+            let basis = basis_undamped(tolerance, normal, slip, spec.timestep, spec.duration);
+            let mut p = friction_params(phi);
+            p.insert("reference".into(), json!("undamped exact motion"));
+            for (quantity, unit, simulated, reference) in [
+                ("rotation_at_end_compliant", "rad", theta[last], exact.rotation),
+                (
+                    "angular_velocity_at_end_compliant",
+                    "rad/s",
+                    omega[last],
+                    exact.angular_velocity,
+                ),
+                ("velocity_at_end_compliant", "m/s", velocity[last], exact.velocity),
+            ] {
+                checks.push(Check::compare(
+                    quantity,
+                    unit,
+                    p.clone(),
+                    simulated,
+                    reference,
+                    rel(tolerance),
+                    &basis,
+                ));
+            }
+        } else if let Some(model) = spec.compliant_release(phi) {
             let (theta_c, omega_c, v_c) = model.state(t_end);
             let tol_c = rel(tol.compliant);
             let mut p = friction_params(phi);

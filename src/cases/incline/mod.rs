@@ -22,6 +22,7 @@ use crate::analytic::incline::{
     limiting_friction_angle, seed_eq_2_1_disk_limit, CompliantRelease, Incline, Regime, Shape,
     TangentialContact, UndampedRelease,
 };
+use crate::analytic::undamped::UndampedMotion;
 use crate::cases::common::{ContactSpec, RawContact, RunError};
 use crate::cases::{Case, CaseKind};
 use crate::check::{Check, Tolerance};
@@ -29,6 +30,7 @@ use crate::engine::stability::{wall_contact_limit, StepLimit};
 use crate::engine::{ContactLaw, Dimension, HertzMindlin, LinearSpring, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Scalar, Series};
 use crate::plan::{self, Plan};
+use crate::report::format::{sci, sig};
 use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
@@ -234,6 +236,29 @@ friction of the case's own tangential spring and dashpot rising from zero, solve
 form): what is left is the integrator's error, O(Δt²) in the rise, under 1e-7 at Δt ≤ 0.2 Δt_R; \
 1e-6 leaves a factor ten.";
 
+/// Relative round-off allowed on top of the undamped motion's integrator error: up to 10⁶ steps of
+/// about 1e-16 each.
+pub const UNDAMPED_ROUND_OFF: f64 = 1e-10;
+
+/// Why the undamped `*_compliant` checks have their tolerance, with the applied values.
+pub fn basis_undamped(tolerance: f64, normal: f64, slip: f64, dt: f64, duration: f64) -> String {
+    format!(
+        "Against the exact motion of the undamped release (the normal force M g cos β (1 − cos ω_n t), \
+         the friction elastic or at its cap, phase by phase in closed form): what is left is the \
+         integrator's. Velocity Verlet shifts each contact oscillation's frequency by (ω Δt)²/24, \
+         which the undamped motion keeps for the whole run; with ω_n = {} rad/s, Ω = √(k_t/m_r) = {} rad/s \
+         and Δt = {} s the two sum to {}, plus {} of round-off: {} relative. A first-order \
+         spring (the friction a step early or late) errs by Δt/t_end = {} instead.",
+        sig(normal, 4),
+        sig(slip, 4),
+        sig(dt, 3),
+        sci(tolerance - UNDAMPED_ROUND_OFF),
+        sci(UNDAMPED_ROUND_OFF),
+        sci(tolerance),
+        sci(dt / duration),
+    )
+}
+
 /// A validated incline case.
 #[derive(Clone, Debug)]
 pub struct InclineSpec {
@@ -423,6 +448,23 @@ impl InclineSpec {
             }
             _ => None,
         }
+    }
+
+    /// The exact motion of an undamped release from touching (see [`UndampedRelease`]).
+    pub fn undamped_motion(&self, friction_deg: f64) -> Option<UndampedMotion> {
+        self.undamped_release(friction_deg)
+            .map(|r| UndampedMotion::new(&r))
+    }
+
+    /// What velocity Verlet leaves of that motion, relative: its frequency error (ω Δt)²/24 for
+    /// the normal (ω_n) and the slip (Ω = √(k_t/m_r)) oscillations, summed, plus round-off.
+    /// Returned with ω_n and Ω; `None` where there is no undamped release.
+    pub fn undamped_tolerance(&self) -> Option<(f64, f64, f64)> {
+        let release = self.undamped_release(self.friction_deg[0])?;
+        let slip = (release.tangential_stiffness / release.rigid.rolling_mass()).sqrt();
+        let (wn, dt) = (release.normal_frequency, self.timestep);
+        let tolerance = ((wn * dt).powi(2) + (slip * dt).powi(2)) / 24.0 + UNDAMPED_ROUND_OFF;
+        Some((tolerance, wn, slip))
     }
 
     /// Normal force the contact carries at rest, m g cos β (N).

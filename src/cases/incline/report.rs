@@ -4,7 +4,10 @@ use std::collections::BTreeMap;
 
 use serde_json::{json, Value};
 
-use super::{InclineSpec, BASIS_COMPLIANT, BASIS_KINEMATICS, BASIS_SLIP, BASIS_TORQUE, BASIS_TRANSITION};
+use super::{
+    basis_undamped, InclineSpec, BASIS_COMPLIANT, BASIS_KINEMATICS, BASIS_SLIP, BASIS_TORQUE,
+    BASIS_TRANSITION,
+};
 use crate::analytic::incline::{seed_eq_2_1_disk_limit, Regime, Shape};
 use crate::cases::common::ContactSpec;
 use crate::check::Check;
@@ -342,7 +345,8 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         ),
         error_figure(spec, outcome, false),
     ];
-    // Against the compliant start-up only where that solution applies (a static-overlap release).
+    // Against the compliant start-up only where that solution applies (a static-overlap release,
+    // or an undamped release from touching).
     let compliant = error_figure(spec, outcome, true);
     if !compliant.curves.is_empty() {
         figures.push(compliant);
@@ -459,13 +463,27 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         ),
         ("torque_plateau", BASIS_TORQUE),
         ("slip_ratio_at_end", BASIS_SLIP),
-        ("*_compliant", BASIS_COMPLIANT),
+        (
+            "*_compliant",
+            match spec.undamped_tolerance() {
+                Some((tolerance, normal, slip)) => {
+                    basis_undamped(tolerance, normal, slip, spec.timestep, spec.duration)
+                }
+                None => BASIS_COMPLIANT.to_string(),
+            }
+            .as_str(),
+        ),
         ("transition_friction_deg", BASIS_TRANSITION),
     ]
     .iter()
     .map(|(q, b)| json!({"quantity": q, "basis": b}))
     .collect::<Vec<_>>();
-    let quantities = BTreeMap::from(
+    let against = if spec.undamped_release(0.0).is_some() {
+        "against the undamped contact's exact motion,"
+    } else {
+        "against the compliant start-up solution,"
+    };
+    let mut quantities = BTreeMap::from(
         [
             (
                 "rotation_at_end",
@@ -484,18 +502,9 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
                 "slip_ratio_at_end",
                 "the slip ratio (v − θ̇ r)/v at the end of the run",
             ),
-            (
-                "rotation_at_end_compliant",
-                "the accumulated rotation, against the compliant start-up solution,",
-            ),
-            (
-                "angular_velocity_at_end_compliant",
-                "the angular velocity, against the compliant start-up solution,",
-            ),
-            (
-                "velocity_at_end_compliant",
-                "the velocity, against the compliant start-up solution,",
-            ),
+            ("rotation_at_end_compliant", "the accumulated rotation"),
+            ("angular_velocity_at_end_compliant", "the angular velocity"),
+            ("velocity_at_end_compliant", "the velocity"),
             (
                 "transition_friction_deg",
                 "the sliding–rolling transition angle found by bisection",
@@ -503,6 +512,11 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         ]
         .map(|(a, b)| (a.to_string(), b.to_string())),
     );
+    for (quantity, text) in quantities.iter_mut() {
+        if quantity.ends_with("_compliant") {
+            *text = format!("{text}, {against}");
+        }
+    }
     let context = json!({
         "shape": spec.shape.name(),
         "initial_state": spec.initial_state.name(),
@@ -518,6 +532,11 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         "kt": tangential.map(|c| format!(r"k_t = {}\,\mathrm{{N/m}}", latex_number(c.stiffness))).unwrap_or_else(|| "—".into()),
         "gamma_t": tangential.map(|c| format!(r"\gamma_t = {}\,\mathrm{{N\,s/m}}", latex_number(c.damping))).unwrap_or_else(|| "—".into()),
         "lag_range": lag_range(spec),
+        "undamped": spec.undamped_tolerance().map(|(tolerance, normal, slip)| json!({
+            "omega_n": format!(r"\omega_n = \sqrt{{k_n/M}} = {}\,\mathrm{{rad/s}}", latex_number(normal)),
+            "omega_t": format!(r"\Omega = \sqrt{{k_t/m_r}} = {}\,\mathrm{{rad/s}}", latex_number(slip)),
+            "tolerance": latex_number(tolerance),
+        })),
         "regime_sentence": regime_sentence,
         "bases": bases,
         "errata": errata,
