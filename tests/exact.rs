@@ -109,3 +109,76 @@ fn stresses_alone_grade_against_the_exact_reference() {
     // The reference's own cell drives nothing.
     assert!(of(&checks, "stress_strain_driven").is_empty());
 }
+
+/// A case nobody shipped: another material (a glass, G = 26 GPa, ν = 0.23) at 200 kPa, in plane
+/// strain and true triaxial. Every check passes, the exact ones included, and the friction's
+/// angle to its slip at the peak — what the deformed-cell value leaves out — is the reference's
+/// to 2e-3°, and not zero.
+#[test]
+fn another_material_in_plane_strain_meets_the_exact_reference_and_its_friction_angle() {
+    let text = r#"
+id = "fcc-glass-plane-strain"
+kind = "fcc-triaxial"
+title = "glass FCC, plane strain and true triaxial"
+reference = "test"
+
+[particle]
+diameter = 1e-3
+density = 2500.0
+
+[contact]
+model = "hertz-mindlin"
+shear_modulus = 2.6e10
+poisson_ratio = 0.23
+
+[sample]
+per_layer = 4
+layers = 4
+boundary = "periodic"
+
+[loading]
+confining_stress = 2e5
+strain_rate = 0.25
+axial_strain = 0.003
+modes = ["plane_strain", "true_triaxial"]
+b = [0.5]
+
+[sweep]
+friction = [0.25, 0.35]
+
+[numerics]
+rayleigh_fraction = 0.2
+local_damping = 0.2
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("glass.toml");
+    std::fs::write(&path, text).unwrap();
+    let file = cases::load(&path).unwrap();
+    let outcome = file.spec.run(&ProgressBar::hidden()).unwrap();
+    let checks = file.spec.judge(&outcome).unwrap();
+    let mut failed = String::new();
+    for c in checks.iter().filter(|c| !c.passed) {
+        writeln!(
+            failed,
+            "{} {:?}: {} vs {}",
+            c.quantity, c.params, c.simulated, c.analytic
+        )
+        .unwrap();
+    }
+    assert!(failed.is_empty(), "{failed}");
+    let exact = of(&checks, "peak_stress_ratio_exact");
+    assert_eq!(exact.len(), 4);
+    for c in exact {
+        let angles = &c.detail.as_ref().unwrap()["extra"]["friction_slip_angle_deg"];
+        let (reference, run) = (
+            angles["reference"].as_f64().unwrap(),
+            angles["run"].as_f64().unwrap(),
+        );
+        assert!(reference > 0.01, "{:?}: {reference}", c.params);
+        assert!(
+            (run - reference).abs() < 2e-3,
+            "{:?}: {run} vs {reference}",
+            c.params
+        );
+    }
+}

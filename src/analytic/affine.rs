@@ -49,6 +49,11 @@ pub struct Response {
     /// Contacts at their Coulomb cap, and contacts touching.
     pub sliding: usize,
     pub touching: usize,
+    /// The largest angle (rad) between a sliding contact's friction force and the direction
+    /// opposite to its slip in this increment: zero where the friction lies along the sliding
+    /// direction, as the deformed-cell mechanism assumes; the history's memory of its earlier
+    /// direction otherwise.
+    pub misalignment: f64,
 }
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -89,6 +94,7 @@ impl Lattice {
         };
         let mut stress = [0.0; 3];
         let (mut sliding, mut touching) = (0, 0);
+        let mut misalignment = 0.0f64;
         for (c, u) in BRANCHES.iter().enumerate() {
             let old = branch(state.spacing, *u);
             let l = branch(spacing, *u);
@@ -132,6 +138,16 @@ impl Lattice {
             let mut held = spring;
             if magnitude > cap {
                 sliding += 1;
+                // atan2(|f × s|, −f · s): accurate at small angles, where acos is not.
+                let cross = [
+                    force[1] * slip[2] - force[2] * slip[1],
+                    force[2] * slip[0] - force[0] * slip[2],
+                    force[0] * slip[1] - force[1] * slip[0],
+                ];
+                if magnitude > 0.0 && dot(slip, slip) > 0.0 {
+                    let angle = dot(cross, cross).sqrt().atan2(-dot(force, slip));
+                    misalignment = misalignment.max(angle);
+                }
                 let scale = if magnitude > 0.0 { cap / magnitude } else { 0.0 };
                 for k in 0..3 {
                     force[k] *= scale;
@@ -152,6 +168,7 @@ impl Lattice {
                 stress: stress.map(|s| s / volume),
                 sliding,
                 touching,
+                misalignment,
             },
         )
     }

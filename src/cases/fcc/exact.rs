@@ -73,6 +73,11 @@ impl Reference {
         )
     }
 
+    /// The friction's largest angle to the sliding direction (rad) in the increment at `eps`.
+    pub fn misalignment_at(&self, eps: f64) -> f64 {
+        self.segment(eps).1.response.misalignment
+    }
+
     pub fn ratio_at(&self, eps: f64) -> f64 {
         let s = self.stress_at(eps);
         s[2] / s[0]

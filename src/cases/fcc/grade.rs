@@ -320,6 +320,11 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
             "not given: the run is taken as homogeneous throughout",
         ),
         ("elastic_energy", "J", "not given"),
+        (
+            "friction_slip_angle",
+            "deg",
+            "not given: the friction's direction is not shown",
+        ),
         ("contacts_per_sphere", "1", "not given"),
     ] {
         if series.index(name).is_none() {

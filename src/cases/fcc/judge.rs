@@ -333,7 +333,18 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     rel(tol.exact),
                     BASIS_EXACT,
                 )
-                .with_detail(exact_detail(json!({"axial_strain": strain[peak]}))),
+                .with_detail(exact_detail(json!({
+                    "axial_strain": strain[peak],
+                    // What the deformed-cell value leaves out, from both sides.
+                    "friction_slip_angle_deg": {
+                        "reference": reference.misalignment_at(strain[peak]).to_degrees(),
+                        "run": run
+                            .series
+                            .column("friction_slip_angle")
+                            .map(|a| a[peak])
+                            .filter(|a| a.is_finite()),
+                    },
+                }))),
             );
             // Along the path, what the sample's own servo error does not explain.
             let servo_now = col("servo_error")?;

@@ -193,6 +193,88 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
     ])
 }
 
+/// Where the deformed-cell value falls short, per run that slides off the elastic direction: the
+/// peak against the exact reference and the deformed-cell mechanism, and the friction's angle to
+/// the sliding direction at the peak, from the reference and from the run. `None` where no run
+/// has an exact reference or every friction lies along its slip.
+fn misalignment_table(checks: &[Check]) -> Option<Table> {
+    let corrected = |params: &crate::outcome::Params| {
+        checks
+            .iter()
+            .find(|c| c.quantity == "peak_stress_ratio_corrected" && &c.params == params)
+            .map(|c| c.analytic)
+    };
+    let mut rows = Vec::new();
+    for c in checks.iter().filter(|c| c.quantity == "peak_stress_ratio_exact") {
+        let angles = c
+            .detail
+            .as_ref()
+            .and_then(|d| d.pointer("/extra/friction_slip_angle_deg"));
+        let reference = angles.and_then(|a| a["reference"].as_f64());
+        let run = angles.and_then(|a| a["run"].as_f64());
+        if reference.unwrap_or(0.0) < 1e-4 && run.unwrap_or(0.0) < 1e-4 {
+            continue;
+        }
+        let get = |k: &str| c.params.get(k).and_then(Value::as_f64);
+        let mode = c.params.get("mode").and_then(Value::as_str).unwrap_or("?");
+        let what = match get("b") {
+            Some(b) => format!(
+                "{}, μ = {}, b = {}",
+                mode.replace('_', " "),
+                sig(get("mu").unwrap_or(f64::NAN), 3),
+                sig(b, 3)
+            ),
+            None => format!(
+                "{}, μ = {}",
+                mode.replace('_', " "),
+                sig(get("mu").unwrap_or(f64::NAN), 3)
+            ),
+        };
+        let cell = corrected(&c.params);
+        rows.push(row(&[
+            &what,
+            &format!("{:.6}", c.simulated),
+            &format!("{:.6}", c.analytic),
+            &cell.map(|v| format!("{v:.6}")).unwrap_or_else(|| "—".into()),
+            &cell
+                .map(|v| sci(v / c.analytic - 1.0))
+                .unwrap_or_else(|| "—".into()),
+            &reference
+                .map(|a| format!("{a:.4}°"))
+                .unwrap_or_else(|| "—".into()),
+            &reference
+                .map(|a| sci(get("mu").unwrap_or(f64::NAN) * a.to_radians().sin()))
+                .unwrap_or_else(|| "—".into()),
+            &run.map(|a| format!("{a:.4}°"))
+                .unwrap_or_else(|| "not given".into()),
+        ]));
+    }
+    (!rows.is_empty()).then(|| Table {
+        caption: "Friction against slip at the peak. The deformed-cell mechanism takes each sliding \
+                  contact's friction along its slip; the tangential spring remembers its earlier \
+                  direction, so where the sliding direction turns (plane strain, true triaxial) the \
+                  friction lags it by the angle shown. Its component across the slip, μ f_n sin α, \
+                  acts where the mechanism has none: relative to the contact force it is μ sin α, of \
+                  the order of the gap between the deformed-cell value and the exact one (the share \
+                  that reaches σzz/σxx depends on the contact's orientation). The angle is the largest \
+                  over the sliding contacts, the run's from its pair forces and the cell's rate in the \
+                  step of the peak sample."
+            .into(),
+        header: row(&[
+            "Run",
+            "Peak σzz/σxx, run",
+            "Exact reference",
+            "Deformed cell",
+            "Deformed cell / exact − 1",
+            "Angle α, reference",
+            "μ sin α",
+            "Angle α, run",
+        ]),
+        math_columns: vec![],
+        rows,
+    })
+}
+
 /// Plan of a square layer and a side view of the ABAB stacking with the loading axes.
 /// The lattice in plan and side view with the loading: geometry here, markup in
 /// `templates/schematics/fcc-triaxial.svg`.
@@ -335,7 +417,10 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
     .iter()
     .map(|(q, b)| json!({"quantity": q, "basis": b}))
     .collect::<Vec<_>>();
-    let _ = checks;
+    let mut tables = tables(spec, outcome);
+    if let Some(t) = misalignment_table(checks) {
+        tables.insert("misalignment".into(), t);
+    }
     let quantities = BTreeMap::from(
         [
             (
@@ -389,7 +474,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         symbols: [("mu", ("μ", ""))].into_iter().collect(),
         schematic: schematic(spec.boundary == Boundary::WallsZ),
         figures,
-        tables: tables(spec, outcome),
+        tables,
         quantities,
         context,
     }

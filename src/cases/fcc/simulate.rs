@@ -85,6 +85,7 @@ pub fn columns(boundary: Boundary) -> Vec<Column> {
         ("corrected_intermediate", "1"),
         ("kinetic_energy", "J"),
         ("elastic_energy", "J"),
+        ("friction_slip_angle", "deg"),
     ]
     .iter()
     .map(|(n, u)| Column::new(n, u))
@@ -183,6 +184,30 @@ fn interior(world: &World<HertzMindlin>, k: usize, layers: usize) -> Interior {
         wall_stress: 0.5 * wall_force / area,
         fluctuation_energy,
     }
+}
+
+/// The largest angle (deg) between a sliding contact's friction force and the direction opposite
+/// to its slip, the slip taken from the affine field at `rate` (the cell's rate in this step: the
+/// spring integrates the slip step by step, and a mean over the output interval would mix in the
+/// turns of a contact family opening within it): zero where the friction lies along the sliding
+/// direction, as the deformed-cell mechanism assumes.
+fn friction_slip_angle(world: &World<HertzMindlin>, rate: &Vector3<f64>) -> f64 {
+    let cell = world.cell.as_ref().expect("periodic");
+    let p = &world.particles;
+    world
+        .touching_pairs()
+        .filter(|(_, o)| o.sliding)
+        .filter_map(|([i, j], o)| {
+            let branch = cell.branch(&p.position[i as usize], &p.position[j as usize]);
+            let n = branch.normalize();
+            let v = rate.component_mul(&branch);
+            let slip = v - n * v.dot(&n);
+            let friction = o.force - n * o.force.dot(&n);
+            (slip.norm() > 0.0 && friction.norm() > 0.0)
+                .then(|| friction.cross(&slip).norm().atan2(-friction.dot(&slip)))
+        })
+        .fold(0.0, f64::max)
+        .to_degrees()
 }
 
 /// One test: isotropic consolidation to p0, then shear to the axial strain.
@@ -313,6 +338,7 @@ pub fn simulate_timed(
                 kinetic = inner.fluctuation_energy;
                 wall_szz = inner.wall_stress;
             }
+            let misalignment = friction_slip_angle(&world, &cell.strain_rate);
             let theta = thornton::interlayer_angle(ax, ay, h);
             let (corrected, inter_layer_yy) =
                 thornton::sliding_ratios(mu, [ax, ay, h], [rate.x, rate.y, rate.z]);
@@ -361,6 +387,7 @@ pub fn simulate_timed(
                     .touching_pairs()
                     .map(|(_, o)| 0.4 * o.normal_force * o.overlap)
                     .sum::<f64>(),
+                misalignment,
             ]);
             let row = series.rows.last_mut().expect("just pushed");
             row.extend([cell.lengths.x, cell.lengths.y, h, rate.x, rate.y, rate.z]);
