@@ -578,14 +578,19 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
     };
     // The best of five: the machine's other load only ever slows a run down.
     let (mut wall, mut whole) = (f64::INFINITY, f64::INFINITY);
+    let mut phases = None;
     let mut result = None;
     for _ in 0..BENCH_REPEATS {
         let start = Instant::now();
-        let r = pool.install(|| cases::fcc::simulate_timed(&spec, &run, &ProgressBar::hidden()));
+        let r = pool.install(|| cases::fcc::simulate_timed(&spec, &run, &ProgressBar::hidden(), true));
         whole = whole.min(start.elapsed().as_secs_f64());
         let failed = match &r {
             Ok((_, shear)) => {
-                wall = wall.min(shear.as_secs_f64());
+                // The phases of the fastest repeat.
+                if shear.wall.as_secs_f64() < wall {
+                    wall = shear.wall.as_secs_f64();
+                    phases = shear.phases;
+                }
                 false
             }
             Err(_) => true,
@@ -613,6 +618,17 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                     "repeats": BENCH_REPEATS,
                     "particle_steps_per_s": (particles * steps) as f64 / wall,
                     "whole_run_s": whole,
+                    // Seconds per phase of the fastest repeat; `other` is the stress, the servo
+                    // and the sampling around the engine's steps.
+                    "phases_s": phases.map(|p| json!({
+                        "first_half": p.first_half,
+                        "neighbors": p.neighbors,
+                        "pairs": p.pairs,
+                        "second_half": p.second_half,
+                        "walls": p.walls,
+                        "other": wall - p.total(),
+                        "rebuilds": p.rebuilds,
+                    })),
                 })
             );
             EXIT_PASS

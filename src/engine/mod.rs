@@ -20,4 +20,4 @@ pub use health::{Instability, MAX_OVERLAP_RATIO};
 pub use particles::{PairOut, Particles, PointState};
 pub use servo::StressServo;
 pub use walls::{Wall, WallContact};
-pub use world::{ContactSums, Dimension, Params, Requests, World};
+pub use world::{ContactSums, Dimension, Params, PhaseTimes, Requests, World};

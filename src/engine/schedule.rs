@@ -8,7 +8,7 @@ use super::contact::ContactLaw;
 use super::neighbors::{NeighborList, BLOCK};
 use super::pairs::{run_chunk, ChunkSums, Frame, Inputs};
 use super::particles::PairOut;
-use super::world::World;
+use super::world::{clock, lap, World};
 
 /// whatever the number of threads.
 const PAIR_CHUNK: usize = 1024;
@@ -79,10 +79,14 @@ impl<L: ContactLaw> World<L> {
             self.neighbors.skin = 0.2 * max_radius;
         }
         let cell = self.cell.as_ref();
+        let start = clock(&self.timing);
         if self
             .neighbors
             .needs_rebuild(&self.particles.position, max_radius, cell)
         {
+            if let Some(t) = self.timing.as_mut() {
+                t.rebuilds += 1;
+            }
             self.neighbors
                 .build(&self.particles.position, &self.particles.radius, cell);
             let n = self.neighbors.pairs.len();
@@ -90,6 +94,8 @@ impl<L: ContactLaw> World<L> {
             self.scratch.pair_force.clear();
             self.scratch.pair_torque.clear();
         }
+        lap(&mut self.timing, start, |t| &mut t.neighbors);
+        let start = clock(&self.timing);
         let sums = match (
             self.params.rotations_blocked,
             self.requests.diagnostics,
@@ -121,6 +127,7 @@ impl<L: ContactLaw> World<L> {
                 *worst = w;
             }
         }
+        lap(&mut self.timing, start, |t| &mut t.pairs);
     }
 
     /// The pair loop for one combination of what is wanted; returns the sums of each chunk of

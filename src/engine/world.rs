@@ -87,6 +87,49 @@ pub struct World<L: ContactLaw> {
     pub sums: ContactSums,
     /// What the stepper keeps between its passes; nothing of it is state or configuration.
     pub(super) scratch: Scratch,
+    /// Wall-clock time per phase of a step, accumulated when `Some` (benchmarks set it).
+    pub timing: Option<PhaseTimes>,
+}
+
+/// Seconds spent in each phase of `step`, summed over steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Half kick, drift and the contact state (one pass over the particles).
+    pub first_half: f64,
+    /// Wall contacts.
+    pub walls: f64,
+    /// The neighbour list's displacement check and its rebuilds.
+    pub neighbors: f64,
+    /// The pair loop (blocks and cross-block pairs in parallel) and its sums.
+    pub pairs: f64,
+    /// Cross-block slots, damping and the second half kick (one pass over the particles).
+    pub second_half: f64,
+    /// Rebuilds of the neighbour list within `neighbors`.
+    pub rebuilds: u64,
+}
+
+impl PhaseTimes {
+    pub fn total(&self) -> f64 {
+        self.first_half + self.walls + self.neighbors + self.pairs + self.second_half
+    }
+}
+
+/// Adds the time since `start` to a phase when timing.
+#[inline(always)]
+pub(super) fn lap(
+    timing: &mut Option<PhaseTimes>,
+    start: Option<std::time::Instant>,
+    phase: fn(&mut PhaseTimes) -> &mut f64,
+) {
+    if let (Some(t), Some(s)) = (timing.as_mut(), start) {
+        *phase(t) += s.elapsed().as_secs_f64();
+    }
+}
+
+/// Now, when timing.
+#[inline(always)]
+pub(super) fn clock(timing: &Option<PhaseTimes>) -> Option<std::time::Instant> {
+    timing.map(|_| std::time::Instant::now())
 }
 
 /// The stepper's own buffers and flags.
@@ -134,6 +177,7 @@ impl<L: ContactLaw> World<L> {
                 stiffness: Matrix3::zeros(),
             },
             scratch: Scratch::default(),
+            timing: None,
         }
     }
 
@@ -156,9 +200,13 @@ impl<L: ContactLaw> World<L> {
             self.prepare();
         }
         let dt = self.params.dt;
+        let start = clock(&self.timing);
         self.first_half(dt);
+        lap(&mut self.timing, start, |t| &mut t.first_half);
         self.compute_forces(dt);
+        let start = clock(&self.timing);
         self.second_half(dt);
+        lap(&mut self.timing, start, |t| &mut t.second_half);
         self.steps += 1;
         self.time = self.steps as f64 * dt;
     }
@@ -177,7 +225,9 @@ impl<L: ContactLaw> World<L> {
             // No pass over the particles for nothing.
             self.sums.virial = Matrix3::zeros();
         } else {
+            let start = clock(&self.timing);
             self.wall_forces_dispatched(dt, &mut worst);
+            lap(&mut self.timing, start, |t| &mut t.walls);
         }
         self.compute_pair_forces(dt, &mut worst);
         self.scratch.max_overlap_ratio = worst;

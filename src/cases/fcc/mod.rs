@@ -22,7 +22,7 @@ use crate::analytic::{hertz, thornton};
 use crate::cases::common::RunError;
 use crate::cases::{Case, CaseKind, RunOptions};
 use crate::check::{Check, Tolerance};
-use crate::engine::{Cell, Dimension, HertzMindlin, StressServo, Wall, World};
+use crate::engine::{Cell, Dimension, HertzMindlin, PhaseTimes, StressServo, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Series};
 use crate::plan::{self, Plan};
 use crate::report::Presentation;

@@ -210,9 +210,17 @@ fn friction_slip_angle(world: &World<HertzMindlin>, rate: &Vector3<f64>) -> f64 
         .to_degrees()
 }
 
+/// The shear phase's wall-clock time, and its engine phases when asked for (what `bench fcc`
+/// reports; the rest of the shear is the stress, the servo and the sampling).
+#[derive(Clone, Copy, Debug)]
+pub struct Shear {
+    pub wall: std::time::Duration,
+    pub phases: Option<PhaseTimes>,
+}
+
 /// One test: isotropic consolidation to p0, then shear to the axial strain.
 pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result<Run, RunError> {
-    simulate_timed(spec, run, progress).map(|(r, _)| r)
+    simulate_timed(spec, run, progress, false).map(|(r, _)| r)
 }
 
 /// `simulate`, and the wall-clock time of its shear phase (what `bench fcc` reports).
@@ -220,7 +228,8 @@ pub fn simulate_timed(
     spec: &FccSpec,
     run: &RunSpec,
     progress: &ProgressBar,
-) -> Result<(Run, std::time::Duration), RunError> {
+    phases: bool,
+) -> Result<(Run, Shear), RunError> {
     let RunSpec {
         mu, mode, b, size, ..
     } = *run;
@@ -303,6 +312,9 @@ pub fn simulate_timed(
     let mut interval_servo_error = 0.0f64;
     let mut max_dt_ratio = 0.0f64;
     let ramp_steps = run.ramp_steps(spec);
+    if phases {
+        world.timing = Some(PhaseTimes::default());
+    }
     let shear_clock = std::time::Instant::now();
     for step in 0..=steps {
         let v = volume(&world);
@@ -462,7 +474,10 @@ pub fn simulate_timed(
             max_dt_ratio = max_dt_ratio.max(dt * omega / 2.0);
         }
     }
-    let shear_time = shear_clock.elapsed();
+    let shear = Shear {
+        wall: shear_clock.elapsed(),
+        phases: world.timing,
+    };
     let (label, params) = identity(spec, run);
     let mut summary = Params::new();
     summary.insert("particles".into(), json!(world.particles.len()));
@@ -483,7 +498,7 @@ pub fn simulate_timed(
             series,
             summary,
         },
-        shear_time,
+        shear,
     ))
 }
 
