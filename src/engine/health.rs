@@ -1,6 +1,9 @@
 //! Detecting a run that has left the physics.
 
+use rayon::prelude::*;
+
 use super::contact::ContactLaw;
+use super::integrate::PARALLEL_MIN;
 use super::world::World;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -52,20 +55,31 @@ impl<L: ContactLaw> World<L> {
             return Err(Instability::Overlap { particle, ratio });
         }
         let p = &self.particles;
-        for i in 0..p.len() {
+        let dt = self.params.dt;
+        let check = |i: usize| {
             let finite = p.position[i].iter().all(|c| c.is_finite())
                 && p.velocity[i].iter().all(|c| c.is_finite())
                 && p.angular_velocity[i].iter().all(|c| c.is_finite());
             if !finite {
-                return Err(Instability::NonFinite { particle: i });
+                return Some(Instability::NonFinite { particle: i });
             }
             let r = p.radius[i];
             let speed = p.velocity[i].norm() + p.angular_velocity[i].norm() * r;
-            let ratio = speed * self.params.dt / r;
-            if ratio > MAX_OVERLAP_RATIO {
-                return Err(Instability::TooFast { particle: i, ratio });
-            }
+            let ratio = speed * dt / r;
+            (ratio > MAX_OVERLAP_RATIO).then_some(Instability::TooFast { particle: i, ratio })
+        };
+        // The first failing particle in index order, on any number of threads.
+        let found = if p.len() >= PARALLEL_MIN {
+            (0..p.len())
+                .into_par_iter()
+                .with_min_len(PARALLEL_MIN / 4)
+                .find_map_first(check)
+        } else {
+            (0..p.len()).find_map(check)
+        };
+        match found {
+            Some(e) => Err(e),
+            None => Ok(()),
         }
-        Ok(())
     }
 }

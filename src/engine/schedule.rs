@@ -126,6 +126,7 @@ impl<L: ContactLaw> World<L> {
             if w.0 > worst.0 {
                 *worst = w;
             }
+            self.sums.peak_pair_overlap_ratio = self.sums.peak_pair_overlap_ratio.max(w.0);
         }
         lap(&mut self.timing, start, |t| &mut t.pairs);
     }
@@ -197,6 +198,7 @@ impl<L: ContactLaw> World<L> {
         }
         let inputs = &inputs;
         work.into_par_iter()
+            .with_max_len(1)
             .flat_map_iter(|item| match item {
                 Work::Block {
                     base,

@@ -63,6 +63,10 @@ pub struct ContactSums {
     /// What a stress servo needs to turn a stress error into a strain. Computed only with
     /// `Requests::stiffness` (it costs a quarter of the pair loop).
     pub stiffness: Matrix3<f64>,
+    /// The largest pair overlap over the smaller radius at any force evaluation since it was last
+    /// set to zero (the engine never resets it): a running maximum read without a pass over the
+    /// pairs.
+    pub peak_pair_overlap_ratio: f64,
 }
 
 /// A set of particles, walls and one contact law, advanced by velocity Verlet.
@@ -175,6 +179,7 @@ impl<L: ContactLaw> World<L> {
             sums: ContactSums {
                 virial: Matrix3::zeros(),
                 stiffness: Matrix3::zeros(),
+                peak_pair_overlap_ratio: 0.0,
             },
             scratch: Scratch::default(),
             timing: None,
@@ -272,6 +277,40 @@ impl<L: ContactLaw> World<L> {
             .copied()
             .zip(&self.scratch.pair_out)
             .filter(|(_, o)| o.touching)
+    }
+
+    /// Folds `fold` over the touching pairs (index pair, what the last evaluation with diagnostics
+    /// found) in fixed chunks of the list, on all threads for long lists, and combines the chunks
+    /// in list order: the same bits on any number of threads.
+    pub fn fold_touching<T, F, C>(&self, identity: T, fold: F, combine: C) -> T
+    where
+        T: Clone + Send + Sync,
+        F: Fn(T, [u32; 2], &PairOut) -> T + Sync,
+        C: Fn(T, T) -> T,
+    {
+        const CHUNK: usize = 16_384;
+        let (pairs, out) = (&self.neighbors.pairs, &self.scratch.pair_out);
+        let n = pairs.len().min(out.len());
+        let part = |(ps, os): (&[[u32; 2]], &[PairOut])| {
+            ps.iter()
+                .zip(os)
+                .filter(|(_, o)| o.touching)
+                .fold(identity.clone(), |acc, (p, o)| fold(acc, *p, o))
+        };
+        let parts: Vec<T> = if n >= 4 * CHUNK {
+            pairs[..n]
+                .par_chunks(CHUNK)
+                .zip(out[..n].par_chunks(CHUNK))
+                .map(part)
+                .collect()
+        } else {
+            pairs[..n]
+                .chunks(CHUNK)
+                .zip(out[..n].chunks(CHUNK))
+                .map(part)
+                .collect()
+        };
+        parts.into_iter().fold(identity.clone(), combine)
     }
 
     /// Translational plus rotational kinetic energy (J).

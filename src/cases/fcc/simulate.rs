@@ -186,28 +186,50 @@ fn interior(world: &World<HertzMindlin>, k: usize, layers: usize) -> Interior {
     }
 }
 
-/// The largest angle (deg) between a sliding contact's friction force and the direction opposite
-/// to its slip, the slip taken from the affine field at `rate` (the cell's rate in this step: the
-/// spring integrates the slip step by step, and a mean over the output interval would mix in the
-/// turns of a contact family opening within it): zero where the friction lies along the sliding
-/// direction, as the deformed-cell mechanism assumes.
-fn friction_slip_angle(world: &World<HertzMindlin>, rate: &Vector3<f64>) -> f64 {
+/// What sampling reads of the contacts, in one pass over the pair list.
+#[derive(Clone, Copy, Debug, Default)]
+struct ContactSummary {
+    touching: usize,
+    sliding: usize,
+    /// Σ 0.4 f_n δ: the Hertz normal springs' energy (J).
+    elastic: f64,
+    /// The largest angle (rad) between a sliding contact's friction force and the direction
+    /// opposite to its slip, the slip taken from the affine field at the cell's rate in this
+    /// step (the spring integrates the slip step by step, and a mean over the output interval
+    /// would mix in the turns of a contact family opening within it): zero where the friction
+    /// lies along the sliding direction, as the deformed-cell mechanism assumes.
+    misalignment: f64,
+}
+
+fn contact_summary(world: &World<HertzMindlin>, rate: &Vector3<f64>) -> ContactSummary {
     let cell = world.cell.as_ref().expect("periodic");
     let p = &world.particles;
-    world
-        .touching_pairs()
-        .filter(|(_, o)| o.sliding)
-        .filter_map(|([i, j], o)| {
-            let branch = cell.branch(&p.position[i as usize], &p.position[j as usize]);
-            let n = branch.normalize();
-            let v = rate.component_mul(&branch);
-            let slip = v - n * v.dot(&n);
-            let friction = o.force - n * o.force.dot(&n);
-            (slip.norm() > 0.0 && friction.norm() > 0.0)
-                .then(|| friction.cross(&slip).norm().atan2(-friction.dot(&slip)))
-        })
-        .fold(0.0, f64::max)
-        .to_degrees()
+    world.fold_touching(
+        ContactSummary::default(),
+        |mut acc, [i, j], o| {
+            acc.touching += 1;
+            acc.elastic += 0.4 * o.normal_force * o.overlap;
+            if o.sliding {
+                acc.sliding += 1;
+                let branch = cell.branch(&p.position[i as usize], &p.position[j as usize]);
+                let n = branch.normalize();
+                let v = rate.component_mul(&branch);
+                let slip = v - n * v.dot(&n);
+                let friction = o.force - n * o.force.dot(&n);
+                if slip.norm() > 0.0 && friction.norm() > 0.0 {
+                    let angle = friction.cross(&slip).norm().atan2(-friction.dot(&slip));
+                    acc.misalignment = acc.misalignment.max(angle);
+                }
+            }
+            acc
+        },
+        |a, b| ContactSummary {
+            touching: a.touching + b.touching,
+            sliding: a.sliding + b.sliding,
+            elastic: a.elastic + b.elastic,
+            misalignment: a.misalignment.max(b.misalignment),
+        },
+    )
 }
 
 /// The shear phase's wall-clock time, and its engine phases when asked for (what `bench fcc`
@@ -315,6 +337,7 @@ pub fn simulate_timed(
     if phases {
         world.timing = Some(PhaseTimes::default());
     }
+    world.sums.peak_pair_overlap_ratio = 0.0;
     let shear_clock = std::time::Instant::now();
     for step in 0..=steps {
         let v = volume(&world);
@@ -350,7 +373,7 @@ pub fn simulate_timed(
                 kinetic = inner.fluctuation_energy;
                 wall_szz = inner.wall_stress;
             }
-            let misalignment = friction_slip_angle(&world, &cell.strain_rate);
+            let contacts = contact_summary(&world, &cell.strain_rate);
             let theta = thornton::interlayer_angle(ax, ay, h);
             let (corrected, inter_layer_yy) =
                 thornton::sliding_ratios(mu, [ax, ay, h], [rate.x, rate.y, rate.z]);
@@ -368,9 +391,7 @@ pub fn simulate_timed(
                 0.0
             };
             let corrected_intermediate = inter_layer_yy + y_force / (ax * h * sxx);
-            let (touching, sliding) = world.touching_pairs().fold((0usize, 0usize), |acc, (_, o)| {
-                (acc.0 + 1, acc.1 + usize::from(o.sliding))
-            });
+            let (touching, sliding) = (contacts.touching, contacts.sliding);
             series.rows.push(vec![
                 strain,
                 szz / sxx,
@@ -395,11 +416,8 @@ pub fn simulate_timed(
                 corrected,
                 corrected_intermediate,
                 kinetic,
-                world
-                    .touching_pairs()
-                    .map(|(_, o)| 0.4 * o.normal_force * o.overlap)
-                    .sum::<f64>(),
-                misalignment,
+                contacts.elastic,
+                contacts.misalignment.to_degrees(),
             ]);
             let row = series.rows.last_mut().expect("just pushed");
             row.extend([cell.lengths.x, cell.lengths.y, h, rate.x, rate.y, rate.z]);
@@ -460,10 +478,8 @@ pub fn simulate_timed(
         }
         // Largest contact stiffness seen against the lattice's limit.
         if step % every == 0 {
-            let kn = world
-                .touching_pairs()
-                .map(|(_, o)| o.overlap)
-                .fold(0.0f64, f64::max);
+            // Equal spheres: the largest overlap is the running ratio times the radius.
+            let kn = world.sums.peak_pair_overlap_ratio * 0.5 * spec.diameter;
             let c = crate::engine::ContactLaw::coefficients(
                 &world.law,
                 kn,
