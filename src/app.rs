@@ -526,6 +526,22 @@ pub fn bench_incline(steps: u64) -> u8 {
 
 const BENCH_FCC: &str = include_str!("../cases/fcc-triaxial-knight2014.toml");
 
+/// Times the threads of this process have gone to sleep (voluntary context switches, summed over
+/// `/proc/self/task`); `None` where there is no such file (not Linux).
+fn thread_sleeps() -> Option<u64> {
+    let mut total = 0;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let status = std::fs::read_to_string(task.ok()?.path().join("status")).ok()?;
+        total += status
+            .lines()
+            .find_map(|l| l.strip_prefix("voluntary_ctxt_switches:"))?
+            .trim()
+            .parse::<u64>()
+            .ok()?;
+    }
+    Some(total)
+}
+
 /// `demverify bench fcc`: one axisymmetric test of Knight's material at μ = 0.3; the shear phase
 /// (the stress and the servo every step, sampling every 1/10 of it) is timed, and the whole run
 /// (lattice, neighbour list, consolidation) is reported beside it.
@@ -579,17 +595,26 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
     // The best of five: the machine's other load only ever slows a run down.
     let (mut wall, mut whole) = (f64::INFINITY, f64::INFINITY);
     let mut phases = None;
+    let mut sleeps = None;
     let mut result = None;
     for _ in 0..BENCH_REPEATS {
         let start = Instant::now();
+        let before = thread_sleeps();
         let r = pool.install(|| cases::fcc::simulate_timed(&spec, &run, &ProgressBar::hidden(), true));
+        let slept = thread_sleeps().zip(before).map(|(a, b)| a.saturating_sub(b));
         whole = whole.min(start.elapsed().as_secs_f64());
         let failed = match &r {
-            Ok((_, shear)) => {
+            Ok((run, shear)) => {
                 // The phases of the fastest repeat.
                 if shear.wall.as_secs_f64() < wall {
                     wall = shear.wall.as_secs_f64();
                     phases = shear.phases;
+                    let steps = ["consolidation_steps", "shear_steps"]
+                        .iter()
+                        .filter_map(|k| run.summary.get(*k).and_then(serde_json::Value::as_u64))
+                        .sum::<u64>()
+                        .max(1);
+                    sleeps = slept.map(|s| s as f64 / steps as f64);
                 }
                 false
             }
@@ -629,6 +654,9 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                         "other": wall - p.total(),
                         "rebuilds": p.rebuilds,
                     })),
+                    // How often a thread ran out of work and slept, per step of the whole run
+                    // (consolidation and shear): each is a wake-up the next parallel pass waits for.
+                    "thread_sleeps_per_step": sleeps,
                 })
             );
             EXIT_PASS
