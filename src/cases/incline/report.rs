@@ -532,6 +532,7 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         "kt": tangential.map(|c| format!(r"k_t = {}\,\mathrm{{N/m}}", latex_number(c.stiffness))).unwrap_or_else(|| "—".into()),
         "gamma_t": tangential.map(|c| format!(r"\gamma_t = {}\,\mathrm{{N\,s/m}}", latex_number(c.damping))).unwrap_or_else(|| "—".into()),
         "lag_range": lag_range(spec),
+        "normal_period": format!("{} s", sig(super::with_law(spec, spec.friction_deg[0], super::NormalPeriod), 2)),
         "undamped": spec.undamped_tolerance().map(|(tolerance, normal, slip)| json!({
             "omega_n": format!(r"\omega_n = \sqrt{{k_n/M}} = {}\,\mathrm{{rad/s}}", latex_number(normal)),
             "omega_t": format!(r"\Omega = \sqrt{{k_t/m_r}} = {}\,\mathrm{{rad/s}}", latex_number(slip)),

@@ -117,6 +117,20 @@ impl WithLaw for InitialOverlap {
     }
 }
 
+/// Period of the normal contact's small oscillation about the static overlap, 2π √(M / S_n) with
+/// S_n = dF_n/dδ there (s).
+pub(super) struct NormalPeriod;
+
+impl WithLaw for NormalPeriod {
+    type Output = f64;
+    fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> f64 {
+        let (mass, _) = spec.mass_inertia();
+        let overlap = law.overlap_for(spec.resting_normal_force(), spec.radius());
+        let stiffness = law.coefficients(overlap, spec.radius(), mass).normal_stiffness;
+        std::f64::consts::TAU * (mass / stiffness).sqrt()
+    }
+}
+
 /// Columns of an incline series, in order.
 pub fn columns() -> Vec<Column> {
     [
