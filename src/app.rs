@@ -530,14 +530,16 @@ const BENCH_FCC: &str = include_str!("../cases/fcc-triaxial-knight2014.toml");
 /// `/proc/self/task`); `None` where there is no such file (not Linux).
 fn thread_sleeps() -> Option<u64> {
     let mut total = 0;
-    for task in std::fs::read_dir("/proc/self/task").ok()? {
-        let status = std::fs::read_to_string(task.ok()?.path().join("status")).ok()?;
+    // A thread that exits between the listing and the read is skipped.
+    for task in std::fs::read_dir("/proc/self/task").ok()?.flatten() {
+        let Ok(status) = std::fs::read_to_string(task.path().join("status")) else {
+            continue;
+        };
         total += status
             .lines()
-            .find_map(|l| l.strip_prefix("voluntary_ctxt_switches:"))?
-            .trim()
-            .parse::<u64>()
-            .ok()?;
+            .find_map(|l| l.strip_prefix("voluntary_ctxt_switches:"))
+            .and_then(|v| v.trim().parse::<u64>().ok())
+            .unwrap_or(0);
     }
     Some(total)
 }
@@ -643,7 +645,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                     "repeats": BENCH_REPEATS,
                     "particle_steps_per_s": (particles * steps) as f64 / wall,
                     "whole_run_s": whole,
-                    // Seconds per phase of the fastest repeat; `other` is the stress, the servo
+                    // Seconds per phase of the fastest repeat; `other` is the stress, the servo, the health checks
                     // and the sampling around the engine's steps.
                     "phases_s": phases.map(|p| json!({
                         "first_half": p.first_half,

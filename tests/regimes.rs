@@ -71,20 +71,20 @@ fn an_undamped_soft_disk_meets_its_exact_motion() {
         .collect();
     // Three per run, every run: sliding and rolling with intermittent slip alike.
     assert_eq!(compliant.len(), 3 * outcome.runs.len());
-    // ω_n = √(1e8/8325.0), Ω = √(3e7/8325.0), Δt = 2e-5: ((ω_n Δt)² + (Ω Δt)²)/24 + 1e-10.
+    // ω_n = √(1e8/8325.0), Ω = √(3e7/8325.0), Δt = 2e-5: 2 ((ω_n Δt)² + (Ω Δt)²)/24 + 1e-10.
     let mass = 2650.0 * std::f64::consts::PI;
-    let expected = (1e8 / mass + 3e7 / mass) * 4e-10 / 24.0 + 1e-10;
+    let expected = 2.0 * (1e8 / mass + 3e7 / mass) * 4e-10 / 24.0 + 1e-10;
     for c in &compliant {
         assert!(c.passed, "{c:#?}");
         assert!((c.tolerance / expected - 1.0).abs() < 1e-12, "{c:#?}");
         assert!(c.basis.contains("(ω Δt)²/24"), "{}", c.basis);
     }
-    // Worst measured: ω at 5°, 10.8° and 10°, about 0.37 of the tolerance.
+    // Worst measured: ω at 5°, 10.8° and 10°, about 0.37 of the estimate, 0.18 of the tolerance.
     let worst = compliant
         .iter()
         .map(|c| c.rel_error.unwrap() / c.tolerance)
         .fold(0.0, f64::max);
-    assert!(worst > 0.05 && worst < 0.6, "{worst}");
+    assert!(worst > 0.03 && worst < 0.3, "{worst}");
 
     // The same runs with the friction acting one step early: ω and θ gain Δt/t and 2Δt/t.
     let mut early = outcome.clone();

@@ -64,7 +64,9 @@ const SAMPLES_PER_PERIOD: f64 = 512.0;
 /// the cap, the elastic switch function starts from a double root (it grows as τ²), and closer
 /// than this its sign is round-off, which would switch back and forth without progress.
 const MIN_PHASE: f64 = 1.0 / 64.0;
-const MAX_PHASES: usize = 50_000_000;
+/// Switches allowed per period of the faster oscillation before the phases count as unresolved
+/// (a contact switches a few times per period; more means a switch that does not progress).
+const MAX_PHASES_PER_PERIOD: f64 = 64.0;
 
 impl UndampedMotion {
     pub fn new(release: &UndampedRelease) -> UndampedMotion {
@@ -179,6 +181,7 @@ impl UndampedMotion {
         let mut next = times.iter().copied().peekable();
         let mut phases = 0usize;
         let end = times.last().copied().unwrap_or(0.0);
+        let max_phases = (MAX_PHASES_PER_PERIOD * (end / period + 1.0)) as usize + 1000;
         let sample = |s: &State, p: Phase| Sample {
             rotation: s.theta,
             angular_velocity: s.omega,
@@ -187,7 +190,7 @@ impl UndampedMotion {
         };
         while let Some(&first) = next.peek() {
             phases += 1;
-            if phases > MAX_PHASES {
+            if phases > max_phases {
                 return None;
             }
             // Where this phase ends: the first sampled instant at which it no longer holds,
@@ -196,19 +199,24 @@ impl UndampedMotion {
             let mut switch = None;
             while lo < end {
                 hi = hi.min(end.max(first));
-                let (value, following) = self.exit(&self.advance(&state, phase, hi), phase);
+                let value = self.exit(&self.advance(&state, phase, hi), phase).0;
                 if !value.is_finite() {
                     return None;
                 }
                 if value > 0.0 {
                     for _ in 0..80 {
                         let mid = 0.5 * (lo + hi);
+                        if mid <= lo || mid >= hi {
+                            break;
+                        }
                         if self.exit(&self.advance(&state, phase, mid), phase).0 > 0.0 {
                             hi = mid;
                         } else {
                             lo = mid;
                         }
                     }
+                    // The phase that follows, as it is at the switch itself (the cap's sign).
+                    let following = self.exit(&self.advance(&state, phase, hi), phase).1;
                     switch = Some((hi, following));
                     break;
                 }

@@ -254,7 +254,7 @@ fn misalignment_table(checks: &[Check]) -> Option<Table> {
                   contact's friction along its slip; the tangential spring remembers its earlier \
                   direction, so where the sliding direction turns (plane strain, true triaxial) the \
                   friction lags it by the angle shown. Its component across the slip, μ f_n sin α, \
-                  acts where the mechanism has none: relative to the contact force it is μ sin α, of \
+                  acts where the mechanism has none: relative to the normal force it is μ sin α, of \
                   the order of the gap between the deformed-cell value and the exact one (the share \
                   that reaches σzz/σxx depends on the contact's orientation). The angle is the largest \
                   over the sliding contacts, the run's from its pair forces and the cell's rate in the \

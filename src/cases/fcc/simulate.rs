@@ -373,7 +373,7 @@ pub fn simulate_timed(
                 kinetic = inner.fluctuation_energy;
                 wall_szz = inner.wall_stress;
             }
-            let contacts = contact_summary(&world, &cell.strain_rate);
+            let contacts = contact_summary(&world, &rate);
             let theta = thornton::interlayer_angle(ax, ay, h);
             let (corrected, inter_layer_yy) =
                 thornton::sliding_ratios(mu, [ax, ay, h], [rate.x, rate.y, rate.z]);

@@ -153,7 +153,8 @@ pub(super) fn error_figure(spec: &InclineSpec, outcome: &Outcome, compliant: boo
             },
         )
     };
-    if let (true, Some((tolerance, _, _))) = (compliant, spec.undamped_tolerance()) {
+    if let (true, false, Some((tolerance, _, _))) = (compliant, curves.is_empty(), spec.undamped_tolerance())
+    {
         curves.push(Curve {
             label: "tolerance (at the end)".into(),
             colour: outcome.runs.len(),

@@ -240,6 +240,10 @@ form): what is left is the integrator's error, O(Δt²) in the rise, under 1e-7 
 /// about 1e-16 each.
 pub const UNDAMPED_ROUND_OFF: f64 = 1e-10;
 
+/// The undamped checks admit twice the estimated integrator error: the estimate gives its order
+/// (measured at 0.37 of it on the soft disk and at most 0.73 over eight configurations), not a bound.
+pub const UNDAMPED_SAFETY: f64 = 2.0;
+
 /// Why the undamped `*_compliant` checks have their tolerance, with the applied values.
 pub fn basis_undamped(tolerance: f64, normal: f64, slip: f64, dt: f64, duration: f64) -> String {
     format!(
@@ -247,12 +251,13 @@ pub fn basis_undamped(tolerance: f64, normal: f64, slip: f64, dt: f64, duration:
          the friction elastic or at its cap, phase by phase in closed form): what is left is the \
          integrator's. Velocity Verlet shifts each contact oscillation's frequency by (ω Δt)²/24, \
          which the undamped motion keeps for the whole run; with ω_n = {} rad/s, Ω = √(k_t/m_r) = {} rad/s \
-         and Δt = {} s the two sum to {}, plus {} of round-off: {} relative. A first-order \
-         spring (the friction a step early or late) errs by Δt/t_end = {} instead.",
+         and Δt = {} s the two sum to {}. That is the error's order, not a bound: twice it, plus {} \
+         of round-off, is {} relative. A first-order spring (the friction a step early or late) \
+         errs by Δt/t_end = {} instead.",
         sig(normal, 4),
         sig(slip, 4),
         sig(dt, 3),
-        sci(tolerance - UNDAMPED_ROUND_OFF),
+        sci((tolerance - UNDAMPED_ROUND_OFF) / UNDAMPED_SAFETY),
         sci(UNDAMPED_ROUND_OFF),
         sci(tolerance),
         sci(dt / duration),
@@ -456,14 +461,16 @@ impl InclineSpec {
             .map(|r| UndampedMotion::new(&r))
     }
 
-    /// What velocity Verlet leaves of that motion, relative: its frequency error (ω Δt)²/24 for
-    /// the normal (ω_n) and the slip (Ω = √(k_t/m_r)) oscillations, summed, plus round-off.
-    /// Returned with ω_n and Ω; `None` where there is no undamped release.
+    /// What velocity Verlet leaves of that motion, relative: twice its frequency error
+    /// (ω Δt)²/24 for the normal (ω_n) and the slip (Ω = √(k_t/m_r)) oscillations, summed (an
+    /// estimate of the error's order, not a bound), plus round-off. Returned with ω_n and Ω;
+    /// `None` where there is no undamped release.
     pub fn undamped_tolerance(&self) -> Option<(f64, f64, f64)> {
         let release = self.undamped_release(self.friction_deg[0])?;
         let slip = (release.tangential_stiffness / release.rigid.rolling_mass()).sqrt();
         let (wn, dt) = (release.normal_frequency, self.timestep);
-        let tolerance = ((wn * dt).powi(2) + (slip * dt).powi(2)) / 24.0 + UNDAMPED_ROUND_OFF;
+        let tolerance =
+            UNDAMPED_SAFETY * ((wn * dt).powi(2) + (slip * dt).powi(2)) / 24.0 + UNDAMPED_ROUND_OFF;
         Some((tolerance, wn, slip))
     }
 
