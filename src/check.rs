@@ -45,8 +45,12 @@ pub struct Check {
     pub tolerance: f64,
     pub tolerance_kind: ToleranceKind,
     pub passed: bool,
-    /// Why the tolerance has its value.
+    /// Why the tolerance has its value, with the value applied (and, for one composed for this
+    /// run, how it was made up).
     pub basis: String,
+    /// The rule alone, shared by the checks of a quantity: what the report states once for them.
+    #[serde(skip)]
+    pub rule: String,
     /// The numbers behind a tolerance computed for the run (the servo error it includes, an
     /// estimated interpolation error), or what else the check measured.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -61,8 +65,9 @@ impl Check {
         simulated: f64,
         analytic: f64,
         tolerance: Tolerance,
-        basis: &str,
+        basis: impl Into<String>,
     ) -> Check {
+        let basis = basis.into();
         let abs_error = (simulated - analytic).abs();
         let rel_error = (analytic != 0.0).then(|| abs_error / analytic.abs());
         let measured = match tolerance.kind {
@@ -82,9 +87,17 @@ impl Check {
             tolerance: tolerance.value,
             tolerance_kind: tolerance.kind,
             passed: measured.is_finite() && measured <= tolerance.value,
-            basis: basis.into(),
+            rule: basis.clone(),
+            basis,
             detail: None,
         }
+    }
+
+    /// States how this run's tolerance was made up from the rule's terms (`terms` ends with the
+    /// applied value).
+    pub fn composed(mut self, terms: &str) -> Check {
+        self.basis = format!("{} Here: {terms}.", self.rule);
+        self
     }
 
     pub fn with_detail(mut self, detail: serde_json::Value) -> Check {

@@ -126,7 +126,10 @@ fn a_good_run_writes_results_and_series_and_bad_input_keeps_them() {
 fn a_failing_check_exits_one() {
     let dir = tempfile::tempdir().unwrap();
     // A tolerance no compliant contact can meet: the start-up lag alone exceeds it.
-    let strict = SMALL.replace("rotation_at_end = 5e-3", "rotation_at_end = 1e-6");
+    let strict = SMALL.replace(
+        "rotation_at_end = { value = 5e-3",
+        "rotation_at_end = { value = 1e-6",
+    );
     let file = write(dir.path(), "strict.toml", &strict);
     let out = dir.path().join("report");
     let (code, stderr) = run(&file, &out);

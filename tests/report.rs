@@ -14,7 +14,10 @@ fn case() -> String {
             "title = \"Small disk <script>alert(1)</script>\"",
         )
         .replace("reference = \"test\"", "reference = \"test & check\"")
-        .replace("rotation_at_end = 5e-3", "rotation_at_end = 1e-12")
+        .replace(
+            "rotation_at_end = { value = 5e-3",
+            "rotation_at_end = { value = 1e-12",
+        )
         + "\n[notes]\ndoubt = \"<b>not bold</b>\"\n"
 }
 

@@ -258,3 +258,127 @@ impl RunError {
         }
     }
 }
+
+/// One entry of a case file's `[tolerances]`: the value and why the case sets it. Written
+/// `field = { value = 5e-3, reason = "…" }`; a bare number is read so that its error can say what
+/// is missing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GivenTolerance {
+    pub value: f64,
+    pub reason: Option<String>,
+}
+
+impl<'de> Deserialize<'de> for GivenTolerance {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Form;
+        impl<'de> serde::de::Visitor<'de> for Form {
+            type Value = GivenTolerance;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a table { value = <number>, reason = \"why the case sets it\" }")
+            }
+            fn visit_f64<E: serde::de::Error>(self, value: f64) -> Result<GivenTolerance, E> {
+                Ok(GivenTolerance { value, reason: None })
+            }
+            fn visit_i64<E: serde::de::Error>(self, value: i64) -> Result<GivenTolerance, E> {
+                self.visit_f64(value as f64)
+            }
+            fn visit_u64<E: serde::de::Error>(self, value: u64) -> Result<GivenTolerance, E> {
+                self.visit_f64(value as f64)
+            }
+            fn visit_map<M: serde::de::MapAccess<'de>>(self, mut map: M) -> Result<GivenTolerance, M::Error> {
+                use serde::de::Error;
+                let (mut value, mut reason) = (None, None);
+                while let Some(key) = map.next_key::<String>()? {
+                    match key.as_str() {
+                        "value" => value = Some(map.next_value::<f64>()?),
+                        "reason" => reason = Some(map.next_value::<String>()?),
+                        other => return Err(M::Error::unknown_field(other, &["value", "reason"])),
+                    }
+                }
+                Ok(GivenTolerance {
+                    value: value.ok_or_else(|| M::Error::missing_field("value"))?,
+                    reason: Some(reason.ok_or_else(|| M::Error::missing_field("reason"))?),
+                })
+            }
+        }
+        d.deserialize_any(Form)
+    }
+}
+
+/// The tolerances a case applies: each field's value and, for those the case file sets, its reason.
+pub trait Tolerances: Default {
+    /// Every field by name, with its value.
+    fn fields_mut(&mut self) -> Vec<(&'static str, &mut f64)>;
+    fn reasons_mut(&mut self) -> &mut std::collections::BTreeMap<String, String>;
+    fn reasons(&self) -> &std::collections::BTreeMap<String, String>;
+
+    /// The defaults with the case file's entries applied; an entry must name a field and give its
+    /// reason, a non-empty one.
+    fn from_file(
+        v: &Validator,
+        given: &std::collections::BTreeMap<String, GivenTolerance>,
+    ) -> Result<Self, SpecError> {
+        let mut t = Self::default();
+        let names: Vec<&str> = t.fields_mut().iter().map(|(n, _)| *n).collect();
+        for (name, entry) in given {
+            let field = format!("tolerances.{name}");
+            let Some(reason) = entry.reason.as_deref().map(str::trim) else {
+                return Err(v.err(
+                    &field,
+                    format!(
+                        "a tolerance the case file sets needs its reason, which the report shows beside it: write {name} = {{ value = {}, reason = \"why this case needs it\" }}",
+                        short(entry.value)
+                    ),
+                ));
+            };
+            if reason.is_empty() {
+                return Err(v.err(
+                    &format!("{field}.reason"),
+                    "is empty: say why the case sets this tolerance",
+                ));
+            }
+            let mut fields = t.fields_mut();
+            let Some((_, slot)) = fields.iter_mut().find(|(n, _)| n == name) else {
+                return Err(v.err(
+                    &field,
+                    format!("is not a tolerance of this kind (allowed: {})", names.join(", ")),
+                ));
+            };
+            **slot = entry.value;
+            t.reasons_mut().insert(name.clone(), reason.to_string());
+        }
+        Ok(t)
+    }
+
+    /// Why `field` has `value`: the rule of the default, stated with the value, or, where the case
+    /// file set it, its reason and then the default's rule with the default's value.
+    fn stated(&self, field: &str, value: f64, rule: impl Fn(f64) -> String) -> String {
+        match self.reasons().get(field) {
+            None => rule(value),
+            Some(reason) => {
+                let mut default = Self::default();
+                let d = default
+                    .fields_mut()
+                    .into_iter()
+                    .find(|(n, _)| *n == field)
+                    .map_or(f64::NAN, |(_, v)| *v);
+                format!(
+                    "The case file sets {} (the default is {}): {} The default's reason: {}",
+                    crate::report::format::sci(value),
+                    crate::report::format::sci(d),
+                    end_sentence(reason),
+                    rule(d)
+                )
+            }
+        }
+    }
+}
+
+/// A sentence with its full stop.
+fn end_sentence(s: &str) -> String {
+    if s.ends_with(['.', '!', '?']) {
+        s.to_string()
+    } else {
+        format!("{s}.")
+    }
+}

@@ -354,6 +354,57 @@ fn strip_xml_declaration(svg: &str) -> String {
     }
 }
 
+/// Why the tolerances have their values, once per rule: the quantities it covers and, where the
+/// applied values are composed per run, each value applied (as the checks table prints it), so
+/// that every tolerance in the table is found in its reason.
+pub fn bases(checks: &[Check]) -> Vec<Value> {
+    let mut groups: Vec<(&str, Vec<&str>, Vec<String>)> = Vec::new();
+    for c in checks {
+        let i = match groups.iter().position(|(rule, _, _)| *rule == c.rule) {
+            Some(i) => i,
+            None => {
+                groups.push((&c.rule, Vec::new(), Vec::new()));
+                groups.len() - 1
+            }
+        };
+        let (_, quantities, applied) = &mut groups[i];
+        if !quantities.contains(&c.quantity.as_str()) {
+            quantities.push(&c.quantity);
+        }
+        let value = sci(c.tolerance);
+        if !applied.contains(&value) {
+            applied.push(value);
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(rule, quantities, mut applied)| {
+            let basis = if applied.iter().all(|v| mentions(rule, v)) {
+                rule.to_string()
+            } else {
+                applied.sort_by(|a, b| {
+                    let v = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
+                    v(a).total_cmp(&v(b))
+                });
+                format!(
+                    "{rule} Applied, run by run as its row says: {}.",
+                    applied.join(", ")
+                )
+            };
+            json!({"quantity": quantities.join(", "), "basis": basis})
+        })
+        .collect()
+}
+
+/// Whether `text` states the number `value` (not merely a longer number containing it).
+pub fn mentions(text: &str, value: &str) -> bool {
+    text.match_indices(value).any(|(i, _)| {
+        let before = text[..i].chars().next_back();
+        let after = text[i + value.len()..].chars().next();
+        !before.is_some_and(|c| c.is_ascii_digit() || c == '.') && !after.is_some_and(|c| c.is_ascii_digit())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

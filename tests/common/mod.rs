@@ -74,8 +74,8 @@ timestep = 2e-6
 output_interval = 0.1
 
 [tolerances]
-rotation_at_end = 5e-3
-angular_velocity_at_end = 5e-3
-velocity_at_end = 5e-3
-slip_ratio = 5e-3
+rotation_at_end = { value = 5e-3, reason = "soft shear spring" }
+angular_velocity_at_end = { value = 5e-3, reason = "soft shear spring" }
+velocity_at_end = { value = 5e-3, reason = "soft shear spring" }
+slip_ratio = { value = 5e-3, reason = "soft shear spring" }
 "#;

@@ -125,14 +125,14 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 run.params.clone(),
                 if stopped { 1.0 } else { 0.0 },
                 1.0,
-                Tolerance::absolute(0.5),
-                BASIS_INSTABILITY,
+                Tolerance::absolute(YES_NO),
+                basis_instability(),
             ));
             continue;
         }
         if stopped && this.timestep_fraction.is_some_and(|f| f >= 1.0) {
             // Between Δt_crit and the isotropic lattice's critical step a caught run is physics,
-            // not a failure (see BASIS_INSTABILITY): nothing to judge.
+            // not a failure (see basis_instability): nothing to judge.
             continue;
         }
         if stopped {
@@ -143,8 +143,8 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 run.params.clone(),
                 0.0,
                 1.0,
-                Tolerance::absolute(0.5),
-                BASIS_STOPPED,
+                Tolerance::absolute(YES_NO),
+                basis_stopped(),
             ));
             continue;
         }
@@ -190,41 +190,69 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             // The compliant lattice departs from the rigid one (its normals tilt, its friction
             // turns): by what the exact reference shows at the peak where there is one, else by
             // the geometry correction's growth with δ/d ∝ p0^(2/3).
-            let (allowed, detail) = match &reference {
+            let (allowed, detail, rule, terms) = match &reference {
                 Some(r) => {
                     let compliance = (r.ratio_at(strain[peak]) / rigid - 1.0).abs();
+                    let allowed = tol.peak_rigid + compliance;
                     (
-                        tol.peak_rigid + compliance,
+                        allowed,
                         json!({"case_tolerance": tol.peak_rigid, "compliance": compliance}),
+                        tol.stated("peak_rigid", tol.peak_rigid, basis_rigid),
+                        format!(
+                            "the departure {} plus {} = {}",
+                            sci(compliance),
+                            sci(tol.peak_rigid),
+                            sci(allowed)
+                        ),
                     )
                 }
                 None => {
                     let stress = this.confining_stress.unwrap_or(spec.confining_stress);
                     let scale = (stress / spec.confining_stress).powf(2.0 / 3.0).max(1.0);
+                    let allowed = tol.peak_rigid * scale;
                     (
-                        tol.peak_rigid * scale,
+                        allowed,
                         json!({"case_tolerance": tol.peak_rigid, "stress_scale": scale}),
+                        tol.stated("peak_rigid", tol.peak_rigid, basis_rigid_walls),
+                        format!(
+                            "{} × ({} / {})^(2/3) = {}",
+                            sci(tol.peak_rigid),
+                            crate::report::format::sig(stress, 3),
+                            crate::report::format::sig(spec.confining_stress, 3),
+                            sci(allowed)
+                        ),
                     )
                 }
             };
-            checks.push(
-                Check::compare(
-                    "peak_stress_ratio",
-                    "1",
-                    params.clone(),
-                    ratio[peak],
-                    rigid,
-                    rel(allowed),
-                    if reference.is_some() {
-                        BASIS_RIGID
-                    } else {
-                        BASIS_RIGID_WALLS
-                    },
-                )
-                .with_detail(detail),
-            );
+            let check = Check::compare(
+                "peak_stress_ratio",
+                "1",
+                params.clone(),
+                ratio[peak],
+                rigid,
+                rel(allowed),
+                rule,
+            )
+            .with_detail(detail);
+            checks.push(if sci(allowed) == sci(tol.peak_rigid) {
+                check
+            } else {
+                check.composed(&terms)
+            });
         }
-        checks.push(
+        let added = |check: Check, case: f64, extra: f64, what: &str| {
+            if sci(case + extra) == sci(case) {
+                check
+            } else {
+                check.composed(&format!(
+                    "{} plus {} {what} = {}",
+                    sci(case),
+                    sci(extra),
+                    sci(case + extra)
+                ))
+            }
+        };
+        checks.push(added(
             Check::compare(
                 "peak_stress_ratio_corrected",
                 "1",
@@ -232,10 +260,15 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 ratio[peak],
                 corrected[peak],
                 rel(tol.peak_corrected + turning(peak)),
-                BASIS_CORRECTED,
+                tol.stated("peak_corrected", tol.peak_corrected, |v| {
+                    basis_corrected(v, tol.servo)
+                }),
             )
             .with_detail(json!({"case_tolerance": tol.peak_corrected, "friction_turning": turning(peak)})),
-        );
+            tol.peak_corrected,
+            turning(peak),
+            "for the friction's turn",
+        ));
         // The sliding plateau: the samples after the peak with every inter-layer contact sliding,
         // while the lattice is still homogeneous (one that has bifurcated carries kinetic energy).
         let homogeneous = homogeneous_until(run, limit);
@@ -249,7 +282,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             };
             let deviation = rms(&|i| ratio[i] / corrected[i] - 1.0);
             let turned = rms(&turning);
-            checks.push(
+            checks.push(added(
                 Check::compare(
                     "plateau_deviation",
                     "1",
@@ -257,10 +290,13 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     deviation,
                     0.0,
                     Tolerance::absolute(tol.plateau + turned),
-                    BASIS_PLATEAU,
+                    tol.stated("plateau", tol.plateau, basis_plateau),
                 )
                 .with_detail(json!({"case_tolerance": tol.plateau, "friction_turning": turned})),
-            );
+                tol.plateau,
+                turned,
+                "for the friction's turn (rms)",
+            ));
         }
         if mode == Mode::PlaneStrain {
             let exact_inter = reference.as_ref().map(|r| {
@@ -268,7 +304,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 s[1] / s[0]
             });
             let turned = exact_inter.map_or(0.0, |x| (x / corrected_inter[peak] - 1.0).abs());
-            checks.push(
+            checks.push(added(
                 Check::compare(
                     "intermediate_stress_ratio",
                     "1",
@@ -276,10 +312,13 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     inter[peak],
                     corrected_inter[peak],
                     rel(tol.intermediate + turned),
-                    BASIS_INTERMEDIATE,
+                    tol.stated("intermediate", tol.intermediate, basis_intermediate),
                 )
                 .with_detail(json!({"case_tolerance": tol.intermediate, "friction_turning": turned})),
-            );
+                tol.intermediate,
+                turned,
+                "for the friction's turn",
+            ));
             if let Some(x) = exact_inter {
                 checks.push(Check::compare(
                     "intermediate_stress_ratio_exact",
@@ -288,7 +327,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     inter[peak],
                     x,
                     rel(tol.exact),
-                    BASIS_EXACT,
+                    tol.stated("exact", tol.exact, basis_exact),
                 ));
             }
         }
@@ -300,7 +339,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 b_col[peak],
                 target,
                 Tolerance::absolute(tol.servo * 2.0),
-                BASIS_SERVO,
+                tol.stated("servo", tol.servo, basis_b),
             ));
         }
         let worst = servo.iter().map(|e| e.abs()).fold(0.0, f64::max);
@@ -311,7 +350,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             worst,
             0.0,
             Tolerance::absolute(tol.servo),
-            BASIS_SERVO,
+            tol.stated("servo", tol.servo, basis_servo),
         ));
         if let Some(reference) = &reference {
             let exact_detail = |extra: Value| {
@@ -331,7 +370,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     ratio[peak],
                     at_peak,
                     rel(tol.exact),
-                    BASIS_EXACT,
+                    tol.stated("exact", tol.exact, basis_exact),
                 )
                 .with_detail(exact_detail(json!({
                     "axial_strain": strain[peak],
@@ -363,7 +402,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     excess,
                     0.0,
                     Tolerance::absolute(tol.exact),
-                    BASIS_EXACT,
+                    tol.stated("exact", tol.exact, basis_exact),
                 )
                 .with_detail(exact_detail(
                     json!({"worst_sample": at, "axial_strain": strain[at]}),
@@ -379,7 +418,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 .then(|| super::exact::strain_driven_deviation(spec, &this, &run.series, homogeneous))
                 .flatten();
             if let Some(driven) = driven {
-                checks.push(
+                checks.push(added(
                     Check::compare(
                         "stress_strain_driven",
                         "1",
@@ -387,14 +426,17 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                         driven.deviation,
                         0.0,
                         Tolerance::absolute(tol.strain_driven + driven.interpolation),
-                        BASIS_STRAIN_DRIVEN,
+                        tol.stated("strain_driven", tol.strain_driven, basis_strain_driven),
                     )
                     .with_detail(json!({
                         "interpolation_bound": driven.interpolation,
                         "worst_sample": driven.sample,
                         "worst_component": driven.component,
                     })),
-                );
+                    tol.strain_driven,
+                    driven.interpolation,
+                    "for the interpolation between samples",
+                ));
             }
         }
         if let Some(mismatch) = wall_stress_mismatch(&this.spec(spec), &this, &run.series) {
@@ -405,7 +447,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 mismatch,
                 0.0,
                 Tolerance::absolute(tol.walls),
-                BASIS_WALLS,
+                tol.stated("walls", tol.walls, basis_walls),
             ));
         }
     }

@@ -19,12 +19,13 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 
 use crate::analytic::{hertz, thornton};
-use crate::cases::common::RunError;
+use crate::cases::common::{GivenTolerance, RunError, Tolerances};
 use crate::cases::{Case, CaseKind, RunOptions};
 use crate::check::{Check, Tolerance};
 use crate::engine::{Cell, Dimension, HertzMindlin, PhaseTimes, StressServo, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Series};
 use crate::plan::{self, Plan};
+use crate::report::format::sci;
 use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
@@ -210,9 +211,8 @@ struct RawNumerics {
     confining_study: Vec<f64>,
 }
 
-/// Pass/fail tolerances, set to grade any correct code (see the BASIS texts).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
+/// Pass/fail tolerances, set to grade any correct code (see the `basis_*` texts).
+#[derive(Clone, Debug, PartialEq)]
 pub struct FccTolerances {
     /// Relative, peak σzz/σxx against the rigid-sphere value.
     pub peak_rigid: f64,
@@ -232,6 +232,29 @@ pub struct FccTolerances {
     /// Absolute, of p0: each stress component against the contact law driven through the run's
     /// recorded cell; the interpolation's estimated error between samples is added.
     pub strain_driven: f64,
+    /// Why the case file sets the fields it sets, by field.
+    pub reasons: std::collections::BTreeMap<String, String>,
+}
+
+impl Tolerances for FccTolerances {
+    fn fields_mut(&mut self) -> Vec<(&'static str, &mut f64)> {
+        vec![
+            ("peak_rigid", &mut self.peak_rigid),
+            ("peak_corrected", &mut self.peak_corrected),
+            ("intermediate", &mut self.intermediate),
+            ("servo", &mut self.servo),
+            ("walls", &mut self.walls),
+            ("plateau", &mut self.plateau),
+            ("exact", &mut self.exact),
+            ("strain_driven", &mut self.strain_driven),
+        ]
+    }
+    fn reasons_mut(&mut self) -> &mut std::collections::BTreeMap<String, String> {
+        &mut self.reasons
+    }
+    fn reasons(&self) -> &std::collections::BTreeMap<String, String> {
+        &self.reasons
+    }
 }
 
 impl Default for FccTolerances {
@@ -245,71 +268,141 @@ impl Default for FccTolerances {
             plateau: 1e-4,
             exact: 1e-5,
             strain_driven: 1e-6,
+            reasons: Default::default(),
         }
     }
 }
 
-pub const BASIS_RIGID: &str = "Thornton's value is for rigid spheres. A compliant lattice departs \
-from it: its inter-layer normals tilt from 45° by an angle of order δ/d, amplified by the \
-denominator sin θ − μ cos θ, and where the sliding direction differs from the elastic one the \
-friction turns into it over a slip of about μ f / k_t. The exact reference measures that departure \
-at the run's peak (up to 5.6e-3 in plane strain at μ = 0.3 and 100 kPa); the tolerance is that \
-departure plus 2e-3 for what a code may add.";
-pub const BASIS_RIGID_WALLS: &str = "Thornton's value is for rigid spheres; compliant contacts tilt \
-the inter-layer normals away from 45° by an angle of order δ/d, amplified by the denominator \
-sin θ − μ cos θ. Between walls there is no exact lattice reference, so the case states the \
-tolerance, grown with δ/d ∝ p0^(2/3) for a confining-stress study run.";
-pub const BASIS_CORRECTED: &str = "Against the same failure mechanism evaluated for the deformed \
-cell at the peak (inter-layer normals from the actual spacings, sliding directions from the \
-actual strain rates, in-layer x contacts open), only the discretisation of the loading and the \
-servo remain: 2e-4 leaves room for a servo error of 5e-4 in the lateral stresses. The mechanism \
-assumes the friction aligned with the sliding direction; where that direction differs from the \
-elastic one (plane strain, true triaxial) the friction turns into it over a slip of about \
-μ f / k_t and the peak falls inside that turn. The exact reference measures what that costs at \
-the sample (`friction_turning`, up to 4.9e-4), and the tolerance adds it.";
-pub const BASIS_INTERMEDIATE: &str = "In plane strain the in-layer y contacts neither open nor \
-slide: they keep the force of their fixed overlap (the isotropic one), which adds about p0/2 to \
-σyy beyond the rigid-sphere value √3/(√3 − 2√2μ) of the PFC manual. Compared with the inter-layer \
-part at the cell's geometry plus that contact force; 2e-3 as for the peak, plus what the \
-friction's turn into the plane-strain sliding direction does to σyy (measured on the exact \
-reference at the peak, `friction_turning`).";
-pub const BASIS_INSTABILITY: &str = "Velocity Verlet is unstable above 2/ω_max: above the \
-isotropic lattice's critical step (1.20 times the stated Δt_crit, which takes the stiffness at \
-3 f0) the lattice's round-off grows by a factor above 2 per step from the first step, and must be \
-caught (overlap beyond 5 % of the radius, a cell the servo loses, or a non-finite state) and \
-reported, never judged as a result. Between 1 and 1.20 Δt_crit whether a run goes unstable \
-depends on how far the shear stiffens the fastest mode's contacts: one that completes is judged \
-as any run, one that is caught has nothing to judge.";
-pub const BASIS_STOPPED: &str = "A run below the critical step that stops before its end (an \
-instability caught, a consolidation that does not settle, a cell the servo loses) has no peak to \
-judge: it is one failed check, its reason in the run's summary, and the case's other runs are \
-judged as usual.";
-pub const BASIS_SERVO: &str = "The seed asks for σxx held at p0; 5e-4 is the tolerance the peak \
-checks can afford, since a σxx error enters σzz/σxx directly.";
-pub const BASIS_WALLS: &str = "In a quasi-static column the force on each wall per area is the \
-interior's σzz. Waves of the loading make the two differ; the run's kinetic energy is held under \
-1e-6 of the elastic energy, which bounds wave stresses at about 1e-3 relative: 2e-3 allows that and \
-the difference between an instantaneous wall force and a volume average.";
-pub const BASIS_EXACT: &str = "The exact reference integrates the contact law over the affine \
-lattice in the run's own strain per step, solving the mode's stress conditions at every step, \
-with no dynamics: the run and it then differ only by the servo's error at that sample (a σxx off \
-by e moves σzz/σxx by at most 2e, the lattice's cross stiffness being below its direct one), the \
-reference's interpolation between its steps and the stress of the inertial number (about I², \
-1e-8). 1e-5 admits those at the peak, where the servo has settled; along the whole path the \
-check takes what exceeds twice the sample's own servo error. What the step itself costs against the continuous law \
-(halving it) is stated beside the check, not charged to the run.";
-pub const BASIS_STRAIN_DRIVEN: &str = "The run's recorded cell (in-layer and layer spacings, \
-stretching rates), fed through the contact law, gives the stresses the run must carry whatever \
-its servo did: this isolates the force computation from the control. Between samples the path is \
-interpolated (cubic in the layer spacing); since the friction's history depends on the path's \
-shape, that costs an error which the same comparison at half the sample density bounds (the \
-error falls at least in proportion to the sample spacing). 1e-6 of p0 is added for the \
-quasi-static error of the run.";
-pub const BASIS_PLATEAU: &str = "Once every inter-layer contact slides, the ratio is fixed by \
-μ and the contact angle alone; what it deviates by measures the engine's tangential history \
-under deformation (a code whose springs miss the cell's deformation stays at the frictionless 2). \
-The friction's turn into a new sliding direction, measured on the exact reference over the same \
-samples (rms), is added to the tolerance.";
+/// Why each tolerance has its value, stated with the value applied (the report and results.json
+/// carry these sentences). Where a run's tolerance adds a measured term, the check says how.
+pub fn basis_rigid(v: f64) -> String {
+    format!(
+        "Thornton's value is for rigid spheres. A compliant lattice departs from it: its inter-layer \
+         normals tilt from 45° by an angle of order δ/d, amplified by the denominator sin θ − μ cos θ, \
+         and where the sliding direction differs from the elastic one the friction turns into it over \
+         a slip of about μ f / k_t. The exact reference measures that departure at the run's peak (up \
+         to 5.6e-3 in plane strain at μ = 0.3 and 100 kPa); the tolerance is that departure plus {} \
+         for what a code may add.",
+        sci(v)
+    )
+}
+pub fn basis_rigid_walls(v: f64) -> String {
+    format!(
+        "Thornton's value is for rigid spheres; compliant contacts tilt the inter-layer normals away \
+         from 45° by an angle of order δ/d, amplified by the denominator sin θ − μ cos θ. Between walls \
+         there is no exact lattice reference, so the case states the tolerance, {}, grown with \
+         δ/d ∝ p0^(2/3) for a confining-stress study run above the case's p0.",
+        sci(v)
+    )
+}
+pub fn basis_corrected(v: f64, servo: f64) -> String {
+    format!(
+        "Against the same failure mechanism evaluated for the deformed cell at the peak (inter-layer \
+         normals from the actual spacings, sliding directions from the actual strain rates, in-layer x \
+         contacts open), only the discretisation of the loading and the servo remain: {} leaves room \
+         for the servo's error in the lateral stresses (held within {}). The mechanism assumes the \
+         friction aligned with the sliding direction; where that direction differs from the elastic \
+         one (plane strain, true triaxial) the friction turns into it over a slip of about μ f / k_t \
+         and the peak falls inside that turn. The exact reference measures what that costs at the \
+         sample (`friction_turning`, up to 4.9e-4), and the tolerance adds it.",
+        sci(v),
+        sci(servo)
+    )
+}
+pub fn basis_intermediate(v: f64) -> String {
+    format!(
+        "In plane strain the in-layer y contacts neither open nor slide: they keep the force of their \
+         fixed overlap (the isotropic one), which adds about p0/2 to σyy beyond the rigid-sphere value \
+         √3/(√3 − 2√2μ) of the PFC manual. Compared with the inter-layer part at the cell's geometry \
+         plus that contact force; {} as for the peak, plus what the friction's turn into the \
+         plane-strain sliding direction does to σyy (measured on the exact reference at the peak, \
+         `friction_turning`).",
+        sci(v)
+    )
+}
+/// A yes/no check (1 or 0) is judged against 1 with this absolute tolerance.
+pub const YES_NO: f64 = 0.5;
+pub fn basis_instability() -> String {
+    format!(
+        "Velocity Verlet is unstable above 2/ω_max: above the isotropic lattice's critical step (1.20 \
+         times the stated Δt_crit, which takes the stiffness at 3 f0) the lattice's round-off grows by \
+         a factor above 2 per step from the first step, and must be caught (overlap beyond 5 % of the \
+         radius, a cell the servo loses, or a non-finite state) and reported, never judged as a \
+         result: the check is 1 when the run was caught and 0 when it was not, against 1 within {}. \
+         Between 1 and 1.20 Δt_crit whether a run goes unstable depends on how far the shear stiffens \
+         the fastest mode's contacts: one that completes is judged as any run, one that is caught has \
+         nothing to judge.",
+        sci(YES_NO)
+    )
+}
+pub fn basis_stopped() -> String {
+    format!(
+        "A run below the critical step that stops before its end (an instability caught, a \
+         consolidation that does not settle, a cell the servo loses) has no peak to judge: it is one \
+         failed check (0 against 1 within {}), its reason in the run's summary, and the case's other \
+         runs are judged as usual.",
+        sci(YES_NO)
+    )
+}
+pub fn basis_servo(v: f64) -> String {
+    format!(
+        "The seed asks for σxx held at p0; {} is the tolerance the peak checks can afford, since a σxx \
+         error enters σzz/σxx directly.",
+        sci(v)
+    )
+}
+pub fn basis_b(servo: f64) -> String {
+    format!(
+        "b = (σyy − σxx)/(σzz − σxx) is held by the servo on σyy; the errors of σyy and σxx, each \
+         within the servo's {} of p0, move it by at most their sum over σzz − σxx, which exceeds p0 \
+         at the peak: twice the servo's tolerance, {}.",
+        sci(servo),
+        sci(2.0 * servo)
+    )
+}
+pub fn basis_walls(v: f64) -> String {
+    format!(
+        "In a quasi-static column the force on each wall per area is the interior's σzz. Waves of the \
+         loading make the two differ; the run's kinetic energy is held under 1e-6 of the elastic \
+         energy, which bounds wave stresses at about 1e-3 relative: {} allows that and the difference \
+         between an instantaneous wall force and a volume average.",
+        sci(v)
+    )
+}
+pub fn basis_exact(v: f64) -> String {
+    format!(
+        "The exact reference integrates the contact law over the affine lattice in the run's own \
+         strain per step, solving the mode's stress conditions at every step, with no dynamics: the \
+         run and it then differ only by the servo's error at that sample (a σxx off by e moves σzz/σxx \
+         by at most 2e, the lattice's cross stiffness being below its direct one), the reference's \
+         interpolation between its steps and the stress of the inertial number (about I², 1e-8). {} \
+         admits those at the peak, where the servo has settled; along the whole path the check takes \
+         what exceeds twice the sample's own servo error. What the step itself costs against the \
+         continuous law (halving it) is stated beside the check, not charged to the run.",
+        sci(v)
+    )
+}
+pub fn basis_strain_driven(v: f64) -> String {
+    format!(
+        "The run's recorded cell (in-layer and layer spacings, stretching rates), fed through the \
+         contact law, gives the stresses the run must carry whatever its servo did: this isolates the \
+         force computation from the control. Between samples the path is interpolated (cubic in the \
+         layer spacing); since the friction's history depends on the path's shape, that costs an error \
+         which the same comparison at half the sample density bounds (the error falls at least in \
+         proportion to the sample spacing). {} of p0 is added for the quasi-static error of the run.",
+        sci(v)
+    )
+}
+pub fn basis_plateau(v: f64) -> String {
+    format!(
+        "Once every inter-layer contact slides, the ratio is fixed by μ and the contact angle alone; \
+         what it deviates by measures the engine's tangential history under deformation (a code whose \
+         springs miss the cell's deformation stays at the frictionless 2). The tolerance is {}, plus \
+         the friction's turn into a new sliding direction measured on the exact reference over the \
+         same samples (rms).",
+        sci(v)
+    )
+}
 
 /// Largest lattice dimensions: k² L stays far inside usize, and the memory bound refuses long
 /// before these are reached.
@@ -397,7 +490,7 @@ pub struct RawFccSpec {
     sweep: RawSweep,
     numerics: RawNumerics,
     #[serde(default)]
-    tolerances: FccTolerances,
+    tolerances: std::collections::BTreeMap<String, GivenTolerance>,
     #[serde(default)]
     notes: std::collections::BTreeMap<String, String>,
 }

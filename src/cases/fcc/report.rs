@@ -4,10 +4,7 @@ use std::collections::BTreeMap;
 
 use serde_json::{json, Value};
 
-use super::{
-    homogeneous_until, kinetic_limit, Boundary, FccSpec, BASIS_CORRECTED, BASIS_INTERMEDIATE, BASIS_PLATEAU,
-    BASIS_RIGID, BASIS_SERVO,
-};
+use super::{homogeneous_until, kinetic_limit, Boundary, FccSpec};
 use crate::analytic::thornton;
 use crate::check::Check;
 use crate::outcome::Outcome;
@@ -394,29 +391,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
             })
         })
         .collect();
-    let bases = [
-        (
-            "peak_stress_ratio",
-            if spec.boundary == Boundary::WallsZ {
-                super::BASIS_RIGID_WALLS
-            } else {
-                BASIS_RIGID
-            },
-        ),
-        ("peak_stress_ratio_corrected", BASIS_CORRECTED),
-        ("plateau_deviation", BASIS_PLATEAU),
-        ("intermediate_stress_ratio", BASIS_INTERMEDIATE),
-        (
-            "peak_stress_ratio_exact, stress_ratio_path_exact, intermediate_stress_ratio_exact",
-            super::BASIS_EXACT,
-        ),
-        ("stress_strain_driven", super::BASIS_STRAIN_DRIVEN),
-        ("servo_stress_error, b_at_peak", BASIS_SERVO),
-        ("instability_detected", super::BASIS_INSTABILITY),
-    ]
-    .iter()
-    .map(|(q, b)| json!({"quantity": q, "basis": b}))
-    .collect::<Vec<_>>();
+    let bases = crate::report::bases(checks);
     let mut tables = tables(spec, outcome);
     if let Some(t) = misalignment_table(checks) {
         tables.insert("misalignment".into(), t);

@@ -283,7 +283,7 @@ impl FccSpec {
             output_points,
             timestep_study: n.timestep_study.clone(),
             confining_study: n.confining_study.clone(),
-            tolerances: raw.tolerances,
+            tolerances: FccTolerances::from_file(&v, &raw.tolerances)?,
             notes: raw.notes,
             full: false,
         };

@@ -152,7 +152,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 theta[last],
                 a.rotation(t_end),
                 rel(tol.rotation_at_end),
-                BASIS_KINEMATICS,
+                tol.stated("rotation_at_end", tol.rotation_at_end, basis_kinematics),
             ),
             costs.map(|c| c.0),
             tol.rotation_at_end,
@@ -165,7 +165,11 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 omega[last],
                 a.angular_velocity(t_end),
                 rel(tol.angular_velocity_at_end),
-                BASIS_KINEMATICS,
+                tol.stated(
+                    "angular_velocity_at_end",
+                    tol.angular_velocity_at_end,
+                    basis_kinematics,
+                ),
             ),
             costs.map(|c| c.1),
             tol.angular_velocity_at_end,
@@ -178,7 +182,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 velocity[last],
                 a.velocity(t_end),
                 rel(tol.velocity_at_end),
-                BASIS_KINEMATICS,
+                tol.stated("velocity_at_end", tol.velocity_at_end, basis_kinematics),
             ),
             costs.map(|c| c.2),
             tol.velocity_at_end,
@@ -203,7 +207,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             plateau,
             a.torque(),
             rel(tol.torque_plateau),
-            BASIS_TORQUE,
+            tol.stated("torque_plateau", tol.torque_plateau, basis_torque),
         ));
         let (_, ratio) = classify(velocity[last], slip[last], tol.regime_threshold);
         let analytic_ratio = a.slip_velocity(t_end) / a.velocity(t_end);
@@ -214,7 +218,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             ratio,
             analytic_ratio,
             Tolerance::absolute(tol.slip_ratio),
-            BASIS_SLIP,
+            tol.stated("slip_ratio", tol.slip_ratio, basis_slip),
         ));
         if let (Some(motion), Some((tolerance, normal, slip))) =
             (spec.undamped_motion(phi), spec.undamped_tolerance())
@@ -251,6 +255,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
         } else if let Some(model) = spec.compliant_release(phi) {
             let (theta_c, omega_c, v_c) = model.state(t_end);
             let tol_c = rel(tol.compliant);
+            let basis_c = tol.stated("compliant", tol.compliant, basis_compliant);
             let mut p = friction_params(phi);
             p.insert("startup_lag_s".into(), json!(model.lag(t_end)));
             checks.push(Check::compare(
@@ -260,7 +265,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 theta[last],
                 theta_c,
                 tol_c,
-                BASIS_COMPLIANT,
+                basis_c.clone(),
             ));
             checks.push(Check::compare(
                 "angular_velocity_at_end_compliant",
@@ -269,7 +274,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 omega[last],
                 omega_c,
                 tol_c,
-                BASIS_COMPLIANT,
+                basis_c.clone(),
             ));
             checks.push(Check::compare(
                 "velocity_at_end_compliant",
@@ -278,7 +283,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 velocity[last],
                 v_c,
                 tol_c,
-                BASIS_COMPLIANT,
+                basis_c.clone(),
             ));
         }
     }
@@ -290,7 +295,11 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             found.value,
             limiting_friction_angle(spec.shape, spec.angle()).to_degrees(),
             Tolerance::absolute(tol.transition_friction_deg),
-            BASIS_TRANSITION,
+            tol.stated(
+                "transition_friction_deg",
+                tol.transition_friction_deg,
+                basis_transition,
+            ),
         );
         // A search that never saw both regimes has no value to compare: it says so and fails.
         checks.push(match found.detail.get("finding") {

@@ -23,7 +23,7 @@ use crate::analytic::incline::{
     TangentialContact, UndampedRelease,
 };
 use crate::analytic::undamped::UndampedMotion;
-use crate::cases::common::{ContactSpec, RawContact, RunError};
+use crate::cases::common::{ContactSpec, GivenTolerance, RawContact, RunError, Tolerances};
 use crate::cases::{Case, CaseKind};
 use crate::check::{Check, Tolerance};
 use crate::engine::stability::{wall_contact_limit, StepLimit};
@@ -180,8 +180,7 @@ struct RawNumerics {
 
 /// Pass/fail tolerances. They grade other codes too, so they are set from what a correct code with
 /// a compliant contact can differ from the rigid-body solution by, not from what our engine reaches.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct InclineTolerances {
     /// Relative, on θ(t_end).
     pub rotation_at_end: f64,
@@ -199,6 +198,29 @@ pub struct InclineTolerances {
     pub regime_threshold: f64,
     /// Relative, on θ, θ̇ and v at t_end against the compliant start-up solution.
     pub compliant: f64,
+    /// Why the case file sets the fields it sets, by field.
+    pub reasons: BTreeMap<String, String>,
+}
+
+impl Tolerances for InclineTolerances {
+    fn fields_mut(&mut self) -> Vec<(&'static str, &mut f64)> {
+        vec![
+            ("rotation_at_end", &mut self.rotation_at_end),
+            ("angular_velocity_at_end", &mut self.angular_velocity_at_end),
+            ("velocity_at_end", &mut self.velocity_at_end),
+            ("torque_plateau", &mut self.torque_plateau),
+            ("transition_friction_deg", &mut self.transition_friction_deg),
+            ("slip_ratio", &mut self.slip_ratio),
+            ("regime_threshold", &mut self.regime_threshold),
+            ("compliant", &mut self.compliant),
+        ]
+    }
+    fn reasons_mut(&mut self) -> &mut BTreeMap<String, String> {
+        &mut self.reasons
+    }
+    fn reasons(&self) -> &BTreeMap<String, String> {
+        &self.reasons
+    }
 }
 
 impl Default for InclineTolerances {
@@ -212,29 +234,60 @@ impl Default for InclineTolerances {
             slip_ratio: 1e-3,
             regime_threshold: 1e-5,
             compliant: 1e-6,
+            reasons: BTreeMap::new(),
         }
     }
 }
 
-/// Why each default has its value (the report and results.json carry these sentences).
-pub const BASIS_KINEMATICS: &str = "A correct code differs from the rigid-body solution by the start-up \
-transient of its compliant contact (of order 1e-5 to 1e-4 of θ(t_end) for a release from touching, \
-a few contact periods out of t_end) and by lever-arm conventions (r or r - δ, δ/r ~ 1e-6); wrong \
-inertia, friction or integration errs by 1e-2 or more. 1e-3 separates the two.";
-pub const BASIS_TORQUE: &str = "The plateau torque is F r with F = μ m g cos β (sliding) or \
-k/(1+k) m g sin β (rolling); a lever arm of r - δ/2 instead of r changes it by δ/(2r) ~ 1e-6, a \
-normal force still ringing after a release from touching averages out over the window. 1e-3 \
-flags a wrong friction force, not a convention.";
-pub const BASIS_TRANSITION: &str = "Bisection brackets the angle to ±0.01°; with the slip ratio \
-threshold the classification moves it by under 0.005°. 0.05° leaves room for a code's start-up \
-transient near the transition, where the rolling friction need approaches μ m g cos β.";
-pub const BASIS_SLIP: &str = "The slip ratio (v - ω r)/v is 0 when rolling and 1 - α r / a when \
-sliding; the start-up lag of a compliant contact shifts it by about 3.5 lag/t_end, largest near \
-φ_L. 1e-3 flags a wrong regime or inertia.";
-pub const BASIS_COMPLIANT: &str = "Against the rigid-body motion after the compliant start-up (the \
-friction of the case's own tangential spring and dashpot rising from zero, solved in closed \
-form): what is left is the integrator's error, O(Δt²) in the rise, under 1e-7 at Δt ≤ 0.2 Δt_R; \
-1e-6 leaves a factor ten.";
+/// Why each tolerance has its value, stated with the value applied (the report and results.json
+/// carry these sentences).
+pub fn basis_kinematics(v: f64) -> String {
+    format!(
+        "A correct code differs from the rigid-body solution by the start-up transient of its compliant \
+         contact (of order 1e-5 to 1e-4 of θ(t_end) for a release from touching, a few contact periods \
+         out of t_end) and by lever-arm conventions (r or r - δ, δ/r ~ 1e-6); wrong inertia, friction or \
+         integration errs by 1e-2 or more. {} separates the two.",
+        sci(v)
+    )
+}
+pub fn basis_torque(v: f64) -> String {
+    format!(
+        "The plateau torque is F r with F = μ m g cos β (sliding) or k/(1+k) m g sin β (rolling); a \
+         lever arm of r - δ/2 instead of r changes it by δ/(2r) ~ 1e-6, a normal force still ringing \
+         after a release from touching averages out over the window. {} flags a wrong friction force, \
+         not a convention.",
+        sci(v)
+    )
+}
+pub fn basis_transition(v: f64) -> String {
+    format!(
+        "Bisection brackets the angle to ±{}°; with the slip ratio threshold the classification moves \
+         it by under 0.005°. {}° leaves room for a code's start-up transient near the transition, where \
+         the rolling friction need approaches μ m g cos β.",
+        sig(TRANSITION_RESOLUTION_DEG / 2.0, 2),
+        sci(v)
+    )
+}
+pub fn basis_slip(v: f64) -> String {
+    format!(
+        "The slip ratio (v - ω r)/v is 0 when rolling and 1 - α r / a when sliding; the start-up lag \
+         of a compliant contact shifts it by about 3.5 lag/t_end, largest near φ_L. {} flags a wrong \
+         regime or inertia.",
+        sci(v)
+    )
+}
+/// What the compliant start-up comparison leaves to the integrator (measured at Δt ≤ 0.2 Δt_R).
+pub const COMPLIANT_INTEGRATOR_ERROR: f64 = 1e-7;
+pub fn basis_compliant(v: f64) -> String {
+    format!(
+        "Against the rigid-body motion after the compliant start-up (the friction of the case's own \
+         tangential spring and dashpot rising from zero, solved in closed form): what is left is the \
+         integrator's error, O(Δt²) in the rise, under {} at Δt ≤ 0.2 Δt_R; {} leaves a factor {}.",
+        sci(COMPLIANT_INTEGRATOR_ERROR),
+        sci(v),
+        sig(v / COMPLIANT_INTEGRATOR_ERROR, 2)
+    )
+}
 
 /// Relative round-off allowed on top of the undamped motion's integrator error: up to 10⁶ steps of
 /// about 1e-16 each.
@@ -301,7 +354,7 @@ pub struct RawInclineSpec {
     incline: RawIncline,
     numerics: RawNumerics,
     #[serde(default)]
-    tolerances: InclineTolerances,
+    tolerances: BTreeMap<String, GivenTolerance>,
     #[serde(default)]
     notes: BTreeMap<String, String>,
 }

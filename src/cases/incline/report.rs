@@ -4,10 +4,7 @@ use std::collections::BTreeMap;
 
 use serde_json::{json, Value};
 
-use super::{
-    basis_undamped, InclineSpec, BASIS_COMPLIANT, BASIS_KINEMATICS, BASIS_SLIP, BASIS_TORQUE,
-    BASIS_TRANSITION,
-};
+use super::InclineSpec;
 use crate::analytic::incline::{seed_eq_2_1_disk_limit, Regime, Shape};
 use crate::cases::common::ContactSpec;
 use crate::check::Check;
@@ -456,28 +453,7 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
             ),
         }));
     }
-    let bases = [
-        (
-            "rotation_at_end, angular_velocity_at_end, velocity_at_end",
-            BASIS_KINEMATICS,
-        ),
-        ("torque_plateau", BASIS_TORQUE),
-        ("slip_ratio_at_end", BASIS_SLIP),
-        (
-            "*_compliant",
-            match spec.undamped_tolerance() {
-                Some((tolerance, normal, slip)) => {
-                    basis_undamped(tolerance, normal, slip, spec.timestep, spec.duration)
-                }
-                None => BASIS_COMPLIANT.to_string(),
-            }
-            .as_str(),
-        ),
-        ("transition_friction_deg", BASIS_TRANSITION),
-    ]
-    .iter()
-    .map(|(q, b)| json!({"quantity": q, "basis": b}))
-    .collect::<Vec<_>>();
+    let bases = crate::report::bases(checks);
     let against = if spec.undamped_release(0.0).is_some() {
         "against the undamped contact's exact motion,"
     } else {

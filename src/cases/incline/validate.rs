@@ -95,7 +95,8 @@ impl InclineSpec {
             (inc.duration, false),
             "s",
         )?;
-        let t = &raw.tolerances;
+        let tolerances = InclineTolerances::from_file(&v, &raw.tolerances)?;
+        let t = &tolerances;
         for (field, value) in [
             ("rotation_at_end", t.rotation_at_end),
             ("angular_velocity_at_end", t.angular_velocity_at_end),
@@ -147,7 +148,7 @@ impl InclineSpec {
             },
             output_interval,
             plateau_start,
-            tolerances: raw.tolerances,
+            tolerances,
             notes: raw.notes,
         };
         spec.step_limit = with_law(&spec, 0.0, StepLimitProbe);
