@@ -60,13 +60,22 @@ pub fn run(
             return EXIT_INPUT;
         }
     };
-    let total: u64 = files.iter().map(|f| f.spec.planned_steps()).sum();
-    let bar = progress_bar(total);
+    // The bar counts planned particle-steps (the incline's transition search at its longest); each
+    // case moves it to the end of its share when it ends, whatever it did.
+    let threads = rayon::current_num_threads();
+    let shares: Vec<u64> = files
+        .iter()
+        .map(|f| f.spec.plan(threads).particle_steps.max(1.0) as u64)
+        .collect();
+    let bar = progress_bar(shares.iter().sum());
     let mut produced = Vec::new();
-    for file in &files {
+    let mut planned_so_far = 0;
+    for (file, share) in files.iter().zip(&shares) {
         bar.set_message(file.spec.common().id.clone());
         let started = Instant::now();
         let (result, outcome) = run_case(file, &bar);
+        planned_so_far += share;
+        bar.set_position(bar.position().max(planned_so_far));
         let case = Produced::new(file, result, outcome, started.elapsed().as_secs_f64());
         let line = case.line();
         if bar.is_hidden() {

@@ -158,6 +158,38 @@ pub fn refusal(plan: &Plan, threads: usize, machine: Option<f64>) -> Option<Stri
     None
 }
 
+/// One run's share of the progress bar: it advances by the work done, never beyond the run's
+/// planned share, and is topped up to that share when the run ends (early, by an error, or after
+/// fewer steps than planned), so the bar never goes back and each run moves it by its plan.
+pub struct Budget<'a> {
+    bar: &'a indicatif::ProgressBar,
+    planned: u64,
+    done: u64,
+}
+
+impl<'a> Budget<'a> {
+    pub fn new(bar: &'a indicatif::ProgressBar, planned: u64) -> Budget<'a> {
+        Budget {
+            bar,
+            planned,
+            done: 0,
+        }
+    }
+
+    /// Reports `work` particle-steps done.
+    pub fn add(&mut self, work: u64) {
+        let work = work.min(self.planned - self.done);
+        self.done += work;
+        self.bar.inc(work);
+    }
+}
+
+impl Drop for Budget<'_> {
+    fn drop(&mut self) {
+        self.bar.inc(self.planned - self.done);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,5 +231,28 @@ mod tests {
         assert_eq!(p.seconds(2), 20.0);
         assert_eq!(p.seconds(3), 20.0);
         assert_eq!(p.seconds(64), 10.0);
+    }
+
+    #[test]
+    fn a_budget_never_exceeds_its_share_and_ends_at_it() {
+        let bar = indicatif::ProgressBar::hidden();
+        bar.set_length(300);
+        {
+            let mut run = Budget::new(&bar, 100);
+            run.add(60);
+            assert_eq!(bar.position(), 60);
+            run.add(60);
+            assert_eq!(bar.position(), 100, "capped at the run's share");
+        }
+        assert_eq!(bar.position(), 100);
+        {
+            let mut stopped = Budget::new(&bar, 100);
+            stopped.add(10);
+        }
+        assert_eq!(
+            bar.position(),
+            200,
+            "a run that stops early is topped up to its share"
+        );
     }
 }

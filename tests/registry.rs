@@ -79,10 +79,6 @@ impl Case for Fall {
         }
     }
 
-    fn planned_steps(&self) -> u64 {
-        (self.duration / self.timestep).round() as u64
-    }
-
     fn run(&self, _progress: &ProgressBar) -> Result<Outcome, RunError> {
         let law = LinearSpring {
             normal_stiffness: 1.0,
@@ -95,7 +91,7 @@ impl Case for Fall {
         world.particles.push(Vector3::zeros(), 0.5, 1.0, 0.1);
         world.prepare();
         let mut series = Series::new(vec![Column::new("time", "s"), Column::new("height", "m")]);
-        for _ in 0..self.planned_steps() {
+        for _ in 0..(self.duration / self.timestep).round() as u64 {
             world.step();
             series.rows.push(vec![world.time, world.particles.position[0].z]);
         }

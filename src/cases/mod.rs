@@ -89,8 +89,6 @@ pub trait Case: CaseBase + Send + Sync + std::fmt::Debug {
     fn apply(&mut self, _options: &RunOptions) {}
     /// Work and memory before it runs, with one run per thread at a time.
     fn plan(&self, threads: usize) -> Plan;
-    /// Steps the progress bar counts.
-    fn planned_steps(&self) -> u64;
     /// Runs the case on our engine.
     fn run(&self, progress: &ProgressBar) -> Result<Outcome, RunError>;
     /// Judges series and scalars against the analytic solution: from the outcome alone, whichever

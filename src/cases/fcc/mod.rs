@@ -70,10 +70,6 @@ impl Case for FccSpec {
         self.work(threads)
     }
 
-    fn planned_steps(&self) -> u64 {
-        self.steps() * self.runs().len() as u64
-    }
-
     fn run(&self, progress: &ProgressBar) -> Result<Outcome, RunError> {
         run(self, progress)
     }
@@ -686,7 +682,7 @@ impl FccSpec {
 
 /// Steps of an isotropic consolidation, for the plan: 50 to 600 in the shipped cases; it is
 /// abandoned past 20,000.
-const CONSOLIDATION_ESTIMATE: u64 = 600;
+pub(super) const CONSOLIDATION_ESTIMATE: u64 = 600;
 
 impl FccSpec {
     /// Work and memory of every run; memory for one run per thread alive at once, the largest first.

@@ -269,6 +269,11 @@ pub fn simulate_timed(
     world.prepare();
     let (k, layers) = size;
     let n = world.particles.len() as f64;
+    let particles = world.particles.len() as u64;
+    let mut budget = crate::plan::Budget::new(
+        progress,
+        (spec.steps() + super::CONSOLIDATION_ESTIMATE) * particles,
+    );
     let volume = |w: &World<HertzMindlin>| w.cell.as_ref().map(Cell::volume).unwrap_or(1.0);
     let mut servo = StressServo::default();
     let walls = spec.boundary == Boundary::WallsZ;
@@ -321,6 +326,7 @@ pub fn simulate_timed(
             )));
         }
     }
+    budget.add(consolidation_steps.min(super::CONSOLIDATION_ESTIMATE) * particles);
     let initial_lengths = world.cell.as_ref().expect("periodic").lengths;
     let lz0 = initial_lengths.z;
 
@@ -427,7 +433,7 @@ pub fn simulate_timed(
             world
                 .check_health()
                 .map_err(|e| unstable(format!("unstable at axial strain {strain:.3e}"), e))?;
-            progress.inc(every);
+            budget.add(every * particles);
         }
         if step == steps {
             break;

@@ -71,10 +71,6 @@ impl Case for InclineSpec {
         self.work()
     }
 
-    fn planned_steps(&self) -> u64 {
-        self.steps() * self.friction_deg.len() as u64
-    }
-
     fn run(&self, progress: &ProgressBar) -> Result<Outcome, RunError> {
         run(self, progress)
     }

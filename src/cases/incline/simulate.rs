@@ -241,6 +241,7 @@ impl WithLaw for Release<'_> {
                 .expect("a column"),
         );
         let mut window = Vec::new();
+        let mut budget = crate::plan::Budget::new(self.progress, total);
         let mut done = 0;
         while done < total {
             let n = chunk.min(total - done);
@@ -263,7 +264,7 @@ impl WithLaw for Release<'_> {
                     series.rows.push(row);
                 }
             }
-            self.progress.inc(n);
+            budget.add(n);
         }
         Ok(Simulated {
             friction_deg: self.friction_deg,
@@ -389,7 +390,6 @@ fn find_transition(
     while consistent && hi - lo > TRANSITION_RESOLUTION_DEG {
         let third = (hi - lo) / 3.0;
         let probes = [lo + third, hi - third];
-        progress.inc_length(2 * spec.steps());
         let found: Vec<Simulated> = probes
             .par_iter()
             .map(|&phi| {
