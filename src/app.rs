@@ -159,6 +159,7 @@ fn finish(
         generated_utc: crate::results::utc_now(),
         command,
         machine: Machine::this(rayon::current_num_threads()),
+        verdict: crate::results::Verdict::of(&results),
         code,
         cases: results,
     };

@@ -13,5 +13,6 @@ pub mod output;
 pub mod package;
 pub mod plan;
 pub mod report;
+pub mod reproduce;
 pub mod results;
 pub mod spec;

@@ -3,7 +3,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use demverify::app;
+use demverify::{app, reproduce};
 
 /// Verification of DEM codes against closed-form solutions.
 #[derive(Parser)]
@@ -129,7 +129,6 @@ fn check_threads(n: usize) -> Result<(), ExitCode> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     demverify::output::handle_interrupts();
-    let command_line = std::env::args().collect::<Vec<_>>().join(" ");
     let code = match cli.command.unwrap_or(Command::Run {
         paths: vec![PathBuf::from("cases")],
         out: PathBuf::from("report"),
@@ -153,22 +152,43 @@ fn main() -> ExitCode {
                     return ExitCode::from(app::EXIT_INPUT);
                 }
             }
+            let mut args = vec!["run".to_string()];
+            args.extend(paths.iter().map(|p| reproduce::path(p)));
+            args.extend(["--out".into(), reproduce::path(&out)]);
+            args.extend(
+                threads
+                    .map(|n| ["--threads".into(), n.to_string()])
+                    .into_iter()
+                    .flatten(),
+            );
+            args.extend(full.then(|| "--full".into()));
+            args.extend(allow_long.then(|| "--allow-long".into()));
             let registry = demverify::cases::Registry::builtin();
-            app::run(&registry, &paths, &out, full, allow_long, command_line)
+            app::run(
+                &registry,
+                &paths,
+                &out,
+                full,
+                allow_long,
+                reproduce::command(&args),
+            )
         }
         Command::Grade {
             case,
             results,
             code,
             out,
-        } => app::grade(
-            &demverify::cases::Registry::builtin(),
-            &case,
-            &results,
-            code,
-            &out,
-            command_line,
-        ),
+        } => {
+            let mut args = vec![
+                "grade".to_string(),
+                reproduce::path(&case),
+                reproduce::path(&results),
+            ];
+            args.extend(code.iter().flat_map(|c| ["--code".to_string(), c.clone()]));
+            args.extend(["--out".into(), reproduce::path(&out)]);
+            let registry = demverify::cases::Registry::builtin();
+            app::grade(&registry, &case, &results, code, &out, reproduce::command(&args))
+        }
         Command::Package {
             report,
             meta,

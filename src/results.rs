@@ -12,8 +12,10 @@ pub struct Results {
     pub schema: &'static str,
     pub tool: Tool,
     pub generated_utc: String,
+    /// The command that repeats this run from the root of a checkout of `tool.commit`.
     pub command: String,
     pub machine: Machine,
+    pub verdict: Verdict,
     /// The code whose results were graded (`demverify grade`); absent for our own engine's runs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub code: Option<crate::grade::CodeInfo>,
@@ -24,7 +26,14 @@ pub struct Results {
 pub struct Tool {
     pub name: &'static str,
     pub version: &'static str,
+    /// Short git commit of the build, "unknown" outside a checkout.
     pub commit: &'static str,
+    /// Whether tracked files differed from that commit when the binary was built (null: unknown).
+    pub dirty: Option<bool>,
+    /// `rustc --version` of the build.
+    pub rustc: &'static str,
+    pub target: &'static str,
+    pub profile: &'static str,
 }
 
 impl Tool {
@@ -33,6 +42,14 @@ impl Tool {
             name: env!("CARGO_PKG_NAME"),
             version: env!("CARGO_PKG_VERSION"),
             commit: env!("DEMVERIFY_COMMIT"),
+            dirty: match env!("DEMVERIFY_DIRTY") {
+                "true" => Some(true),
+                "false" => Some(false),
+                _ => None,
+            },
+            rustc: env!("DEMVERIFY_RUSTC"),
+            target: env!("DEMVERIFY_TARGET"),
+            profile: env!("DEMVERIFY_PROFILE"),
         }
     }
 }
@@ -42,6 +59,8 @@ pub struct Machine {
     pub cpu: String,
     pub cores: usize,
     pub threads_used: usize,
+    /// What the pair loop runs with on this CPU: "avx512", "avx2" or "baseline".
+    pub instruction_set: &'static str,
 }
 
 impl Machine {
@@ -59,6 +78,41 @@ impl Machine {
             cpu,
             cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
             threads_used,
+            instruction_set: crate::engine::pairs::instruction_set(),
+        }
+    }
+}
+
+/// The run at a glance: "pass" only when every case produced a result and every check passed.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Verdict {
+    pub status: Status,
+    pub cases: usize,
+    pub cases_passed: usize,
+    pub checks: usize,
+    pub checks_passed: usize,
+    pub checks_failed: usize,
+    /// Cases that produced no result.
+    pub errors: usize,
+}
+
+impl Verdict {
+    pub fn of(cases: &[CaseResult]) -> Verdict {
+        let checks: Vec<&Check> = cases.iter().flat_map(|c| &c.checks).collect();
+        let cases_passed = cases.iter().filter(|c| c.status == Status::Pass).count();
+        let checks_passed = checks.iter().filter(|c| c.passed).count();
+        Verdict {
+            status: if cases_passed == cases.len() {
+                Status::Pass
+            } else {
+                Status::Fail
+            },
+            cases: cases.len(),
+            cases_passed,
+            checks: checks.len(),
+            checks_passed,
+            checks_failed: checks.len() - checks_passed,
+            errors: cases.iter().filter(|c| c.status == Status::Error).count(),
         }
     }
 }

@@ -327,10 +327,6 @@ pub fn render(
     ctx.insert("summary", &summary);
     ctx.insert("sections", &sections);
     ctx.insert(
-        "all_passed",
-        &results.cases.iter().all(|c| c.status == Status::Pass),
-    );
-    ctx.insert(
         "code_settings",
         &results
             .code
