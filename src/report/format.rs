@@ -57,6 +57,23 @@ pub fn percent(fraction: f64) -> String {
     format!("{} %", sig(100.0 * fraction, 2))
 }
 
+/// An error as a share of its tolerance: "85 %", "1.2 %", "< 0.01 %" (below that the exact share
+/// says nothing a reader needs), or "12× the tolerance" past 10 times.
+pub fn share(ratio: f64) -> String {
+    if !ratio.is_finite() {
+        return non_finite(ratio);
+    }
+    if ratio <= 0.0 {
+        "0 %".into()
+    } else if ratio < 1e-4 {
+        "< 0.01 %".into()
+    } else if ratio < 10.0 {
+        percent(ratio)
+    } else {
+        format!("{}×", sig(ratio, 2))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -71,5 +88,11 @@ mod tests {
         assert_eq!(percent(0.0602), "6 %");
         assert_eq!(sig(f64::NAN, 4), "—");
         assert_eq!(sci(f64::INFINITY), "∞");
+        assert_eq!(share(2e-12), "< 0.01 %");
+        assert_eq!(share(1.2e-4), "0.012 %");
+        assert_eq!(share(0.846), "85 %");
+        assert_eq!(share(1.5), "150 %");
+        assert_eq!(share(52.0), "52×");
+        assert_eq!(share(0.0), "0 %");
     }
 }

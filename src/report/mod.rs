@@ -180,10 +180,10 @@ pub fn verdict(check: &Check, meaning: &str) -> String {
     if check.passed {
         if ratio > 0.0 {
             format!(
-                "Passes: the {measure} {} is {} of the tolerance ({}× inside).",
+                "Passes: the {measure} {} is {} of the tolerance {}.",
                 sci(check.error()),
-                format::percent(ratio),
-                sig(1.0 / ratio, 2)
+                format::share(ratio),
+                sci(check.tolerance)
             )
         } else {
             "Passes: simulated and analytic values agree to the last digit.".into()
@@ -259,7 +259,7 @@ fn summary_rows(
                 "worst_at": params_text(&w.params, symbols),
                 "tolerance": sci(w.tolerance),
                 "measure": match w.tolerance_kind { crate::check::ToleranceKind::Relative => "rel", _ => "abs" },
-                "margin": if w.error() > 0.0 { format::percent(w.error() / w.tolerance) } else { "0 %".into() },
+                "margin": format::share(w.error() / w.tolerance),
             })
         })
         .collect()
