@@ -100,6 +100,74 @@ fn report_has_every_case_check_and_figure() {
     assert!(html.contains("<math") && !html.contains("<merror"));
 }
 
+/// Navigation without script: every link of the contents lands on an element of the page, the
+/// check table of a case with a failure is unfolded with its failures first, and a pass reads as
+/// a share of its tolerance, never as "1e-10 %".
+#[test]
+fn contents_link_every_section_and_failed_checks_come_first_and_open() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = render(dir.path());
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let start = html.find("<nav class=\"contents\"").expect("a contents list");
+    let nav = &html[start..start + html[start..].find("</nav>").unwrap()];
+    let links: Vec<&str> = nav
+        .split("href=\"#")
+        .skip(1)
+        .map(|p| &p[..p.find('"').unwrap()])
+        .collect();
+    for id in [
+        "summary",
+        "reproduce",
+        "small-disk",
+        "small-disk-checks",
+        "small-disk-problem",
+    ] {
+        assert!(links.contains(&id), "{id} not in the contents: {links:?}");
+    }
+    assert!(links.iter().any(|l| l.starts_with("fig-small-disk-")));
+    for id in &links {
+        assert!(html.contains(&format!("id=\"{id}\"")), "#{id} links nowhere");
+    }
+    let details = &html[html
+        .find("<details class=\"checks\"")
+        .expect("a folded check table")..];
+    assert!(details.starts_with("<details class=\"checks\" open>"));
+    let table = &details[..details.find("</table>").unwrap()];
+    let rows: Vec<&str> = table
+        .split("<tr class=\"")
+        .skip(1)
+        .map(|r| &r[..r.find('"').unwrap()])
+        .collect();
+    let failed = rows.iter().filter(|r| **r == "fail").count();
+    assert!(
+        failed > 0 && rows[..failed].iter().all(|r| *r == "fail"),
+        "{rows:?}"
+    );
+    let summary = &details[..details.find("</summary>").unwrap()];
+    assert!(
+        summary.contains(&format!("{failed} of {} checks fail", rows.len())),
+        "{summary}"
+    );
+    let tiny = regex::Regex::new(r"\de-\d+ %").unwrap();
+    assert!(
+        !html.contains("× inside") && !tiny.is_match(&html),
+        "{:?}",
+        tiny.find(&html)
+    );
+    assert!(html.contains("Passes: the "));
+}
+
+/// A case whose checks all pass keeps its table folded.
+#[test]
+fn a_passing_case_folds_its_checks() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::disk_report(dir.path());
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("<details class=\"checks\">\n<summary>"));
+    assert!(!html.contains("<details class=\"checks\" open>"));
+    assert!(html.contains(" of 41 checks pass; the closest to its tolerance, "));
+}
+
 #[test]
 fn strings_from_case_files_are_escaped() {
     let dir = tempfile::tempdir().unwrap();

@@ -208,8 +208,11 @@ fn check_rows(
     quantities: &BTreeMap<String, String>,
     symbols: &BTreeMap<&'static str, (&'static str, &'static str)>,
 ) -> Vec<Value> {
-    case.checks
-        .iter()
+    // Failed checks first, each group in the case's order.
+    let mut ordered: Vec<&Check> = case.checks.iter().collect();
+    ordered.sort_by_key(|c| c.passed);
+    ordered
+        .into_iter()
         .map(|c| {
             let meaning = quantities.get(&c.quantity).map(String::as_str).unwrap_or(c.quantity.as_str());
             json!({
@@ -265,6 +268,102 @@ fn summary_rows(
         .collect()
 }
 
+/// The line a case's folded check table sits under: how many pass, and the check nearest its
+/// tolerance (or furthest past it).
+fn checks_line(case: &CaseResult, symbols: &BTreeMap<&'static str, (&'static str, &'static str)>) -> String {
+    let n = case.checks.len();
+    let failed = case.checks.iter().filter(|c| !c.passed).count();
+    let ratio = |c: &Check| {
+        let r = c.error() / c.tolerance;
+        if r.is_nan() {
+            f64::INFINITY
+        } else {
+            r
+        }
+    };
+    let Some(worst) = case.checks.iter().max_by(|a, b| ratio(a).total_cmp(&ratio(b))) else {
+        return "No checks.".into();
+    };
+    let at = params_text(&worst.params, symbols);
+    let at = if at.is_empty() {
+        String::new()
+    } else {
+        format!(" at {at}")
+    };
+    let plural = if n == 1 { "" } else { "s" };
+    if failed == 0 {
+        format!(
+            "{n} of {n} check{plural} pass; the closest to its tolerance, {}{at}, uses {} of it.",
+            worst.quantity,
+            format::share(ratio(worst))
+        )
+    } else if !worst.error().is_finite() {
+        format!(
+            "{failed} of {n} check{plural} fail (listed first); {}{at} came out non-finite.",
+            worst.quantity
+        )
+    } else {
+        format!(
+            "{failed} of {n} check{plural} fail (listed first); the worst, {}{at}, is {}× its tolerance.",
+            worst.quantity,
+            sig(ratio(worst), 2)
+        )
+    }
+}
+
+/// Gives every `<h3>` of a case's body an id (`<case>-<words>`) and returns the headings, for the
+/// contents list; a heading that has an id keeps it.
+fn anchor_headings(body: &str, case_id: &str) -> (String, Vec<Value>) {
+    let mut out = String::with_capacity(body.len() + 256);
+    let mut headings = Vec::new();
+    let mut rest = body;
+    while let Some(start) = rest.find("<h3") {
+        let (before, from) = rest.split_at(start);
+        out.push_str(before);
+        let (Some(open_end), Some(close)) = (from.find('>'), from.find("</h3>")) else {
+            break;
+        };
+        let attrs = &from[3..open_end];
+        let inner = &from[open_end + 1..close];
+        let text = strip_tags(inner);
+        let id = match attrs.split_once("id=\"") {
+            Some((_, tail)) => tail.split('"').next().unwrap_or_default().to_string(),
+            None => {
+                let words: Vec<String> = text
+                    .split(|c: char| !c.is_alphanumeric())
+                    .filter(|w| !w.is_empty())
+                    .map(str::to_lowercase)
+                    .collect();
+                format!("{case_id}-{}", words.join("-"))
+            }
+        };
+        if attrs.contains("id=") {
+            out.push_str(&from[..close + 5]);
+        } else {
+            out.push_str(&format!("<h3 id=\"{id}\"{attrs}>{inner}</h3>"));
+        }
+        headings.push(json!({"id": id, "text": text}));
+        rest = &from[close + 5..];
+    }
+    out.push_str(rest);
+    (out, headings)
+}
+
+/// A fragment's text without its tags (entities stay escaped).
+fn strip_tags(html: &str) -> String {
+    let mut text = String::new();
+    let mut in_tag = false;
+    for c in html.chars() {
+        match c {
+            '<' => in_tag = true,
+            '>' => in_tag = false,
+            c if !in_tag => text.push(c),
+            _ => {}
+        }
+    }
+    text.trim().to_string()
+}
+
 fn status_name(s: Status) -> &'static str {
     match s {
         Status::Pass => "pass",
@@ -307,12 +406,15 @@ pub fn render(
                 ctx.insert("figures", &figures);
                 ctx.insert("checks", &check_rows(case, &p.quantities, &p.symbols));
                 ctx.insert("failed", &case.checks.iter().filter(|c| !c.passed).count());
+                ctx.insert("checks_line", &checks_line(case, &p.symbols));
                 let name = format!("cases/{}.html", case.kind);
                 tera.add_raw_template(&name, p.template).map_err(render_error)?;
                 tera.render(&name, &ctx).map_err(render_error)?
             }
             None => String::new(),
         };
+        let (body, headings) = anchor_headings(&body, &case.id);
+        let passed = case.checks.iter().filter(|c| c.passed).count();
         summary.push(json!({
             "id": case.id, "title": case.title, "status": status_name(case.status), "number": number + 1,
             "error": case.error,
@@ -320,7 +422,9 @@ pub fn render(
             "file": case.file, "sha256": case.sha256,
         }));
         sections.push(json!({"id": case.id, "number": number + 1, "title": case.title,
-            "status": status_name(case.status), "error": case.error, "body": body}));
+            "status": status_name(case.status), "error": case.error, "body": body,
+            "headings": headings, "figures": figures.iter().map(|f| json!({"id": f["id"], "number": f["number"], "title": f["title"]})).collect::<Vec<_>>(),
+            "passed": passed, "checks": case.checks.len()}));
     }
     let mut ctx = tera::Context::new();
     ctx.insert("results", results);
