@@ -458,6 +458,45 @@ fn strip_xml_declaration(svg: &str) -> String {
 mod tests {
     use super::*;
 
+    /// The masthead reads for each state of the build's tree, and a case without result renders.
+    #[test]
+    fn the_page_renders_for_a_clean_a_dirty_and_an_unknown_tree() {
+        use crate::results::{CaseHead, Machine, Tool, Verdict, SCHEMA};
+        let head = CaseHead {
+            id: "x".into(),
+            kind: "incline".into(),
+            title: "X".into(),
+            reference: "r".into(),
+            file: "x.toml".into(),
+            sha256: "0".repeat(64),
+        };
+        let cases = vec![CaseResult::from_error(head, "unstable".into())];
+        for (dirty, said) in [
+            (Some(false), "(clean tree)"),
+            (Some(true), "built with uncommitted changes"),
+            (None, "(tree state unknown)"),
+        ] {
+            let results = Results {
+                schema: SCHEMA,
+                tool: Tool {
+                    dirty,
+                    ..Tool::this()
+                },
+                generated_utc: "2026-01-01T00:00:00Z".into(),
+                command: "cargo run --release -- run x.toml --out report".into(),
+                machine: Machine::this(1),
+                verdict: Verdict::of(&cases),
+                code: None,
+                cases: cases.clone(),
+            };
+            let files = render(&results, &[None]).unwrap();
+            let html = String::from_utf8(files.last().unwrap().1.clone()).unwrap();
+            assert!(html.contains(said), "{said}");
+            assert!(html.contains("cargo run --release -- run x.toml --out report"));
+            assert!(html.contains("1 case produced no result"));
+        }
+    }
+
     #[test]
     fn latex_becomes_mathml_and_bad_latex_is_an_error() {
         let m = latex_to_mathml(r"\tan\phi_L = \frac{2}{7}\tan\beta", true).unwrap();
