@@ -180,10 +180,10 @@ pub fn verdict(check: &Check, meaning: &str) -> String {
     if check.passed {
         if ratio > 0.0 {
             format!(
-                "Passes: the {measure} {} is {} of the tolerance ({}× inside).",
+                "Passes: the {measure} {} is {} of the tolerance {}.",
                 sci(check.error()),
-                format::percent(ratio),
-                sig(1.0 / ratio, 2)
+                format::share(ratio),
+                sci(check.tolerance)
             )
         } else {
             "Passes: simulated and analytic values agree to the last digit.".into()
@@ -208,8 +208,11 @@ fn check_rows(
     quantities: &BTreeMap<String, String>,
     symbols: &BTreeMap<&'static str, (&'static str, &'static str)>,
 ) -> Vec<Value> {
-    case.checks
-        .iter()
+    // Failed checks first, each group in the case's order.
+    let mut ordered: Vec<&Check> = case.checks.iter().collect();
+    ordered.sort_by_key(|c| c.passed);
+    ordered
+        .into_iter()
         .map(|c| {
             let meaning = quantities.get(&c.quantity).map(String::as_str).unwrap_or(c.quantity.as_str());
             json!({
@@ -259,10 +262,106 @@ fn summary_rows(
                 "worst_at": params_text(&w.params, symbols),
                 "tolerance": sci(w.tolerance),
                 "measure": match w.tolerance_kind { crate::check::ToleranceKind::Relative => "rel", _ => "abs" },
-                "margin": if w.error() > 0.0 { format::percent(w.error() / w.tolerance) } else { "0 %".into() },
+                "margin": format::share(w.error() / w.tolerance),
             })
         })
         .collect()
+}
+
+/// The line a case's folded check table sits under: how many pass, and the check nearest its
+/// tolerance (or furthest past it).
+fn checks_line(case: &CaseResult, symbols: &BTreeMap<&'static str, (&'static str, &'static str)>) -> String {
+    let n = case.checks.len();
+    let failed = case.checks.iter().filter(|c| !c.passed).count();
+    let ratio = |c: &Check| {
+        let r = c.error() / c.tolerance;
+        if r.is_nan() {
+            f64::INFINITY
+        } else {
+            r
+        }
+    };
+    let Some(worst) = case.checks.iter().max_by(|a, b| ratio(a).total_cmp(&ratio(b))) else {
+        return "No checks.".into();
+    };
+    let at = params_text(&worst.params, symbols);
+    let at = if at.is_empty() {
+        String::new()
+    } else {
+        format!(" at {at}")
+    };
+    let plural = if n == 1 { "" } else { "s" };
+    if failed == 0 {
+        format!(
+            "{n} of {n} check{plural} pass; the closest to its tolerance, {}{at}, uses {} of it.",
+            worst.quantity,
+            format::share(ratio(worst))
+        )
+    } else if !worst.error().is_finite() {
+        format!(
+            "{failed} of {n} check{plural} fail (listed first); {}{at} came out non-finite.",
+            worst.quantity
+        )
+    } else {
+        format!(
+            "{failed} of {n} check{plural} fail (listed first); the worst, {}{at}, is {}× its tolerance.",
+            worst.quantity,
+            sig(ratio(worst), 2)
+        )
+    }
+}
+
+/// Gives every `<h3>` of a case's body an id (`<case>-<words>`) and returns the headings, for the
+/// contents list; a heading that has an id keeps it.
+fn anchor_headings(body: &str, case_id: &str) -> (String, Vec<Value>) {
+    let mut out = String::with_capacity(body.len() + 256);
+    let mut headings = Vec::new();
+    let mut rest = body;
+    while let Some(start) = rest.find("<h3") {
+        let (before, from) = rest.split_at(start);
+        out.push_str(before);
+        let (Some(open_end), Some(close)) = (from.find('>'), from.find("</h3>")) else {
+            break;
+        };
+        let attrs = &from[3..open_end];
+        let inner = &from[open_end + 1..close];
+        let text = strip_tags(inner);
+        let id = match attrs.split_once("id=\"") {
+            Some((_, tail)) => tail.split('"').next().unwrap_or_default().to_string(),
+            None => {
+                let words: Vec<String> = text
+                    .split(|c: char| !c.is_alphanumeric())
+                    .filter(|w| !w.is_empty())
+                    .map(str::to_lowercase)
+                    .collect();
+                format!("{case_id}-{}", words.join("-"))
+            }
+        };
+        if attrs.contains("id=") {
+            out.push_str(&from[..close + 5]);
+        } else {
+            out.push_str(&format!("<h3 id=\"{id}\"{attrs}>{inner}</h3>"));
+        }
+        headings.push(json!({"id": id, "text": text}));
+        rest = &from[close + 5..];
+    }
+    out.push_str(rest);
+    (out, headings)
+}
+
+/// A fragment's text without its tags (entities stay escaped).
+fn strip_tags(html: &str) -> String {
+    let mut text = String::new();
+    let mut in_tag = false;
+    for c in html.chars() {
+        match c {
+            '<' => in_tag = true,
+            '>' => in_tag = false,
+            c if !in_tag => text.push(c),
+            _ => {}
+        }
+    }
+    text.trim().to_string()
 }
 
 fn status_name(s: Status) -> &'static str {
@@ -307,12 +406,15 @@ pub fn render(
                 ctx.insert("figures", &figures);
                 ctx.insert("checks", &check_rows(case, &p.quantities, &p.symbols));
                 ctx.insert("failed", &case.checks.iter().filter(|c| !c.passed).count());
+                ctx.insert("checks_line", &checks_line(case, &p.symbols));
                 let name = format!("cases/{}.html", case.kind);
                 tera.add_raw_template(&name, p.template).map_err(render_error)?;
                 tera.render(&name, &ctx).map_err(render_error)?
             }
             None => String::new(),
         };
+        let (body, headings) = anchor_headings(&body, &case.id);
+        let passed = case.checks.iter().filter(|c| c.passed).count();
         summary.push(json!({
             "id": case.id, "title": case.title, "status": status_name(case.status), "number": number + 1,
             "error": case.error,
@@ -320,16 +422,14 @@ pub fn render(
             "file": case.file, "sha256": case.sha256,
         }));
         sections.push(json!({"id": case.id, "number": number + 1, "title": case.title,
-            "status": status_name(case.status), "error": case.error, "body": body}));
+            "status": status_name(case.status), "error": case.error, "body": body,
+            "headings": headings, "figures": figures.iter().map(|f| json!({"id": f["id"], "number": f["number"], "title": f["title"]})).collect::<Vec<_>>(),
+            "passed": passed, "checks": case.checks.len()}));
     }
     let mut ctx = tera::Context::new();
     ctx.insert("results", results);
     ctx.insert("summary", &summary);
     ctx.insert("sections", &sections);
-    ctx.insert(
-        "all_passed",
-        &results.cases.iter().all(|c| c.status == Status::Pass),
-    );
     ctx.insert(
         "code_settings",
         &results
@@ -408,6 +508,45 @@ pub fn mentions(text: &str, value: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The masthead reads for each state of the build's tree, and a case without result renders.
+    #[test]
+    fn the_page_renders_for_a_clean_a_dirty_and_an_unknown_tree() {
+        use crate::results::{CaseHead, Machine, Tool, Verdict, SCHEMA};
+        let head = CaseHead {
+            id: "x".into(),
+            kind: "incline".into(),
+            title: "X".into(),
+            reference: "r".into(),
+            file: "x.toml".into(),
+            sha256: "0".repeat(64),
+        };
+        let cases = vec![CaseResult::from_error(head, "unstable".into())];
+        for (dirty, said) in [
+            (Some(false), "(clean tree)"),
+            (Some(true), "built with uncommitted changes"),
+            (None, "(tree state unknown)"),
+        ] {
+            let results = Results {
+                schema: SCHEMA,
+                tool: Tool {
+                    dirty,
+                    ..Tool::this()
+                },
+                generated_utc: "2026-01-01T00:00:00Z".into(),
+                command: "cargo run --release -- run x.toml --out report".into(),
+                machine: Machine::this(1),
+                verdict: Verdict::of(&cases),
+                code: None,
+                cases: cases.clone(),
+            };
+            let files = render(&results, &[None]).unwrap();
+            let html = String::from_utf8(files.last().unwrap().1.clone()).unwrap();
+            assert!(html.contains(said), "{said}");
+            assert!(html.contains("cargo run --release -- run x.toml --out report"));
+            assert!(html.contains("1 case produced no result"));
+        }
+    }
 
     #[test]
     fn latex_becomes_mathml_and_bad_latex_is_an_error() {
