@@ -108,7 +108,8 @@ fn a_good_run_writes_results_and_series_and_bad_input_keeps_them() {
     assert_eq!(case["status"], "pass");
     for series in case["series"].as_array().unwrap() {
         let csv = std::fs::read_to_string(out.join(series["file"].as_str().unwrap())).unwrap();
-        assert!(csv.starts_with("time [s],torque [N m],"));
+        // The small case is a 2D disk: its torque is per metre of thickness.
+        assert!(csv.starts_with("time [s],torque [N m/m],"));
         assert_eq!(csv.lines().count(), 12, "header + 11 samples over 1 s");
     }
     let before = std::fs::read(out.join("results.json")).unwrap();

@@ -33,6 +33,13 @@ fn lookup(unit: &str) -> Option<(&'static str, f64)> {
         "N mm" | "Nmm" => ("torque", 1e-3),
         "mN m" => ("torque", 1e-3),
         "kN m" => ("torque", 1e3),
+        // A 2D code's forces and torques are per metre of thickness.
+        "N/m" => ("force per length", 1.0),
+        "mN/m" => ("force per length", 1e-3),
+        "kN/m" => ("force per length", 1e3),
+        "N m/m" | "Nm/m" => ("torque per length", 1.0),
+        "mN m/m" => ("torque per length", 1e-3),
+        "kN m/m" => ("torque per length", 1e3),
         "Pa" => ("stress", 1.0),
         "kPa" => ("stress", 1e3),
         "MPa" => ("stress", 1e6),
@@ -73,10 +80,11 @@ fn article(word: &str) -> &'static str {
 
 /// The units of `to`'s dimension.
 fn known(to: &str) -> String {
-    const ALL: [&str; 37] = [
+    const ALL: [&str; 44] = [
         "1", "%", "s", "ms", "us", "m", "cm", "mm", "um", "rad", "deg", "rev", "rad/s", "deg/s", "rev/s",
         "rpm", "m/s", "cm/s", "mm/s", "N", "mN", "kN", "N m", "N mm", "mN m", "kN m", "Pa", "kPa", "MPa",
-        "GPa", "J", "mJ", "kJ", "-", "Nm", "Nmm", "1/s",
+        "GPa", "J", "mJ", "kJ", "-", "Nm", "Nmm", "1/s", "N/m", "mN/m", "kN/m", "N m/m", "Nm/m", "mN m/m",
+        "kN m/m",
     ];
     let Some((dim, _)) = lookup(to) else {
         return ALL.join(", ");
@@ -98,6 +106,11 @@ mod tests {
         assert!((factor("deg", "rad").unwrap() - PI / 180.0).abs() < 1e-18);
         assert_eq!(factor("MPa", "Pa").unwrap(), 1e6);
         assert_eq!(factor("N*m", "N m").unwrap(), 1.0);
+        assert_eq!(factor("kN/m", "N/m").unwrap(), 1e3);
+        assert!(
+            factor("N m", "N m/m").is_err(),
+            "a torque is not a torque per metre"
+        );
         let e = factor("deg", "rad/s").unwrap_err();
         assert!(
             e.contains("angle") && e.contains("angular velocity") && e.contains("`rpm`"),

@@ -198,7 +198,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
         let plateau = window.iter().sum::<f64>() / window.len() as f64;
         checks.push(Check::compare(
             "torque_plateau",
-            "N m",
+            &per_thickness(spec.shape, "N m"),
             params.clone(),
             plateau,
             a.torque(),

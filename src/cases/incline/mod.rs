@@ -96,7 +96,7 @@ impl Case for InclineSpec {
     }
 
     fn series_columns(&self) -> Vec<Column> {
-        columns()
+        columns(self.shape)
     }
 
     fn complete(&self, _label: &str, series: &mut Series) -> Result<Vec<String>, String> {
@@ -410,7 +410,7 @@ impl InclineSpec {
             .ceil()
             .max(0.0);
         let rows = (self.steps() / self.steps_per_sample() + 2) as f64;
-        let samples = rows * columns().len() as f64 * runs as f64;
+        let samples = rows * columns(self.shape).len() as f64 * runs as f64;
         Plan {
             particle_steps: steps * (runs as f64 + 2.0 * rounds),
             largest_run: steps,

@@ -131,8 +131,8 @@ impl WithLaw for NormalPeriod {
     }
 }
 
-/// Columns of an incline series, in order.
-pub fn columns() -> Vec<Column> {
+/// Columns of an incline series, in order; forces and torques per metre of thickness for the disk.
+pub fn columns(shape: Shape) -> Vec<Column> {
     [
         ("time", "s"),
         ("torque", "N m"),
@@ -145,8 +145,28 @@ pub fn columns() -> Vec<Column> {
         ("slip_velocity", "m/s"),
     ]
     .iter()
-    .map(|(n, u)| Column::new(n, u))
+    .map(|(n, u)| {
+        let extensive = u.starts_with('N');
+        Column::new(
+            n,
+            &if extensive {
+                per_thickness(shape, u)
+            } else {
+                u.to_string()
+            },
+        )
+    })
     .collect()
+}
+
+/// A unit of an extensive quantity (mass, force, torque, stiffness): per metre of thickness for
+/// the 2D disk, as written for the sphere.
+pub fn per_thickness(shape: Shape, unit: &str) -> String {
+    match (shape, unit) {
+        (Shape::Sphere, _) => unit.to_string(),
+        (Shape::Disk, "N/m") | (Shape::Disk, "N s/m") => format!("{unit} per m"),
+        (Shape::Disk, _) => format!("{unit}/m"),
+    }
 }
 
 /// The state at the end of a run, and its samples when asked for.
@@ -222,7 +242,7 @@ impl WithLaw for Release<'_> {
     fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> Self::Output {
         let mut world = build_world(spec, law);
         world.prepare();
-        let mut series = Series::new(columns());
+        let mut series = Series::new(columns(spec.shape));
         let sample = |world: &World<L>| sample_row(spec, world);
         if self.sampled {
             series.rows.push(sample(&world));
@@ -231,11 +251,11 @@ impl WithLaw for Release<'_> {
         let chunk = spec.steps_per_sample();
         let window_start = (1.0 - REGIME_WINDOW) * spec.duration;
         let (normal_col, friction_col) = (
-            columns()
+            columns(spec.shape)
                 .iter()
                 .position(|c| c.name == "normal_force")
                 .expect("a column"),
-            columns()
+            columns(spec.shape)
                 .iter()
                 .position(|c| c.name == "friction_force")
                 .expect("a column"),
@@ -347,7 +367,7 @@ pub fn classify(end_velocity: f64, end_slip: f64, threshold: f64) -> (Regime, f6
 /// A run's regime from its contact over the window, its sticking fraction, and its kinematic
 /// slip ratio at the end (reported beside it).
 fn end_regime(spec: &InclineSpec, sim: &Simulated) -> (Regime, f64, f64) {
-    let idx = |name: &str| columns().iter().position(|c| c.name == name).unwrap();
+    let idx = |name: &str| columns(spec.shape).iter().position(|c| c.name == name).unwrap();
     let (kinematic, ratio) = classify(
         sim.end[idx("velocity")],
         sim.end[idx("slip_velocity")],
