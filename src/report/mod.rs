@@ -294,6 +294,7 @@ pub fn render(
                     files.push((PathBuf::from(&file), svg.clone().into_bytes()));
                     figures.push(json!({
                         "id": fig.id, "number": figure_number, "title": fig.title, "caption": fig.caption,
+                        "caption_html": figure::caption_html(&fig.caption),
                         "svg": strip_xml_declaration(&svg), "file": file,
                     }));
                 }

@@ -236,10 +236,10 @@ pub(super) fn peak_vs_b(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
                 });
             }
         }
-        markers.push(Marker {
-            x: thornton::b_max(mu),
-            label: format!("b_max({}) = {}", sig(mu, 2), sig(thornton::b_max(mu), 3)),
-        });
+        markers.push(Marker::new(
+            thornton::b_max(mu),
+            format!("b_max({}) = {}", sig(mu, 2), sig(thornton::b_max(mu), 3)),
+        ));
     }
     Some(Figure {
         id: "peak-vs-b".into(),
@@ -398,7 +398,7 @@ pub(super) fn timestep_figure(spec: &FccSpec, outcome: &Outcome) -> Option<Figur
         x: Axis::linear("Δt / Δt_crit", "1"),
         y: Axis::log("peak error", "1"),
         curves: vec![Curve { label: "stable runs".into(), colour: 0, style: Style::Markers, points: pts, legend: true }],
-        markers: vec![Marker { x: 1.0, label: "Δt_crit".into() }],
+        markers: vec![Marker::new(1.0, "Δt_crit")],
         key: Vec::new(),
     })
 }
@@ -513,7 +513,7 @@ pub(super) fn exact_figure(spec: &FccSpec, outcome: &Outcome, mode_name: &str) -
         x: Axis::linear("axial strain ε_zz", "1"),
         y: Axis::log("relative deviation", "1"),
         curves,
-        markers: vec![Marker { x: strain[at], label: "peak".into() }],
+        markers: vec![Marker::new(strain[at], "peak")],
         key: Vec::new(),
     })
 }

@@ -210,9 +210,9 @@ pub(super) fn rotation_vs_friction(spec: &InclineSpec, outcome: &Outcome) -> Fig
     }
     let phi_l = spec.analytic(0.0).limiting_friction_angle().to_degrees();
     let found = outcome.scalar("transition_friction_deg");
-    let mut markers = vec![Marker {
-        x: phi_l,
-        label: match found {
+    let mut markers = vec![Marker::new(
+        phi_l,
+        match found {
             Some(s) => format!(
                 "φ_L = {}°, found {} ± {}°",
                 sig(phi_l, 5),
@@ -221,13 +221,10 @@ pub(super) fn rotation_vs_friction(spec: &InclineSpec, outcome: &Outcome) -> Fig
             ),
             None => format!("φ_L = {}°", sig(phi_l, 5)),
         },
-    }];
+    )];
     if spec.shape == Shape::Disk {
         let seed = seed_eq_2_1_disk_limit(spec.angle()).to_degrees();
-        markers.push(Marker {
-            x: seed,
-            label: format!("seed eq. (2.1): {}°", sig(seed, 4)),
-        });
+        markers.push(Marker::new(seed, format!("seed eq. (2.1): {}°", sig(seed, 4))));
     }
     Figure {
         id: "rotation-vs-friction".into(),
