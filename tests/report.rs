@@ -82,8 +82,8 @@ fn report_has_every_case_check_and_figure() {
         assert!(texts.len() > 10, "{rel}: no tick labels");
         figures += 1;
     }
-    // Seven for a release from touching (no compliant start-up figure).
-    assert_eq!(figures, 7);
+    // Eight for a release from touching (no compliant start-up figure).
+    assert_eq!(figures, 8);
     // The schematic, from its SVG template, is a well-formed drawing with its labels.
     let start = html
         .find("aria-label=\"A disk on a plane")
@@ -112,4 +112,60 @@ fn strings_from_case_files_are_escaped() {
     assert!(html.contains("&lt;script&gt;alert(1)&lt;&#x2F;script&gt;") || html.contains("&lt;script&gt;"));
     assert!(!html.contains("<b>not bold</b>"));
     assert!(html.contains("test &amp; check"));
+}
+
+/// The disk of Ke & Bray's figures: per-metre units, typeset scripts, captions from the run.
+#[test]
+fn disk_figures_are_per_metre_typeset_and_captioned_from_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::disk_report(dir.path());
+    let figures = out.join("figures/incline-disk-kebray1995");
+    let mut texts = Vec::new();
+    for entry in std::fs::read_dir(&figures).unwrap() {
+        let path = entry.unwrap().path();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        for t in doc.descendants().filter(|n| n.has_tag_name("text")) {
+            let text: String = t.descendants().filter_map(|n| n.text()).collect();
+            // A script mark left in a label: `_` or `^` right after a letter or digit.
+            let raw = text
+                .chars()
+                .zip(text.chars().skip(1))
+                .any(|(a, b)| a.is_alphanumeric() && (b == '_' || b == '^'));
+            assert!(!raw, "{}: raw script in {text:?}", path.display());
+            texts.push(text);
+        }
+    }
+    assert!(
+        texts.iter().any(|t| t.contains("torque (N m/m)")),
+        "torque axis per metre"
+    );
+    assert!(
+        texts.iter().any(|t| t.contains("normal force (N/m)")),
+        "force axis per metre"
+    );
+    assert!(figures.join("torque-deviation.svg").is_file());
+    let csv = std::fs::read_to_string(out.join("data/incline-disk-kebray1995/friction_5deg.csv")).unwrap();
+    assert!(
+        csv.starts_with("time [s],torque [N m/m],")
+            && csv.lines().next().unwrap().contains("normal_force [N/m]")
+    );
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let checks = results["cases"][0]["checks"].as_array().unwrap();
+    assert!(checks
+        .iter()
+        .filter(|c| c["quantity"] == "torque_plateau")
+        .all(|c| c["unit"] == "N m/m"));
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    // Tables escape the slash.
+    assert!(html.contains("<td>kg&#x2F;m</td>") && !html.contains("kg per m"));
+    // The torque's caption measures the start-up instead of asserting one.
+    assert!(!html.contains("within microseconds"));
+    assert!(
+        html.contains("stays within 1 % of its plateau from t ="),
+        "torque caption"
+    );
+    // Symbols in captions are typeset, names are not.
+    assert!(html.contains("φ<sub>L</sub>"));
 }

@@ -3,10 +3,10 @@
 use serde_json::Value;
 
 use super::InclineSpec;
-use crate::analytic::incline::{seed_eq_2_1_disk_limit, Shape};
+use crate::analytic::incline::{seed_eq_2_1_disk_limit, Regime, Shape};
 use crate::outcome::{Outcome, Run};
 use crate::report::figure::{Axis, Curve, Figure, Marker, Style, BLACK_INDEX};
-use crate::report::format::sig;
+use crate::report::format::{percent, sci, sig};
 
 /// At most this many markers per simulated curve: enough to read, few enough to see the line.
 pub(super) const MARKERS: usize = 21;
@@ -16,10 +16,6 @@ pub(super) fn friction_of(run: &Run) -> f64 {
         .get("friction_deg")
         .and_then(Value::as_f64)
         .unwrap_or(f64::NAN)
-}
-
-pub(super) fn subsample(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
-    crate::report::figure::subsample(points, MARKERS)
 }
 
 pub(super) fn column_points(run: &Run, y: &str) -> Vec<(f64, f64)> {
@@ -44,6 +40,7 @@ pub(super) fn time_figure(
     analytic: impl Fn(&crate::analytic::incline::Incline, f64) -> f64,
 ) -> Figure {
     let mut curves = Vec::new();
+    let n = outcome.runs.len();
     for (k, run) in outcome.runs.iter().enumerate() {
         let phi = friction_of(run);
         let a = spec.analytic(phi);
@@ -60,7 +57,7 @@ pub(super) fn time_figure(
             label: String::new(),
             colour: k,
             style: Style::Markers,
-            points: subsample(sim),
+            points: crate::report::figure::stagger(&sim, MARKERS, k, n),
             legend: false,
         });
     }
@@ -73,7 +70,7 @@ pub(super) fn time_figure(
         y,
         curves,
         markers: Vec::new(),
-        key: vec!["lines: analytic, circles: simulation".into()],
+        key: vec!["lines: analytic, markers: simulation".into()],
     }
 }
 
@@ -107,12 +104,21 @@ pub(super) fn error_figure(spec: &InclineSpec, outcome: &Outcome, compliant: boo
             .zip(&reference)
             .map(|(&(t, theta), r)| (t, (theta / r - 1.0).abs()))
             .collect();
+        // Markers too: runs whose errors agree lie on each other, and their symbols still show.
+        let markers = crate::report::figure::stagger(&points, 15, k, outcome.runs.len());
         curves.push(Curve {
             label: run_label(spec, phi),
             colour: k,
             style: Style::Line,
             points,
             legend: true,
+        });
+        curves.push(Curve {
+            label: String::new(),
+            colour: k,
+            style: Style::Markers,
+            points: markers,
+            legend: false,
         });
     }
     let (id, title, caption) = if compliant && spec.undamped_release(0.0).is_some() {
@@ -230,13 +236,13 @@ pub(super) fn rotation_vs_friction(spec: &InclineSpec, outcome: &Outcome) -> Fig
         id: "rotation-vs-friction".into(),
         title: format!("Accumulated rotation after {} s against friction angle", sig(t_end, 4)),
         caption: "The seed's Figure 2.3. θ grows with tan φ while the body slides and is independent of φ once \
-                  it rolls; the kink is at φ_L. Circles: the simulated runs, coloured as in the other figures."
+                  it rolls; the kink is at φ_L. Markers: the simulated runs, coloured and shaped as in the other figures."
             .into(),
         x: Axis::linear("friction angle φ", "deg"),
         y: Axis::linear("θ(t_end)", "rad"),
         curves,
         markers,
-        key: vec!["circles: simulation".into()],
+        key: vec!["markers: simulation".into()],
     }
 }
 
@@ -272,4 +278,177 @@ pub(super) fn compare(spec: &InclineSpec, codes: &[(String, Outcome)]) -> Vec<Fi
         .into();
     fig.key = Vec::new();
     vec![fig]
+}
+
+/// How far apart the curves of `runs` lie in `column`, relative to `scale`, over the samples from
+/// `from` on (after the release itself): a sentence, empty for fewer than two runs.
+pub(super) fn agreement(column: &str, scale: f64, runs: Vec<&Run>, from: f64) -> String {
+    if runs.len() < 2 {
+        return String::new();
+    }
+    let series: Vec<Vec<(f64, f64)>> = runs.iter().map(|r| column_points(r, column)).collect();
+    let rows = series.iter().map(Vec::len).min().unwrap_or(0);
+    let spread = (0..rows)
+        .filter(|&k| series[0][k].0 >= from && series[0][k].0 > 0.0)
+        .map(|k| {
+            let (lo, hi) = series
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+                    (lo.min(s[k].1), hi.max(s[k].1))
+                });
+            (hi - lo) / scale.abs()
+        })
+        .fold(0.0, f64::max);
+    let after = if from > 0.0 {
+        format!("from {} s on", sig(from, 3))
+    } else {
+        "after the release".to_string()
+    };
+    // Under a pixel of a figure some 400 px tall.
+    let lie = if spread < 2e-3 { " lie on each other:" } else { "" };
+    if spread == 0.0 {
+        format!("The {} runs' curves{lie} {after} they are identical.", runs.len())
+    } else {
+        format!(
+            "The {} runs' curves{lie} {after} they differ by at most {} of the value.",
+            runs.len(),
+            sci(spread)
+        )
+    }
+}
+
+/// The torque's caption, from the run: how soon each torque settles on its plateau and by how
+/// much it overshoots on the way.
+pub(super) fn torque_caption(spec: &InclineSpec, outcome: &Outcome) -> String {
+    const BAND: f64 = 0.01;
+    let mut settle: Vec<f64> = Vec::new();
+    let mut overshoot: Option<(f64, f64)> = None;
+    for run in &outcome.runs {
+        let pts = column_points(run, "torque");
+        let window: Vec<f64> = pts
+            .iter()
+            .filter(|p| p.0 >= spec.plateau_start)
+            .map(|p| p.1)
+            .collect();
+        if window.is_empty() {
+            continue;
+        }
+        let plateau = window.iter().sum::<f64>() / window.len() as f64;
+        let outside = pts.iter().rposition(|p| (p.1 / plateau - 1.0).abs() > BAND);
+        if let Some(t) = outside.and_then(|k| pts.get(k + 1)).map(|p| p.0) {
+            settle.push(t);
+        }
+        let over = pts
+            .iter()
+            .map(|p| p.1 / plateau - 1.0)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if overshoot.is_none_or(|(o, _)| over > o) {
+            overshoot = Some((over, friction_of(run)));
+        }
+    }
+    let lo = settle.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = settle.iter().copied().fold(0.0, f64::max);
+    let overshoots = match overshoot {
+        Some((o, phi)) if o > BAND => format!(
+            ", after overshooting it by up to {} (φ = {}°)",
+            percent(o),
+            sig(phi, 4)
+        ),
+        _ => String::new(),
+    };
+    let settles = if settle.is_empty() {
+        String::new()
+    } else if lo == hi {
+        format!(
+            " Sampled every {} s, each stays within {} of its plateau from t = {} s on{overshoots}.",
+            sig(spec.output_interval, 3),
+            percent(BAND),
+            sig(lo, 3)
+        )
+    } else {
+        format!(
+            " Sampled every {} s, each stays within {} of its plateau from t = {} s to {} s on, depending on the \
+             run{overshoots}.",
+            sig(spec.output_interval, 3),
+            percent(BAND),
+            sig(lo, 3),
+            sig(hi, 3)
+        )
+    };
+    format!(
+        "The seed's Figure 2.2(a), positive in the sense of rolling downhill. From zero at the release each \
+         torque rises to its plateau, its mean from {} s on.{settles} The next figure separates the runs whose \
+         torques lie on each other.",
+        sig(spec.plateau_start, 3),
+    )
+}
+
+/// |τ / τ_analytic − 1| of every run against time on log axes: the start-up, squeezed into the
+/// first samples of the torque figure, and the rolling runs, which share one analytic torque.
+pub(super) fn torque_deviation(spec: &InclineSpec, outcome: &Outcome, unit: &str) -> Figure {
+    const FLOOR: f64 = 1e-16;
+    let mut curves = Vec::new();
+    for (k, run) in outcome.runs.iter().enumerate() {
+        let phi = friction_of(run);
+        let a = spec.analytic(phi);
+        let pts: Vec<(f64, f64)> = column_points(run, "torque")
+            .into_iter()
+            .filter(|p| p.0 > 0.0)
+            .map(|(t, q)| (t, (q / a.torque() - 1.0).abs().max(FLOOR)))
+            .collect();
+        // Markers at log-spaced samples, so that runs drawn on each other still show their symbols.
+        let n = pts.len();
+        let shift = k as f64 / outcome.runs.len() as f64;
+        let mut picks: Vec<usize> = (0..=12)
+            .map(|j| ((n as f64).powf((j as f64 + shift) / 13.0) - 1.0).round() as usize)
+            .filter(|&i| i < n)
+            .collect();
+        picks.dedup();
+        curves.push(Curve {
+            label: run_label(spec, phi),
+            colour: k,
+            style: Style::Line,
+            points: pts.clone(),
+            legend: true,
+        });
+        curves.push(Curve {
+            label: String::new(),
+            colour: k,
+            style: Style::Markers,
+            points: picks.iter().map(|&i| pts[i]).collect(),
+            legend: false,
+        });
+    }
+    let rolling: Vec<&Run> = outcome
+        .runs
+        .iter()
+        .filter(|r| spec.analytic(friction_of(r)).regime() == Regime::Rolling)
+        .collect();
+    let rolling_torque = rolling
+        .first()
+        .map(|r| spec.analytic(friction_of(r)).torque())
+        .unwrap_or(1.0);
+    let shared = if rolling.len() > 1 {
+        format!(
+            " The rolling runs share one analytic torque. {}",
+            agreement("torque", rolling_torque, rolling, spec.plateau_start)
+                .replace("The ", "Their ")
+                .replace("runs' curves", "curves")
+        )
+    } else {
+        String::new()
+    };
+    Figure {
+        id: "torque-deviation".into(),
+        title: "Relative deviation of the torque from the analytic value".into(),
+        caption: format!(
+            "|τ / τ_analytic − 1| of each run (τ in {unit}) against time, log axes; values under {FLOOR:e} are drawn at \
+             {FLOOR:e}.{shared}"
+        ),
+        x: Axis::log("time", "s"),
+        y: Axis::log("|τ / τ_analytic − 1|", "1"),
+        curves,
+        markers: Vec::new(),
+        key: vec!["markers: every run's samples, log-spaced".into()],
+    }
 }

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use serde_json::{json, Value};
 
 use super::{
-    basis_undamped, InclineSpec, BASIS_COMPLIANT, BASIS_KINEMATICS, BASIS_SLIP, BASIS_TORQUE,
+    basis_undamped, per_thickness, InclineSpec, BASIS_COMPLIANT, BASIS_KINEMATICS, BASIS_SLIP, BASIS_TORQUE,
     BASIS_TRANSITION,
 };
 use crate::analytic::incline::{seed_eq_2_1_disk_limit, Regime, Shape};
@@ -26,27 +26,18 @@ fn num(params: &crate::outcome::Params, key: &str) -> f64 {
 
 fn tables(spec: &InclineSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
     let p = &outcome.parameters;
+    let per = |unit: &str| per_thickness(spec.shape, unit);
     let source = &spec.common.reference;
     let mut rows = vec![
         row(&["Shape", "", spec.shape.name(), "", source]),
         row(&["Diameter", "2r", &sig(spec.diameter, 6), "m", source]),
         row(&["Density", r"\rho", &sig(spec.density, 6), "kg/m³", source]),
-        row(&[
-            "Mass",
-            "M",
-            &sig(num(p, "mass_kg"), 6),
-            if spec.shape == Shape::Disk {
-                "kg per m"
-            } else {
-                "kg"
-            },
-            "derived",
-        ]),
+        row(&["Mass", "M", &sig(num(p, "mass_kg"), 6), &per("kg"), "derived"]),
         row(&[
             "Moment of inertia",
             "I",
             &sig(num(p, "inertia_kg_m2"), 6),
-            "kg m²",
+            &per("kg m²"),
             "derived",
         ]),
     ];
@@ -109,14 +100,14 @@ fn tables(spec: &InclineSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
                 "Normal stiffness",
                 "k_n",
                 &sig(normal_stiffness, 6),
-                "N/m",
+                &per("N/m"),
                 source,
             ]));
             rows.push(row(&[
                 "Shear stiffness",
                 "k_s",
                 &sig(shear_stiffness, 6),
-                "N/m",
+                &per("N/m"),
                 source,
             ]));
             rows.push(row(&[
@@ -268,6 +259,11 @@ fn lag_range(spec: &InclineSpec) -> String {
 /// Builds the case's presentation from its outcome and checks.
 pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Presentation {
     let mg = spec.mass_inertia().0 * spec.gravity;
+    let per = |unit: &str| per_thickness(spec.shape, unit);
+    let latex_per = |unit: &str| match spec.shape {
+        Shape::Disk => format!("({unit})/m"),
+        Shape::Sphere => unit.to_string(),
+    };
     let mut figures = vec![
         time_figure(
             spec,
@@ -275,10 +271,9 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
             [
                 "torque",
                 "Torque of the contact force about the centre",
-                "The seed's Figure 2.2(a). Positive in the sense of rolling downhill; it steps to f_s r within \
-                 microseconds of the release and stays there.",
+                &torque_caption(spec, outcome),
             ],
-            Axis::linear("torque", "N m"),
+            Axis::linear("torque", &per("N m")),
             "torque",
             |a, _| a.torque(),
         ),
@@ -326,25 +321,49 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
                 "normal-force",
                 "Normal contact force",
                 &format!(
-                    "Analytic: M g cos β = {} N, the same for every run. {}",
+                    "Analytic: M g cos β = {} {}, the same for every run. {} {}",
                     sig(mg * spec.angle().cos(), 5),
+                    per("N"),
                     match spec.initial_state {
                         super::InitialState::StaticOverlap => {
                             "Starting at the static overlap, the normal contact is in equilibrium from the first step."
+                                .to_string()
                         }
                         super::InitialState::Touching => {
-                            "Released just touching, the normal force builds up within microseconds; its impulse \
-                             then equals M g cos β t, since the normal momentum returns to zero."
+                            let period = super::with_law(spec, spec.friction_deg[0], super::NormalPeriod);
+                            let ratio = period / spec.output_interval;
+                            format!(
+                                "Released just touching, the normal force builds up over the contact's normal period, \
+                                 {} s, {} the output interval ({} s); its impulse then equals M g cos β t, \
+                                 since the normal momentum returns to zero.",
+                                sig(period, 2),
+                                if ratio < 0.8 {
+                                    "shorter than"
+                                } else if ratio > 1.25 {
+                                    "longer than"
+                                } else {
+                                    "about as long as"
+                                },
+                                sig(spec.output_interval, 2)
+                            )
                         }
-                    }
+                    },
+                    agreement(
+                        "normal_force",
+                        mg * spec.angle().cos(),
+                        outcome.runs.iter().collect(),
+                        0.0
+                    ),
                 ),
             ],
-            Axis::linear("normal force", "N"),
+            Axis::linear("normal force", &per("N")),
             "normal_force",
             |a, _| a.normal_force(),
         ),
         error_figure(spec, outcome, false),
     ];
+    // Right after the torque: the runs whose torques lie on each other, told apart.
+    figures.insert(1, torque_deviation(spec, outcome, &per("N m")));
     // Against the compliant start-up only where that solution applies (a static-overlap release,
     // or an undamped release from touching).
     let compliant = error_figure(spec, outcome, true);
@@ -529,8 +548,8 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
         "friction_list": spec.friction_deg.iter().map(|f| format!("{}°", sig(*f, 4))).collect::<Vec<_>>().join(", "),
         "duration": format!("{} s", sig(spec.duration, 4)),
         "phi_l": sig(phi_l, 5),
-        "kt": tangential.map(|c| format!(r"k_t = {}\,\mathrm{{N/m}}", latex_number(c.stiffness))).unwrap_or_else(|| "—".into()),
-        "gamma_t": tangential.map(|c| format!(r"\gamma_t = {}\,\mathrm{{N\,s/m}}", latex_number(c.damping))).unwrap_or_else(|| "—".into()),
+        "kt": tangential.map(|c| format!(r"k_t = {}\,\mathrm{{{}}}", latex_number(c.stiffness), latex_per(r"N/m"))).unwrap_or_else(|| "—".into()),
+        "gamma_t": tangential.map(|c| format!(r"\gamma_t = {}\,\mathrm{{{}}}", latex_number(c.damping), latex_per(r"N\,s/m"))).unwrap_or_else(|| "—".into()),
         "lag_range": lag_range(spec),
         "normal_period": format!("{} s", sig(super::with_law(spec, spec.friction_deg[0], super::NormalPeriod), 2)),
         "undamped": spec.undamped_tolerance().map(|(tolerance, normal, slip)| json!({
