@@ -6,7 +6,7 @@ use super::{homogeneous_until, kinetic_limit, peak_sample, FccSpec, Mode};
 use crate::analytic::thornton;
 use crate::outcome::{Outcome, Run};
 use crate::report::figure::{Axis, Curve, Figure, Marker, Style, BLACK_INDEX};
-use crate::report::format::sig;
+use crate::report::format::{sci, sig};
 
 pub(super) const MARKERS: usize = 25;
 
@@ -25,6 +25,13 @@ pub(super) fn label(run: &Run) -> String {
     }
     if let Some(n) = num(run, "particles") {
         s.push_str(&format!(", N = {n}"));
+    }
+    // The studies' runs differ from the sweep's in these alone.
+    if let Some(f) = num(run, "dt_over_crit") {
+        s.push_str(&format!(", Δt = {} Δt_crit", sig(f, 2)));
+    }
+    if let Some(p) = num(run, "p0") {
+        s.push_str(&format!(", p_0 = {} Pa", sig(p, 2)));
     }
     s
 }
@@ -60,7 +67,7 @@ pub(super) fn ratio_figure(
     title: &str,
 ) -> Figure {
     let mut curves = Vec::new();
-    for &k in runs {
+    for (j, &k) in runs.iter().enumerate() {
         let run = &outcome.runs[k];
         let sim = points(run, "axial_strain", "stress_ratio");
         let strain_max = sim.last().map(|p| p.0).unwrap_or(0.0);
@@ -68,7 +75,8 @@ pub(super) fn ratio_figure(
             label: label(run),
             colour: k,
             style: Style::Markers,
-            points: thin(sim),
+            // Staggered: runs on each other (sizes, b beyond b_max) show their symbols side by side.
+            points: crate::report::figure::stagger(&sim, MARKERS, j, runs.len()),
             legend: true,
         });
         if let Some((at, _)) = peak(spec, run) {
@@ -95,23 +103,38 @@ pub(super) fn ratio_figure(
         id: id.into(),
         title: title.into(),
         caption:
-            "Circles: simulation. Solid: the sliding mechanism evaluated for the deformed cell, from the \
-                  peak for as long as the lattice stays homogeneous. Dashed: Thornton's rigid-sphere value."
+            "Markers: simulation, one colour and shape per run. Solid: the sliding mechanism evaluated for the \
+                  deformed cell, from the peak for as long as the lattice stays homogeneous. Dashed: Thornton's \
+                  rigid-sphere value."
                 .into(),
         x: Axis::linear("axial strain ε_zz", "1"),
-        y: Axis::linear("stress ratio σzz / σxx", "1"),
+        y: Axis::linear("stress ratio σ_zz / σ_xx", "1"),
         curves,
         markers: Vec::new(),
-        key: vec!["circles: simulation, solid: deformed-cell mechanism, dashed: rigid".into()],
+        key: vec!["markers: simulation, solid: deformed-cell mechanism, dashed: rigid".into()],
     }
 }
 
-/// Peak ratio against μ, for the modes present: the seed's Figures 3.3 and 3.4.
-pub(super) fn peak_vs_friction(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
+/// Peak ratio against μ, for the modes present: the seed's Figures 3.3 and 3.4; with more than
+/// one mode, the peaks' deviation from the theory on an axis of its own.
+pub(super) fn peak_vs_friction(spec: &FccSpec, outcome: &Outcome) -> Vec<Figure> {
+    // (line, the later lines that lie on it)
+    let mut coincide: Vec<(String, Vec<String>)> = Vec::new();
     let mut curves = Vec::new();
     let mut any = false;
-    let grid: Vec<f64> = (0..=60).map(|k| 0.6 * k as f64 / 60.0).collect();
+    // The theory up to a little beyond the largest μ simulated: further on the true-triaxial
+    // ratios grow without bound and would squeeze the simulated peaks into the axis' foot.
+    let mu_top = outcome
+        .runs
+        .iter()
+        .filter(|r| is_main(r))
+        .filter_map(|r| num(r, "mu"))
+        .fold(0.0, f64::max);
+    let grid_top = (mu_top + 0.1).min(0.6);
+    let grid: Vec<f64> = (0..=60).map(|k| grid_top * k as f64 / 60.0).collect();
     let mut seen_modes: Vec<String> = Vec::new();
+    let mut drawn: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    let mut deviations = Vec::new();
     for run in outcome.runs.iter().filter(|r| is_main(r)) {
         let key = match num(run, "b") {
             Some(b) => format!("true_triaxial b={b}"),
@@ -136,17 +159,33 @@ pub(super) fn peak_vs_friction(spec: &FccSpec, outcome: &Outcome) -> Option<Figu
         let name = key
             .replace("true_triaxial b=", "true triaxial, b = ")
             .replace('_', " ");
+        let line: Vec<(f64, f64)> = grid
+            .iter()
+            .map(|&mu| (mu, theory(mu)))
+            .filter(|p| p.1.is_finite() && p.1 > 0.0 && p.1 < 40.0)
+            .collect();
+        // A line on an earlier one is dashed, so that both colours show.
+        let same = drawn.iter().find(|(_, d)| {
+            d.len() == line.len() && d.iter().zip(&line).all(|(a, b)| (a.1 / b.1 - 1.0).abs() < 1e-9)
+        });
         curves.push(Curve {
-            label: name,
+            label: name.clone(),
             colour: c,
-            style: Style::Line,
-            points: grid
-                .iter()
-                .map(|&mu| (mu, theory(mu)))
-                .filter(|p| p.1.is_finite() && p.1 > 0.0 && p.1 < 40.0)
-                .collect(),
+            style: if same.is_some() {
+                Style::Dashed
+            } else {
+                Style::Line
+            },
+            points: line.clone(),
             legend: true,
         });
+        if let Some((first, _)) = same {
+            match coincide.iter_mut().find(|(f, _)| f == first) {
+                Some((_, on)) => on.push(name.clone()),
+                None => coincide.push((first.clone(), vec![name.clone()])),
+            }
+        }
+        drawn.push((name.clone(), line));
         let sims: Vec<(f64, f64)> = outcome
             .runs
             .iter()
@@ -158,6 +197,13 @@ pub(super) fn peak_vs_friction(spec: &FccSpec, outcome: &Outcome) -> Option<Figu
             .filter_map(|r| peak(spec, r).map(|(_, p)| (num(r, "mu").unwrap_or(f64::NAN), p)))
             .collect();
         any |= sims.len() > 1;
+        deviations.push(Curve {
+            label: name,
+            colour: c,
+            style: Style::Markers,
+            points: sims.iter().map(|&(mu, p)| (mu, p / theory(mu) - 1.0)).collect(),
+            legend: true,
+        });
         curves.push(Curve {
             label: String::new(),
             colour: c,
@@ -166,23 +212,85 @@ pub(super) fn peak_vs_friction(spec: &FccSpec, outcome: &Outcome) -> Option<Figu
             legend: false,
         });
     }
-    any.then(|| Figure {
+    if !any {
+        return Vec::new();
+    }
+    let has = |m: &str| seen_modes.iter().any(|k| k.starts_with(m));
+    let mut theories = Vec::new();
+    if has("axisymmetric") {
+        theories.push("2(1+μ)/(1−μ) in axisymmetric compression");
+    }
+    if has("true_triaxial") {
+        theories.push("the (a, b) failure modes in true-triaxial compression");
+    }
+    if has("plane_strain") {
+        theories.push("2(√3+√2μ)/(√3−2√2μ) in plane strain");
+    }
+    let coinciding = if coincide.is_empty() {
+        String::new()
+    } else {
+        let groups: Vec<String> = coincide
+            .iter()
+            .map(|(first, on)| format!("{} lie on {first}", on.join("; ")))
+            .collect();
+        format!(
+            " Lines that coincide over μ ≤ {} are dashed on the one they lie on: {}.",
+            sig(grid_top, 2),
+            groups.join("; ")
+        )
+    };
+    let mut figures = vec![Figure {
         id: "peak-vs-friction".into(),
         title: "Peak stress ratio against the friction coefficient".into(),
-        caption: "The seed's Figures 3.3 and 3.4. Lines: Thornton (1979) for rigid spheres, 2(1+μ)/(1−μ) in \
-                  axisymmetric compression, the (a, b) failure modes in true-triaxial compression, \
-                  2(√3+√2μ)/(√3−2√2μ) in plane strain. Circles: peaks simulated."
-            .into(),
+        caption: format!(
+            "The seed's Figures 3.3 and 3.4, for the modes simulated here. Lines: Thornton (1979) for rigid \
+             spheres, {}.{coinciding} Markers: peaks simulated.",
+            theories.join(", ")
+        ),
         x: Axis::linear("friction coefficient μ", "1"),
-        y: Axis::linear("peak σzz / σxx", "1"),
+        y: Axis::linear("peak σ_zz / σ_xx", "1"),
         curves,
         markers: Vec::new(),
-        key: vec!["lines: rigid-sphere theory, circles: simulation".into()],
-    })
+        key: vec!["lines: rigid-sphere theory, markers: simulation".into()],
+    }];
+    if seen_modes.len() > 1 {
+        // Side by side around their μ, so that peaks of equal deviation do not hide each other.
+        let n = deviations.len() as f64;
+        let step = 0.04 * grid_top / n.max(1.0);
+        for (j, c) in deviations.iter_mut().enumerate() {
+            for p in c.points.iter_mut() {
+                p.0 += (j as f64 - (n - 1.0) / 2.0) * step;
+            }
+        }
+        let values: Vec<f64> = deviations
+            .iter()
+            .flat_map(|c| c.points.iter().map(|p| p.1))
+            .collect();
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        figures.push(Figure {
+            id: "peak-deviation-friction".into(),
+            title: "Simulated peak against the rigid-sphere theory, per series".into(),
+            caption: format!(
+                "Simulated peak / Thornton's rigid value − 1, for each series of the previous figure, on its own \
+                 axis: the series whose peaks lie on each other there are told apart here, each set a little \
+                 aside from its μ in the legend's order. The deviations run from {} to {}.",
+                sci(lo),
+                sci(hi)
+            ),
+            x: Axis::linear("friction coefficient μ", "1"),
+            y: Axis::linear("peak / rigid value − 1", "1"),
+            curves: deviations,
+            markers: Vec::new(),
+            key: Vec::new(),
+        });
+    }
+    figures
 }
 
-/// True triaxial: peak against b per μ, with b_max marked.
-pub(super) fn peak_vs_b(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
+/// True triaxial: peak against b per μ, with b_max marked; then each peak's deviation from the
+/// theory, where the peaks beyond b_max, on each other at the peak's scale, separate.
+pub(super) fn peak_vs_b(spec: &FccSpec, outcome: &Outcome) -> Vec<Figure> {
     let mut mus: Vec<f64> = outcome
         .runs
         .iter()
@@ -192,10 +300,11 @@ pub(super) fn peak_vs_b(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
     mus.sort_by(f64::total_cmp);
     mus.dedup();
     if mus.is_empty() {
-        return None;
+        return Vec::new();
     }
     let mut curves = Vec::new();
     let mut markers = Vec::new();
+    let mut deviations = Vec::new();
     for (c, &mu) in mus.iter().enumerate() {
         let grid: Vec<(f64, f64)> = (0..=100)
             .map(|k| k as f64 / 100.0)
@@ -214,6 +323,16 @@ pub(super) fn peak_vs_b(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
             .filter(|r| num(r, "mu") == Some(mu) && num(r, "b").is_some())
             .filter_map(|r| peak(spec, r).map(|(_, p)| (num(r, "b").unwrap_or(0.0), p)))
             .collect();
+        deviations.push(Curve {
+            label: format!("μ = {}", sig(mu, 3)),
+            colour: c,
+            style: Style::Markers,
+            points: sims
+                .iter()
+                .map(|&(b, p)| (b, p / thornton::true_triaxial_ratio(mu, b) - 1.0))
+                .collect(),
+            legend: true,
+        });
         curves.push(Curve {
             label: String::new(),
             colour: c,
@@ -234,6 +353,14 @@ pub(super) fn peak_vs_b(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
                     points: vec![(0.0, p), (1.0, p)],
                     legend: false,
                 });
+                let d = p / thornton::plane_strain_ratios(mu).0 - 1.0;
+                deviations.push(Curve {
+                    label: format!("plane strain, μ = {}", sig(mu, 3)),
+                    colour: c,
+                    style: Style::Dashed,
+                    points: vec![(0.0, d), (1.0, d)],
+                    legend: true,
+                });
             }
         }
         markers.push(Marker::new(
@@ -241,18 +368,32 @@ pub(super) fn peak_vs_b(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
             format!("b_max({}) = {}", sig(mu, 2), sig(thornton::b_max(mu), 3)),
         ));
     }
-    Some(Figure {
+    let deviation = Figure {
+        id: "peak-deviation-b".into(),
+        title: "True-triaxial peak against the theory, per b".into(),
+        caption: "Simulated peak / theory − 1 against b, on its own axis: the markers that lie on each other \
+                  in the previous figure are told apart. Theory as there (the plane-strain value beyond b_max); \
+                  dashed: the simulated plane-strain peak / Thornton's plane-strain value − 1 at the same μ."
+            .into(),
+        x: Axis::linear("b", "1"),
+        y: Axis::linear("peak / theory − 1", "1"),
+        curves: deviations,
+        markers: markers.clone(),
+        key: Vec::new(),
+    };
+    let main = Figure {
         id: "peak-vs-b".into(),
         title: "True-triaxial peak stress ratio against b = (σ2 − σ3)/(σ1 − σ3)".into(),
         caption: "Lines: the (a, b) failure modes up to b_max and, beyond it, the plane-strain value (our reading, \
-                  tested here). Circles: simulated peaks. Dashed: the simulated plane-strain peak at the same μ."
+                  tested here). Markers: simulated peaks. Dashed: the simulated plane-strain peak at the same μ."
             .into(),
         x: Axis::linear("b", "1"),
-        y: Axis::linear("peak σzz / σxx", "1"),
+        y: Axis::linear("peak σ_zz / σ_xx", "1"),
         curves,
         markers,
-        key: vec!["lines: theory, circles: simulation, dashed: simulated plane strain".into()],
-    })
+        key: vec!["lines: theory, markers: simulation, dashed: simulated plane strain".into()],
+    };
+    vec![main, deviation]
 }
 
 pub(super) fn peak_vs_size(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> {
@@ -278,7 +419,7 @@ pub(super) fn peak_vs_size(spec: &FccSpec, outcome: &Outcome) -> Option<Figure> 
         caption: "A perfect periodic lattice is the same at every size: the peak must not depend on N."
             .into(),
         x: Axis::log("number of spheres N", "1"),
-        y: Axis::linear("peak σzz / σxx", "1"),
+        y: Axis::linear("peak σ_zz / σ_xx", "1"),
         curves: vec![
             Curve {
                 label: "simulation".into(),
@@ -345,14 +486,14 @@ pub(super) fn confining_figure(spec: &FccSpec, outcome: &Outcome) -> Option<Figu
         id: "confining-study".into(),
         title: "Peak against the confining stress".into(),
         caption: format!(
-            "μ = {}: how far the peak falls below Thornton's rigid value, and how far it is from the deformed-cell value (values under 1e-16 drawn at 1e-16), against p0. The line is δ/d ∝ p0^(2/3) through the case's own p0: the rigid deviation is the overlap's, the mechanism holds at every p0.",
+            "μ = {}: how far the peak falls below Thornton's rigid value, and how far it is from the deformed-cell value (values under 1e-16 drawn at 1e-16), against p_0. The line is δ/d ∝ p_0^(2/3) through the case's own p_0: the rigid deviation is the overlap's, the mechanism holds at every p_0.",
             sig(mu, 3)
         ),
-        x: Axis::log("confining stress p0", "Pa"),
+        x: Axis::log("confining stress p_0", "Pa"),
         y: Axis::log("|relative deviation|", "1"),
         curves: vec![
             Curve { label: "from the rigid value".into(), colour: 0, style: Style::Markers, points: rigid_pts, legend: true },
-            Curve { label: "∝ p0^(2/3)".into(), colour: 0, style: Style::Dashed, points: scaling, legend: true },
+            Curve { label: "∝ p_0^(2/3)".into(), colour: 0, style: Style::Dashed, points: scaling, legend: true },
             Curve { label: "from the deformed-cell value".into(), colour: 1, style: Style::Markers, points: corrected_pts, legend: true },
         ],
         markers: Vec::new(),
@@ -378,7 +519,7 @@ pub(super) fn timestep_figure(spec: &FccSpec, outcome: &Outcome) -> Option<Figur
             Some((num(r, "dt_over_crit")?, (p / corrected - 1.0).abs().max(1e-16)))
         })
         .collect();
-    let caught: Vec<String> = study
+    let caught: Vec<f64> = study
         .iter()
         .filter(|r| {
             r.summary
@@ -386,47 +527,71 @@ pub(super) fn timestep_figure(spec: &FccSpec, outcome: &Outcome) -> Option<Figur
                 .and_then(Value::as_bool)
                 .unwrap_or(false)
         })
-        .filter_map(|r| num(r, "dt_over_crit").map(|f| sig(f, 2)))
+        .filter_map(|r| num(r, "dt_over_crit"))
         .collect();
+    let mut markers = vec![Marker::new(1.0, "Δt_crit")];
+    // Unstable runs have no peak to draw: a line of their own marks each one.
+    markers.extend(caught.iter().map(|&f| Marker {
+        colour: Some(1),
+        ..Marker::new(f, format!("{}: unstable", sig(f, 2)))
+    }));
+    let caught: Vec<String> = caught.iter().map(|&f| sig(f, 2)).collect();
     Some(Figure {
         id: "timestep-study".into(),
         title: "Peak error against the time step".into(),
         caption: format!(
-            "|peak / deformed-cell value − 1| for the runs of the time-step study (values under 1e-16 drawn at 1e-16). Runs at Δt/Δt_crit = {} went unstable and were caught: no result is drawn for them.",
-            if caught.is_empty() { "—".to_string() } else { caught.join(", ") }
+            "|peak / deformed-cell value − 1| for the runs of the time-step study (values under 1e-16 drawn at 1e-16).{}",
+            if caught.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " Runs at Δt/Δt_crit = {} went unstable and were caught: they have no peak, and a dashed line of their own marks each.",
+                    caught.join(", ")
+                )
+            }
         ),
         x: Axis::linear("Δt / Δt_crit", "1"),
         y: Axis::log("peak error", "1"),
         curves: vec![Curve { label: "stable runs".into(), colour: 0, style: Style::Markers, points: pts, legend: true }],
-        markers: vec![Marker::new(1.0, "Δt_crit")],
+        markers,
         key: Vec::new(),
     })
 }
 
 pub(super) fn servo_figure(outcome: &Outcome) -> Figure {
+    let modes = outcome
+        .runs
+        .iter()
+        .map(mode)
+        .collect::<std::collections::BTreeSet<_>>();
     let curves = outcome
         .runs
         .iter()
         .enumerate()
         .map(|(k, run)| Curve {
-            label: label(run) + &format!(" ({})", mode(run).replace('_', " ")),
+            label: if modes.len() > 1 {
+                label(run) + &format!(" ({})", mode(run).replace('_', " "))
+            } else {
+                label(run)
+            },
             colour: k,
             style: Style::Line,
             points: points(run, "axial_strain", "servo_error_max")
                 .into_iter()
                 .skip(1)
                 .collect(),
-            legend: outcome.runs.len() <= 12,
+            legend: true,
         })
         .collect();
     Figure {
         id: "servo-error".into(),
         title: "Servo error of the lateral stress".into(),
-        caption: "Largest |σxx/p0 − 1| over each output interval. The peaks mark the onset of sliding, where the \
+        caption: "Largest |σ_xx/p_0 − 1| over each output interval. The peaks mark the onset of sliding, where the \
                   cell's tangent stiffness drops and the servo, which steps on the sticking stiffness, catches up."
             .into(),
-        x: Axis::linear("axial strain ε_zz", "1"),
-        y: Axis::log("|σxx / p0 − 1|", "1"),
+        // Log strain: the sweep's start-up, where the servo works hardest, is the first tenth.
+        x: Axis::log("axial strain ε_zz", "1"),
+        y: Axis::log("|σ_xx / p_0 − 1|", "1"),
         curves,
         markers: Vec::new(),
         key: Vec::new(),
@@ -503,7 +668,7 @@ pub(super) fn exact_figure(spec: &FccSpec, outcome: &Outcome, mode_name: &str) -
         id: format!("exact-{}", mode_name.replace('_', "-")),
         title: format!("Where the run departs from each theory ({}, {})", mode_name.replace('_', " "), label(run)),
         caption: format!(
-            "|σzz/σxx (run) / theory − 1| along the run, log scale. Thornton's value is for rigid spheres and the \
+            "|σ_zz/σ_xx (run) / theory − 1| along the run, log scale. Thornton's value is for rigid spheres and the \
              deformed-cell mechanism assumes the friction aligned with the sliding direction; both are drawn from \
              the peak on, where they apply. The exact reference integrates the contact law over the affine lattice \
              in the run's strain per step ({}), solving the mode's stress conditions: what remains against it is \
@@ -514,6 +679,103 @@ pub(super) fn exact_figure(spec: &FccSpec, outcome: &Outcome, mode_name: &str) -
         y: Axis::log("relative deviation", "1"),
         curves,
         markers: vec![Marker::new(strain[at], "peak")],
+        key: Vec::new(),
+    })
+}
+
+/// Runs of one mode and μ at several sizes lie on each other at the ratio's scale: each smaller
+/// one's |σzz/σxx / that of the largest − 1| along the strain, on a log axis.
+pub(super) fn size_difference(outcome: &Outcome) -> Option<Figure> {
+    const FLOOR: f64 = 1e-16;
+    let sized: Vec<(usize, &Run)> = outcome
+        .runs
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| num(r, "particles").is_some() && is_main(r))
+        .collect();
+    let (_, largest) = *sized.iter().max_by(|a, b| {
+        num(a.1, "particles")
+            .unwrap_or(0.0)
+            .total_cmp(&num(b.1, "particles").unwrap_or(0.0))
+    })?;
+    let reference = points(largest, "axial_strain", "stress_ratio");
+    let curves: Vec<Curve> = sized
+        .iter()
+        .filter(|(_, r)| {
+            !std::ptr::eq(*r, largest) && num(r, "mu") == num(largest, "mu") && mode(r) == mode(largest)
+        })
+        .map(|&(k, r)| Curve {
+            label: label(r),
+            colour: k,
+            style: Style::Markers,
+            points: points(r, "axial_strain", "stress_ratio")
+                .iter()
+                .zip(&reference)
+                .map(|(&(e, s), &(_, s_ref))| (e, (s / s_ref - 1.0).abs().max(FLOOR)))
+                .collect(),
+            legend: true,
+        })
+        .collect();
+    if curves.is_empty() {
+        return None;
+    }
+    let worst = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.1))
+        .fold(0.0, f64::max);
+    Some(Figure {
+        id: "ratio-size-difference".into(),
+        title: "Stress ratio against the largest sample's, sample by sample".into(),
+        caption: format!(
+            "|σ_zz/σ_xx (N) / σ_zz/σ_xx ({}) − 1| at each output sample, log scale (values under {FLOOR:e} drawn at \
+             {FLOOR:e}): the runs that lie on each other in the stress-ratio figure, told apart. At most {}.",
+            label(largest),
+            sci(worst)
+        ),
+        x: Axis::linear("axial strain ε_zz", "1"),
+        y: Axis::log("relative difference", "1"),
+        curves,
+        markers: Vec::new(),
+        key: Vec::new(),
+    })
+}
+
+/// The runs of a mode that lie on each other at the ratio's scale, told apart: each one's
+/// |σzz/σxx / deformed-cell value − 1| from its peak on, while the lattice stays homogeneous.
+pub(super) fn ratio_deviation(spec: &FccSpec, outcome: &Outcome, runs: &[usize], id: &str) -> Option<Figure> {
+    const FLOOR: f64 = 1e-16;
+    let curves: Vec<Curve> = runs
+        .iter()
+        .filter_map(|&k| {
+            let run = &outcome.runs[k];
+            let (at, _) = peak(spec, run)?;
+            let end = homogeneous_until(run, kinetic_limit(spec));
+            let sim = points(run, "axial_strain", "stress_ratio");
+            let cell = run.series.column("corrected_ratio")?;
+            let pts: Vec<(f64, f64)> = (at..end.min(sim.len()))
+                .map(|i| (sim[i].0, (sim[i].1 / cell[i] - 1.0).abs().max(FLOOR)))
+                .collect();
+            Some(Curve {
+                label: label(run),
+                colour: k,
+                style: Style::Markers,
+                points: thin(pts),
+                legend: true,
+            })
+        })
+        .collect();
+    (curves.len() > 1).then(|| Figure {
+        id: id.into(),
+        title: "Stress ratio against the deformed-cell mechanism, from the peak on".into(),
+        caption: format!(
+            "|σ_zz/σ_xx / deformed-cell value − 1| of each run from its peak for as long as the lattice stays \
+             homogeneous, log scale (values under {FLOOR:e} drawn at {FLOOR:e}): the runs that lie on each other \
+             in the stress-ratio figure, told apart."
+        ),
+        x: Axis::linear("axial strain ε_zz", "1"),
+        y: Axis::log("|ratio / deformed-cell value − 1|", "1"),
+        curves,
+        markers: Vec::new(),
         key: Vec::new(),
     })
 }

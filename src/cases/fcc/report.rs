@@ -338,6 +338,18 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         if !runs.is_empty() {
             figures.push(ratio_figure(spec, outcome, &runs, id, title));
         }
+        if m == "axisymmetric" {
+            figures.extend(size_difference(outcome));
+        }
+        // Beyond b_max the true-triaxial runs lie on each other.
+        if m == "true_triaxial" {
+            figures.extend(ratio_deviation(
+                spec,
+                outcome,
+                &runs,
+                "ratio-true-triaxial-deviation",
+            ));
+        }
     }
     for m in ["axisymmetric", "plane_strain", "true_triaxial"] {
         figures.extend(exact_figure(spec, outcome, m));
