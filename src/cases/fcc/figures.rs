@@ -564,11 +564,16 @@ pub(super) fn servo_figure(outcome: &Outcome) -> Figure {
         .iter()
         .map(mode)
         .collect::<std::collections::BTreeSet<_>>();
-    let curves = outcome
-        .runs
-        .iter()
-        .enumerate()
-        .map(|(k, run)| Curve {
+    let n = outcome.runs.len();
+    let mut curves = Vec::new();
+    for (k, run) in outcome.runs.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = points(run, "axial_strain", "servo_error_max")
+            .into_iter()
+            .skip(1)
+            .collect();
+        // A few runs may lie on each other (sizes of one lattice): staggered markers show each.
+        let markers = (n <= 6).then(|| crate::report::figure::stagger(&pts, 15, k, n));
+        curves.push(Curve {
             label: if modes.len() > 1 {
                 label(run) + &format!(" ({})", mode(run).replace('_', " "))
             } else {
@@ -576,13 +581,17 @@ pub(super) fn servo_figure(outcome: &Outcome) -> Figure {
             },
             colour: k,
             style: Style::Line,
-            points: points(run, "axial_strain", "servo_error_max")
-                .into_iter()
-                .skip(1)
-                .collect(),
+            points: pts,
             legend: true,
-        })
-        .collect();
+        });
+        curves.extend(markers.map(|points| Curve {
+            label: String::new(),
+            colour: k,
+            style: Style::Markers,
+            points,
+            legend: false,
+        }));
+    }
     Figure {
         id: "servo-error".into(),
         title: "Servo error of the lateral stress".into(),
