@@ -67,14 +67,14 @@ pub fn run(
         .iter()
         .map(|f| f.spec.plan(threads).particle_steps.max(1.0) as u64)
         .collect();
-    let bar = progress_bar(shares.iter().sum());
+    let bar = progress_bar(shares.iter().fold(0u64, |a, b| a.saturating_add(*b)));
     let mut produced = Vec::new();
     let mut planned_so_far = 0;
     for (file, share) in files.iter().zip(&shares) {
         bar.set_message(file.spec.common().id.clone());
         let started = Instant::now();
         let (result, outcome) = run_case(file, &bar);
-        planned_so_far += share;
+        planned_so_far = share.saturating_add(planned_so_far);
         bar.set_position(bar.position().max(planned_so_far));
         let case = Produced::new(file, result, outcome, started.elapsed().as_secs_f64());
         let line = case.line();

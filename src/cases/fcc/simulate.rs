@@ -272,7 +272,7 @@ pub fn simulate_timed(
     let particles = world.particles.len() as u64;
     let mut budget = crate::plan::Budget::new(
         progress,
-        (spec.steps() + super::CONSOLIDATION_ESTIMATE) * particles,
+        (spec.steps() + super::CONSOLIDATION_ESTIMATE).saturating_mul(particles),
     );
     let volume = |w: &World<HertzMindlin>| w.cell.as_ref().map(Cell::volume).unwrap_or(1.0);
     let mut servo = StressServo::default();
@@ -326,7 +326,11 @@ pub fn simulate_timed(
             )));
         }
     }
-    budget.add(consolidation_steps.min(super::CONSOLIDATION_ESTIMATE) * particles);
+    budget.add(
+        consolidation_steps
+            .min(super::CONSOLIDATION_ESTIMATE)
+            .saturating_mul(particles),
+    );
     let initial_lengths = world.cell.as_ref().expect("periodic").lengths;
     let lz0 = initial_lengths.z;
 
@@ -433,7 +437,7 @@ pub fn simulate_timed(
             world
                 .check_health()
                 .map_err(|e| unstable(format!("unstable at axial strain {strain:.3e}"), e))?;
-            budget.add(every * particles);
+            budget.add(every.saturating_mul(particles));
         }
         if step == steps {
             break;
