@@ -2,6 +2,7 @@
 
 pub mod affine;
 pub mod hertz;
+pub mod impact;
 pub mod incline;
 pub mod thornton;
 pub mod undamped;

@@ -1,0 +1,340 @@
+//! Closed forms of single-particle impacts, the contact-law checks a DEM suite runs before any
+//! assembly (LAMMPS `unittest/granular`, MFiX-DEM DEM01–06, Chung & Ooi 2011): Hertz's elastic
+//! impact, the linear spring–dashpot's duration and restitution (with the tensile force clamped at
+//! zero, as DEM codes do, and without), an oblique impact in gross sliding, and a sliding sphere's
+//! slip-to-roll transition.
+
+/// ∫₀¹ (1 − x^{5/2})^{-1/2} dx = (2/5) B(2/5, 1/2): Hertz's contact lasts twice this times δ_max/v.
+pub const HERTZ_DURATION_INTEGRAL: f64 = 1.471_637_592_162_352;
+
+/// A normal elastic Hertz impact at speed `speed` (m/s) of effective mass `mass` (kg), effective
+/// radius `radius` (m) and effective modulus `modulus` E* (Pa); F = (4/3) E* √R* δ^{3/2}.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HertzImpact {
+    pub mass: f64,
+    pub radius: f64,
+    pub modulus: f64,
+    pub speed: f64,
+}
+
+impl HertzImpact {
+    /// δ_max from ½ m* v² = (8/15) E* √R* δ_max^{5/2}.
+    pub fn max_overlap(&self) -> f64 {
+        (15.0 * self.mass * self.speed * self.speed / (16.0 * self.modulus * self.radius.sqrt())).powf(0.4)
+    }
+
+    pub fn peak_force(&self) -> f64 {
+        4.0 / 3.0 * self.modulus * self.radius.sqrt() * self.max_overlap().powf(1.5)
+    }
+
+    /// 2 δ_max/v ∫₀¹ (1 − x^{5/2})^{-1/2} dx = 2.94327 δ_max/v, which is the textbook
+    /// 2.87 (m*²/(R* E*² v))^{1/5}.
+    pub fn duration(&self) -> f64 {
+        2.0 * HERTZ_DURATION_INTEGRAL * self.max_overlap() / self.speed
+    }
+}
+
+/// A normal impact on a linear spring (k) and dashpot of damping ratio ζ = c / (2 √(k m*)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearImpact {
+    pub mass: f64,
+    pub stiffness: f64,
+    pub damping_ratio: f64,
+}
+
+impl LinearImpact {
+    fn natural(&self) -> f64 {
+        (self.stiffness / self.mass).sqrt()
+    }
+
+    fn damped(&self) -> f64 {
+        self.natural() * (1.0 - self.damping_ratio * self.damping_ratio).sqrt()
+    }
+
+    /// The damping ratio whose contact, force allowed to pull, rebounds at `restitution`.
+    pub fn damping_for(restitution: f64) -> f64 {
+        let l = restitution.ln();
+        -l / (std::f64::consts::PI * std::f64::consts::PI + l * l).sqrt()
+    }
+
+    /// With the force allowed to pull: contact until δ returns to 0, after π/ω_d, at
+    /// e = exp(−ζπ/√(1 − ζ²)) (the nominal restitution).
+    pub fn nominal_duration(&self) -> f64 {
+        std::f64::consts::PI / self.damped()
+    }
+
+    pub fn nominal_restitution(&self) -> f64 {
+        let z = self.damping_ratio;
+        (-z * std::f64::consts::PI / (1.0 - z * z).sqrt()).exp()
+    }
+
+    /// With the force clamped at zero (k δ + c δ̇ ≥ 0): the force vanishes while δ > 0, at
+    /// tan ω_d t = −2ζ√(1 − ζ²)/(1 − 2ζ²), and the body leaves with the speed it has then.
+    pub fn clamped_duration(&self) -> f64 {
+        let z = self.damping_ratio;
+        (std::f64::consts::PI - (2.0 * z * (1.0 - z * z).sqrt()).atan2(1.0 - 2.0 * z * z)) / self.damped()
+    }
+
+    /// −δ̇/v at the clamped separation: above the nominal restitution for any ζ > 0 (0.550 at a
+    /// nominal 0.5).
+    pub fn clamped_restitution(&self) -> f64 {
+        let (z, w0, wd) = (self.damping_ratio, self.natural(), self.damped());
+        let t = self.clamped_duration();
+        -(-z * w0 * t).exp() * ((wd * t).cos() - z * w0 / wd * (wd * t).sin())
+    }
+}
+
+/// A sphere's rebound from a rigid wall in gross sliding (the friction at μ N throughout), rigid
+/// impulse theory: tangential velocity `vx` of the centre, normal approach speed `vz` > 0, spin
+/// `spin` (rad/s, positive when its contact point moves with +x, ω r adding to vx), radius `r`,
+/// normal restitution `e`, friction `mu`, moment of inertia k m r² (k = 2/5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObliqueImpact {
+    pub vx: f64,
+    pub vz: f64,
+    pub spin: f64,
+    pub radius: f64,
+    pub restitution: f64,
+    pub friction: f64,
+    pub inertia_factor: f64,
+}
+
+/// Velocities after an impact: tangential, normal (away from the wall), spin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rebound {
+    pub vx: f64,
+    pub vz: f64,
+    pub spin: f64,
+}
+
+impl ObliqueImpact {
+    /// The contact point's initial slip velocity, vx + ω r.
+    fn slip(&self) -> f64 {
+        self.vx + self.spin * self.radius
+    }
+
+    /// Whether the contact slides throughout: the friction impulse μ(1 + e) m vz cannot stop its
+    /// slip, |vx + ω r| > (1 + 1/k) μ (1 + e) vz (7/2 μ (1 + e) vz for a solid sphere).
+    pub fn slides_throughout(&self) -> bool {
+        self.slip().abs()
+            > (1.0 + 1.0 / self.inertia_factor) * self.friction * (1.0 + self.restitution) * self.vz
+    }
+
+    /// v_z' = e v_z, v_x' = v_x ∓ μ (1 + e) v_z, ω' = ω ∓ μ (1 + e) v_z / (k r), the friction
+    /// against the slip; where the slip stops first (no gross sliding) it leaves with none,
+    /// v_x' + ω' r = 0 (v_x' = v_x / (1 + k) from no spin: 5/7 for a solid sphere).
+    pub fn rebound(&self) -> Rebound {
+        let k = self.inertia_factor;
+        let vz = self.restitution * self.vz;
+        if self.slides_throughout() {
+            let impulse = self.friction * (1.0 + self.restitution) * self.vz * self.slip().signum();
+            Rebound {
+                vx: self.vx - impulse,
+                vz,
+                spin: self.spin - impulse / (k * self.radius),
+            }
+        } else {
+            // The friction impulse J that stops the slip: J/m (1 + 1/k) = vx + ω r.
+            let j = self.slip() * k / (1.0 + k);
+            Rebound {
+                vx: self.vx - j,
+                vz,
+                spin: self.spin - j / (k * self.radius),
+            }
+        }
+    }
+}
+
+/// A sphere launched sliding on a horizontal plane at speed `speed` and spin `spin` (positive
+/// rolling forward, ω r adding against the slip), under gravity `g` with friction `mu`: sliding
+/// friction μ m g slows it and spins it up until it rolls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlipToRoll {
+    pub speed: f64,
+    pub spin: f64,
+    pub radius: f64,
+    pub friction: f64,
+    pub gravity: f64,
+    pub inertia_factor: f64,
+}
+
+impl SlipToRoll {
+    /// The slip s = u − ω r falls at μ g (1 + 1/k): t_s = s₀ / (μ g (1 + 1/k)), 2 u₀/(7 μ g) for a
+    /// solid sphere launched without spin.
+    pub fn slip_time(&self) -> f64 {
+        let slip = self.speed - self.spin * self.radius;
+        slip.abs() / (self.friction * self.gravity * (1.0 + 1.0 / self.inertia_factor))
+    }
+
+    /// The rolling speed, u₀ − μ g t_s with the friction against the slip (5 u₀ / 7 from rest).
+    pub fn rolling_speed(&self) -> f64 {
+        let slip = self.speed - self.spin * self.radius;
+        self.speed - slip.signum() * self.friction * self.gravity * self.slip_time()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Integrates a normal impact (force law `f(δ, δ̇)`, clamped at zero) with small RK4 steps:
+    /// contact time and rebound speed.
+    fn integrate(mass: f64, speed: f64, f: impl Fn(f64, f64) -> f64, dt: f64) -> (f64, f64) {
+        let acc = |d: f64, v: f64| -f(d, v).max(0.0) / mass;
+        let (mut d, mut v, mut t) = (0.0f64, speed, 0.0);
+        loop {
+            let (k1d, k1v) = (v, acc(d, v));
+            let (k2d, k2v) = (v + 0.5 * dt * k1v, acc(d + 0.5 * dt * k1d, v + 0.5 * dt * k1v));
+            let (k3d, k3v) = (v + 0.5 * dt * k2v, acc(d + 0.5 * dt * k2d, v + 0.5 * dt * k2v));
+            let (k4d, k4v) = (v + dt * k3v, acc(d + dt * k3d, v + dt * k3v));
+            let (nd, nv) = (
+                d + dt / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d),
+                v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+            );
+            // Contact ends when the force does (clamped) or the overlap does.
+            if nd <= 0.0 || (t > 0.0 && f(nd, nv) <= 0.0) {
+                // Linear interpolation of the crossing inside the step.
+                let (g0, g1) = if nd <= 0.0 { (d, nd) } else { (f(d, v), f(nd, nv)) };
+                let s = g0 / (g0 - g1);
+                return (t + s * dt, -(v + s * (nv - v)));
+            }
+            (d, v, t) = (nd, nv, t + dt);
+        }
+    }
+
+    #[test]
+    fn the_duration_integral_is_the_beta_function() {
+        // Midpoint rule after x = 1 − u², which removes the endpoint singularity.
+        let n = 200_000;
+        let sum: f64 = (0..n)
+            .map(|i| {
+                let u = (i as f64 + 0.5) / n as f64;
+                let x: f64 = 1.0 - u * u;
+                2.0 * u / (1.0 - x.powf(2.5)).sqrt() / n as f64
+            })
+            .sum();
+        assert!((sum - HERTZ_DURATION_INTEGRAL).abs() < 1e-9, "{sum}");
+    }
+
+    #[test]
+    fn hertz_impact_matches_an_integrated_one() {
+        // Two 1 mm glass beads at 1 m/s: m* = m/2, R* = r/2, E* = E/(2(1 − ν²)).
+        let (r, rho, e, nu) = (5e-4, 2500.0, 7e10, 0.25);
+        let m = 4.0 / 3.0 * std::f64::consts::PI * r * r * r * rho;
+        let impact = HertzImpact {
+            mass: m / 2.0,
+            radius: r / 2.0,
+            modulus: e / (2.0 * (1.0 - nu * nu)),
+            speed: 1.0,
+        };
+        let stiffness = 4.0 / 3.0 * impact.modulus * impact.radius.sqrt();
+        let (t, back) = integrate(
+            impact.mass,
+            1.0,
+            |d, _| stiffness * d.max(0.0).powf(1.5),
+            impact.duration() * 1e-5,
+        );
+        assert!(
+            (t / impact.duration() - 1.0).abs() < 1e-6,
+            "{t} {}",
+            impact.duration()
+        );
+        assert!((back - 1.0).abs() < 1e-9, "{back}");
+        // The textbook form, 2.87 (m*²/(R* E*² v))^{1/5}, to its three digits.
+        let textbook =
+            2.87 * (impact.mass.powi(2) / (impact.radius * impact.modulus.powi(2) * 1.0)).powf(0.2);
+        assert!((impact.duration() / textbook - 1.0).abs() < 2e-3);
+        let energy = 0.5 * impact.mass;
+        let stored = 8.0 / 15.0 * impact.modulus * impact.radius.sqrt() * impact.max_overlap().powf(2.5);
+        assert!((stored / energy - 1.0).abs() < 1e-12);
+        assert!(
+            (impact.peak_force() - stiffness * impact.max_overlap().powf(1.5)).abs()
+                < 1e-9 * impact.peak_force()
+        );
+    }
+
+    #[test]
+    fn the_clamped_dashpot_rebounds_above_its_nominal_restitution() {
+        for nominal in [0.9, 0.5, 0.1] {
+            let contact = LinearImpact {
+                mass: 2e-3,
+                stiffness: 1e5,
+                damping_ratio: LinearImpact::damping_for(nominal),
+            };
+            assert!((contact.nominal_restitution() - nominal).abs() < 1e-12);
+            let c = 2.0 * contact.damping_ratio * (contact.stiffness * contact.mass).sqrt();
+            let dt = contact.nominal_duration() * 1e-5;
+            let (t, e) = integrate(contact.mass, 0.3, |d, v| contact.stiffness * d + c * v, dt);
+            assert!((t / contact.clamped_duration() - 1.0).abs() < 1e-5, "{t}");
+            assert!(
+                (e / 0.3 / contact.clamped_restitution() - 1.0).abs() < 1e-6,
+                "{e}"
+            );
+            assert!(contact.clamped_restitution() > nominal);
+        }
+        let half = LinearImpact {
+            mass: 1.0,
+            stiffness: 1.0,
+            damping_ratio: LinearImpact::damping_for(0.5),
+        };
+        assert!(
+            (half.clamped_restitution() - 0.5503).abs() < 1e-4,
+            "{}",
+            half.clamped_restitution()
+        );
+    }
+
+    #[test]
+    fn oblique_impacts_slide_or_stop_slipping() {
+        let sliding = ObliqueImpact {
+            vx: 3.0,
+            vz: 1.0,
+            spin: 0.0,
+            radius: 0.01,
+            restitution: 0.5,
+            friction: 0.3,
+            inertia_factor: 0.4,
+        };
+        assert!(sliding.slides_throughout());
+        let out = sliding.rebound();
+        assert!((out.vx - (3.0 - 0.3 * 1.5)).abs() < 1e-12);
+        assert!((out.vz - 0.5).abs() < 1e-12);
+        assert!((out.spin + 2.5 * 0.3 * 1.5 / 0.01).abs() < 1e-9);
+        let steep = ObliqueImpact { vx: 0.5, ..sliding };
+        assert!(!steep.slides_throughout());
+        let out = steep.rebound();
+        assert!((out.vx - 0.5 * 5.0 / 7.0).abs() < 1e-12);
+        assert!((out.vx + out.spin * steep.radius).abs() < 1e-12, "no slip left");
+        // At the boundary both branches agree.
+        let edge = ObliqueImpact {
+            vx: 3.5 * 0.3 * 1.5,
+            ..sliding
+        };
+        let slid = ObliqueImpact {
+            vx: edge.vx * (1.0 + 1e-12),
+            ..sliding
+        };
+        assert!((edge.rebound().vx - slid.rebound().vx).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_sliding_sphere_rolls_at_five_sevenths() {
+        let s = SlipToRoll {
+            speed: 2.0,
+            spin: 0.0,
+            radius: 0.05,
+            friction: 0.2,
+            gravity: 9.81,
+            inertia_factor: 0.4,
+        };
+        assert!((s.slip_time() - 2.0 * 2.0 / (7.0 * 0.2 * 9.81)).abs() < 1e-12);
+        assert!((s.rolling_speed() - 5.0 * 2.0 / 7.0).abs() < 1e-12);
+        // Backspin first reverses: the slip u − ω r with ω < 0 is larger and so is t_s.
+        let back = SlipToRoll { spin: -20.0, ..s };
+        assert!(back.slip_time() > s.slip_time());
+        let v = back.rolling_speed();
+        let w =
+            back.spin + back.friction * back.gravity / (back.inertia_factor * back.radius) * back.slip_time();
+        assert!((v - w * back.radius).abs() < 1e-12, "rolls at the end");
+    }
+}
