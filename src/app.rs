@@ -78,11 +78,8 @@ pub fn run(
         bar.set_position(bar.position().max(planned_so_far));
         let case = Produced::new(file, result, outcome, started.elapsed().as_secs_f64());
         let line = case.line();
-        if bar.is_hidden() {
-            eprintln!("{line}");
-        } else {
-            bar.println(line);
-        }
+        // Verdicts go to stdout, above the bar where there is one.
+        bar.suspend(|| println!("{line}"));
         produced.push(case);
     }
     bar.finish_and_clear();
@@ -268,7 +265,7 @@ pub fn grade(
     if let Some(p) = case.presentation.as_mut() {
         p.tables.insert("numerics".into(), code.numerics_table());
     }
-    eprintln!("{}", case.line());
+    println!("{}", case.line());
     finish(claim, out, vec![case], command, Some(code))
 }
 

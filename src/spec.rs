@@ -98,7 +98,7 @@ pub fn typed<T: serde::de::DeserializeOwned>(
             // the one on the error's line.
             (None, _) => match line_key(text, &inner) {
                 Some(k) if at.is_empty() => k,
-                Some(k) if !at.ends_with(&k) && !at.contains('[') => format!("{at}.{k}"),
+                Some(k) if !at.split('.').any(|p| p == k) && !at.contains('[') => format!("{at}.{k}"),
                 _ if at.is_empty() => "toml".to_string(),
                 _ => at,
             },

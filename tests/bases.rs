@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use demverify::report::format::sci;
+use demverify::report::format::tol;
 use demverify::report::mentions;
 use serde_json::Value;
 
@@ -68,7 +68,7 @@ fn every_applied_tolerance_is_in_its_stated_reason() {
         let listed = reasons(section);
         for check in case["checks"].as_array().unwrap() {
             let quantity = check["quantity"].as_str().unwrap();
-            let value = sci(check["tolerance"].as_f64().unwrap());
+            let value = tol(check["tolerance"].as_f64().unwrap());
             let basis = check["basis"].as_str().unwrap();
             assert!(
                 mentions(basis, &value),
@@ -147,4 +147,96 @@ fn a_tolerance_the_case_sets_needs_its_reason() {
         wide.contains("tolerances.rotation_at_end") && wide.contains("(0, 0.05]"),
         "{wide}"
     );
+}
+
+#[test]
+fn every_rule_states_the_value_it_is_given() {
+    use demverify::cases::{fcc, incline};
+    let v = 1.234e-7;
+    let shown = tol(v);
+    for (name, text) in [
+        ("kinematics", incline::basis_kinematics(v)),
+        ("torque", incline::basis_torque(v)),
+        ("transition", incline::basis_transition(v)),
+        ("slip", incline::basis_slip(v)),
+        ("compliant", incline::basis_compliant(v)),
+        ("rigid", fcc::basis_rigid(v)),
+        ("rigid_walls", fcc::basis_rigid_walls(v)),
+        ("corrected", fcc::basis_corrected(v, 5e-4)),
+        ("intermediate", fcc::basis_intermediate(v)),
+        ("servo", fcc::basis_servo(v, 2e-3)),
+        ("b", fcc::basis_b(v / 2.0, None)),
+        ("walls", fcc::basis_walls(v)),
+        ("exact", fcc::basis_exact(v)),
+        ("strain_driven", fcc::basis_strain_driven(v)),
+        ("plateau", fcc::basis_plateau(v)),
+    ] {
+        assert!(mentions(&text, &shown), "{name}: {text}");
+    }
+    assert!(fcc::basis_servo(2e-3, 2e-3).contains("beyond"));
+    assert!(fcc::basis_servo(5e-4, 2e-3).contains("within"));
+    // b's tolerance is twice the servo's: it states its own value and the servo's reason.
+    let b = fcc::basis_b(1e-3, Some("SERVO-REASON"));
+    assert!(mentions(&b, "2e-3") && b.contains("SERVO-REASON"), "{b}");
+}
+
+/// Copies of shipped cases that set tolerances of every sort (applied, derived from another, used
+/// by no check), each with a reason the report must show.
+#[test]
+fn every_reason_a_case_file_gives_is_shown_and_every_value_stated() {
+    let dir = tempfile::tempdir().unwrap();
+    let walls = std::fs::read_to_string("cases/fcc-walls-otsubo2016.toml")
+        .unwrap()
+        .replace("id = \"fcc-walls-otsubo2016\"", "id = \"walls-overridden\"")
+        .replace(
+            "[tolerances]\n",
+            "[tolerances]\nservo = { value = 1e-3, reason = \"SERVO-REASON\" }\nexact = { value = 2e-5, reason = \"EXACT-REASON\" }\n",
+        );
+    let disk = std::fs::read_to_string("cases/incline-disk-kebray1995.toml")
+        .unwrap()
+        .replace("id = \"incline-disk-kebray1995\"", "id = \"disk-overridden\"")
+        .replace(
+            "[tolerances]\n",
+            "[tolerances]\nregime_threshold = { value = 2e-5, reason = \"THRESHOLD-REASON\" }\ntorque_plateau = { value = 2e-3, reason = \"TORQUE-REASON\" }\n",
+        );
+    let paths: Vec<PathBuf> = [("walls.toml", walls), ("disk.toml", disk)]
+        .iter()
+        .map(|(name, text)| {
+            let p = dir.path().join(name);
+            std::fs::write(&p, text).unwrap();
+            p
+        })
+        .collect();
+    let out = dir.path().join("report");
+    let code = demverify::app::run(
+        &demverify::cases::Registry::builtin(),
+        &paths,
+        &out,
+        false,
+        false,
+        "test".into(),
+    );
+    assert_eq!(code, 0);
+    let results: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    for case in results["cases"].as_array().unwrap() {
+        for check in case["checks"].as_array().unwrap() {
+            let value = tol(check["tolerance"].as_f64().unwrap());
+            let basis = check["basis"].as_str().unwrap();
+            assert!(
+                mentions(basis, &value),
+                "{}: {value} not in {basis}",
+                check["quantity"]
+            );
+        }
+    }
+    for reason in [
+        "SERVO-REASON",
+        "EXACT-REASON",
+        "THRESHOLD-REASON",
+        "TORQUE-REASON",
+    ] {
+        assert!(html.contains(reason), "{reason} is not in the report");
+    }
 }

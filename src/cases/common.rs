@@ -353,6 +353,10 @@ pub trait Tolerances: Default {
     /// Why `field` has `value`: the rule of the default, stated with the value, or, where the case
     /// file set it, its reason and then the default's rule with the default's value.
     fn stated(&self, field: &str, value: f64, rule: impl Fn(f64) -> String) -> String {
+        debug_assert!(
+            Self::default().fields_mut().iter().any(|(n, _)| *n == field),
+            "`{field}` is no tolerance field"
+        );
         match self.reasons().get(field) {
             None => rule(value),
             Some(reason) => {
@@ -364,14 +368,55 @@ pub trait Tolerances: Default {
                     .map_or(f64::NAN, |(_, v)| *v);
                 format!(
                     "The case file sets {} (the default is {}): {} The default's reason: {}",
-                    crate::report::format::sci(value),
-                    crate::report::format::sci(d),
+                    crate::report::format::tol(value),
+                    crate::report::format::tol(d),
                     end_sentence(reason),
                     rule(d)
                 )
             }
         }
     }
+}
+
+/// Adds to the report's reasons those the case file gave for tolerances no check states (one that
+/// only classifies, as the incline's regime threshold, or one the case's checks do not use), so
+/// that every reason given is shown.
+pub fn unlisted_reasons<T: Tolerances + Clone>(tolerances: &T, bases: &mut Vec<serde_json::Value>) {
+    let (mut applied, mut defaults) = (tolerances.clone(), T::default());
+    let values: Vec<(&str, f64)> = applied.fields_mut().into_iter().map(|(n, v)| (n, *v)).collect();
+    let default_values: Vec<f64> = defaults.fields_mut().into_iter().map(|(_, v)| *v).collect();
+    for ((name, value), default) in values.into_iter().zip(default_values) {
+        let Some(reason) = tolerances.reasons().get(name) else {
+            continue;
+        };
+        let listed = bases.iter().any(|b| {
+            b["basis"]
+                .as_str()
+                .is_some_and(|text| text.contains(reason.as_str()))
+        });
+        if !listed {
+            bases.push(serde_json::json!({
+                "quantity": format!("tolerances.{name}"),
+                "basis": format!(
+                    "The case file sets {} (the default is {}): {} No check of this case states it as its tolerance.",
+                    crate::report::format::tol(value),
+                    crate::report::format::tol(default),
+                    end_sentence(reason)
+                ),
+            }));
+        }
+    }
+}
+
+/// What a `[tolerances]` field allows, for type errors: the entry, its value or its reason.
+pub fn tolerance_hint(field: &str, range: &str) -> Option<String> {
+    Some(if field.ends_with(".reason") {
+        "a non-empty string saying why the case sets the tolerance".into()
+    } else if field.ends_with(".value") {
+        format!("a number in {range}")
+    } else {
+        format!("a table {{ value = <a number in {range}>, reason = \"why the case sets it\" }}")
+    })
 }
 
 /// A sentence with its full stop.

@@ -52,6 +52,21 @@ pub fn sci(v: f64) -> String {
     s.replace(".0e", "e")
 }
 
+/// A tolerance: three significant digits in exponent form, trailing zeros dropped (5e-4, 2.85e-3),
+/// so that a composed tolerance's terms add up as printed.
+pub fn tol(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return non_finite(v);
+    }
+    let s = format!("{v:.2e}");
+    let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+    let m = m.trim_end_matches('0').trim_end_matches('.');
+    format!("{m}e{e}")
+}
+
 /// A fraction as a percentage with two significant digits.
 pub fn percent(fraction: f64) -> String {
     format!("{} %", sig(100.0 * fraction, 2))
@@ -85,6 +100,10 @@ mod tests {
         assert_eq!(sig(20.0, 6), "20");
         assert_eq!(sci(7.2e-10), "7.2e-10");
         assert_eq!(sci(1e-3), "1e-3");
+        assert_eq!(tol(2.847e-3), "2.85e-3");
+        assert_eq!(tol(5e-4), "5e-4");
+        assert_eq!(tol(0.05), "5e-2");
+        assert_eq!(tol(1.1e-2), "1.1e-2");
         assert_eq!(percent(0.0602), "6 %");
         assert_eq!(sig(f64::NAN, 4), "—");
         assert_eq!(sci(f64::INFINITY), "∞");

@@ -223,7 +223,7 @@ fn check_rows(
                 "analytic": sig(c.analytic, 10),
                 "error": sci(c.error()),
                 "measure": match c.tolerance_kind { crate::check::ToleranceKind::Relative => "rel", _ => "abs" },
-                "tolerance": sci(c.tolerance),
+                "tolerance": format::tol(c.tolerance),
                 "passed": c.passed,
                 "verdict": verdict(c, meaning),
                 "basis": c.basis,
@@ -260,7 +260,7 @@ fn summary_rows(
                 "all_passed": passed == list.len(),
                 "worst_error": sci(w.error()),
                 "worst_at": params_text(&w.params, symbols),
-                "tolerance": sci(w.tolerance),
+                "tolerance": format::tol(w.tolerance),
                 "measure": match w.tolerance_kind { crate::check::ToleranceKind::Relative => "rel", _ => "abs" },
                 "margin": format::share(w.error() / w.tolerance),
             })
@@ -472,7 +472,7 @@ pub fn bases(checks: &[Check]) -> Vec<Value> {
         if !quantities.contains(&c.quantity.as_str()) {
             quantities.push(&c.quantity);
         }
-        let value = sci(c.tolerance);
+        let value = format::tol(c.tolerance);
         if !applied.contains(&value) {
             applied.push(value);
         }
@@ -488,7 +488,7 @@ pub fn bases(checks: &[Check]) -> Vec<Value> {
                     v(a).total_cmp(&v(b))
                 });
                 format!(
-                    "{rule} Applied, run by run as its row says: {}.",
+                    "{rule} Applied: {} (each run's in its row; its basis in results.json gives the sum).",
                     applied.join(", ")
                 )
             };

@@ -1,6 +1,7 @@
 //! Judging FCC runs against Thornton and the deformed-cell mechanism, from their series alone.
 
 use super::*;
+use crate::report::format::tol as fmt_tol;
 
 pub fn parameters(spec: &FccSpec) -> Params {
     let (k, layers) = spec.largest();
@@ -200,9 +201,9 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                         tol.stated("peak_rigid", tol.peak_rigid, basis_rigid),
                         format!(
                             "the departure {} plus {} = {}",
-                            sci(compliance),
-                            sci(tol.peak_rigid),
-                            sci(allowed)
+                            fmt_tol(compliance),
+                            fmt_tol(tol.peak_rigid),
+                            fmt_tol(allowed)
                         ),
                     )
                 }
@@ -216,10 +217,10 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                         tol.stated("peak_rigid", tol.peak_rigid, basis_rigid_walls),
                         format!(
                             "{} × ({} / {})^(2/3) = {}",
-                            sci(tol.peak_rigid),
+                            fmt_tol(tol.peak_rigid),
                             crate::report::format::sig(stress, 3),
                             crate::report::format::sig(spec.confining_stress, 3),
-                            sci(allowed)
+                            fmt_tol(allowed)
                         ),
                     )
                 }
@@ -234,21 +235,21 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 rule,
             )
             .with_detail(detail);
-            checks.push(if sci(allowed) == sci(tol.peak_rigid) {
+            checks.push(if fmt_tol(allowed) == fmt_tol(tol.peak_rigid) {
                 check
             } else {
                 check.composed(&terms)
             });
         }
         let added = |check: Check, case: f64, extra: f64, what: &str| {
-            if sci(case + extra) == sci(case) {
+            if fmt_tol(case + extra) == fmt_tol(case) {
                 check
             } else {
                 check.composed(&format!(
                     "{} plus {} {what} = {}",
-                    sci(case),
-                    sci(extra),
-                    sci(case + extra)
+                    fmt_tol(case),
+                    fmt_tol(extra),
+                    fmt_tol(case + extra)
                 ))
             }
         };
@@ -339,7 +340,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 b_col[peak],
                 target,
                 Tolerance::absolute(tol.servo * 2.0),
-                tol.stated("servo", tol.servo, basis_b),
+                basis_b(tol.servo, tol.reasons().get("servo").map(String::as_str)),
             ));
         }
         let worst = servo.iter().map(|e| e.abs()).fold(0.0, f64::max);
@@ -350,7 +351,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             worst,
             0.0,
             Tolerance::absolute(tol.servo),
-            tol.stated("servo", tol.servo, basis_servo),
+            tol.stated("servo", tol.servo, |v| basis_servo(v, tol.peak_rigid)),
         ));
         if let Some(reference) = &reference {
             let exact_detail = |extra: Value| {

@@ -25,7 +25,7 @@ use crate::check::{Check, Tolerance};
 use crate::engine::{Cell, Dimension, HertzMindlin, PhaseTimes, StressServo, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Series};
 use crate::plan::{self, Plan};
-use crate::report::format::sci;
+use crate::report::format::tol;
 use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
@@ -276,10 +276,10 @@ pub fn basis_rigid(v: f64) -> String {
         "Thornton's value is for rigid spheres. A compliant lattice departs from it: its inter-layer \
          normals tilt from 45° by an angle of order δ/d, amplified by the denominator sin θ − μ cos θ, \
          and where the sliding direction differs from the elastic one the friction turns into it over \
-         a slip of about μ f / k_t. The exact reference measures that departure at the run's peak (up \
-         to 5.6e-3 in plane strain at μ = 0.3 and 100 kPa); the tolerance is that departure plus {} \
-         for what a code may add.",
-        sci(v)
+         a slip of about μ f / k_t. The exact reference measures that departure at the run's peak \
+         (each check says by how much); the tolerance is that departure plus {} for what a code may \
+         add.",
+        tol(v)
     )
 }
 pub fn basis_rigid_walls(v: f64) -> String {
@@ -288,21 +288,22 @@ pub fn basis_rigid_walls(v: f64) -> String {
          from 45° by an angle of order δ/d, amplified by the denominator sin θ − μ cos θ. Between walls \
          there is no exact lattice reference, so the case states the tolerance, {}, grown with \
          δ/d ∝ p0^(2/3) for a confining-stress study run above the case's p0.",
-        sci(v)
+        tol(v)
     )
 }
 pub fn basis_corrected(v: f64, servo: f64) -> String {
     format!(
         "Against the same failure mechanism evaluated for the deformed cell at the peak (inter-layer \
          normals from the actual spacings, sliding directions from the actual strain rates, in-layer x \
-         contacts open), only the discretisation of the loading and the servo remain: {} leaves room \
-         for the servo's error in the lateral stresses (held within {}). The mechanism assumes the \
+         contacts open), only the discretisation of the loading and the servo's error at the peak sample \
+         remain; at the peak the servo has settled far inside the {} it is held to over the shear, \
+         and {} admits what is left. The mechanism assumes the \
          friction aligned with the sliding direction; where that direction differs from the elastic \
          one (plane strain, true triaxial) the friction turns into it over a slip of about μ f / k_t \
          and the peak falls inside that turn. The exact reference measures what that costs at the \
-         sample (`friction_turning`, up to 4.9e-4), and the tolerance adds it.",
-        sci(v),
-        sci(servo)
+         sample (`friction_turning`, each check says by how much), and the tolerance adds it.",
+        tol(servo),
+        tol(v)
     )
 }
 pub fn basis_intermediate(v: f64) -> String {
@@ -310,10 +311,10 @@ pub fn basis_intermediate(v: f64) -> String {
         "In plane strain the in-layer y contacts neither open nor slide: they keep the force of their \
          fixed overlap (the isotropic one), which adds about p0/2 to σyy beyond the rigid-sphere value \
          √3/(√3 − 2√2μ) of the PFC manual. Compared with the inter-layer part at the cell's geometry \
-         plus that contact force; {} as for the peak, plus what the friction's turn into the \
+         plus that contact force; {} for what a code may add, plus what the friction's turn into the \
          plane-strain sliding direction does to σyy (measured on the exact reference at the peak, \
          `friction_turning`).",
-        sci(v)
+        tol(v)
     )
 }
 /// A yes/no check (1 or 0) is judged against 1 with this absolute tolerance.
@@ -328,7 +329,7 @@ pub fn basis_instability() -> String {
          Between 1 and 1.20 Δt_crit whether a run goes unstable depends on how far the shear stiffens \
          the fastest mode's contacts: one that completes is judged as any run, one that is caught has \
          nothing to judge.",
-        sci(YES_NO)
+        tol(YES_NO)
     )
 }
 pub fn basis_stopped() -> String {
@@ -337,23 +338,32 @@ pub fn basis_stopped() -> String {
          consolidation that does not settle, a cell the servo loses) has no peak to judge: it is one \
          failed check (0 against 1 within {}), its reason in the run's summary, and the case's other \
          runs are judged as usual.",
-        sci(YES_NO)
+        tol(YES_NO)
     )
 }
-pub fn basis_servo(v: f64) -> String {
+pub fn basis_servo(v: f64, peak_rigid: f64) -> String {
+    let effect = 2.0 * v;
     format!(
-        "The seed asks for σxx held at p0; {} is the tolerance the peak checks can afford, since a σxx \
-         error enters σzz/σxx directly.",
-        sci(v)
+        "The seed asks for σxx held at p0. A σxx off by e moves σzz/σxx by at most 2e (the lattice's \
+         cross stiffness is below its direct one): {} at the {} allowed here, {} the {} the rigid \
+         peak allows a code.",
+        tol(effect),
+        tol(v),
+        if effect <= peak_rigid { "within" } else { "beyond" },
+        tol(peak_rigid)
     )
 }
-pub fn basis_b(servo: f64) -> String {
+/// Why `b_at_peak` allows twice the servo's tolerance; `reason` is the case file's for the servo's.
+pub fn basis_b(servo: f64, reason: Option<&str>) -> String {
+    let set = reason.map_or(String::new(), |r| {
+        format!(" (the case file sets the servo's {}: {r})", tol(servo))
+    });
     format!(
         "b = (σyy − σxx)/(σzz − σxx) is held by the servo on σyy; the errors of σyy and σxx, each \
-         within the servo's {} of p0, move it by at most their sum over σzz − σxx, which exceeds p0 \
-         at the peak: twice the servo's tolerance, {}.",
-        sci(servo),
-        sci(2.0 * servo)
+         within the servo's {}{set} of p0, move it by at most their sum over σzz − σxx, which exceeds \
+         p0 at the peak: twice the servo's tolerance, {}.",
+        tol(servo),
+        tol(2.0 * servo)
     )
 }
 pub fn basis_walls(v: f64) -> String {
@@ -362,7 +372,7 @@ pub fn basis_walls(v: f64) -> String {
          loading make the two differ; the run's kinetic energy is held under 1e-6 of the elastic \
          energy, which bounds wave stresses at about 1e-3 relative: {} allows that and the difference \
          between an instantaneous wall force and a volume average.",
-        sci(v)
+        tol(v)
     )
 }
 pub fn basis_exact(v: f64) -> String {
@@ -375,7 +385,7 @@ pub fn basis_exact(v: f64) -> String {
          admits those at the peak, where the servo has settled; along the whole path the check takes \
          what exceeds twice the sample's own servo error. What the step itself costs against the \
          continuous law (halving it) is stated beside the check, not charged to the run.",
-        sci(v)
+        tol(v)
     )
 }
 pub fn basis_strain_driven(v: f64) -> String {
@@ -386,7 +396,7 @@ pub fn basis_strain_driven(v: f64) -> String {
          layer spacing); since the friction's history depends on the path's shape, that costs an error \
          which the same comparison at half the sample density bounds (the error falls at least in \
          proportion to the sample spacing). {} of p0 is added for the quasi-static error of the run.",
-        sci(v)
+        tol(v)
     )
 }
 pub fn basis_plateau(v: f64) -> String {
@@ -396,7 +406,7 @@ pub fn basis_plateau(v: f64) -> String {
          springs miss the cell's deformation stays at the frictionless 2). The tolerance is {}, plus \
          the friction's turn into a new sliding direction measured on the exact reference over the \
          same samples (rms).",
-        sci(v)
+        tol(v)
     )
 }
 
@@ -466,7 +476,7 @@ pub fn allowed(field: &str) -> Option<String> {
             "a list of up to {} stresses in (0, 1e8] Pa",
             crate::cases::common::MAX_LIST
         )),
-        f if f.starts_with("tolerances") => Some(format!("a number in (0, {CEILING}]")),
+        f if f.starts_with("tolerances") => crate::cases::common::tolerance_hint(f, &format!("(0, {CEILING}]")),
         f if f.starts_with("notes") => Some("a table of strings".into()),
         _ => None,
     }

@@ -403,7 +403,8 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
             })
         })
         .collect();
-    let bases = crate::report::bases(checks);
+    let mut bases = crate::report::bases(checks);
+    crate::cases::common::unlisted_reasons(&spec.tolerances, &mut bases);
     let mut tables = tables(spec, outcome);
     if let Some(t) = misalignment_table(checks) {
         tables.insert("misalignment".into(), t);

@@ -30,7 +30,7 @@ use crate::engine::stability::{wall_contact_limit, StepLimit};
 use crate::engine::{ContactLaw, Dimension, HertzMindlin, LinearSpring, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Scalar, Series};
 use crate::plan::{self, Plan};
-use crate::report::format::{sci, sig};
+use crate::report::format::{sig, tol};
 use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
@@ -243,7 +243,7 @@ pub fn basis_kinematics(v: f64) -> String {
          contact (of order 1e-5 to 1e-4 of θ(t_end) for a release from touching, a few contact periods \
          out of t_end) and by lever-arm conventions (r or r - δ, δ/r ~ 1e-6); wrong inertia, friction or \
          integration errs by 1e-2 or more. {} separates the two.",
-        sci(v)
+        tol(v)
     )
 }
 pub fn basis_torque(v: f64) -> String {
@@ -252,7 +252,7 @@ pub fn basis_torque(v: f64) -> String {
          lever arm of r - δ/2 instead of r changes it by δ/(2r) ~ 1e-6, a normal force still ringing \
          after a release from touching averages out over the window. {} flags a wrong friction force, \
          not a convention.",
-        sci(v)
+        tol(v)
     )
 }
 pub fn basis_transition(v: f64) -> String {
@@ -261,7 +261,7 @@ pub fn basis_transition(v: f64) -> String {
          it by under 0.005°. {}° leaves room for a code's start-up transient near the transition, where \
          the rolling friction need approaches μ m g cos β.",
         sig(TRANSITION_RESOLUTION_DEG / 2.0, 2),
-        sci(v)
+        tol(v)
     )
 }
 pub fn basis_slip(v: f64) -> String {
@@ -269,7 +269,7 @@ pub fn basis_slip(v: f64) -> String {
         "The slip ratio (v - ω r)/v is 0 when rolling and 1 - α r / a when sliding; the start-up lag \
          of a compliant contact shifts it by about 3.5 lag/t_end, largest near φ_L. {} flags a wrong \
          regime or inertia.",
-        sci(v)
+        tol(v)
     )
 }
 /// What the compliant start-up comparison leaves to the integrator (measured at Δt ≤ 0.2 Δt_R).
@@ -279,8 +279,8 @@ pub fn basis_compliant(v: f64) -> String {
         "Against the rigid-body motion after the compliant start-up (the friction of the case's own \
          tangential spring and dashpot rising from zero, solved in closed form): what is left is the \
          integrator's error, O(Δt²) in the rise, under {} at Δt ≤ 0.2 Δt_R; {} leaves a factor {}.",
-        sci(COMPLIANT_INTEGRATOR_ERROR),
-        sci(v),
+        tol(COMPLIANT_INTEGRATOR_ERROR),
+        tol(v),
         sig(v / COMPLIANT_INTEGRATOR_ERROR, 2)
     )
 }
@@ -306,10 +306,10 @@ pub fn basis_undamped(tolerance: f64, normal: f64, slip: f64, dt: f64, duration:
         sig(normal, 4),
         sig(slip, 4),
         sig(dt, 3),
-        sci((tolerance - UNDAMPED_ROUND_OFF) / UNDAMPED_SAFETY),
-        sci(UNDAMPED_ROUND_OFF),
-        sci(tolerance),
-        sci(dt / duration),
+        tol((tolerance - UNDAMPED_ROUND_OFF) / UNDAMPED_SAFETY),
+        tol(UNDAMPED_ROUND_OFF),
+        tol(tolerance),
+        tol(dt / duration),
     )
 }
 
@@ -410,8 +410,12 @@ pub fn allowed(field: &str) -> Option<String> {
         "numerics.rayleigh_fraction" => Some("a number in (0, 10], with a Hertz–Mindlin contact".into()),
         "numerics.output_interval" => Some("a number of seconds from the time step to the duration".into()),
         "numerics.plateau_start" => Some("a number of seconds in [0, duration)".into()),
-        "tolerances.transition_friction_deg" => Some(format!("a number in (0, {CEILING_TRANSITION_DEG}] deg")),
-        f if f.starts_with("tolerances") => Some(format!("a number in (0, {CEILING_RELATIVE}]")),
+        f if f.starts_with("tolerances.transition_friction_deg") => {
+            crate::cases::common::tolerance_hint(f, &format!("(0, {CEILING_TRANSITION_DEG}] deg"))
+        }
+        f if f.starts_with("tolerances") => {
+            crate::cases::common::tolerance_hint(f, &format!("(0, {CEILING_RELATIVE}]"))
+        }
         f if f.starts_with("notes") => Some("a table of strings".into()),
         _ => None,
     }
@@ -454,8 +458,9 @@ impl InclineSpec {
     pub fn work(&self) -> Plan {
         let steps = self.steps() as f64;
         let runs = self.friction_deg.len();
-        let rounds = (self.angle_deg / TRANSITION_RESOLUTION_DEG)
-            .log(3.0)
+        // The search cuts its bracket to a third per round while it is wider than the resolution;
+        // at a bracket of exactly 3^k resolutions rounding can ask for one more round.
+        let rounds = ((self.angle_deg / TRANSITION_RESOLUTION_DEG).log(3.0) + 1e-6)
             .ceil()
             .max(0.0);
         let rows = (self.steps() / self.steps_per_sample() + 2) as f64;

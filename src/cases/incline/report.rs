@@ -472,7 +472,8 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
             ),
         }));
     }
-    let bases = crate::report::bases(checks);
+    let mut bases = crate::report::bases(checks);
+    crate::cases::common::unlisted_reasons(&spec.tolerances, &mut bases);
     let against = if spec.undamped_release(0.0).is_some() {
         "against the undamped contact's exact motion,"
     } else {

@@ -174,6 +174,18 @@ impl InclineSpec {
         )?;
         spec.check_analytic(&v)?;
         spec.check_resolved(&v)?;
+        if let (Some(_), Some((tolerance, _, _))) = (
+            spec.tolerances.reasons.get("compliant"),
+            spec.undamped_tolerance(),
+        ) {
+            return Err(v.err(
+                "tolerances.compliant",
+                format!(
+                    "is not used by this case: an undamped release from touching is judged against its exact motion, whose tolerance follows from the time step and the contact frequencies ({} here, see the report); leave it out",
+                    crate::report::format::tol(tolerance)
+                ),
+            ));
+        }
         Ok(spec)
     }
 
