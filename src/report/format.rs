@@ -29,18 +29,23 @@ pub fn sig(v: f64, digits: usize) -> String {
             s
         }
     } else {
-        let s = format!("{v:.prec$e}", prec = digits.saturating_sub(1));
-        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
-        let m = if m.contains('.') {
-            m.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            m
-        };
-        format!("{m}e{e}")
+        exponent(v, digits)
     }
 }
 
-/// Two significant digits in exponent form, for errors and tolerances.
+/// `digits` significant digits in 1.23e-4 form, trailing zeros of the mantissa dropped.
+fn exponent(v: f64, digits: usize) -> String {
+    let s = format!("{v:.prec$e}", prec = digits.saturating_sub(1));
+    let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+    let m = if m.contains('.') {
+        m.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        m
+    };
+    format!("{m}e{e}")
+}
+
+/// Two significant digits in exponent form, for errors (tolerances: `tol`).
 pub fn sci(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
@@ -61,10 +66,7 @@ pub fn tol(v: f64) -> String {
     if !v.is_finite() {
         return non_finite(v);
     }
-    let s = format!("{v:.2e}");
-    let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
-    let m = m.trim_end_matches('0').trim_end_matches('.');
-    format!("{m}e{e}")
+    exponent(v, 3)
 }
 
 /// A fraction as a percentage with two significant digits.
