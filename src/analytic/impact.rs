@@ -173,6 +173,109 @@ impl SlipToRoll {
     }
 }
 
+/// A normal Hertz impact with the Hertz–Mindlin dashpot c = d √(S_n m*), S_n = 2 E* √(R* δ), the
+/// force clamped at zero (as `engine::HertzMindlin` has it). Scaled by the elastic impact's δ_max
+/// and by δ_max/v, the motion depends on d alone:
+/// x'' = −(5/4) x^{3/2} − d √(15/8) x^{1/4} x', x(0) = 0, x'(0) = 1,
+/// so the restitution is the same at every speed, mass, radius and modulus. There is no closed form
+/// for d > 0; this integrates it to round-off (RK4, steps shrinking with x near the start, where
+/// x^{1/4} is not smooth, and the separation located by bisecting the last step).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScaledHertzImpact {
+    /// −x' at separation.
+    pub restitution: f64,
+    /// s at separation, in units of δ_max/v.
+    pub duration: f64,
+    /// Largest x, in units of δ_max.
+    pub max_overlap: f64,
+    /// Largest force, in units of (4/3) E* √R* δ_max^{3/2}.
+    pub peak_force: f64,
+    /// (s, x, force) at the integration's steps, for figures.
+    pub curve: Vec<(f64, f64, f64)>,
+}
+
+/// The √(15/8) of the scaled dashpot.
+const SCALED_DASHPOT: f64 = 1.369_306_393_762_915_3;
+
+fn scaled_force(d: f64, x: f64, xdot: f64) -> f64 {
+    let x = x.max(0.0);
+    1.25 * x.powf(1.5) + d * SCALED_DASHPOT * x.powf(0.25) * xdot
+}
+
+fn rk4_scaled(d: f64, (x, v): (f64, f64), h: f64) -> (f64, f64) {
+    let a = |x: f64, v: f64| -scaled_force(d, x, v).max(0.0);
+    let (k1x, k1v) = (v, a(x, v));
+    let (k2x, k2v) = (v + 0.5 * h * k1v, a(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
+    let (k3x, k3v) = (v + 0.5 * h * k2v, a(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+    let (k4x, k4v) = (v + h * k3v, a(x + h * k3x, v + h * k3v));
+    (
+        x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
+        v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+    )
+}
+
+/// Whether the contact has ended at (x, x'): the overlap is gone or the force would pull.
+fn separated(d: f64, (x, v): (f64, f64)) -> bool {
+    x <= 0.0 || (v < 0.0 && scaled_force(d, x, v) <= 0.0)
+}
+
+/// The scaled impact with dashpot factor `d` = −2 √(5/6) β ≥ 0; `max_step` bounds the step in s
+/// (1e-4 gives the restitution to 1e-12).
+pub fn scaled_hertz_impact(d: f64, max_step: f64) -> ScaledHertzImpact {
+    let (mut state, mut s) = ((0.0f64, 1.0f64), 0.0f64);
+    let mut out = ScaledHertzImpact {
+        restitution: f64::NAN,
+        duration: f64::NAN,
+        max_overlap: 0.0,
+        peak_force: 0.0,
+        curve: vec![(0.0, 0.0, 0.0)],
+    };
+    // The elastic impact lasts 2.94 and a damped one less; 10 bounds both.
+    while s < 10.0 {
+        let h = (0.02 * s).clamp(1e-9, max_step);
+        let next = rk4_scaled(d, state, h);
+        if separated(d, next) && s > 0.0 {
+            // Bisect the step for the separation.
+            let (mut lo, mut hi) = (0.0, h);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if separated(d, rk4_scaled(d, state, mid)) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            let end = rk4_scaled(d, state, hi);
+            out.restitution = -end.1;
+            out.duration = s + hi;
+            out.curve.push((out.duration, end.0.max(0.0), 0.0));
+            return out;
+        }
+        state = next;
+        s += h;
+        let f = scaled_force(d, state.0, state.1).max(0.0);
+        out.max_overlap = out.max_overlap.max(state.0);
+        out.peak_force = out.peak_force.max(f / 1.25);
+        out.curve.push((s, state.0, f / 1.25));
+    }
+    out
+}
+
+/// The restitution of a Hertz–Mindlin contact with the dashpot −2 √(5/6) β √(S_n m*), force
+/// clamped at zero: exactly the clamped linear dashpot's at damping ratio ζ = −β. With the time
+/// change dτ = x^{1/4} ds and z = x^{5/4}, the scaled motion of [`ScaledHertzImpact`] becomes
+/// z_ττ + d √(15/8) z_τ + (25/16) z = 0, a linear oscillator of ω = 5/4 and ζ = d √(15/8) / (5/2)
+/// = −β, whose force vanishes where the Hertz force does and whose z_τ = (5/4) x' at both ends.
+/// So the nominal e is reached only by a force allowed to pull (0.5503 at a nominal 0.5).
+pub fn hertz_mindlin_restitution(beta: f64) -> f64 {
+    LinearImpact {
+        mass: 1.0,
+        stiffness: 1.0,
+        damping_ratio: -beta,
+    }
+    .clamped_restitution()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -336,5 +439,53 @@ mod tests {
         let w =
             back.spin + back.friction * back.gravity / (back.inertia_factor * back.radius) * back.slip_time();
         assert!((v - w * back.radius).abs() < 1e-12, "rolls at the end");
+    }
+
+    #[test]
+    fn the_scaled_hertz_impact_is_hertz_undamped_and_converged_damped() {
+        let elastic = scaled_hertz_impact(0.0, 1e-4);
+        assert!(
+            (elastic.restitution - 1.0).abs() < 1e-12,
+            "{}",
+            elastic.restitution
+        );
+        assert!(
+            (elastic.duration - 2.0 * HERTZ_DURATION_INTEGRAL).abs() < 1e-10,
+            "{}",
+            elastic.duration
+        );
+        assert!((elastic.max_overlap - 1.0).abs() < 1e-8);
+        assert!((elastic.peak_force - 1.0).abs() < 1e-8);
+        for nominal in [0.98, 0.5, 0.1] {
+            let d = -2.0 * (5.0f64 / 6.0).sqrt() * crate::analytic::hertz::restitution_beta(nominal);
+            let fine = scaled_hertz_impact(d, 2.5e-5);
+            let coarse = scaled_hertz_impact(d, 1e-4);
+            assert!((fine.restitution - coarse.restitution).abs() < 1e-11, "{nominal}");
+            assert!((fine.duration - coarse.duration).abs() < 1e-10, "{nominal}");
+            let beta = crate::analytic::hertz::restitution_beta(nominal);
+            assert!(
+                (fine.restitution - hertz_mindlin_restitution(beta)).abs() < 1e-11,
+                "{nominal}"
+            );
+            // Against an independent integration in physical units with the clamp.
+            let (m, k) = (1e-3f64, 2e9f64);
+            let c0 = d * (1.5 * k * m).sqrt();
+            let v = 0.7f64;
+            let dmax = (2.5 * m * v * v / (2.0 * k)).powf(0.4);
+            let tau = dmax / v;
+            let (t, back) = integrate(
+                m,
+                v,
+                |x, xd| k * x.max(0.0).powf(1.5) + c0 * x.max(0.0).powf(0.25) * xd,
+                tau * 1e-6,
+            );
+            assert!(
+                (back / v - fine.restitution).abs() < 1e-5,
+                "{nominal}: {} {}",
+                back / v,
+                fine.restitution
+            );
+            assert!((t / tau - fine.duration).abs() < 1e-4, "{nominal}");
+        }
     }
 }
