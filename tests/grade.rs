@@ -43,6 +43,7 @@ fn grading_our_own_series_reproduces_the_verdicts_bit_for_bit() {
     for path in [
         "cases/incline-sphere-artigaut2019.toml",
         "cases/fcc-walls-otsubo2016.toml",
+        "cases/impact-chung-ooi2011.toml",
     ] {
         let (case, outcome, checks) = run(path);
         let dir = tempfile::tempdir().unwrap();

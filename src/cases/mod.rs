@@ -5,6 +5,7 @@
 
 pub mod common;
 pub mod fcc;
+pub mod impact;
 pub mod incline;
 
 use std::any::Any;
@@ -23,7 +24,7 @@ pub use common::RunError;
 
 /// The case files shipped in `cases/`, by id: a package whose case carries one of these ids must
 /// carry its text.
-pub const SHIPPED: [(&str, &str); 6] = [
+pub const SHIPPED: [(&str, &str); 7] = [
     (
         "incline-sphere-artigaut2019",
         include_str!("../../cases/incline-sphere-artigaut2019.toml"),
@@ -47,6 +48,10 @@ pub const SHIPPED: [(&str, &str); 6] = [
     (
         "fcc-walls-otsubo2016",
         include_str!("../../cases/fcc-walls-otsubo2016.toml"),
+    ),
+    (
+        "impact-chung-ooi2011",
+        include_str!("../../cases/impact-chung-ooi2011.toml"),
     ),
 ];
 
@@ -136,7 +141,11 @@ impl Registry {
     /// The kinds of this crate: one row each.
     pub fn builtin() -> Registry {
         Registry {
-            kinds: vec![Box::new(incline::Kind), Box::new(fcc::Kind)],
+            kinds: vec![
+                Box::new(incline::Kind),
+                Box::new(fcc::Kind),
+                Box::new(impact::Kind),
+            ],
         }
     }
 

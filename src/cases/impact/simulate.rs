@@ -1,0 +1,413 @@
+//! The impacts on our engine: one sphere and a wall (or two spheres), the law of the run, and a
+//! sample at every output step.
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde_json::json;
+
+use super::*;
+use crate::analytic::impact::SlipToRoll;
+use crate::engine::{ContactLaw, Dimension, HertzMindlin, LinearSpring, Wall, World};
+use crate::outcome::Run;
+
+/// Steps of approach before first touch.
+const APPROACH_STEPS: f64 = 10.0;
+/// Samples kept after the contact ends, in contact durations.
+const TAIL: f64 = 0.02;
+/// A rolling run's steps per normal period at rest, as a fraction of `contact_steps` (the sphere
+/// rests on the wall: its normal contact is static and needs far fewer steps than an impact).
+pub const ROLLING_STEP_FRACTION: f64 = 0.1;
+/// Samples of a rolling run.
+const ROLLING_SAMPLES: f64 = 600.0;
+
+/// How one run is set up: its step, its time scale and where it starts.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    pub dt: f64,
+    /// T: the elastic contact duration at the run's normal speed, or the normal period at rest.
+    pub reference_time: f64,
+    /// The largest overlap expected (m).
+    pub reference_overlap: f64,
+    pub output_every: u64,
+    /// The run stops by this time at the latest.
+    pub end_time: f64,
+    /// The field a too-fast impact is refused under.
+    pub speed_field: &'static str,
+}
+
+impl Setup {
+    pub fn planned_steps(&self) -> f64 {
+        self.end_time / self.dt
+    }
+}
+
+impl ImpactSpec {
+    /// The law of a run: Hertz–Mindlin against the wall (or the other sphere), or the linear one.
+    pub fn law(&self, run: &RunKind) -> Law {
+        let beta = |nominal: f64| hertz::restitution_beta(nominal);
+        let (we, wg) = self.wall_moduli();
+        match *run {
+            RunKind::Normal { partner, .. } => {
+                let (e, g) = match partner {
+                    Partner::Wall => (we, wg),
+                    Partner::Sphere => self.pair_moduli(),
+                };
+                Law::Hertz(HertzMindlin::new(e, g, 0.0, self.friction))
+            }
+            RunKind::Restitution {
+                law: DampingLaw::HertzMindlin,
+                nominal,
+                ..
+            } => Law::Hertz(HertzMindlin::new(we, wg, beta(nominal), 0.0)),
+            RunKind::Restitution {
+                law: DampingLaw::Linear,
+                nominal,
+                ..
+            } => {
+                let l = self.linear_impact(nominal);
+                Law::Linear(LinearSpring {
+                    normal_stiffness: l.stiffness,
+                    shear_stiffness: 2.0 / 7.0 * l.stiffness,
+                    damping_ratio: l.damping_ratio,
+                    friction: 0.0,
+                })
+            }
+            RunKind::Oblique { nominal, .. }
+            | RunKind::Spinning { nominal, .. }
+            | RunKind::Rolling { nominal, .. } => {
+                Law::Hertz(HertzMindlin::new(we, wg, beta(nominal), self.friction))
+            }
+        }
+    }
+
+    /// The normal approach speed of a run (m/s).
+    pub fn normal_speed(run: &RunKind) -> f64 {
+        match *run {
+            RunKind::Normal { speed, .. }
+            | RunKind::Restitution { speed, .. }
+            | RunKind::Spinning { speed, .. } => speed,
+            RunKind::Oblique {
+                incidence_deg, speed, ..
+            } => speed * incidence_deg.to_radians().cos(),
+            RunKind::Rolling { .. } => 0.0,
+        }
+    }
+
+    /// The static overlap of the rolling sphere, M g = (4/3) E* √r δ^{3/2}.
+    pub fn resting_overlap(&self, gravity: f64) -> f64 {
+        hertz::static_overlap(self.mass() * gravity, self.wall_moduli().0, self.radius())
+    }
+
+    /// The normal period at rest, 2π √(M / S_n) with S_n = 2 E* √(r δ₀).
+    pub fn resting_period(&self, gravity: f64) -> f64 {
+        let sn = 2.0 * self.wall_moduli().0 * (self.radius() * self.resting_overlap(gravity)).sqrt();
+        2.0 * std::f64::consts::PI * (self.mass() / sn).sqrt()
+    }
+
+    pub fn slip_to_roll(&self, speed: f64, gravity: f64) -> SlipToRoll {
+        SlipToRoll {
+            speed,
+            spin: 0.0,
+            radius: self.radius(),
+            friction: self.friction,
+            gravity,
+            inertia_factor: 0.4,
+        }
+    }
+
+    pub fn setup(&self, run: &RunKind) -> Setup {
+        let steps = self.contact_steps;
+        match *run {
+            RunKind::Rolling { speed, gravity, .. } => {
+                let period = self.resting_period(gravity);
+                let dt = period / (steps * ROLLING_STEP_FRACTION);
+                let slip = self.slip_to_roll(speed, gravity).slip_time();
+                let end_time = (1.5 * slip).max(slip + 50.0 * period);
+                Setup {
+                    dt,
+                    reference_time: period,
+                    reference_overlap: 2.0 * self.resting_overlap(gravity),
+                    output_every: ((end_time / dt / ROLLING_SAMPLES) as u64).max(1),
+                    end_time,
+                    speed_field: "rolling.speeds",
+                }
+            }
+            _ => {
+                let speed = Self::normal_speed(run);
+                let (time, overlap) = match *run {
+                    RunKind::Restitution {
+                        law: DampingLaw::Linear,
+                        nominal,
+                        ..
+                    } => {
+                        let l = self.linear_impact(nominal);
+                        let undamped = LinearImpact {
+                            damping_ratio: 0.0,
+                            ..l
+                        };
+                        (undamped.nominal_duration(), speed * (l.mass / l.stiffness).sqrt())
+                    }
+                    RunKind::Normal {
+                        partner: Partner::Sphere,
+                        ..
+                    } => {
+                        let h = self.hertz_impact(Partner::Sphere, speed);
+                        (h.duration(), h.max_overlap())
+                    }
+                    _ => {
+                        let h = self.hertz_impact(Partner::Wall, speed);
+                        (h.duration(), h.max_overlap())
+                    }
+                };
+                let dt = time / steps;
+                Setup {
+                    dt,
+                    reference_time: time,
+                    reference_overlap: overlap,
+                    output_every: 1,
+                    // Approach, a contact no longer than the elastic one, and the tail; the run
+                    // stops once the tail is sampled.
+                    end_time: dt * APPROACH_STEPS + time * (1.0 + 2.0 * TAIL) + 4.0 * dt,
+                    speed_field: match run {
+                        RunKind::Normal { .. } => "normal.speeds",
+                        RunKind::Restitution { .. } => "restitution.speed",
+                        RunKind::Spinning { .. } => "spinning.speed",
+                        _ => "oblique.speed",
+                    },
+                }
+            }
+        }
+    }
+}
+
+/// The law of one run, whatever its type.
+#[derive(Clone, Copy, Debug)]
+pub enum Law {
+    Hertz(HertzMindlin),
+    Linear(LinearSpring),
+}
+
+/// What a run starts with and samples.
+struct Start {
+    pair: bool,
+    position: Vector3<f64>,
+    velocity: Vector3<f64>,
+    spin: f64,
+    gravity: f64,
+}
+
+fn start(spec: &ImpactSpec, run: &RunKind, setup: &Setup) -> Start {
+    let r = spec.radius();
+    let approach = APPROACH_STEPS * setup.dt;
+    match *run {
+        RunKind::Normal {
+            partner: Partner::Sphere,
+            speed,
+        } => Start {
+            pair: true,
+            position: Vector3::new(r + 0.5 * speed * approach, 0.0, 0.0),
+            velocity: Vector3::new(0.5 * speed, 0.0, 0.0),
+            spin: 0.0,
+            gravity: 0.0,
+        },
+        RunKind::Rolling { speed, gravity, .. } => Start {
+            pair: false,
+            position: Vector3::new(0.0, 0.0, r - spec.resting_overlap(gravity)),
+            velocity: Vector3::new(speed, 0.0, 0.0),
+            spin: 0.0,
+            gravity,
+        },
+        RunKind::Oblique {
+            incidence_deg, speed, ..
+        } => {
+            let (s, c) = incidence_deg.to_radians().sin_cos();
+            Start {
+                pair: false,
+                position: Vector3::new(0.0, 0.0, r + speed * c * approach),
+                velocity: Vector3::new(speed * s, 0.0, -speed * c),
+                spin: 0.0,
+                gravity: 0.0,
+            }
+        }
+        _ => {
+            let v = ImpactSpec::normal_speed(run);
+            Start {
+                pair: false,
+                position: Vector3::new(0.0, 0.0, r + v * approach),
+                velocity: Vector3::new(0.0, 0.0, -v),
+                spin: match *run {
+                    RunKind::Spinning { spin, .. } => spin,
+                    _ => 0.0,
+                },
+                gravity: 0.0,
+            }
+        }
+    }
+}
+
+/// Runs one impact with law `law`.
+fn simulate<L: ContactLaw>(
+    spec: &ImpactSpec,
+    run: &RunKind,
+    law: L,
+    progress: &ProgressBar,
+) -> Result<Series, RunError> {
+    let setup = spec.setup(run);
+    let s = start(spec, run, &setup);
+    let (r, m, inertia) = (spec.radius(), spec.mass(), spec.inertia());
+    let mut world = World::new(Dimension::Three, law, setup.dt);
+    world.params.gravity = Vector3::new(0.0, 0.0, -s.gravity);
+    if s.pair {
+        // Two spheres meeting at x = 0, each at half the approach speed.
+        for sign in [-1.0, 1.0] {
+            let i = world
+                .particles
+                .push(Vector3::new(sign * s.position.x, 0.0, 0.0), r, m, inertia);
+            world.particles.velocity[i] = -sign * s.velocity;
+        }
+    } else {
+        world.walls.push(Wall {
+            point: Vector3::zeros(),
+            normal: Vector3::z(),
+            velocity: Vector3::zeros(),
+        });
+        world.particles.push(s.position, r, m, inertia);
+        world.particles.velocity[0] = s.velocity;
+        world.particles.angular_velocity[0] = Vector3::new(0.0, s.spin, 0.0);
+    }
+    let failed = |context: String, instability| RunError {
+        case: spec.common.id.clone(),
+        run: run.label(),
+        context,
+        instability,
+    };
+    let sample = |world: &World<L>| -> Vec<f64> {
+        let p = &world.particles;
+        if s.pair {
+            let out = world.touching_pairs().next().map(|(_, o)| *o);
+            vec![
+                world.time,
+                2.0 * r - (p.position[1] - p.position[0]).norm(),
+                out.map_or(0.0, |o| o.normal_force),
+                0.0,
+                0.0,
+                (p.velocity[1] - p.velocity[0]).x,
+                0.0,
+            ]
+        } else {
+            let c = &world.wall_contacts[0];
+            let (normal, tangential) = if c.active {
+                (c.force.normal, c.force.tangential.x)
+            } else {
+                (0.0, 0.0)
+            };
+            vec![
+                world.time,
+                r - p.position[0].z,
+                normal,
+                tangential,
+                p.velocity[0].x,
+                p.velocity[0].z,
+                p.angular_velocity[0].y,
+            ]
+        }
+    };
+    world.prepare();
+    let mut series = Series::new(columns());
+    series.rows.push(sample(&world));
+    let steps = setup.planned_steps().ceil() as u64;
+    let mut budget = crate::plan::Budget::new(progress, steps);
+    let impact = !matches!(run, RunKind::Rolling { .. });
+    let mut ended_at: Option<f64> = None;
+    let mut touched = false;
+    for step in 1..=steps {
+        world.step();
+        let row = sample(&world);
+        let touching = row[2] > 0.0;
+        touched |= touching;
+        if impact && touched && !touching && ended_at.is_none() {
+            ended_at = Some(world.time);
+        }
+        if impact && touching {
+            ended_at = None;
+        }
+        if step % setup.output_every == 0 || impact {
+            series.rows.push(row);
+        }
+        if step % 4096 == 0 {
+            budget.add(4096);
+            world
+                .check_health()
+                .map_err(|i| failed(format!("at t = {:e} s", world.time), Some(i)))?;
+        }
+        if let Some(t) = ended_at {
+            if world.time - t > TAIL * setup.reference_time && step > 4 {
+                break;
+            }
+        }
+    }
+    world
+        .check_health()
+        .map_err(|i| failed(format!("at t = {:e} s", world.time), Some(i)))?;
+    if impact && (!touched || ended_at.is_none()) {
+        return Err(failed(
+            format!(
+                "the contact {} within {:e} s",
+                if touched { "did not end" } else { "never began" },
+                setup.end_time
+            ),
+            None,
+        ));
+    }
+    Ok(series)
+}
+
+/// Runs every run of the case, side by side.
+pub fn run(spec: &ImpactSpec, progress: &ProgressBar) -> Result<Outcome, RunError> {
+    let runs = spec.runs();
+    let series: Vec<Series> = runs
+        .par_iter()
+        .map(|run| match spec.law(run) {
+            Law::Hertz(law) => simulate(spec, run, law, progress),
+            Law::Linear(law) => simulate(spec, run, law, progress),
+        })
+        .collect::<Result<_, _>>()?;
+    let runs = runs
+        .iter()
+        .zip(series)
+        .map(|(kind, series)| {
+            let setup = spec.setup(kind);
+            let mut summary = Params::new();
+            summary.insert("timestep_s".into(), json!(setup.dt));
+            summary.insert("steps_per_contact".into(), json!(setup.reference_time / setup.dt));
+            Run {
+                label: kind.label(),
+                params: kind.params(),
+                series,
+                summary,
+            }
+        })
+        .collect();
+    Ok(Outcome {
+        parameters: parameters(spec),
+        runs,
+        scalars: Vec::new(),
+    })
+}
+
+/// What the report states of the case's derived values.
+pub fn parameters(spec: &ImpactSpec) -> Params {
+    let (we, wg) = spec.wall_moduli();
+    let (pe, pg) = spec.pair_moduli();
+    let mut p = Params::new();
+    p.insert("mass_kg".into(), json!(spec.mass()));
+    p.insert("inertia_kg_m2".into(), json!(spec.inertia()));
+    p.insert("wall".into(), json!(spec.wall.name()));
+    p.insert("wall_e_star_pa".into(), json!(we));
+    p.insert("wall_g_star_pa".into(), json!(wg));
+    p.insert("pair_e_star_pa".into(), json!(pe));
+    p.insert("pair_g_star_pa".into(), json!(pg));
+    p.insert("friction".into(), json!(spec.friction));
+    p.insert("contact_steps".into(), json!(spec.contact_steps));
+    p
+}

@@ -1,0 +1,257 @@
+//! The particle-level impacts: the shipped case passes, a wrong material, friction or damping law
+//! fails, the errors shrink at the order the tolerances are derived from, and bad files are
+//! refused with the field.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use demverify::cases::impact::{ImpactSpec, RunKind};
+use demverify::cases::{self, Case};
+use demverify::check::Check;
+use demverify::outcome::Outcome;
+use indicatif::ProgressBar;
+
+const CASE: &str = "cases/impact-chung-ooi2011.toml";
+
+fn text() -> String {
+    std::fs::read_to_string(CASE).unwrap()
+}
+
+fn parse(text: &str) -> Result<Box<dyn Case>, String> {
+    cases::parse(Path::new("impact.toml"), text).map_err(|e| e.to_string())
+}
+
+fn run(text: &str) -> (Box<dyn Case>, Outcome, Vec<Check>) {
+    let case = parse(text).unwrap();
+    let outcome = case.run(&ProgressBar::hidden()).unwrap();
+    let checks = case.judge(&outcome).unwrap();
+    (case, outcome, checks)
+}
+
+fn by_quantity(checks: &[Check]) -> BTreeMap<String, (usize, usize)> {
+    let mut m = BTreeMap::new();
+    for c in checks {
+        let e = m.entry(c.quantity.clone()).or_insert((0, 0));
+        e.0 += 1;
+        e.1 += usize::from(c.passed);
+    }
+    m
+}
+
+#[test]
+fn the_shipped_case_passes_every_family() {
+    let (case, outcome, checks) = run(&text());
+    let failed: Vec<String> = checks
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| format!("{} {:?}: {} vs {}", c.quantity, c.params, c.simulated, c.analytic))
+        .collect();
+    assert!(failed.is_empty(), "{failed:#?}");
+    let q = by_quantity(&checks);
+    // 8 elastic impacts, 12 damped ones, 17 oblique, 6 spinning and 2 rolling runs.
+    assert_eq!(outcome.runs.len(), 45);
+    assert_eq!(q["peak_force"], (8, 8));
+    assert_eq!(q["contact_duration"], (20, 20));
+    assert_eq!(q["restitution"], (43, 43));
+    assert_eq!(q["slip_time"], (2, 2));
+    // Gross sliding from 32.5°: 35° to 85° are checked, 5° to 30° only shown; the spinning
+    // impacts slide throughout from |ω₀| = 51 rad/s: ±200 and ±400 are checked, ±50 shown.
+    assert_eq!(q["spin"], (15, 15));
+    let spec = case.as_any().downcast_ref::<ImpactSpec>().unwrap();
+    assert_eq!(spec.runs().len(), 45);
+    // Every check states the tolerance it applied.
+    for c in &checks {
+        let shown = demverify::report::format::tol(c.tolerance);
+        assert!(
+            c.basis.contains(&shown),
+            "{}: {} not in {}",
+            c.quantity,
+            shown,
+            c.basis
+        );
+    }
+}
+
+/// Judges the runs of `run_text` as if they were the series of `judged_text`'s case.
+fn cross(run_text: &str, judged_text: &str) -> Vec<Check> {
+    let (_, outcome, _) = run(run_text);
+    parse(judged_text).unwrap().judge(&outcome).unwrap()
+}
+
+fn only(text: &str, families: &[&str]) -> String {
+    // Keeps the header and the named families' tables.
+    let mut out = String::new();
+    let mut keep = true;
+    for line in text.lines() {
+        if let Some(name) = line.strip_prefix('[') {
+            let name = name.split(']').next().unwrap();
+            keep = ["particle", "material", "numerics", "notes"].contains(&name) || families.contains(&name);
+        }
+        if keep {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
+}
+
+#[test]
+fn a_wall_of_the_spheres_material_fails_the_rigid_walls_checks() {
+    let rigid = only(&text(), &["normal"]);
+    let soft = rigid.replace("wall = \"rigid\"", "wall = \"same\"");
+    let checks = cross(&soft, &rigid);
+    let q = by_quantity(&checks);
+    // The wall impacts last longer and peak lower; the pair impacts do not see the wall.
+    assert_eq!(q["contact_duration"], (8, 4), "{q:?}");
+    assert_eq!(q["peak_force"], (8, 4));
+    assert_eq!(q["max_overlap"], (8, 4));
+    assert_eq!(q["restitution"], (8, 8));
+}
+
+#[test]
+fn a_wrong_friction_or_an_unclamped_restitution_fails() {
+    let oblique = only(&text(), &["oblique"]);
+    let rougher = oblique.replace("friction = 0.092", "friction = 0.1");
+    let q = by_quantity(&cross(&rougher, &oblique));
+    assert_eq!(q["tangential_velocity"].1, 0, "{q:?}");
+    assert_eq!(q["spin"].1, 0);
+    // A code whose damped force pulls rebounds at the nominal value: judged against the clamped
+    // restitution it fails wherever the two differ by more than the tolerance.
+    let case = parse(&only(&text(), &["restitution"])).unwrap();
+    let mut outcome = case.run(&ProgressBar::hidden()).unwrap();
+    for run in &mut outcome.runs {
+        let nominal = run.params["nominal_restitution"].as_f64().unwrap();
+        let vz = run.series.index("velocity_z").unwrap();
+        let v0 = run.series.rows[0][vz];
+        run.series.rows.last_mut().unwrap()[vz] = -nominal * v0;
+    }
+    let checks = case.judge(&outcome).unwrap();
+    let failed: Vec<f64> = checks
+        .iter()
+        .filter(|c| c.quantity == "restitution" && !c.passed)
+        .map(|c| c.params["nominal_restitution"].as_f64().unwrap())
+        .collect();
+    assert_eq!(
+        failed,
+        vec![0.1, 0.3, 0.5, 0.7, 0.9, 0.1, 0.3, 0.5, 0.7, 0.9],
+        "0.98 is within 8e-5 of its clamped value"
+    );
+}
+
+fn error_of(checks: &[Check], quantity: &str, key: &str, value: &str) -> f64 {
+    checks
+        .iter()
+        .find(|c| {
+            c.quantity == quantity && c.params.get(key).map(|v| v.to_string()) == Some(value.to_string())
+        })
+        .map(|c| c.rel_error.unwrap())
+        .unwrap()
+}
+
+#[test]
+fn the_errors_shrink_at_the_orders_the_tolerances_are_built_on() {
+    let base = only(&text(), &["normal", "restitution"]);
+    let at = |steps: u32| run(&base.replace("contact_steps = 1000", &format!("contact_steps = {steps}"))).2;
+    let (coarse, fine) = (at(500), at(2000));
+    // The linear dashpot's force jumps to c v at first touch: first order, π ζ Δt/T.
+    let (a, b) = (
+        error_of(&coarse, "restitution", "nominal_restitution", "0.1"),
+        error_of(&fine, "restitution", "nominal_restitution", "0.1"),
+    );
+    // The first match is the Hertz–Mindlin run; find the linear one by its law.
+    let linear = |checks: &[Check]| {
+        checks
+            .iter()
+            .find(|c| {
+                c.quantity == "restitution"
+                    && c.params.get("law").is_some_and(|l| l == "linear")
+                    && c.params.get("nominal_restitution").is_some_and(|e| e == 0.1)
+            })
+            .unwrap()
+            .rel_error
+            .unwrap()
+    };
+    let (la, lb) = (linear(&coarse), linear(&fine));
+    assert!(
+        (la / lb - 4.0).abs() < 0.3,
+        "linear dashpot: {la:e} at 500 steps, {lb:e} at 2000"
+    );
+    let zeta = demverify::analytic::impact::LinearImpact::damping_for(0.1);
+    assert!(
+        (la / (std::f64::consts::PI * zeta / 500.0) - 1.0).abs() < 0.1,
+        "{la:e} against π ζ Δt/T"
+    );
+    assert!(
+        a < la && b < lb,
+        "the Hertz–Mindlin dashpot rises as δ^(1/4), below the jump"
+    );
+    // The elastic impact is second order: (π Δt/T)²/24 times about 1.25.
+    let (ea, eb) = (
+        error_of(&coarse, "contact_duration", "speed_m_s", "3.9"),
+        error_of(&fine, "contact_duration", "speed_m_s", "3.9"),
+    );
+    assert!((ea / eb - 16.0).abs() < 2.0, "elastic duration: {ea:e}, {eb:e}");
+    let phase = (std::f64::consts::PI / 500.0).powi(2) / 24.0;
+    assert!(ea > 0.5 * phase && ea < 2.0 * phase, "{ea:e} against {phase:e}");
+}
+
+#[test]
+fn a_series_judged_for_another_run_is_refused() {
+    let (case, mut outcome, _) = run(&only(&text(), &["rolling"]));
+    outcome.runs[0]
+        .params
+        .insert("speed_m_s".into(), serde_json::json!(7.0));
+    let e = case.judge(&outcome).unwrap_err();
+    assert!(e.contains("not a run of this case"), "{e}");
+    let spec = case.as_any().downcast_ref::<ImpactSpec>().unwrap();
+    assert!(matches!(spec.runs()[0], RunKind::Rolling { .. }));
+}
+
+#[test]
+fn bad_files_name_the_field_and_the_range() {
+    let t = text();
+    for (edit, field, says) in [
+        (
+            t.replace("linear_stiffness = 1e7    # N/m", ""),
+            "restitution.linear_stiffness",
+            "missing",
+        ),
+        (
+            t.replace("speeds = [0.1, 0.39, 3.9, 20.0]", "speeds = [0.1, 60.0]"),
+            "normal.speeds",
+            "small-strain",
+        ),
+        (
+            t.replace("contact_steps = 1000", "contact_steps = 10"),
+            "numerics.contact_steps",
+            "[50, ",
+        ),
+        (
+            t.replace("incidence_deg = [5.0,", "incidence_deg = [95.0,"),
+            "oblique.incidence_deg[0]",
+            "89",
+        ),
+        (
+            t.replace("friction = 0.092", "friction = 0.0"),
+            "material.friction",
+            "never stops slipping",
+        ),
+        (
+            t.replace(
+                "partners = [\"wall\", \"sphere\"]",
+                "partners = [\"wall\", \"wall\"]",
+            ),
+            "normal.partners[1]",
+            "twice",
+        ),
+        (only(&t, &[]), "normal", "no family"),
+        (
+            t.replace("[numerics]", "[numerics]\nsubsteps = 3"),
+            "numerics.substeps",
+            "unknown",
+        ),
+    ] {
+        let e = parse(&edit).unwrap_err();
+        assert!(e.contains(field) && e.contains(says), "{field}: {e}");
+    }
+}
