@@ -48,8 +48,9 @@ fn the_shipped_case_passes_every_family() {
         .collect();
     assert!(failed.is_empty(), "{failed:#?}");
     let q = by_quantity(&checks);
-    // 8 elastic impacts, 12 damped ones, 17 oblique, 6 spinning and 2 rolling runs.
-    assert_eq!(outcome.runs.len(), 45);
+    // 8 elastic impacts, 12 damped ones, 17 oblique, 6 spinning, 2 bouncing and 2 rolling runs.
+    assert_eq!(outcome.runs.len(), 47);
+    assert_eq!(q["apex_height"], (10, 10));
     assert_eq!(q["peak_force"], (8, 8));
     assert_eq!(q["contact_duration"], (20, 20));
     assert_eq!(q["restitution"], (43, 43));
@@ -58,7 +59,7 @@ fn the_shipped_case_passes_every_family() {
     // impacts slide throughout from |ω₀| = 51 rad/s: ±200 and ±400 are checked, ±50 shown.
     assert_eq!(q["spin"], (15, 15));
     let spec = case.as_any().downcast_ref::<ImpactSpec>().unwrap();
-    assert_eq!(spec.runs().len(), 45);
+    assert_eq!(spec.runs().len(), 47);
     // Every check states the tolerance it applied.
     for c in &checks {
         let shown = demverify::report::format::tol(c.tolerance);
@@ -245,6 +246,16 @@ fn bad_files_name_the_field_and_the_range() {
             "twice",
         ),
         (only(&t, &[]), "normal", "no family"),
+        (
+            t.replace("linear_stiffness = 2e5", "linear_stiffness = 1e-3"),
+            "bounce.linear_stiffness",
+            "static sag",
+        ),
+        (
+            t.replace("bounces = 5", "bounces = 0"),
+            "bounce.bounces",
+            "1 to 20",
+        ),
         (
             t.replace("[numerics]", "[numerics]\nsubsteps = 3"),
             "numerics.substeps",

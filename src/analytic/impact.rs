@@ -276,6 +276,81 @@ pub fn hertz_mindlin_restitution(beta: f64) -> f64 {
     .clamped_restitution()
 }
 
+/// A sphere dropped onto a linear spring and dashpot under gravity g (MFiX-DEM DEM02), its force
+/// clamped at zero. Each contact solves δ̈ + 2ζω δ̇ + ω² δ = g from δ = 0 at the approach speed, in
+/// closed form, until the force k δ + c δ̇ vanishes (found by bisection on that form); between
+/// contacts the flight is a parabola. Gravity during contact makes each bounce's restitution differ
+/// from the gravity-free one by O(g/(ω v)), which this keeps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearBounce {
+    pub natural: f64,
+    pub damping_ratio: f64,
+    pub gravity: f64,
+    /// Drop height of the lowest point above the wall (m).
+    pub height: f64,
+}
+
+/// One bounce: when the apex is reached (from the release) and its height above touching.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Apex {
+    pub time: f64,
+    pub height: f64,
+}
+
+impl LinearBounce {
+    /// δ and δ̇ at time t into a contact entered at speed v.
+    fn contact(&self, v: f64, t: f64) -> (f64, f64) {
+        let (w, z, g) = (self.natural, self.damping_ratio, self.gravity);
+        let wd = w * (1.0 - z * z).sqrt();
+        let (a, b) = (-g / (w * w), (v - z * w * g / (w * w)) / wd);
+        let decay = (-z * w * t).exp();
+        let (s, c) = (wd * t).sin_cos();
+        let d = g / (w * w) + decay * (a * c + b * s);
+        let dd = decay * ((-z * w) * (a * c + b * s) + wd * (b * c - a * s));
+        (d, dd)
+    }
+
+    /// The first `n` apexes after the release.
+    pub fn apexes(&self, n: usize) -> Vec<Apex> {
+        let (w, z, g) = (self.natural, self.damping_ratio, self.gravity);
+        let mut out = Vec::with_capacity(n);
+        let mut time = (2.0 * self.height / g).sqrt();
+        let mut v = g * time;
+        let wd = w * (1.0 - z * z).sqrt();
+        for _ in 0..n {
+            // The force k δ + c δ̇ ∝ ω² δ + 2ζω δ̇ turns from positive to zero within a period.
+            let force = |t: f64| {
+                let (d, dd) = self.contact(v, t);
+                w * w * d + 2.0 * z * w * dd
+            };
+            let step = std::f64::consts::PI / wd / 256.0;
+            let mut hi = step;
+            while force(hi) > 0.0 && self.contact(v, hi).0 > 0.0 {
+                hi += step;
+            }
+            let mut lo = hi - step;
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if force(mid) > 0.0 && self.contact(v, mid).0 > 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let (d, dd) = self.contact(v, hi);
+            // It leaves at δ (below touching) going up at −δ̇.
+            let up = -dd;
+            time += hi + up / g;
+            let height = -d + up * up / (2.0 * g);
+            out.push(Apex { time, height });
+            // And falls back to touching.
+            v = (2.0 * g * height).sqrt();
+            time += v / g;
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -487,5 +562,67 @@ mod tests {
             );
             assert!((t / tau - fine.duration).abs() < 1e-4, "{nominal}");
         }
+    }
+
+    #[test]
+    fn a_bouncing_sphere_rises_by_the_clamped_restitution_squared() {
+        // Stiff: gravity during contact costs O(g/(ω v)) ≈ 5e-6 per bounce, and h_k = h₀ e_c^{2k}.
+        let stiff = LinearBounce {
+            natural: 1e6,
+            damping_ratio: LinearImpact::damping_for(0.7),
+            gravity: 9.81,
+            height: 0.2,
+        };
+        let e = LinearImpact {
+            mass: 1.0,
+            stiffness: 1e12,
+            damping_ratio: stiff.damping_ratio,
+        }
+        .clamped_restitution();
+        for (k, apex) in stiff.apexes(4).iter().enumerate() {
+            let expected = 0.2 * e.powi(2 * (k as i32 + 1));
+            assert!(
+                (apex.height / expected - 1.0).abs() < 5e-5,
+                "{k}: {} {expected}",
+                apex.height
+            );
+        }
+        // Soft: against a direct integration with gravity in contact.
+        let soft = LinearBounce {
+            natural: 300.0,
+            ..stiff
+        };
+        let (w, z, g) = (soft.natural, soft.damping_ratio, soft.gravity);
+        let (mut x, mut v, mut t, dt) = (0.2f64, 0.0f64, 0.0f64, 1e-7);
+        let mut apexes = Vec::new();
+        let mut rising = false;
+        while apexes.len() < 3 {
+            let acc = |x: f64, v: f64| {
+                let f = if x < 0.0 {
+                    (-w * w * x - 2.0 * z * w * v).max(0.0)
+                } else {
+                    0.0
+                };
+                f - g
+            };
+            let (k1x, k1v) = (v, acc(x, v));
+            let (k2x, k2v) = (v + 0.5 * dt * k1v, acc(x + 0.5 * dt * k1x, v + 0.5 * dt * k1v));
+            let (k3x, k3v) = (v + 0.5 * dt * k2v, acc(x + 0.5 * dt * k2x, v + 0.5 * dt * k2v));
+            let (k4x, k4v) = (v + dt * k3v, acc(x + dt * k3x, v + dt * k3v));
+            let nv = v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+            x += dt / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+            t += dt;
+            if rising && nv <= 0.0 && x > 0.0 {
+                apexes.push((t, x));
+            }
+            rising = nv > 0.0;
+            v = nv;
+        }
+        for (a, (t, h)) in soft.apexes(3).iter().zip(apexes) {
+            assert!((a.height / h - 1.0).abs() < 1e-5, "{} {h}", a.height);
+            assert!((a.time - t).abs() < 2e-6, "{} {t}", a.time);
+        }
+        // Gravity in contact lowers the soft bounce below h₀ e_c² by far more than the stiff one.
+        assert!((soft.apexes(1)[0].height / (0.2 * e * e) - 1.0).abs() > 1e-4);
     }
 }

@@ -162,6 +162,27 @@ pub fn measure_rolling(series: &Series, radius: f64) -> Result<(f64, f64, f64), 
     Ok((t, c.vx[n], c.spin[n]))
 }
 
+/// The apexes of a bouncing series after its first contact: each a local maximum of the height
+/// z − r = −overlap in free flight, refined by the parabola through it and its neighbours (exact for
+/// a flight under gravity alone).
+pub fn measure_apexes(series: &Series) -> Result<Vec<(f64, f64)>, String> {
+    let c = columns_of(series)?;
+    let height: Vec<f64> = c.overlap.iter().map(|d| -d).collect();
+    let first = c
+        .force
+        .iter()
+        .position(|&f| f > 0.0)
+        .ok_or("the series never shows a positive normal force: the sphere never lands")?;
+    let mut apexes = Vec::new();
+    for i in first.max(1)..c.t.len() - 1 {
+        let free = c.force[i - 1] == 0.0 && c.force[i] == 0.0 && c.force[i + 1] == 0.0;
+        if free && height[i] >= height[i - 1] && height[i] > height[i + 1] {
+            apexes.push((c.t[i], refined_peak(&c.t, &height, i)));
+        }
+    }
+    Ok(apexes)
+}
+
 /// The rigid-body rebound of an oblique run and whether the contact slides throughout it.
 pub fn oblique_theory(spec: &ImpactSpec, run: &RunKind) -> Option<(ObliqueImpact, bool)> {
     let (vx, vz, spin, nominal) = match *run {
@@ -215,6 +236,7 @@ pub fn dashpot_jump(spec: &ImpactSpec, run: &RunKind) -> f64 {
         RunKind::Restitution { nominal, .. }
         | RunKind::Oblique { nominal, .. }
         | RunKind::Spinning { nominal, .. }
+        | RunKind::Bounce { nominal }
         | RunKind::Rolling { nominal, .. } => nominal,
         RunKind::Normal { .. } => return 0.0,
     };
@@ -238,6 +260,14 @@ pub fn restitution_theory(spec: &ImpactSpec, run: &RunKind) -> f64 {
             nominal,
             ..
         } => spec.linear_impact(nominal).clamped_restitution(),
+        RunKind::Bounce { nominal } => {
+            let l = LinearImpact {
+                mass: 1.0,
+                stiffness: 1.0,
+                damping_ratio: LinearImpact::damping_for(nominal),
+            };
+            l.clamped_restitution()
+        }
     }
 }
 
@@ -280,6 +310,50 @@ pub fn judge(spec: &ImpactSpec, outcome: &Outcome) -> Result<Vec<Check>, String>
             )
         };
         let why = |field: &str, value: f64, rule: &dyn Fn(f64) -> String| t.stated(field, value, rule);
+        if let RunKind::Bounce { nominal } = kind {
+            let bounce = spec
+                .linear_bounce(nominal)
+                .ok_or_else(|| at(run, "the case has no [bounce]".into()))?;
+            let n = spec.bounce.as_ref().map_or(0, |b| b.bounces);
+            let found = measure_apexes(&run.series).map_err(|e| at(run, e))?;
+            if found.len() < n {
+                return Err(at(
+                    run,
+                    format!(
+                        "the series shows {} apexes after landing; the case judges {n}",
+                        found.len()
+                    ),
+                ));
+            }
+            let jump = dashpot_jump(spec, &kind);
+            let rule = why("bounce", t.bounce, &basis_bounce);
+            for (k, (apex, (_, height))) in bounce.apexes(n).iter().zip(found).enumerate() {
+                let mut p = params.clone();
+                p.insert("apex".into(), json!(k + 1));
+                // Each contact's first-touch error on e, twice per apex (h ∝ e²), compounding.
+                let term = 2.0 * (k + 1) as f64 * jump;
+                let value = t.bounce + term;
+                checks.push(
+                    Check::compare(
+                        "apex_height",
+                        "m",
+                        p,
+                        height,
+                        apex.height,
+                        Tolerance::relative(value),
+                        rule.clone(),
+                    )
+                    .composed(&format!(
+                        "{} plus 2k π ζ Δt/T = {} at k = {} = {}",
+                        tol(t.bounce),
+                        tol(term),
+                        k + 1,
+                        tol(value)
+                    )),
+                );
+            }
+            continue;
+        }
         if let RunKind::Rolling { speed, gravity, .. } = kind {
             let (slip_time, v, w) = measure_rolling(&run.series, spec.radius()).map_err(|e| at(run, e))?;
             let theory = spec.slip_to_roll(speed, gravity);

@@ -241,6 +241,21 @@ pub struct SpinningFamily {
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+pub struct BounceFamily {
+    /// Drop height of the sphere's lowest point above the wall (m).
+    pub height: f64,
+    /// Nominal restitutions of the linear dashpot, one run each.
+    pub nominal: Vec<f64>,
+    /// k_n (N/m).
+    pub linear_stiffness: f64,
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+    /// Apexes judged.
+    pub bounces: usize,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct RollingFamily {
     /// Launch speeds (m/s), without spin.
     pub speeds: Vec<f64>,
@@ -273,6 +288,7 @@ pub struct RawImpactSpec {
     restitution: Option<RestitutionFamily>,
     oblique: Option<ObliqueFamily>,
     spinning: Option<SpinningFamily>,
+    bounce: Option<BounceFamily>,
     rolling: Option<RollingFamily>,
     #[serde(default)]
     numerics: Option<RawNumerics>,
@@ -296,6 +312,8 @@ pub struct ImpactTolerances {
     pub tangential: f64,
     /// On the slip-to-roll time, the rolling speed and the rolling spin.
     pub rolling: f64,
+    /// On a bouncing sphere's apex heights (before the dashpot's first-touch term).
+    pub bounce: f64,
     pub reasons: BTreeMap<String, String>,
 }
 
@@ -307,6 +325,7 @@ impl Default for ImpactTolerances {
             restitution: 1e-3,
             tangential: 1e-3,
             rolling: 1e-3,
+            bounce: 1e-3,
             reasons: BTreeMap::new(),
         }
     }
@@ -320,6 +339,7 @@ impl Tolerances for ImpactTolerances {
             ("restitution", &mut self.restitution),
             ("tangential", &mut self.tangential),
             ("rolling", &mut self.rolling),
+            ("bounce", &mut self.bounce),
         ]
     }
     fn reasons_mut(&mut self) -> &mut BTreeMap<String, String> {
@@ -344,6 +364,8 @@ pub const INCIDENCE: Bound = Bound::closed(0.0, 89.0, "deg");
 /// Spins before a normal impact: a contact point up to 1e4 m/s at the largest sphere is still far
 /// beyond any test, and the sign sets the direction.
 pub const SPIN: Bound = Bound::closed(-1e7, 1e7, "rad/s");
+pub const HEIGHT: Bound = Bound::closed(1e-6, 1e3, "m");
+pub const MAX_BOUNCES: usize = 20;
 pub const GRAVITY: Bound = Bound::closed(1e-3, 1e5, "m/s²");
 /// A contact that dissipates more than this (e < 0.05) barely rebounds: the restitution measured is
 /// then a difference of small numbers.
@@ -390,6 +412,14 @@ pub fn allowed(field: &str) -> Option<String> {
         "spinning.speed" => bound(SPEED),
         "spinning.restitution" => bound(NOMINAL),
         f if f.starts_with("spinning.spins") => list("spins", SPIN),
+        "bounce" => {
+            Some("a table with height, nominal, linear_stiffness, bounces and an optional gravity".into())
+        }
+        "bounce.height" => bound(HEIGHT),
+        f if f.starts_with("bounce.nominal") => list("restitutions", NOMINAL),
+        "bounce.linear_stiffness" => bound(crate::cases::common::STIFFNESS),
+        "bounce.gravity" => bound(GRAVITY),
+        "bounce.bounces" => Some(format!("an integer, 1 to {MAX_BOUNCES}")),
         "rolling" => Some("a table with speeds, restitution and an optional gravity".into()),
         f if f.starts_with("rolling.speeds") => list("speeds", SPEED),
         "rolling.gravity" => bound(GRAVITY),
@@ -417,6 +447,7 @@ pub struct ImpactSpec {
     pub restitution: Option<RestitutionFamily>,
     pub oblique: Option<ObliqueFamily>,
     pub spinning: Option<SpinningFamily>,
+    pub bounce: Option<BounceFamily>,
     pub rolling: Option<RollingFamily>,
     /// Steps per contact duration (per normal period at rest, for rolling).
     pub contact_steps: f64,
@@ -446,6 +477,9 @@ pub enum RunKind {
         speed: f64,
         nominal: f64,
     },
+    Bounce {
+        nominal: f64,
+    },
     Rolling {
         speed: f64,
         gravity: f64,
@@ -464,6 +498,7 @@ impl RunKind {
             RunKind::Restitution { .. } => "restitution",
             RunKind::Oblique { .. } => "oblique",
             RunKind::Spinning { .. } => "spinning",
+            RunKind::Bounce { .. } => "bounce",
             RunKind::Rolling { .. } => "rolling",
         }
     }
@@ -481,6 +516,7 @@ impl RunKind {
             }
             RunKind::Oblique { incidence_deg, .. } => format!("oblique_{}deg", number(incidence_deg)),
             RunKind::Spinning { spin, .. } => format!("spinning_{}rads", number(spin).replace('-', "m")),
+            RunKind::Bounce { nominal } => format!("bounce_e{}", number(nominal)),
             RunKind::Rolling { speed, .. } => format!("rolling_{}ms", number(speed)),
         }
     }
@@ -502,6 +538,9 @@ impl RunKind {
             }
             RunKind::Spinning { spin, .. } => {
                 p.insert("spin_rad_s".into(), json!(spin));
+            }
+            RunKind::Bounce { nominal } => {
+                p.insert("nominal_restitution".into(), json!(nominal));
             }
             RunKind::Rolling { speed, .. } => {
                 p.insert("speed_m_s".into(), json!(speed));
@@ -587,6 +626,11 @@ impl ImpactSpec {
                     speed: f.speed,
                     nominal: f.restitution,
                 });
+            }
+        }
+        if let Some(b) = &self.bounce {
+            for &nominal in &b.nominal {
+                runs.push(RunKind::Bounce { nominal });
             }
         }
         if let Some(r) = &self.rolling {
@@ -712,7 +756,29 @@ pub fn basis_rolling(v: f64) -> String {
     )
 }
 
+pub fn basis_bounce(v: f64) -> String {
+    format!(
+        "Against the exact bounces of the clamped linear dashpot with gravity during contact (each \
+         contact in closed form, each flight a parabola): the flight is integrated exactly by velocity \
+         Verlet and a parabola through three samples gives its apex exactly, so what is left is each \
+         contact's first-touch error, which compounds as h_k ∝ e^{{2k}}. A code that ignores the clamp \
+         rises to h₀ e^{{2k}} instead, 10 % low at the first apex of a nominal 0.9; {} separates them.",
+        tol(v)
+    )
+}
+
 impl ImpactSpec {
+    /// The bouncing sphere of a run, in closed form.
+    pub fn linear_bounce(&self, nominal: f64) -> Option<crate::analytic::impact::LinearBounce> {
+        let b = self.bounce.as_ref()?;
+        Some(crate::analytic::impact::LinearBounce {
+            natural: (b.linear_stiffness / self.mass()).sqrt(),
+            damping_ratio: LinearImpact::damping_for(nominal),
+            gravity: b.gravity,
+            height: b.height,
+        })
+    }
+
     pub fn from_raw(file: &Path, raw: RawImpactSpec) -> Result<Self, SpecError> {
         let v = Validator { file };
         v.identifier("id", &raw.id)?;
@@ -791,6 +857,39 @@ impl ImpactSpec {
             v.bounded("spinning.restitution", f.restitution, NOMINAL)?;
             each("spinning.spins", &f.spins, SPIN)?;
         }
+        if let Some(b) = &raw.bounce {
+            v.bounded("bounce.height", b.height, HEIGHT)?;
+            each("bounce.nominal", &b.nominal, NOMINAL)?;
+            v.bounded(
+                "bounce.linear_stiffness",
+                b.linear_stiffness,
+                crate::cases::common::STIFFNESS,
+            )?;
+            v.bounded("bounce.gravity", b.gravity, GRAVITY)?;
+            if !(1..=MAX_BOUNCES).contains(&b.bounces) {
+                return Err(v.err(
+                    "bounce.bounces",
+                    format!("{} is not allowed: must be 1 to {MAX_BOUNCES}", b.bounces),
+                ));
+            }
+            // The sphere must still bounce clear of the wall at its last apex: its static sag
+            // M g / k_n small against the heights judged.
+            let sag = crate::cases::common::sphere_mass(0.5 * raw.particle.diameter, raw.particle.density)
+                * b.gravity
+                / b.linear_stiffness;
+            let lowest = b.nominal.iter().cloned().fold(1.0, f64::min);
+            let last = b.height * lowest.powi(2 * b.bounces as i32);
+            if sag > 1e-2 * last {
+                return Err(v.err(
+                    "bounce.linear_stiffness",
+                    format!(
+                        "the static sag M g/k_n = {} m is over 1e-2 of the last apex judged ({} m): the sphere would come to rest rather than bounce (a stiffer spring, fewer bounces or a larger restitution)",
+                        crate::spec::short(sag),
+                        crate::spec::short(last)
+                    ),
+                ));
+            }
+        }
         if let Some(r) = &raw.rolling {
             each("rolling.speeds", &r.speeds, SPEED)?;
             v.bounded("rolling.gravity", r.gravity, GRAVITY)?;
@@ -806,7 +905,7 @@ impl ImpactSpec {
         {
             return Err(v.err(
                 "normal",
-                "the case has no family: give at least one of [normal], [restitution], [oblique], [spinning], [rolling]",
+                "the case has no family: give at least one of [normal], [restitution], [oblique], [spinning], [bounce], [rolling]",
             ));
         }
         let contact_steps = raw
@@ -843,6 +942,7 @@ impl ImpactSpec {
             restitution: raw.restitution,
             oblique: raw.oblique,
             spinning: raw.spinning,
+            bounce: raw.bounce,
             rolling: raw.rolling,
             contact_steps,
             tolerances,

@@ -349,6 +349,70 @@ fn spinning_figure(
     })
 }
 
+/// Apex heights against the bounce number, log scale.
+fn bounce_figure(spec: &ImpactSpec, outcome: &Outcome) -> Option<Figure> {
+    let b = spec.bounce.as_ref()?;
+    let mut curves = Vec::new();
+    for (k, &nominal) in b.nominal.iter().enumerate() {
+        let bounce = spec.linear_bounce(nominal)?;
+        let exact: Vec<(f64, f64)> = bounce
+            .apexes(b.bounces)
+            .iter()
+            .enumerate()
+            .map(|(i, a)| ((i + 1) as f64, a.height))
+            .collect();
+        let e = LinearImpact {
+            mass: 1.0,
+            stiffness: 1.0,
+            damping_ratio: bounce.damping_ratio,
+        }
+        .clamped_restitution();
+        let simple: Vec<(f64, f64)> = (0..=b.bounces)
+            .map(|i| (i as f64, b.height * e.powi(2 * i as i32)))
+            .collect();
+        curves.push(line(
+            &format!("exact, nominal e = {}", sig(nominal, 3)),
+            k,
+            Style::Line,
+            exact,
+        ));
+        curves.push(line(
+            &format!("h₀ e_c^(2k), e_c = {}", sig(e, 4)),
+            k,
+            Style::Dashed,
+            simple,
+        ));
+        let sim: Vec<(f64, f64)> = outcome
+            .runs
+            .iter()
+            .filter(|r| kind_of(spec, r) == Some(RunKind::Bounce { nominal }))
+            .filter_map(|r| super::judge::measure_apexes(&r.series).ok())
+            .flat_map(|apexes| {
+                apexes
+                    .into_iter()
+                    .take(b.bounces)
+                    .enumerate()
+                    .map(|(i, (_, h))| ((i + 1) as f64, h))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        curves.push(line("", k, Style::Markers, sim));
+    }
+    Some(Figure {
+        id: "bounce".into(),
+        title: "Apex heights of a sphere bouncing on a linear spring and dashpot".into(),
+        caption: format!(
+            "Dropped from {} m (lowest point above the wall). The clamped dashpot sets e_c above the nominal value; gravity during each contact lowers the apex a little further, which the exact solution keeps and h₀ e_c^(2k) does not.",
+            sig(b.height, 3)
+        ),
+        x: Axis::linear("bounce k", ""),
+        y: Axis::log("apex height above touching", "m"),
+        curves,
+        markers: Vec::new(),
+        key: vec!["markers: simulation".into()],
+    })
+}
+
 /// Slip velocity and speed against time for the rolling runs.
 fn rolling_figure(spec: &ImpactSpec, outcome: &Outcome) -> Option<Figure> {
     let r = spec.rolling.as_ref()?;
@@ -585,6 +649,7 @@ pub fn present(spec: &ImpactSpec, outcome: &Outcome, checks: &[Check]) -> Presen
         Axis::linear("spin after ω_y", "rad/s"),
         |after| after[2],
     ));
+    figures.extend(bounce_figure(spec, outcome));
     figures.extend(rolling_figure(spec, outcome));
     let sticking: Vec<String> = outcome
         .runs
@@ -604,6 +669,7 @@ pub fn present(spec: &ImpactSpec, outcome: &Outcome, checks: &[Check]) -> Presen
             "restitution": spec.restitution.is_some(),
             "oblique": spec.oblique.is_some(),
             "spinning": spec.spinning.is_some(),
+            "bounce": spec.bounce.is_some(),
             "rolling": spec.rolling.is_some(),
         },
         "wall": spec.wall.name(),
@@ -625,6 +691,10 @@ pub fn present(spec: &ImpactSpec, outcome: &Outcome, checks: &[Check]) -> Presen
             let e = restitution_theory(spec, &RunKind::Spinning { spin: 0.0, speed: f.speed, nominal: f.restitution });
             sig(3.5 * spec.friction * (1.0 + e) * f.speed / spec.radius(), 4)
         }).unwrap_or_default(),
+        "bounce_height": spec.bounce.as_ref().map(|b| sig(b.height, 3)).unwrap_or_default(),
+        "bounce_nominal": spec.bounce.as_ref().map(|b| b.nominal.iter().map(|v| sig(*v, 3)).collect::<Vec<_>>().join(", ")).unwrap_or_default(),
+        "bounce_stiffness": spec.bounce.as_ref().map(|b| sig(b.linear_stiffness, 3)).unwrap_or_default(),
+        "bounces": spec.bounce.as_ref().map_or(0, |b| b.bounces),
         "rolling_speeds": spec.rolling.as_ref().map(|r| r.speeds.iter().map(|v| sig(*v, 3)).collect::<Vec<_>>().join(", ")).unwrap_or_default(),
         "rolling_e": spec.rolling.as_ref().map(|r| sig(r.restitution, 3)).unwrap_or_default(),
         "bases": bases,
@@ -636,6 +706,7 @@ pub fn present(spec: &ImpactSpec, outcome: &Outcome, checks: &[Check]) -> Presen
             ("speed_m_s", ("v", " m/s")),
             ("incidence_deg", ("θ", "°")),
             ("spin_rad_s", ("ω₀", " rad/s")),
+            ("apex", ("k", "")),
             ("nominal_restitution", ("e_nominal", "")),
         ]),
         schematic: String::new(),
@@ -657,6 +728,10 @@ pub fn present(spec: &ImpactSpec, outcome: &Outcome, checks: &[Check]) -> Presen
             ("slip_time".to_string(), "the time the sphere slides".to_string()),
             ("rolling_speed".to_string(), "the rolling speed".to_string()),
             ("rolling_spin".to_string(), "the rolling spin".to_string()),
+            (
+                "apex_height".to_string(),
+                "the apex height of a bounce".to_string(),
+            ),
         ]),
         context,
     }

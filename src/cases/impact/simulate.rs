@@ -17,6 +17,8 @@ const TAIL: f64 = 0.02;
 /// A rolling run's steps per normal period at rest, as a fraction of `contact_steps` (the sphere
 /// rests on the wall: its normal contact is static and needs far fewer steps than an impact).
 pub const ROLLING_STEP_FRACTION: f64 = 0.1;
+/// Samples of a bouncing run.
+const BOUNCE_SAMPLES: f64 = 4000.0;
 /// Samples of a rolling run.
 const ROLLING_SAMPLES: f64 = 600.0;
 
@@ -44,6 +46,14 @@ impl Setup {
 impl ImpactSpec {
     /// The law of a run: Hertz–Mindlin against the wall (or the other sphere), or the linear one.
     pub fn law(&self, run: &RunKind) -> Law {
+        if let (RunKind::Bounce { nominal }, Some(b)) = (run, &self.bounce) {
+            return Law::Linear(LinearSpring {
+                normal_stiffness: b.linear_stiffness,
+                shear_stiffness: 2.0 / 7.0 * b.linear_stiffness,
+                damping_ratio: LinearImpact::damping_for(*nominal),
+                friction: self.friction,
+            });
+        }
         let beta = |nominal: f64| hertz::restitution_beta(nominal);
         let (we, wg) = self.wall_moduli();
         match *run {
@@ -72,6 +82,7 @@ impl ImpactSpec {
                     friction: 0.0,
                 })
             }
+            RunKind::Bounce { .. } => unreachable!("a bounce run has its family"),
             RunKind::Oblique { nominal, .. }
             | RunKind::Spinning { nominal, .. }
             | RunKind::Rolling { nominal, .. } => {
@@ -89,7 +100,7 @@ impl ImpactSpec {
             RunKind::Oblique {
                 incidence_deg, speed, ..
             } => speed * incidence_deg.to_radians().cos(),
-            RunKind::Rolling { .. } => 0.0,
+            RunKind::Rolling { .. } | RunKind::Bounce { .. } => 0.0,
         }
     }
 
@@ -118,6 +129,24 @@ impl ImpactSpec {
     pub fn setup(&self, run: &RunKind) -> Setup {
         let steps = self.contact_steps;
         match *run {
+            RunKind::Bounce { nominal } => {
+                let b = self.bounce.as_ref().expect("a bounce run has its family");
+                let bounce = self.linear_bounce(nominal).expect("a bounce run has its family");
+                let period = std::f64::consts::PI / bounce.natural;
+                let dt = period / steps;
+                let apexes = bounce.apexes(b.bounces);
+                let last = apexes.last().map_or(0.0, |a| a.time);
+                // A little past the last apex, so that it has samples on both sides.
+                let end_time = last + 0.1 * (2.0 * b.height / b.gravity).sqrt();
+                Setup {
+                    dt,
+                    reference_time: period,
+                    reference_overlap: (2.0 * b.gravity * b.height).sqrt() / bounce.natural,
+                    output_every: ((end_time / dt / BOUNCE_SAMPLES) as u64).max(1),
+                    end_time,
+                    speed_field: "bounce.height",
+                }
+            }
             RunKind::Rolling { speed, gravity, .. } => {
                 let period = self.resting_period(gravity);
                 let dt = period / (steps * ROLLING_STEP_FRACTION);
@@ -210,6 +239,16 @@ fn start(spec: &ImpactSpec, run: &RunKind, setup: &Setup) -> Start {
             spin: 0.0,
             gravity: 0.0,
         },
+        RunKind::Bounce { .. } => {
+            let b = spec.bounce.as_ref().expect("a bounce run has its family");
+            Start {
+                pair: false,
+                position: Vector3::new(0.0, 0.0, r + b.height),
+                velocity: Vector3::zeros(),
+                spin: 0.0,
+                gravity: b.gravity,
+            }
+        }
         RunKind::Rolling { speed, gravity, .. } => Start {
             pair: false,
             position: Vector3::new(0.0, 0.0, r - spec.resting_overlap(gravity)),
@@ -317,7 +356,7 @@ fn simulate<L: ContactLaw>(
     series.rows.push(sample(&world));
     let steps = setup.planned_steps().ceil() as u64;
     let mut budget = crate::plan::Budget::new(progress, steps);
-    let impact = !matches!(run, RunKind::Rolling { .. });
+    let impact = !matches!(run, RunKind::Rolling { .. } | RunKind::Bounce { .. });
     let mut ended_at: Option<f64> = None;
     let mut touched = false;
     for step in 1..=steps {
