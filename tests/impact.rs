@@ -51,6 +51,8 @@ fn the_shipped_case_passes_every_family() {
     // 8 elastic impacts, 12 damped ones, 17 oblique, 6 spinning, 2 bouncing and 2 rolling runs.
     assert_eq!(outcome.runs.len(), 47);
     assert_eq!(q["apex_height"], (10, 10));
+    // The elastic impacts and each bounce's first landing.
+    assert_eq!(q["max_overlap"], (10, 10));
     assert_eq!(q["peak_force"], (8, 8));
     assert_eq!(q["contact_duration"], (20, 20));
     assert_eq!(q["restitution"], (43, 43));

@@ -310,6 +310,23 @@ impl LinearBounce {
         (d, dd)
     }
 
+    /// The largest overlap of the first contact (MFiX-DEM DEM01's free fall onto the spring), where
+    /// δ̇ of the closed form turns negative.
+    pub fn first_max_overlap(&self) -> f64 {
+        let v = (2.0 * self.gravity * self.height).sqrt();
+        let wd = self.natural * (1.0 - self.damping_ratio * self.damping_ratio).sqrt();
+        let (mut lo, mut hi) = (0.0, std::f64::consts::PI / wd);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if self.contact(v, mid).1 > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        self.contact(v, lo).0
+    }
+
     /// The first `n` apexes after the release.
     pub fn apexes(&self, n: usize) -> Vec<Apex> {
         let (w, z, g) = (self.natural, self.damping_ratio, self.gravity);
@@ -622,6 +639,25 @@ mod tests {
             assert!((a.height / h - 1.0).abs() < 1e-5, "{} {h}", a.height);
             assert!((a.time - t).abs() < 2e-6, "{} {t}", a.time);
         }
+        // The first contact's deepest point, against the integration's (one sample per 1e-7 s).
+        let deepest = {
+            let (w, z, g) = (soft.natural, soft.damping_ratio, soft.gravity);
+            let (mut x, mut v, dt) = (0.0f64, -(2.0 * g * 0.2f64).sqrt(), 1e-8);
+            loop {
+                let a = (-w * w * x - 2.0 * z * w * v).max(0.0) - g;
+                let nv = v + a * dt;
+                x += nv * dt;
+                if nv >= 0.0 {
+                    break -x;
+                }
+                v = nv;
+            }
+        };
+        assert!(
+            (soft.first_max_overlap() / deepest - 1.0).abs() < 1e-5,
+            "{} {deepest}",
+            soft.first_max_overlap()
+        );
         // Gravity in contact lowers the soft bounce below h₀ e_c² by far more than the stiff one.
         assert!((soft.apexes(1)[0].height / (0.2 * e * e) - 1.0).abs() > 1e-4);
     }

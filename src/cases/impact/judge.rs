@@ -326,6 +326,25 @@ pub fn judge(spec: &ImpactSpec, outcome: &Outcome) -> Result<Vec<Check>, String>
                 ));
             }
             let jump = dashpot_jump(spec, &kind);
+            // The first landing (DEM01): the deepest overlap of the first contact.
+            let first = measure(&run.series).map_err(|e| at(run, e))?;
+            let value = t.peak + jump;
+            checks.push(
+                compare(
+                    "max_overlap",
+                    "m",
+                    first.max_overlap,
+                    bounce.first_max_overlap(),
+                    value,
+                    why("peak", t.peak, &|v| basis_peak(v, steps)),
+                )
+                .composed(&format!(
+                    "{} plus π ζ Δt/T = {} = {}",
+                    tol(t.peak),
+                    tol(jump),
+                    tol(value)
+                )),
+            );
             let rule = why("bounce", t.bounce, &basis_bounce);
             for (k, (apex, (_, height))) in bounce.apexes(n).iter().zip(found).enumerate() {
                 let mut p = params.clone();

@@ -359,6 +359,7 @@ fn simulate<L: ContactLaw>(
     let impact = !matches!(run, RunKind::Rolling { .. } | RunKind::Bounce { .. });
     let mut ended_at: Option<f64> = None;
     let mut touched = false;
+    let mut was_touching = false;
     for step in 1..=steps {
         world.step();
         let row = sample(&world);
@@ -370,9 +371,11 @@ fn simulate<L: ContactLaw>(
         if impact && touching {
             ended_at = None;
         }
-        if step % setup.output_every == 0 || impact {
+        // Impacts keep every step; a bounce every step of its contacts and one either side.
+        if step % setup.output_every == 0 || impact || touching || was_touching {
             series.rows.push(row);
         }
+        was_touching = touching;
         if step % 4096 == 0 {
             budget.add(4096);
             world
