@@ -83,7 +83,7 @@ pub fn run(
         produced.push(case);
     }
     bar.finish_and_clear();
-    finish(claim, out, produced, command, None)
+    finish(claim, out, produced, command, None, Vec::new())
 }
 
 /// One case's result, its outcome (when it has one) and what the report shows of it.
@@ -133,8 +133,9 @@ fn finish(
     produced: Vec<Produced>,
     command: String,
     code: Option<crate::grade::CodeInfo>,
+    extra: Vec<(PathBuf, Vec<u8>)>,
 ) -> u8 {
-    let mut artifacts: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut artifacts: Vec<(PathBuf, Vec<u8>)> = extra;
     let mut seconds = std::collections::BTreeMap::new();
     for case in &produced {
         seconds.insert(case.result.id.clone(), case.seconds);
@@ -266,7 +267,7 @@ pub fn grade(
         p.tables.insert("numerics".into(), code.numerics_table());
     }
     println!("{}", case.line());
-    finish(claim, out, vec![case], command, Some(code))
+    finish(claim, out, vec![case], command, Some(code), Vec::new())
 }
 
 fn apply(files: &mut [CaseFile], full: bool) {
@@ -675,4 +676,200 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
             EXIT_FAIL
         }
     }
+}
+
+/// Loads the cases and writes each one's decks for `engine_name`; every case is read and exported
+/// before anything is written, so a case the code cannot run writes nothing.
+fn exports(
+    registry: &Registry,
+    paths: &[PathBuf],
+    engine_name: &str,
+    full: bool,
+) -> Result<
+    (
+        Vec<CaseFile>,
+        crate::export::Engine,
+        Vec<crate::export::CaseExport>,
+    ),
+    String,
+> {
+    let engine = crate::export::Engine::parse(engine_name)?;
+    let mut files = registry.load_all(paths).map_err(|e| e.to_string())?;
+    apply(&mut files, full);
+    let exported = files
+        .iter()
+        .map(|f| crate::export::export_case(f, engine))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((files, engine, exported))
+}
+
+/// `demverify export`: the decks, submission.toml files and run-all.sh, written as `run` writes
+/// its folder (the same rules for --out).
+pub fn export(registry: &Registry, paths: &[PathBuf], engine_name: &str, out: &Path, full: bool) -> u8 {
+    let (files, engine, exported) = match exports(registry, paths, engine_name, full) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let mut inputs: Vec<PathBuf> = paths.to_vec();
+    inputs.extend(files.iter().map(|f| f.path.clone()));
+    let claim = match crate::output::claim(out, &inputs) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    if let Err(e) = claim.write(&crate::export::files(&exported, engine)) {
+        eprintln!("error: {}: cannot write the output folder: {e}", out.display());
+        return EXIT_OUTPUT;
+    }
+    let decks: usize = exported.iter().map(|c| c.decks.len()).sum();
+    println!(
+        "wrote {decks} {} decks for {} case{} and {}",
+        engine.name(),
+        exported.len(),
+        if exported.len() == 1 { "" } else { "s" },
+        out.join(crate::export::RUN_ALL).display()
+    );
+    EXIT_PASS
+}
+
+/// `demverify run --engine`: exports the cases, runs every deck in the code (on `ranks` MPI ranks),
+/// grades each case's series with its judge and writes the report as `run` does, the decks, logs
+/// and series under `<engine>/` in it. Exit codes as for `run`.
+pub fn run_engine(
+    registry: &Registry,
+    paths: &[PathBuf],
+    out: &Path,
+    full: bool,
+    engine_name: &str,
+    ranks: usize,
+    command: String,
+) -> u8 {
+    let (files, engine, exported) = match exports(registry, paths, engine_name, full) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if ranks == 0 || ranks > 1024 * cores {
+        eprintln!("error: --np {ranks}: allowed 1 to {}", 1024 * cores);
+        return EXIT_INPUT;
+    }
+    let launcher = match crate::export::run::Launcher::find(engine, ranks) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let version = launcher.version();
+    let mut inputs: Vec<PathBuf> = paths.to_vec();
+    inputs.extend(files.iter().map(|f| f.path.clone()));
+    let claim = match crate::output::claim(out, &inputs) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    };
+    let work = match tempfile::Builder::new().prefix("demverify-engine-").tempdir() {
+        Ok(w) => w,
+        Err(e) => {
+            eprintln!("error: cannot make a working folder: {e}");
+            return EXIT_OUTPUT;
+        }
+    };
+    let mut written = crate::export::files(&exported, engine);
+    for case in &exported {
+        let stamped = crate::export::run::stamped_submission(case, &version, &launcher);
+        let path = PathBuf::from(&case.id).join(crate::grade::SUBMISSION);
+        if let Some(entry) = written.iter_mut().find(|(p, _)| *p == path) {
+            entry.1 = stamped.into_bytes();
+        }
+    }
+    for (path, bytes) in &written {
+        let target = work.path().join(path);
+        let made = target
+            .parent()
+            .map_or(Ok(()), std::fs::create_dir_all)
+            .and_then(|_| std::fs::write(&target, bytes));
+        if let Err(e) = made {
+            eprintln!("error: {}: {e}", target.display());
+            return EXIT_OUTPUT;
+        }
+    }
+    let total: u64 = exported.iter().map(|c| c.decks.len() as u64).sum();
+    let bar = progress_bar(total);
+    let mut produced = Vec::new();
+    let mut code = None;
+    for (case, file) in exported.iter().zip(&files) {
+        bar.set_message(case.id.clone());
+        let started = Instant::now();
+        let dir = work.path().join(&case.id);
+        let mut failure = None;
+        for deck in &case.decks {
+            if let Err(e) = launcher.run(&dir, &deck.file) {
+                failure.get_or_insert(e);
+            }
+            bar.inc(1);
+        }
+        let head = case_head(file);
+        let graded = match failure {
+            Some(e) => Err(e),
+            None => crate::grade::outcome(file.spec.as_ref(), &file.path, &dir).map_err(|e| e.to_string()),
+        };
+        let (result, outcome) = match graded {
+            Ok((submission, outcome)) => {
+                code.get_or_insert(submission.code);
+                match file.spec.judge(&outcome) {
+                    Ok(checks) => (CaseResult::from_outcome(head, &outcome, checks), Some(outcome)),
+                    Err(e) => (CaseResult::from_error(head, e), None),
+                }
+            }
+            Err(e) => (CaseResult::from_error(head, e), None),
+        };
+        let mut case_done = Produced::new(file, result, outcome, started.elapsed().as_secs_f64());
+        case_done.result.graded = Some(format!(
+            "LAMMPS {version} ({}, decks under {}/{})",
+            launcher.describe(),
+            engine.name(),
+            case.id
+        ));
+        if let (Some(p), Some(c)) = (case_done.presentation.as_mut(), code.as_ref()) {
+            p.tables.insert("numerics".into(), c.numerics_table());
+        }
+        let line = case_done.line();
+        bar.suspend(|| println!("{line}"));
+        produced.push(case_done);
+    }
+    bar.finish_and_clear();
+    // Everything the code read and wrote, kept in the report.
+    let mut extra = Vec::new();
+    let mut stack = vec![work.path().to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if let (Ok(bytes), Ok(rel)) = (std::fs::read(&path), path.strip_prefix(work.path())) {
+                extra.push((PathBuf::from(engine.name()).join(rel), bytes));
+            }
+        }
+    }
+    extra.sort();
+    let code = code.unwrap_or_else(|| crate::grade::CodeInfo {
+        name: "LAMMPS".into(),
+        version: version.clone(),
+        settings: Default::default(),
+    });
+    finish(claim, out, produced, command, Some(code), extra)
 }

@@ -6,6 +6,7 @@ pub mod cases;
 pub mod check;
 pub mod compare;
 pub mod engine;
+pub mod export;
 pub mod grade;
 pub mod junit;
 pub mod outcome;

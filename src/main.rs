@@ -35,6 +35,28 @@ enum Command {
         /// estimated, 1e7 samples, the machine's memory).
         #[arg(long)]
         allow_long: bool,
+        /// Run the cases in another code (`lammps`): its decks are exported, run and graded.
+        #[arg(long)]
+        engine: Option<String>,
+        /// MPI ranks for --engine (mpirun -np N when N > 1).
+        #[arg(long)]
+        np: Option<usize>,
+    },
+    /// Write another code's input decks for cases: one per run, the submission.toml that maps
+    /// their series for `grade`, and a run-all.sh.
+    Export {
+        /// Case files or folders of them.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// The code (`lammps`).
+        #[arg(long)]
+        engine: String,
+        /// Output folder: new, empty, or an earlier export (anything else is refused).
+        #[arg(long)]
+        out: PathBuf,
+        /// The studies' full sample sizes.
+        #[arg(long)]
+        full: bool,
     },
     /// Judge another code's results for a case with the same checks `run` applies: RESULTS is a
     /// folder with a submission.toml and one file per run (see the README).
@@ -135,6 +157,8 @@ fn main() -> ExitCode {
         threads: None,
         full: false,
         allow_long: false,
+        engine: None,
+        np: None,
     }) {
         Command::Run {
             paths,
@@ -142,6 +166,8 @@ fn main() -> ExitCode {
             threads,
             full,
             allow_long,
+            engine,
+            np,
         } => {
             if let Some(n) = threads {
                 if let Err(code) = check_threads(n) {
@@ -164,6 +190,23 @@ fn main() -> ExitCode {
             args.extend(full.then(|| "--full".into()));
             args.extend(allow_long.then(|| "--allow-long".into()));
             let registry = demverify::cases::Registry::builtin();
+            if let Some(engine) = engine {
+                args.extend(["--engine".into(), engine.clone()]);
+                args.extend(np.iter().flat_map(|n| ["--np".to_string(), n.to_string()]));
+                return ExitCode::from(app::run_engine(
+                    &registry,
+                    &paths,
+                    &out,
+                    full,
+                    &engine,
+                    np.unwrap_or(1),
+                    reproduce::command(&args),
+                ));
+            }
+            if np.is_some() {
+                eprintln!("error: --np is for --engine");
+                return ExitCode::from(app::EXIT_INPUT);
+            }
             app::run(
                 &registry,
                 &paths,
@@ -189,6 +232,18 @@ fn main() -> ExitCode {
             let registry = demverify::cases::Registry::builtin();
             app::grade(&registry, &case, &results, code, &out, reproduce::command(&args))
         }
+        Command::Export {
+            paths,
+            engine,
+            out,
+            full,
+        } => app::export(
+            &demverify::cases::Registry::builtin(),
+            &paths,
+            &engine,
+            &out,
+            full,
+        ),
         Command::Package {
             report,
             meta,

@@ -1,0 +1,709 @@
+//! LAMMPS decks (`pair_style granular`, `fix wall/gran granular`), written for the 29 Sep 2021
+//! release (Debian's `lammps`). The traps of that input, each avoided where it applies and said
+//! in the deck:
+//! - `fix wall/gran granular hertz/material E e ν` forms the wall's E* with (1 − ν) where (1 − ν²)
+//!   belongs (20 % too stiff at ν = 0.2): the deck gives the wall E/(1 + ν), which makes it the
+//!   case's E* for a wall of the sphere's material;
+//! - with that E the wall's `tangential mindlin NULL` stiffness is not 8 G* either: k_t = 8 G* is
+//!   given explicitly (for the pairs too, so that the deck states it);
+//! - `damping tsuji` reads its argument as a restitution but maps it through a polynomial fit that
+//!   is not the case's Hertz–Mindlin dashpot (0.051 damps as e ≈ 0.18): the argument is solved for
+//!   so that the damping coefficient is the case's;
+//! - `fix deform ... remap x` moves the spheres with the cell, so the tangential springs, which
+//!   integrate the relative velocity, never see the deformation: `remap v`, with the affine
+//!   velocity field given to the spheres and kept up as the servo changes the rates;
+//! - there is no stress servo for a periodic cell: a hand-written one (a `fix ave/time` snapshot as
+//!   its memory, `fix deform` driven by variables) holds σxx (and σyy) at p0;
+//! - `fix nve` integrates translations only: rotations stay blocked where the case blocks them.
+
+use std::f64::consts::SQRT_2;
+
+use super::{num, CaseExport, Deck};
+use crate::analytic::hertz;
+use crate::analytic::incline::Shape;
+use crate::cases::common::ContactSpec;
+use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
+use crate::cases::incline::{InclineSpec, InitialState};
+use crate::cases::CaseFile;
+
+/// The release the decks are written for.
+pub const VERSION: &str = "29 Sep 2021";
+
+/// The decks of a case, or why LAMMPS cannot run it from this exporter.
+pub fn export(file: &CaseFile) -> Result<CaseExport, String> {
+    let any = file.spec.as_any();
+    let id = file.spec.common().id.clone();
+    let refuse = |why: String| format!("{}: case {id}: {why}", file.path.display());
+    let (decks, submission) = if let Some(spec) = any.downcast_ref::<InclineSpec>() {
+        incline(spec).map_err(refuse)?
+    } else if let Some(spec) = any.downcast_ref::<FccSpec>() {
+        fcc(spec).map_err(refuse)?
+    } else {
+        return Err(refuse(format!(
+            "kind `{}` has no LAMMPS deck",
+            file.spec.common().kind
+        )));
+    };
+    Ok(CaseExport {
+        id,
+        case_file: file.path.clone(),
+        decks,
+        submission,
+    })
+}
+
+/// E* and G* of two bodies of one material.
+pub fn moduli(e: f64, nu: f64) -> (f64, f64) {
+    (
+        hertz::effective_modulus(e, nu, e, nu),
+        hertz::effective_shear_modulus(e, nu, e, nu),
+    )
+}
+
+/// The Young's modulus to give `fix wall/gran granular hertz/material` so that it forms the E* of
+/// a wall of the sphere's material: it takes (1 − ν) where (1 − ν²) belongs, so E/(1 + ν).
+pub fn wall_modulus(e: f64, nu: f64) -> f64 {
+    e / (1.0 + nu)
+}
+
+/// The polynomial `damping tsuji` maps its argument through (Tsuji 1992): the damping coefficient
+/// is α(x) √(m* k_n) with k_n = 4/3 E* a.
+pub fn tsuji_alpha(x: f64) -> f64 {
+    1.2728 - 4.2783 * x + 11.087 * x * x - 22.348 * x.powi(3) + 27.467 * x.powi(4) - 18.022 * x.powi(5)
+        + 4.8218 * x.powi(6)
+}
+
+/// The coefficient α the case's dashpot needs: 2√(5/6) |β| √(S_n m*) with S_n = 2 E* a is
+/// α √(m* 4/3 E* a) with α = √5 |β|.
+pub fn needed_alpha(restitution: f64) -> f64 {
+    5f64.sqrt() * hertz::restitution_beta(restitution).abs()
+}
+
+/// The `damping tsuji` argument whose coefficient is the case's dashpot at restitution `e`
+/// (bisection on [−1, 1], where the fit decreases); `None` where the fit cannot reach it.
+pub fn tsuji_argument(restitution: f64) -> Option<f64> {
+    let target = needed_alpha(restitution);
+    let (mut lo, mut hi) = (-1.0f64, 1.0f64);
+    if !(tsuji_alpha(lo) >= target && tsuji_alpha(hi) <= target) {
+        return None;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if tsuji_alpha(mid) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// The `damping` part of a Hertz–Mindlin `pair_coeff` or wall, with its tangential damping factor
+/// (x_γt: the tangential dashpot over the normal one, √(S_t/S_n) = √(4 G*/E*) in the case's law)
+/// and the lines of comment that explain them.
+struct Damping {
+    normal_argument: f64,
+    tangential_factor: f64,
+    keyword: &'static str,
+    comment: String,
+}
+
+fn damping(restitution: Option<f64>, e_star: f64, g_star: f64) -> Result<Damping, String> {
+    let Some(e) = restitution.filter(|e| *e < 1.0) else {
+        return Ok(Damping {
+            normal_argument: 0.0,
+            tangential_factor: 0.0,
+            keyword: "damping viscoelastic",
+            comment: "# No contact damping in the case: viscoelastic damping with a zero coefficient.\n"
+                .into(),
+        });
+    };
+    let x = tsuji_argument(e).ok_or_else(|| {
+        format!("restitution {e}: LAMMPS' tsuji fit cannot give its damping coefficient √5 |β| = {:.4} with an argument in [−1, 1]", needed_alpha(e))
+    })?;
+    let factor = (4.0 * g_star / e_star).sqrt();
+    Ok(Damping {
+        normal_argument: x,
+        tangential_factor: factor,
+        keyword: "damping tsuji limit_damping",
+        comment: format!(
+            "# Damping: the case's dashpot is 2 sqrt(5/6) |beta| sqrt(S_n m*) v_n, beta = ln e / sqrt(ln^2 e + pi^2),\n\
+             # S_n = 2 E* a (LIGGGHTS' Hertz-Mindlin). LAMMPS' tsuji damping is alpha(x) sqrt(m* 4/3 E* a) v_n,\n\
+             # alpha a polynomial fit of x read as a restitution: given e = {e} itself it gives alpha = {:.4}\n\
+             # and damps far less than the case. alpha = sqrt(5) |beta| = {:.6} is needed, which the fit gives at\n\
+             # x = {} (solved, not the restitution). The tangential dashpot is the normal one times\n\
+             # sqrt(S_t/S_n) = sqrt(4 G*/E*) = {}. limit_damping: the case's normal force never pulls.\n",
+            tsuji_alpha(e),
+            needed_alpha(e),
+            num(x),
+            num(factor)
+        ),
+    })
+}
+
+fn header(title: &str, id: &str, label: &str, what: &str) -> String {
+    format!(
+        "# demverify export for LAMMPS ({VERSION}): case {id}, run {label}.\n# {title}\n# {what}\n\
+         # Written by `demverify export`; every departure from the obvious input says why.\n"
+    )
+}
+
+/// The incline: one sphere per friction angle on the plane z = 0, gravity tilted by β.
+fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
+    if spec.shape == Shape::Disk {
+        return Err(
+            "a 2D disk: the LAMMPS decks are written for spheres only (no `dimension 2` deck yet)".into(),
+        );
+    }
+    let ContactSpec::HertzMindlin {
+        youngs_modulus: e,
+        poisson_ratio: nu,
+        restitution,
+    } = spec.contact
+    else {
+        return Err("a linear contact law: the LAMMPS decks are written for Hertz–Mindlin only".into());
+    };
+    let (e_star, g_star) = moduli(e, nu);
+    let kt = 8.0 * g_star;
+    let damp = damping(Some(restitution), e_star, g_star)?;
+    let r = spec.radius();
+    let (mass, _) = spec.mass_inertia();
+    let beta = spec.angle();
+    let normal = mass * spec.gravity * beta.cos();
+    let z0 = match spec.initial_state {
+        InitialState::Touching => r,
+        InitialState::StaticOverlap => r - hertz::static_overlap(normal, e_star, r),
+    };
+    let steps = spec.steps();
+    let every = spec.steps_per_sample();
+    let mut decks = Vec::new();
+    for &phi in &spec.friction_deg {
+        let label = crate::cases::incline::run_label(phi);
+        let output = format!("{label}.txt");
+        let mu = phi.to_radians().tan();
+        let mut d = header(
+            &spec.common.title,
+            &spec.common.id,
+            &label,
+            &format!(
+                "A sphere (d = {} m, rho = {} kg/m^3) released on a plane inclined by {} deg, friction angle {phi} deg.",
+                num(spec.diameter),
+                num(spec.density),
+                spec.angle_deg
+            ),
+        );
+        d.push_str(&format!(
+            "# The plane is z = 0 and gravity is tilted by beta: downhill is +x and rolling downhill spins about +y.\n\
+             # (The case allows either form; a tilted gravity keeps the overlap a coordinate of order r.)\n\
+             units si\n\
+             atom_style sphere\n\
+             atom_modify map array\n\
+             comm_modify vel yes\n\
+             # A box of a few diameters, periodic in x and y: the sphere leaves through +x and comes back through\n\
+             # -x. A box as long as its travel, binned at the neighbour cutoff, makes LAMMPS several times slower.\n\
+             boundary p p f\n\
+             region box block {lo} {hi} {lo} {hi} {zlo} {zhi}\n\
+             create_box 1 box\n\
+             # Released {state}.\n\
+             create_atoms 1 single 0 0 {z0}\n\
+             set type 1 diameter {d} density {rho}\n\
+             # One sphere has no pair contacts; the pair style gives the neighbour list its cutoff.\n\
+             pair_style granular\n\
+             pair_coeff * * hertz/material {e} 0 {nu} tangential linear_nohistory 0 0\n\
+             neighbor {skin} bin\n\
+             neigh_modify delay 0 every 1 check yes\n\
+             fix move all nve/sphere\n\
+             fix gravity all gravity {g} vector {sx} 0 {sz}\n\
+             # The plane is of the sphere's material: E* = E/(2(1-nu^2)) = {es} Pa, G* = E/(4(2-nu)(1+nu)) = {gs} Pa.\n\
+             # fix wall/gran granular forms the wall's E* with (1-nu) where (1-nu^2) belongs (20 % too stiff at\n\
+             # nu = 0.2): it is given E/(1+nu) = {ew} Pa, which makes its E* the case's. Its tangential stiffness\n\
+             # from NULL is not 8 G* then (58 % of it): k_t = 8 G* = {kt} Pa is given explicitly.\n\
+             {comment}\
+             fix plane all wall/gran granular hertz/material {ew} {x} {nu} tangential mindlin {kt} {xt} {mu} {damping} zplane 0 NULL\n\
+             # The series: the torque is the plane's friction times r (the only torque on the sphere), so the\n\
+             # friction force is tq_y/r; the normal force is what the plane adds to the weight's normal part.\n\
+             variable time equal time\n\
+             compute spin all property/atom omegay tqy\n\
+             variable angular_velocity equal c_spin[1][1]\n\
+             variable velocity equal vx[1]\n\
+             variable torque equal c_spin[1][2]\n\
+             variable normal_force equal fz[1]+{mgc}\n\
+             variable friction_force equal c_spin[1][2]/{r}\n\
+             fix out all print {every} \"${{time}} ${{angular_velocity}} ${{velocity}} ${{torque}} ${{normal_force}} ${{friction_force}}\" file {output} screen no title \"# time angular_velocity velocity torque normal_force friction_force\"\n\
+             timestep {dt}\n\
+             thermo {thermo}\n\
+             run {steps}\n",
+            lo = num(-2.0 * spec.diameter),
+            hi = num(2.0 * spec.diameter),
+            zlo = num(-spec.diameter),
+            zhi = num(4.0 * spec.diameter),
+            state = match spec.initial_state {
+                InitialState::Touching => "touching the plane (zero overlap), at rest",
+                InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
+            },
+            z0 = num(z0),
+            d = num(spec.diameter),
+            rho = num(spec.density),
+            e = num(e),
+            nu = num(nu),
+            skin = num(0.1 * spec.diameter),
+            g = num(spec.gravity),
+            sx = num(beta.sin()),
+            sz = num(-beta.cos()),
+            es = num(e_star),
+            gs = num(g_star),
+            ew = num(wall_modulus(e, nu)),
+            kt = num(kt),
+            comment = damp.comment,
+            x = num(damp.normal_argument),
+            xt = num(damp.tangential_factor),
+            mu = num(mu),
+            damping = damp.keyword,
+            mgc = num(normal),
+            r = num(r),
+            dt = num(spec.timestep),
+            thermo = steps.max(1),
+        ));
+        if steps % every != 0 {
+            return Err(format!(
+                "{} steps are not a whole number of output intervals ({every} steps): the last sample would miss the end",
+                steps
+            ));
+        }
+        decks.push(Deck {
+            label: label.clone(),
+            file: format!("{label}.in"),
+            output,
+            text: d,
+        });
+    }
+    let runs: Vec<(String, String)> = decks
+        .iter()
+        .map(|d| (d.label.clone(), d.output.clone()))
+        .collect();
+    let columns = [
+        ("time", "s"),
+        ("angular_velocity", "rad/s"),
+        ("velocity", "m/s"),
+        ("torque", "N m"),
+        ("normal_force", "N"),
+        ("friction_force", "N"),
+    ];
+    let settings = [
+        (
+            "contact_model",
+            format!(
+                "fix wall/gran granular hertz/material {} (E/(1+ν), for E* = {} Pa) {} {} tangential mindlin {} (8 G*) {} μ, damping tsuji {} (for e = {restitution}) limit_damping",
+                num(wall_modulus(e, nu)),
+                num(e_star),
+                num(damp.normal_argument),
+                num(nu),
+                num(kt),
+                num(damp.tangential_factor),
+                num(damp.normal_argument)
+            ),
+        ),
+        ("integrator", "velocity Verlet (fix nve/sphere)".into()),
+        ("incline_setup", "tilted gravity, plane z = 0, box periodic in x and y".into()),
+    ];
+    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+}
+
+fn submission(
+    runs: &[(String, String)],
+    columns: &[(&str, &str)],
+    settings: &[(&str, String)],
+    timestep: f64,
+) -> String {
+    let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
+    let mut s = format!(
+        "# Written by `demverify export --engine lammps`: maps the decks' series onto the case's.\n\
+         [code]\nname = \"LAMMPS\"\nversion = {}\ntimestep_s = {}\n",
+        quote(&format!("the installed lmp (decks written for {VERSION})")),
+        num(timestep)
+    );
+    for (k, v) in settings {
+        s.push_str(&format!("{k} = {}\n", quote(v)));
+    }
+    s.push_str("\n[files]\nformat = \"lammps-print\"\n\n[files.runs]\n");
+    for (label, file) in runs {
+        s.push_str(&format!("{label} = {}\n", quote(file)));
+    }
+    for (name, unit) in columns {
+        s.push_str(&format!("\n[columns.{name}]\nunit = {}\n", quote(unit)));
+    }
+    s
+}
+
+/// Steps the lattice is held at rest before the shear, every stress within 1e-9 of p0 (the case's
+/// consolidation asks 50).
+pub const SETTLE_STEPS: u64 = 100;
+
+/// The servo's gain: the fraction of the lattice's lateral stiffness its steps assume. The
+/// stiffness falls to about half when the in-layer contacts open and rises with the axial forces
+/// (k_n ∝ f^(1/3)); the loop is stable while gain × (actual/assumed stiffness) stays under 4/3.
+pub const SERVO_GAIN: f64 = 0.8;
+
+/// The periodic FCC cell, axisymmetric or plane strain, one deck per run.
+fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
+    if spec.boundary != Boundary::Periodic {
+        return Err("walls-z: the LAMMPS decks are written for the periodic cell only".into());
+    }
+    if let Some(m) = spec.modes.iter().find(|m| **m == Mode::TrueTriaxial) {
+        return Err(format!(
+            "mode {}: the decks' servo holds σxx and σyy at p0 (axisymmetric) or σxx with εyy fixed (plane strain); a servo on b is not written",
+            m.name()
+        ));
+    }
+    let labels: Vec<String> = crate::cases::Case::expected_runs(spec)
+        .into_iter()
+        .map(|(l, _)| l)
+        .collect();
+    let mut decks = Vec::new();
+    for (run, label) in spec.runs().iter().zip(labels) {
+        decks.push(fcc_deck(spec, run, &label)?);
+    }
+    let runs: Vec<(String, String)> = decks
+        .iter()
+        .map(|d| (d.label.clone(), d.output.clone()))
+        .collect();
+    let columns = [
+        ("axial_strain", "1"),
+        ("sxx", "Pa"),
+        ("syy", "Pa"),
+        ("szz", "Pa"),
+        ("lx", "m"),
+        ("ly", "m"),
+        ("lz", "m"),
+        ("strain_rate_x", "1/s"),
+        ("strain_rate_y", "1/s"),
+        ("strain_rate_z", "1/s"),
+        ("servo_error_max", "1"),
+    ];
+    let (e_star, g_star) = moduli(spec.youngs_modulus, spec.poisson_ratio);
+    let settings = [
+        (
+            "contact_model",
+            format!(
+                "pair granular hertz/material {} (E* = {} Pa) tangential mindlin {} (8 G* = 8 × {} Pa), rotations blocked (fix nve)",
+                num(spec.youngs_modulus),
+                num(e_star),
+                num(8.0 * g_star),
+                num(g_star)
+            ),
+        ),
+        ("integrator", "velocity Verlet (fix nve: translations only)".into()),
+        (
+            "cell",
+            "fix deform remap v, the spheres given the affine velocity field and kicked with its changes".into(),
+        ),
+        (
+            "servo",
+            format!("hand-written: lateral strain per step += g/K' (e + Δe), g = {SERVO_GAIN}, K' the isotropic lattice's lateral stiffness over p0"),
+        ),
+        (
+            "servo_error_max",
+            "an upper bound of the largest |σ/p0 − 1| between samples: (Σ over the interval's steps of e^32)^(1/32), at most (steps per sample)^(1/32) times the largest".into(),
+        ),
+        (
+            "local_damping",
+            format!("not in LAMMPS: the case's {} is left out (on the affine lattice the out-of-balance forces it acts on are round-off)", spec.local_damping),
+        ),
+    ];
+    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+}
+
+/// The steps of a run and its sample interval: a whole number of intervals, so that every sample,
+/// the last one included, closes an interval of the servo's bound. The run is lengthened to the
+/// next count that has a divisor between half and all of `steps / points`; by at most a thousandth
+/// of its steps plus one (the exact reference extends that far beyond the case's strain).
+pub fn sampling(steps: u64, points: u64) -> Result<(u64, u64), String> {
+    let every = (steps / points.max(1)).max(1);
+    let most = steps + steps / 1000 + 1;
+    for total in steps..=most {
+        if let Some(n) = (every.div_ceil(2)..=every).rev().find(|n| total % n == 0) {
+            return Ok((total, n));
+        }
+    }
+    Err(format!(
+        "no run of {steps} to {most} steps divides into intervals of {} to {every} steps",
+        every.div_ceil(2)
+    ))
+}
+
+/// The isotropic lattice's lateral stiffness dσ/dε (Pa) of the strain the servo applies: x and y
+/// together (axisymmetric) or x alone (plane strain), from the contacts' normal and tangential
+/// stiffnesses at the isotropic overlap.
+pub fn lateral_stiffness(spec: &FccSpec, mode: Mode) -> f64 {
+    let (_, delta) = spec.isotropic_contact();
+    let (e_star, g_star) = moduli(spec.youngs_modulus, spec.poisson_ratio);
+    let a = (spec.diameter / 4.0 * delta).sqrt();
+    let (kn, kt) = (2.0 * e_star * a, 8.0 * g_star * a);
+    let l = spec.diameter - delta;
+    match mode {
+        Mode::PlaneStrain => SQRT_2 / l * (1.25 * kn + 0.75 * kt),
+        _ => SQRT_2 / l * (1.5 * kn + 0.5 * kt),
+    }
+}
+
+fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
+    let spec = run.spec(case);
+    let (k, layers) = run.size;
+    let n = k * k * layers;
+    let (_, delta) = spec.isotropic_contact();
+    let spacing = spec.diameter - delta;
+    let dt = run.timestep(&spec);
+    let rate = run.strain_rate(&spec);
+    let (steps, every) = sampling(
+        (spec.axial_strain / (rate * dt)).ceil() as u64,
+        spec.output_points as u64,
+    )?;
+    let ramp = run.ramp_steps(&spec);
+    let p0 = spec.confining_stress;
+    let (e_star, g_star) = moduli(spec.youngs_modulus, spec.poisson_ratio);
+    let damp = damping(
+        (spec.restitution < 1.0).then_some(spec.restitution),
+        e_star,
+        g_star,
+    )?;
+    let stiffness = lateral_stiffness(&spec, run.mode);
+    let gain = SERVO_GAIN * p0 / stiffness;
+    // Runs of the time-step study above the critical step must be caught: check every step.
+    let halt_every = if run.timestep_fraction.is_some_and(|f| f >= 1.0) {
+        1
+    } else {
+        10
+    };
+    let output = format!("{label}.txt");
+    let axisymmetric = run.mode == Mode::Axisymmetric;
+    let mut d = header(
+        &case.common.title,
+        &case.common.id,
+        label,
+        &format!(
+            "FCC lattice of {k} x {k} x {layers} = {n} spheres (d = {} m, rho = {} kg/m^3), periodic cell, mu = {}, {} loading at p0 = {} Pa.",
+            num(spec.diameter),
+            num(spec.density),
+            run.mu,
+            run.mode.name(),
+            num(p0)
+        ),
+    );
+    let title =
+        "# axial_strain sxx syy szz lx ly lz strain_rate_x strain_rate_y strain_rate_z servo_error_max";
+    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${lz} ${rx} ${ry} ${rzp} ${emax}";
+    d.push_str(&format!(
+        "variable p0 equal {p0}\n\
+         variable rate equal {rate}\n\
+         variable ramp equal {ramp}\n\
+         variable nsteps equal {steps}\n\
+         units si\n\
+         atom_style sphere\n\
+         atom_modify map array\n\
+         boundary p p p\n\
+         newton on\n\
+         comm_modify vel yes\n\
+         # Square layers normal to z, layers a/sqrt(2) apart and every other one shifted by (a/2, a/2): all 12\n\
+         # contacts at the spacing a = d - delta0 = {a} m of the isotropic state at p0 (delta0 = {delta} m),\n\
+         # so the lattice starts in equilibrium at sigma = p0 and needs no consolidation.\n\
+         lattice custom {a} a1 1 0 0 a2 0 1 0 a3 0 0 {c} basis 0.25 0.25 0.25 basis 0.75 0.75 0.75\n\
+         region box block 0 {k} 0 {k} 0 {half}\n\
+         create_box 1 box\n\
+         create_atoms 1 box\n\
+         variable made equal count(all)\n\
+         if \"${{made}} != {n}\" then \"print 'expected {n} spheres, the lattice made ${{made}}'\" \"quit 1\"\n\
+         set type 1 diameter {d} density {rho}\n\
+         # Hertz-Mindlin between spheres of one material: E* = E/(2(1-nu^2)) = {es} Pa; k_t = 8 G* = {kt} Pa\n\
+         # (G* = E/(4(2-nu)(1+nu))) is given explicitly rather than derived by NULL, so the deck states it.\n\
+         {comment}\
+         pair_style granular\n\
+         pair_coeff * * hertz/material {e} {x} {nu} tangential mindlin {kt} {xt} {mu} {damping}\n\
+         neighbor {skin} bin\n\
+         neigh_modify delay 0 every 1 check yes\n\
+         timestep {dt}\n\
+         variable lx0 equal $(lx)\n\
+         variable ly0 equal $(ly)\n\
+         variable lz0 equal $(lz)\n\
+         variable cx equal $(0.5*(xlo+xhi))\n\
+         variable cy equal $(0.5*(ylo+yhi))\n\
+         variable cz equal $(0.5*(zlo+zhi))\n\
+         # Rotations blocked, as the case: fix nve integrates translations only, so omega stays 0.\n\
+         # (The case's local damping {local} is not in LAMMPS; on the affine lattice the out-of-balance\n\
+         # forces it acts on are round-off.)\n\
+         fix move all nve\n\
+         # The stress: the virial alone, compression positive (the kinetic part of the affine motion is not stress).\n\
+         compute p all pressure NULL virial\n\
+         # The case's own runs consolidate until every |sigma_ii/p0 - 1| stays under 1e-9 for 50 steps. This\n\
+         # lattice starts in equilibrium; it is held at rest for {settle} steps and must stay within 1e-9 (above\n\
+         # the critical step velocity Verlet amplifies the round-off and it does not: caught, as the case's).\n\
+         fix rest all ave/time 1 1 1 c_p[1] c_p[2] c_p[3]\n\
+         variable unsettled equal (abs(f_rest[1]/${{p0}}-1)>1e-9)||(abs(f_rest[2]/${{p0}}-1)>1e-9)||(abs(f_rest[3]/${{p0}}-1)>1e-9)\n\
+         fix settle all halt 1 v_unsettled > 0.5 error continue\n\
+         run {settle}\n\
+         unfix settle\n\
+         unfix rest\n\
+         if \"$(step) < {settle}\" then \"jump SELF stopped\"\n\
+         reset_timestep 0\n\
+         fix p all ave/time 1 1 1 c_p[1] c_p[2] c_p[3]\n",
+        settle = SETTLE_STEPS,
+        a = num(spacing),
+        delta = num(delta),
+        c = num(SQRT_2),
+        half = layers / 2,
+        d = num(spec.diameter),
+        rho = num(spec.density),
+        es = num(e_star),
+        kt = num(8.0 * g_star),
+        comment = damp.comment,
+        e = num(spec.youngs_modulus),
+        x = num(damp.normal_argument),
+        nu = num(spec.poisson_ratio),
+        xt = num(damp.tangential_factor),
+        mu = num(run.mu),
+        damping = damp.keyword,
+        skin = num(0.1 * spec.diameter),
+        dt = num(dt),
+        local = spec.local_damping,
+    ));
+    let (error, bound) = if axisymmetric {
+        (
+            "(c_p[1]+c_p[2])/(2*${p0})-1",
+            "(abs(c_p[1]/${p0}-1)/1e-3)^32+(abs(c_p[2]/${p0}-1)/1e-3)^32",
+        )
+    } else {
+        ("c_p[1]/${p0}-1", "(abs(c_p[1]/${p0}-1)/1e-3)^32")
+    };
+    d.push_str(&format!(
+        "# The servo. Its error e = sigma/p0 - 1 ({what}); the lateral strain per step u follows\n\
+         # u_n = u_(n-1) + g/K' (e_n + (e_n - e_(n-1))), K' = {kp} the isotropic lattice's lateral stiffness\n\
+         # over p0 and g = {g} (a step of a linear lattice's Newton correction, stable while the true stiffness\n\
+         # stays under 4/(3g) of K'). Its memory, u and e of the last step, is a fix ave/time of one step.\n\
+         variable e equal {error}\n\
+         variable r equal (elapsed>0)*(f_snap[1]+{gain}*(2*v_e-f_snap[2])/dt)\n\
+         # The axial true strain rate ramps up over the first {ramp} steps, as in the case's own runs.\n\
+         variable rz equal -${{rate}}*((elapsed<${{ramp}})*elapsed/${{ramp}}+(elapsed>=${{ramp}}))\n\
+         variable rzp equal -${{rate}}*((elapsed-1<${{ramp}})*(elapsed>0)*(elapsed-1)/${{ramp}}+(elapsed-1>=${{ramp}}))\n\
+         # remap v keeps the spheres' velocities about the affine field, which they must carry: they start\n\
+         # at rest and every change of a rate is given to them as a kick m (r_n - r_(n-1)) (x - c)/dt at the\n\
+         # step that decides it (post_force, before the drift it governs). remap x, the obvious choice,\n\
+         # moves them with the cell instead, so their tangential springs never see the deformation and the\n\
+         # friction drops out (the stress ratio stalls near 2 for every mu).\n\
+         variable dr equal (elapsed>0)*(v_r-f_snap[1])\n\
+         variable drz equal v_rz-v_rzp\n\
+         variable kx atom mass*v_dr/dt*(x-v_cx)\n\
+         variable ky atom {ky}\n\
+         variable kz atom mass*v_drz/dt*(z-v_cz)\n\
+         fix kick all addforce v_kx v_ky v_kz\n\
+         # An upper bound of the largest |sigma/p0 - 1| since the last sample: the 32-norm over the interval's\n\
+         # steps (at most ({every} steps)^(1/32) = {over:.3} times the largest).\n\
+         variable e32 equal {bound}\n\
+         fix emax all ave/time 1 {every} {every} v_e32\n\
+         variable eps equal 1-lz/${{lz0}}\n\
+         variable lx equal lx\n\
+         variable ly equal ly\n\
+         variable lz equal lz\n\
+         variable sxx equal f_p[1]\n\
+         variable syy equal f_p[2]\n\
+         variable szz equal f_p[3]\n\
+         variable rx equal f_snap[1]\n\
+         variable ry equal {ry}\n\
+         variable emax equal 1e-3*({every}*f_emax)^(1/32)\n\
+         fix out all print {every} \"{row}\" file {output} screen no title \"{title}\"\n\
+         fix snap all ave/time 1 1 1 v_r v_e\n\
+         # The cell for the next step, from the rates just decided: the spheres drift by u (x - c) in it.\n\
+         variable dlx equal lx*(1+f_snap[1]*dt)-${{lx0}}\n\
+         variable vlx equal f_snap[1]*lx\n\
+         variable dly equal ly*(1+f_snap[1]*dt)-${{ly0}}\n\
+         variable vly equal f_snap[1]*ly\n\
+         variable dlz equal lz*(1+v_rz*dt)-${{lz0}}\n\
+         variable vlz equal v_rz*lz\n\
+         fix cell all deform 1 x variable v_dlx v_vlx {ydeform}z variable v_dlz v_vlz remap v\n\
+         # Caught unstable, as the case's own runs: an overlap beyond 5 % of the radius or a cell length off by half.\n\
+         compute pairs all pair/local dist\n\
+         compute closest all reduce min c_pairs\n\
+         variable lost equal ({d}-c_closest>{limit})||(abs(lx/${{lx0}}-1)>0.5)||(abs(lz/${{lz0}}-1)>0.5)\n\
+         fix stop all halt {halt_every} v_lost > 0.5 error continue\n\
+         thermo {thermo}\n\
+         thermo_style custom step v_eps v_e f_p[3]\n\
+         run ${{nsteps}}\n\
+         unfix out\n\
+         if \"$(step) < ${{nsteps}}\" then \"jump SELF stopped\"\n",
+        what = if axisymmetric {
+            "the mean of sxx and syy; x and y strain alike"
+        } else {
+            "sxx; y is held fixed"
+        },
+        kp = num(stiffness / p0),
+        g = SERVO_GAIN,
+        gain = num(gain),
+        ky = if axisymmetric {
+            "mass*v_dr/dt*(y-v_cy)"
+        } else {
+            "0.0"
+        },
+        ry = if axisymmetric { "f_snap[1]" } else { "0.0" },
+        over = (every as f64 * if axisymmetric { 2.0 } else { 1.0 }).powf(1.0 / 32.0),
+        ydeform = if axisymmetric {
+            "y variable v_dly v_vly "
+        } else {
+            ""
+        },
+        d = num(spec.diameter),
+        limit = num(0.05 * spec.radius()),
+        thermo = (steps / 10).max(1),
+    ));
+    d.push_str(&format!(
+        "jump SELF done\n\
+         label stopped\n\
+         # A run that stopped is a header without rows, which the grader reads as caught.\n\
+         print \"{title}\" file {output} screen no\n\
+         print \"stopped at step $(step) of ${{nsteps}}: caught unstable\"\n\
+         label done\n"
+    ));
+    Ok(Deck {
+        label: label.to_string(),
+        file: format!("{label}.in"),
+        output,
+        text: d,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_wall_modulus_gives_the_identical_material_e_star() {
+        let (e, nu) = (6e10, 0.2);
+        let (e_star, g_star) = moduli(e, nu);
+        assert!((e_star - 3.125e10).abs() < 1.0);
+        assert!((8.0 * g_star - 5.5556e10).abs() < 1e6);
+        // LAMMPS' wall: E_w / (2 (1 − ν)) with the E it is given.
+        let lammps_wall = |given: f64| given / (2.0 * (1.0 - nu));
+        assert!((lammps_wall(e) / e_star - 1.2).abs() < 1e-12, "20 % too stiff");
+        assert!((lammps_wall(wall_modulus(e, nu)) / e_star - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_tsuji_argument_for_table_1_is_about_minus_0_053() {
+        let x = tsuji_argument(0.051).unwrap();
+        assert!((-0.0545..-0.053).contains(&x), "{x}");
+        assert!((tsuji_alpha(x) / needed_alpha(0.051) - 1.0).abs() < 1e-12);
+        // The restitution itself damps as a much weaker dashpot (e ≈ 0.18 in a bounce).
+        assert!(tsuji_alpha(0.051) < 0.71 * needed_alpha(0.051));
+        // An elastic contact needs no damping: α → 0 near x = 1.
+        let x = tsuji_argument(0.999).unwrap();
+        assert!(x > 0.9, "{x}");
+    }
+
+    #[test]
+    fn lateral_stiffness_is_of_the_lattice_s_contacts() {
+        let text = include_str!("../../cases/fcc-triaxial-knight2014.toml");
+        let case = crate::cases::parse(std::path::Path::new("k.toml"), text).unwrap();
+        let spec = case.as_any().downcast_ref::<FccSpec>().unwrap();
+        let k = lateral_stiffness(spec, Mode::Axisymmetric);
+        // √2/a (1.5 k_n + 0.5 k_t) at δ0 ≈ 2.56e-4 m: about 1.1e9 Pa, 1e4 times p0.
+        assert!((0.9e9..1.3e9).contains(&k), "{k}");
+        assert!(lateral_stiffness(spec, Mode::PlaneStrain) < k);
+    }
+}

@@ -1,0 +1,139 @@
+//! Input decks of other DEM codes for a case: every run set up as the case states it, with the
+//! traps of each code's input avoided and commented, writing its series in a form `demverify
+//! grade` reads (with the `submission.toml` that maps its columns), and a script that runs them.
+
+pub mod lammps;
+pub mod run;
+
+use std::path::PathBuf;
+
+use crate::cases::CaseFile;
+
+/// The codes decks are written for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Engine {
+    Lammps,
+}
+
+impl Engine {
+    pub const ALLOWED: &'static str = "lammps";
+
+    pub fn parse(name: &str) -> Result<Engine, String> {
+        match name {
+            "lammps" => Ok(Engine::Lammps),
+            "liggghts" | "yade" => Err(format!(
+                "--engine {name}: not written yet (allowed: {})",
+                Engine::ALLOWED
+            )),
+            other => Err(format!(
+                "--engine {}: not a code demverify writes decks for (allowed: {})",
+                crate::spec::clip(other),
+                Engine::ALLOWED
+            )),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Lammps => "lammps",
+        }
+    }
+}
+
+/// One run's input deck.
+#[derive(Clone, Debug)]
+pub struct Deck {
+    /// The run's label (the grader's name for it).
+    pub label: String,
+    /// The deck's file name, inside the case's folder.
+    pub file: String,
+    /// The series file the deck writes, inside the case's folder.
+    pub output: String,
+    pub text: String,
+}
+
+/// The decks of one case and the `submission.toml` that maps their series.
+#[derive(Clone, Debug)]
+pub struct CaseExport {
+    pub id: String,
+    /// The case file, as given (the grade command in the script names it).
+    pub case_file: PathBuf,
+    pub decks: Vec<Deck>,
+    pub submission: String,
+}
+
+/// The decks of `file` for `engine`, or why the engine cannot run it.
+pub fn export_case(file: &CaseFile, engine: Engine) -> Result<CaseExport, String> {
+    match engine {
+        Engine::Lammps => lammps::export(file),
+    }
+}
+
+/// The files of an export, relative to its folder: `<case-id>/<run>.in`, each case's
+/// `submission.toml`, and `run-all.sh`.
+pub fn files(exports: &[CaseExport], engine: Engine) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    for case in exports {
+        for deck in &case.decks {
+            out.push((
+                PathBuf::from(&case.id).join(&deck.file),
+                deck.text.clone().into_bytes(),
+            ));
+        }
+        out.push((
+            PathBuf::from(&case.id).join(crate::grade::SUBMISSION),
+            case.submission.clone().into_bytes(),
+        ));
+    }
+    out.push((RUN_ALL.into(), run_all(exports, engine).into_bytes()));
+    out
+}
+
+/// The script that runs every deck of an export.
+pub const RUN_ALL: &str = "run-all.sh";
+
+/// `run-all.sh`: each deck in its case's folder, one after the other; a deck that fails is named
+/// and the others still run. `LMP` overrides the command (an MPI launch, another binary).
+pub fn run_all(exports: &[CaseExport], engine: Engine) -> String {
+    let Engine::Lammps = engine;
+    let mut s = String::from(
+        "#!/bin/sh\n\
+         # Runs every deck of this export with LAMMPS, each in its case's folder, and says which failed.\n\
+         # LMP is the command: LMP=\"mpirun -np 8 lmp\" sh run-all.sh runs each deck on 8 MPI ranks.\n\
+         # Grade a case afterwards with the command printed for it.\n\
+         cd \"$(dirname \"$0\")\" || exit 2\n\
+         LMP=${LMP:-lmp}\n\
+         failed=0\n\
+         run() { # case folder, deck\n  \
+           (cd \"$1\" && $LMP -in \"$2\" -log \"${2%.in}.log\" -screen none) || { echo \"failed: $1/$2 (see $1/${2%.in}.log)\" >&2; failed=1; }\n\
+         }\n",
+    );
+    for case in exports {
+        for deck in &case.decks {
+            s.push_str(&format!("run {} {}\n", case.id, deck.file));
+        }
+        s.push_str(&format!(
+            "echo \"grade: demverify grade {} {}\"\n",
+            shell_word(&case.case_file.display().to_string()),
+            case.id
+        ));
+    }
+    s.push_str("exit $failed\n");
+    s
+}
+
+fn shell_word(s: &str) -> String {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./+".contains(c))
+    {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// A number with every digit a double carries, as a deck writes it.
+pub fn num(x: f64) -> String {
+    format!("{x:e}")
+}

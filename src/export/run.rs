@@ -1,0 +1,128 @@
+//! Running exported decks: the code's binary found, its version read, each deck run in its case's
+//! folder (on MPI ranks when asked), its log's tail kept for an error.
+
+use std::path::Path;
+use std::process::Command;
+
+use super::{CaseExport, Engine};
+
+/// How a deck is launched: the binary, and MPI ranks (`mpirun -np N` when N > 1).
+#[derive(Clone, Debug)]
+pub struct Launcher {
+    pub program: String,
+    pub ranks: usize,
+}
+
+impl Launcher {
+    /// The engine's binary on PATH, or how to install it.
+    pub fn find(engine: Engine, ranks: usize) -> Result<Launcher, String> {
+        let Engine::Lammps = engine;
+        let program = "lmp".to_string();
+        if !on_path(&program) {
+            return Err("lmp (LAMMPS) is not on PATH: install it (Debian, Ubuntu: apt-get install lammps) or put its binary on PATH as lmp".into());
+        }
+        if ranks > 1 && !on_path("mpirun") {
+            return Err(format!(
+                "--np {ranks}: mpirun is not on PATH (Debian, Ubuntu: apt-get install openmpi-bin)"
+            ));
+        }
+        Ok(Launcher { program, ranks })
+    }
+
+    /// The version line `lmp -h` prints ("29 Sep 2021 - Update 2").
+    pub fn version(&self) -> String {
+        let out = Command::new(&self.program).arg("-h").output();
+        let text = out
+            .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+            .unwrap_or_default();
+        text.lines()
+            .find_map(|l| l.split_once("Simulator - ").map(|(_, v)| v.trim().to_string()))
+            .unwrap_or_else(|| "unknown (lmp -h gave no version)".into())
+    }
+
+    fn command(&self) -> Command {
+        if self.ranks > 1 {
+            let mut c = Command::new("mpirun");
+            // Open MPI refuses root without the first and more ranks than cores without the second.
+            c.args(["--allow-run-as-root", "--oversubscribe", "-np"])
+                .arg(self.ranks.to_string())
+                .arg(&self.program);
+            c
+        } else {
+            Command::new(&self.program)
+        }
+    }
+
+    /// The command line as a user would type it.
+    pub fn describe(&self) -> String {
+        if self.ranks > 1 {
+            format!(
+                "mpirun --allow-run-as-root --oversubscribe -np {} {}",
+                self.ranks, self.program
+            )
+        } else {
+            self.program.clone()
+        }
+    }
+
+    /// Runs one deck in `dir`; an error gives the end of its log.
+    pub fn run(&self, dir: &Path, deck: &str) -> Result<(), String> {
+        let log = format!("{}.log", deck.trim_end_matches(".in"));
+        let status = self
+            .command()
+            .current_dir(dir)
+            .args(["-in", deck, "-log", &log, "-screen", "none"])
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .map_err(|e| format!("{}: cannot start {}: {e}", deck, self.describe()))?;
+        if status.status.success() {
+            return Ok(());
+        }
+        let text = std::fs::read_to_string(dir.join(&log)).unwrap_or_default();
+        let tail: Vec<&str> = text.lines().rev().take(6).collect();
+        let tail: Vec<&str> = tail.into_iter().rev().collect();
+        Err(format!(
+            "{deck}: {} exited with {}: {}{}",
+            self.describe(),
+            status.status,
+            tail.join(" | "),
+            String::from_utf8_lossy(&status.stderr)
+                .lines()
+                .last()
+                .map(|l| format!(" ({l})"))
+                .unwrap_or_default()
+        ))
+    }
+}
+
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|paths| {
+        std::env::split_paths(&paths).any(|p| {
+            let f = p.join(program);
+            f.is_file()
+                && std::fs::metadata(&f).is_ok_and(|m| {
+                    use std::os::unix::fs::PermissionsExt;
+                    m.permissions().mode() & 0o111 != 0
+                })
+        })
+    })
+}
+
+/// A case's `submission.toml` with the version the launcher reports and how it ran.
+pub fn stamped_submission(case: &CaseExport, version: &str, launcher: &Launcher) -> String {
+    let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
+    let mut out = String::new();
+    for line in case.submission.lines() {
+        if line.starts_with("version = ") {
+            out.push_str(&format!("version = {}\n", quote(version)));
+            out.push_str(&format!("command = {}\n", quote(&launcher.describe())));
+            out.push_str(&format!("mpi_ranks = {}\n", launcher.ranks));
+        } else {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
+}
