@@ -374,7 +374,7 @@ fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
         ("szz", "Pa"),
         ("lx", "m"),
         ("ly", "m"),
-        ("lz", "m"),
+        ("layer_spacing", "m"),
         ("strain_rate_x", "1/s"),
         ("strain_rate_y", "1/s"),
         ("strain_rate_z", "1/s"),
@@ -490,8 +490,8 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
         ),
     );
     let title =
-        "# axial_strain sxx syy szz lx ly lz strain_rate_x strain_rate_y strain_rate_z servo_error_max";
-    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${lz} ${rx} ${ry} ${rzp} ${emax}";
+        "# axial_strain sxx syy szz lx ly layer_spacing strain_rate_x strain_rate_y strain_rate_z servo_error_max";
+    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${h} ${rx} ${ry} ${rzp} ${emax}";
     d.push_str(&format!(
         "variable p0 equal {p0}\n\
          variable rate equal {rate}\n\
@@ -601,7 +601,7 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
          variable eps equal 1-lz/${{lz0}}\n\
          variable lx equal lx\n\
          variable ly equal ly\n\
-         variable lz equal lz\n\
+         variable h equal lz/{layers}\n\
          variable sxx equal f_p[1]\n\
          variable syy equal f_p[2]\n\
          variable szz equal f_p[3]\n\

@@ -1,0 +1,185 @@
+//! The exported LAMMPS decks: written for every run, refused where they cannot run the case, and
+//! run through real `lmp` and graded (a short incline, a small FCC cell on 1 and 2 MPI ranks). CI
+//! installs LAMMPS, so there a missing `lmp` fails instead of skipping.
+
+use std::path::Path;
+use std::process::Command;
+
+fn demverify() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_demverify"))
+}
+
+const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
+const FCC: &str = "tests/fixtures/lammps-fcc-small.toml";
+
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
+}
+
+/// Whether `lmp` can run here; in CI it must.
+fn lammps() -> bool {
+    let found = on_path("lmp");
+    if !found && std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true and lmp is not on PATH: .ci/run installs Debian's lammps");
+    }
+    if !found {
+        eprintln!("lmp not on PATH: the LAMMPS run is skipped (apt-get install lammps)");
+    }
+    found
+}
+
+fn results(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn export_writes_every_run_s_deck_with_the_traps_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("decks");
+    let status = demverify()
+        .args(["export", "--engine", "lammps", INCLINE, FCC, "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let incline = std::fs::read_to_string(out.join("incline-sphere-short/friction_20deg.in")).unwrap();
+    // The wall's E/(1 + ν) = 5e10 Pa, 8 G* explicitly, the solved tsuji argument.
+    assert!(
+        incline.contains("wall/gran granular hertz/material 5e10 -5.36"),
+        "{incline}"
+    );
+    assert!(incline.contains("tangential mindlin 5.5555555555555"));
+    assert!(incline.contains("damping tsuji limit_damping"));
+    let fcc = std::fs::read_to_string(out.join("fcc-triaxial-small/axisymmetric_mu0p3.in")).unwrap();
+    assert!(fcc.contains("remap v") && !fcc.contains("remap x\n"));
+    assert!(fcc.contains("fix move all nve\n"), "rotations blocked");
+    assert!(fcc.contains("fix kick all addforce"));
+    for case in ["incline-sphere-short", "fcc-triaxial-small"] {
+        assert!(out.join(case).join("submission.toml").is_file());
+    }
+    let script = std::fs::read_to_string(out.join("run-all.sh")).unwrap();
+    assert!(script.contains("run incline-sphere-short friction_10deg.in"));
+    assert!(script.contains("run fcc-triaxial-small axisymmetric_mu0p3.in"));
+}
+
+#[test]
+fn a_case_the_decks_cannot_run_is_refused_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    for (case, why) in [
+        ("cases/incline-disk-kebray1995.toml", "2D disk"),
+        ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
+        ("cases/fcc-truetriaxial-barreto2009.toml", "true_triaxial"),
+    ] {
+        let out = dir.path().join("x");
+        let o = demverify()
+            .args(["export", "--engine", "lammps", case, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(case) && err.contains(why), "{err}");
+        assert!(!out.exists(), "nothing written");
+    }
+    let o = demverify()
+        .args(["export", "--engine", "fluent", INCLINE, "--out"])
+        .arg(dir.path().join("y"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn lammps_runs_the_exported_decks_and_they_pass() {
+    if !lammps() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let o = demverify()
+        .args(["run", "--engine", "lammps", INCLINE, FCC, "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    let r = results(&out);
+    assert_eq!(r["verdict"]["status"], "pass", "{text}");
+    assert!(r["code"]["name"] == "LAMMPS");
+    // The decks, logs and series are kept in the report.
+    assert!(out
+        .join("lammps/fcc-triaxial-small/axisymmetric_mu0p3.in")
+        .is_file());
+    assert!(out
+        .join("lammps/fcc-triaxial-small/axisymmetric_mu0p3.log")
+        .is_file());
+    let fcc = r["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "fcc-triaxial-small")
+        .unwrap();
+    let quantities: Vec<&str> = fcc["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["quantity"].as_str().unwrap())
+        .collect();
+    for q in [
+        "peak_stress_ratio_exact",
+        "stress_strain_driven",
+        "servo_stress_error",
+    ] {
+        assert!(quantities.contains(&q), "{quantities:?}");
+    }
+    if on_path("mpirun") {
+        // Two ranks grade the same as one, to round-off.
+        let out2 = dir.path().join("report2");
+        let o = demverify()
+            .args(["run", "--engine", "lammps", "--np", "2", FCC, "--out"])
+            .arg(&out2)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let peak = |r: &serde_json::Value| {
+            r["cases"][0]["checks"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["quantity"] == "peak_stress_ratio_exact")
+                .unwrap()["simulated"]
+                .as_f64()
+                .unwrap()
+        };
+        let (one, two) = (peak(fcc_only(&r)), peak(&results(&out2)));
+        assert!((one / two - 1.0).abs() < 1e-10, "{one} {two}");
+    }
+}
+
+/// The results with only the FCC case, as a one-case report holds it.
+fn fcc_only(r: &serde_json::Value) -> &serde_json::Value {
+    // The FCC case is second in the two-case report; compare its checks directly.
+    static EMPTY: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
+    let case = r["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "fcc-triaxial-small")
+        .unwrap()
+        .clone();
+    EMPTY.get_or_init(|| serde_json::json!({"cases": [case]}))
+}
+
+#[test]
+fn run_engine_without_lmp_says_how_to_install_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = demverify()
+        .args(["run", "--engine", "lammps", INCLINE, "--out"])
+        .arg(dir.path().join("r"))
+        .env("PATH", dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("apt-get install lammps"), "{err}");
+}
