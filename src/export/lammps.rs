@@ -264,7 +264,7 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
             dt = num(spec.timestep),
             thermo = steps.max(1),
         ));
-        if steps % every != 0 {
+        if !steps.is_multiple_of(every) {
             return Err(format!(
                 "{} steps are not a whole number of output intervals ({every} steps): the last sample would miss the end",
                 steps
@@ -421,7 +421,10 @@ pub fn sampling(steps: u64, points: u64) -> Result<(u64, u64), String> {
     let every = (steps / points.max(1)).max(1);
     let most = steps + steps / 1000 + 1;
     for total in steps..=most {
-        if let Some(n) = (every.div_ceil(2)..=every).rev().find(|n| total % n == 0) {
+        if let Some(n) = (every.div_ceil(2)..=every)
+            .rev()
+            .find(|n| total.is_multiple_of(*n))
+        {
             return Ok((total, n));
         }
     }
@@ -694,6 +697,14 @@ mod tests {
         // An elastic contact needs no damping: α → 0 near x = 1.
         let x = tsuji_argument(0.999).unwrap();
         assert!(x > 0.9, "{x}");
+    }
+
+    #[test]
+    fn sampling_closes_every_interval_at_a_sample() {
+        let (total, every) = sampling(29_674, 200).unwrap();
+        assert!(total >= 29_674 && total <= 29_674 + 30);
+        assert_eq!(total % every, 0);
+        assert!((74..=148).contains(&every), "{every}");
     }
 
     #[test]
