@@ -344,16 +344,21 @@ pub const SETTLE_STEPS: u64 = 100;
 /// (k_n ∝ f^(1/3)); the loop is stable while gain × (actual/assumed stiffness) stays under 4/3.
 pub const SERVO_GAIN: f64 = 0.8;
 
-/// The periodic FCC cell, axisymmetric or plane strain, one deck per run.
+/// The periodic FCC cell, axisymmetric (the plane-strain deck is written but refused: see below), one deck per run.
 fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.boundary != Boundary::Periodic {
         return Err("walls-z: the LAMMPS decks are written for the periodic cell only".into());
     }
     if let Some(m) = spec.modes.iter().find(|m| **m == Mode::TrueTriaxial) {
         return Err(format!(
-            "mode {}: the decks' servo holds σxx and σyy at p0 (axisymmetric) or σxx with εyy fixed (plane strain); a servo on b is not written",
+            "mode {}: the decks' servo holds σxx and σyy at p0; a servo on b is not written",
             m.name()
         ));
+    }
+    if spec.modes.contains(&Mode::PlaneStrain) {
+        // Measured on a 64-sphere cell at μ = 0.3: the peak is exact to 1.3e-8, but past it the
+        // path and strain-driven checks fail by 7e-3 and 5e-2, judged where our runs' energies end them.
+        return Err("mode plane_strain: the decks write no kinetic and elastic energies, which the judge needs to stop where the lattice leaves the homogeneous path after a plane-strain peak; without them it judges beyond it".into());
     }
     let labels: Vec<String> = crate::cases::Case::expected_runs(spec)
         .into_iter()
