@@ -707,7 +707,7 @@ mod tests {
     #[test]
     fn sampling_closes_every_interval_at_a_sample() {
         let (total, every) = sampling(29_674, 200).unwrap();
-        assert!(total >= 29_674 && total <= 29_674 + 30);
+        assert!((29_674..=29_674 + 30).contains(&total));
         assert_eq!(total % every, 0);
         assert!((74..=148).contains(&every), "{every}");
     }
