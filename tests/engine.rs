@@ -301,3 +301,31 @@ fn parallel_passes_give_each_particle_its_own_forces() {
         );
     }
 }
+
+#[test]
+fn applied_forces_press_two_spheres_to_the_hertz_overlap() {
+    // Two free spheres pushed together by ±F settle (local damping) where the contact carries F:
+    // δ = (F / (4/3 E* √R*))^(2/3), R* = R/2. The applied forces enter every force evaluation.
+    let law = table1_law(1.0, 0.0);
+    let m = sphere_mass();
+    let force = 1e-3;
+    let overlap = hertz::static_overlap(force, law.e_star, RADIUS / 2.0);
+    let mut world = World::new(Dimension::Three, law, 2e-8);
+    world.params.local_damping = 0.5;
+    for x in [-RADIUS, RADIUS] {
+        world
+            .particles
+            .push(Vector3::new(x, 0.0, 0.0), RADIUS, m, 0.4 * m * RADIUS * RADIUS);
+    }
+    world.applied = vec![Vector3::new(force, 0.0, 0.0), Vector3::new(-force, 0.0, 0.0)];
+    world.run_until(1e-3);
+    let p = &world.particles;
+    let gap = p.position[1].x - p.position[0].x;
+    assert!(
+        ((2.0 * RADIUS - gap) / overlap - 1.0).abs() < 1e-6,
+        "overlap {:e} m, Hertz {overlap:e} m",
+        2.0 * RADIUS - gap
+    );
+    // Equal and opposite: the pair's centre stays put.
+    assert!((p.position[0].x + p.position[1].x).abs() < 1e-15);
+}

@@ -77,6 +77,9 @@ pub struct World<L: ContactLaw> {
     pub walls: Vec<Wall>,
     /// Particle-major: index `particle * walls.len() + wall`.
     pub wall_contacts: Vec<WallContact>,
+    /// Forces applied to the particles besides contacts and gravity (N), by particle index; empty
+    /// for none, else one per particle. A confining pressure on a free face acts through them.
+    pub applied: Vec<Vector3<f64>>,
     /// The periodic cell, if any.
     pub cell: Option<Cell>,
     /// The pairs within reach and their tangential histories.
@@ -159,6 +162,7 @@ impl<L: ContactLaw> World<L> {
             particles: Particles::default(),
             walls: Vec::new(),
             wall_contacts: Vec::new(),
+            applied: Vec::new(),
             cell: None,
             neighbors: NeighborList::new(0.0),
             time: 0.0,
@@ -226,6 +230,16 @@ impl<L: ContactLaw> World<L> {
     /// Wall and pair forces onto the forces `begin_contact_state` started.
     pub(super) fn compute_forces(&mut self, dt: f64) {
         let mut worst = self.scratch.max_overlap_ratio;
+        if !self.applied.is_empty() {
+            assert_eq!(
+                self.applied.len(),
+                self.particles.len(),
+                "one applied force per particle"
+            );
+            for (f, a) in self.particles.force.iter_mut().zip(&self.applied) {
+                *f += a;
+            }
+        }
         if self.walls.is_empty() {
             // No pass over the particles for nothing.
             self.sums.virial = Matrix3::zeros();
