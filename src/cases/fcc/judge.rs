@@ -18,13 +18,13 @@ pub fn parameters(spec: &FccSpec) -> Params {
     put("restitution", json!(spec.restitution));
     put("per_layer", json!(k));
     put("layers", json!(layers));
-    put("particles", json!(k * k * layers));
+    put("particles", json!(spec.spheres((k, layers))));
     put(
         "sizes",
         json!(spec
             .sizes()
             .iter()
-            .map(|(k, l)| json!({"per_layer": k, "layers": l, "particles": k * k * l}))
+            .map(|&(k, l)| json!({"per_layer": k, "layers": l, "particles": spec.spheres((k, l))}))
             .collect::<Vec<_>>()),
     );
     put("full_size", json!(spec.full));
@@ -33,7 +33,7 @@ pub fn parameters(spec: &FccSpec) -> Params {
         json!([
             spec.per_layer,
             spec.layers,
-            spec.per_layer * spec.per_layer * spec.layers
+            spec.spheres((spec.per_layer, spec.layers))
         ]),
     );
     put("confining_stress_pa", json!(spec.confining_stress));
@@ -80,7 +80,7 @@ pub const QUASI_STATIC: f64 = 1e-6;
 /// from the case, not from the run, so that any code's series are judged alike.
 pub fn kinetic_limit(spec: &FccSpec) -> f64 {
     match spec.boundary {
-        Boundary::WallsZ => QUASI_STATIC,
+        Boundary::WallsZ | Boundary::Bounded => QUASI_STATIC,
         Boundary::Periodic => HOMOGENEOUS,
     }
 }
@@ -342,6 +342,26 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 Tolerance::absolute(tol.servo * 2.0),
                 basis_b(tol.servo, tol.reasons().get("servo").map(String::as_str)),
             ));
+        }
+        if spec.boundary == Boundary::Bounded {
+            // No servo: the faces carry p0 as forces. The first sample is the settled block under
+            // isotropic p0, whose inner part must be at p0 on every axis.
+            let (sxx, syy, szz) = (col("sxx")?, col("syy")?, col("szz")?);
+            let p0 = this.spec(spec).confining_stress;
+            let worst = [sxx[0], syy[0], szz[0]]
+                .iter()
+                .map(|s| (s / p0 - 1.0).abs())
+                .fold(0.0, f64::max);
+            checks.push(Check::compare(
+                "isotropic_stress_inner",
+                "1",
+                params.clone(),
+                worst,
+                0.0,
+                Tolerance::absolute(tol.isotropic),
+                tol.stated("isotropic", tol.isotropic, basis_isotropic),
+            ));
+            continue;
         }
         let worst = servo.iter().map(|e| e.abs()).fold(0.0, f64::max);
         checks.push(Check::compare(

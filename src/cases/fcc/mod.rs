@@ -29,6 +29,7 @@ use crate::report::format::tol;
 use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
+pub mod bounded;
 mod exact;
 mod figures;
 mod grade;
@@ -148,6 +149,9 @@ pub enum Boundary {
     /// Periodic laterally, between two rigid frictionless walls normal to z that move at the
     /// axial strain rate.
     WallsZ,
+    /// Between the same walls with no lateral periodicity: a block with free {100} lateral faces
+    /// whose spheres carry the confining pressure as forces (O'Donovan 2013, Trubal's set-up).
+    Bounded,
 }
 
 #[derive(Debug, Deserialize)]
@@ -228,6 +232,8 @@ pub struct FccTolerances {
     /// Absolute, of p0: each stress component against the contact law driven through the run's
     /// recorded cell; the interpolation's estimated error between samples is added.
     pub strain_driven: f64,
+    /// Absolute, max |σ_ii/p0 − 1| of a bounded block's inner part under isotropic p0.
+    pub isotropic: f64,
     /// Why the case file sets the fields it sets, by field.
     pub reasons: std::collections::BTreeMap<String, String>,
 }
@@ -243,6 +249,7 @@ impl Tolerances for FccTolerances {
             ("plateau", &mut self.plateau),
             ("exact", &mut self.exact),
             ("strain_driven", &mut self.strain_driven),
+            ("isotropic", &mut self.isotropic),
         ]
     }
     fn reasons_mut(&mut self) -> &mut std::collections::BTreeMap<String, String> {
@@ -264,6 +271,7 @@ impl Default for FccTolerances {
             plateau: 1e-4,
             exact: 1e-5,
             strain_driven: 1e-6,
+            isotropic: 1e-9,
             reasons: Default::default(),
         }
     }
@@ -399,6 +407,18 @@ pub fn basis_strain_driven(v: f64) -> String {
         tol(v)
     )
 }
+pub fn basis_isotropic(v: f64) -> String {
+    format!(
+        "A face sphere carries p0 on the facets of its Voronoi cell (the lattice's rhombic \
+         dodecahedron) that face its missing neighbours: exactly the force those neighbours' \
+         contacts carry in the lattice under isotropic p0, so the perfect block between its walls is \
+         in equilibrium and its inner part is at p0 on every axis but for round-off (positions of \
+         order d resolve the overlap δ ≈ 6e-5 d to about 1e-12 of itself). {} allows that; shares \
+         that miss a facet, such as the face's own square cells, leave the block at 0.90 p0 \
+         (measured).",
+        tol(v)
+    )
+}
 pub fn basis_plateau(v: f64) -> String {
     format!(
         "Once every inter-layer contact slides, the ratio is fixed by μ and the contact angle alone; \
@@ -445,7 +465,7 @@ pub fn allowed(field: &str) -> Option<String> {
         "contact.poisson_ratio" => bound(crate::cases::common::POISSON),
         "contact.restitution" => bound(crate::cases::common::RESTITUTION),
         "sample" => Some("a table with per_layer, layers and boundary".into()),
-        "sample.boundary" => Some("\"periodic\" or \"walls-z\"".into()),
+        "sample.boundary" => Some("\"periodic\", \"walls-z\" or \"bounded\"".into()),
         f if f.starts_with("sample.sizes") || f.starts_with("sample.reduced_sizes") => Some(format!(
             "a list of 1 to {MAX_SIZES} [per_layer, layers] pairs of different sphere counts, each {size}"
         )),
@@ -563,6 +583,15 @@ impl FccSpec {
     }
 
     /// Sample sizes in use: (spheres per row, layers).
+    /// Spheres of a sample of `size`: k² L, or k² L / 2 for a bounded block (k sites a side,
+    /// every other one occupied).
+    pub fn spheres(&self, size: (usize, usize)) -> usize {
+        match self.boundary {
+            Boundary::Bounded => bounded::Block::count(size.0, size.1),
+            _ => size.0 * size.0 * size.1,
+        }
+    }
+
     pub fn sizes(&self) -> &[(usize, usize)] {
         if self.full {
             &self.sizes_full
@@ -704,8 +733,7 @@ impl FccSpec {
         let mut sizes: Vec<f64> = Vec::new();
         for run in &runs {
             let spec = run.spec(self);
-            let (k, layers) = run.size;
-            let n = (k * k * layers) as f64;
+            let n = self.spheres(run.size) as f64;
             let steps = (spec.steps() + CONSOLIDATION_ESTIMATE) as f64;
             total += n * steps;
             largest = largest.max(n * steps);
@@ -768,6 +796,10 @@ impl RunSpec {
         let dt = self.timestep(spec);
         if spec.boundary == Boundary::WallsZ {
             RAMP_STEPS.max((50.0 * self.size.1 as f64 * spec.critical_step() / dt) as u64)
+        } else if spec.boundary == Boundary::Bounded {
+            // The faces widen the block through waves too: the longer of its height and width.
+            let transit = self.size.1.max(self.size.0) as f64;
+            RAMP_STEPS.max((50.0 * transit * spec.critical_step() / dt) as u64)
         } else {
             RAMP_STEPS
         }
@@ -803,7 +835,7 @@ impl FccSpec {
         self.sizes()
             .iter()
             .copied()
-            .max_by_key(|(k, l)| k * k * l)
+            .max_by_key(|&size| self.spheres(size))
             .unwrap_or(self.reduced)
     }
 }

@@ -101,6 +101,9 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
                 match spec.boundary {
                     Boundary::Periodic => "periodic",
                     Boundary::WallsZ => "rigid frictionless walls (x, y periodic)",
+                    Boundary::Bounded => {
+                        "rigid frictionless walls; free lateral faces carrying p0 as forces on their spheres"
+                    }
                 },
                 "",
                 "study",

@@ -16,7 +16,8 @@ pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<
     // contacts (2√2 f along z), so the column starts in equilibrium.
     let (height, z0) = match spec.boundary {
         Boundary::Periodic => (layers as f64 * h, 0.5 * h),
-        Boundary::WallsZ => {
+        // A bounded block has its own lattice (`bounded::lattice`).
+        Boundary::WallsZ | Boundary::Bounded => {
             let gap = r - spec.wall_overlap();
             (2.0 * gap + (layers - 1) as f64 * h, gap)
         }
@@ -48,7 +49,7 @@ pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<
                     (iy as f64 + 0.25) * a + shift,
                     match spec.boundary {
                         Boundary::Periodic => (layer as f64 + 0.5) * h,
-                        Boundary::WallsZ => z0 + layer as f64 * h,
+                        Boundary::WallsZ | Boundary::Bounded => z0 + layer as f64 * h,
                     },
                 );
                 world.particles.push(x, r, m, 0.4 * m * r * r);
@@ -97,8 +98,12 @@ pub fn columns(boundary: Boundary) -> Vec<Column> {
     for axis in ["x", "y", "z"] {
         columns.push(Column::new(&format!("strain_rate_{axis}"), "1/s"));
     }
-    if boundary == Boundary::WallsZ {
+    if boundary != Boundary::Periodic {
         columns.push(Column::new("wall_szz", "Pa"));
+    }
+    if boundary == Boundary::Bounded {
+        // The whole block's ratio: the walls' σzz over the σxx the face forces apply.
+        columns.push(Column::new("whole_ratio", "1"));
     }
     columns
 }
@@ -533,7 +538,12 @@ pub fn run(spec: &FccSpec, progress: &ProgressBar) -> Result<Outcome, RunError> 
         .runs()
         .par_iter()
         .map(|run| {
-            match simulate(&run.spec(spec), run, progress) {
+            let simulated = if spec.boundary == Boundary::Bounded {
+                super::bounded::simulate(&run.spec(spec), run, progress)
+            } else {
+                simulate(&run.spec(spec), run, progress)
+            };
+            match simulated {
                 // A study run that stops is that run's result (above the critical step it is meant
                 // to): recorded and judged, while the case's other runs stand.
                 Err(e) if run.timestep_fraction.is_some() || run.confining_stress.is_some() => {
@@ -555,7 +565,7 @@ pub(super) fn identity(spec: &FccSpec, run: &RunSpec) -> (String, Params) {
     let RunSpec {
         mu, mode, b, size, ..
     } = *run;
-    let particles = size.0 * size.0 * size.1;
+    let particles = spec.spheres(size);
     let mut params = Params::new();
     params.insert("mu".into(), json!(mu));
     params.insert("mode".into(), json!(mode.name()));

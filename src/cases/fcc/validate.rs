@@ -60,11 +60,12 @@ impl FccSpec {
         let boundary = match s.boundary.as_str() {
             "periodic" => Boundary::Periodic,
             "walls-z" => Boundary::WallsZ,
+            "bounded" => Boundary::Bounded,
             other => {
                 return Err(v.err(
                     "sample.boundary",
                     format!(
-                        "`{}`: allowed \"periodic\" or \"walls-z\"",
+                        "`{}`: allowed \"periodic\", \"walls-z\" or \"bounded\"",
                         crate::spec::clip(other)
                     ),
                 ))
@@ -72,6 +73,14 @@ impl FccSpec {
         };
         // `fields`: where per_layer and layers were given.
         let check_size = |fields: [&str; 2], k: usize, layers: usize| -> Result<(), SpecError> {
+            // A bounded block has k grid sites a side, k odd, so that its faces match; its inner
+            // part leaves two grid planes off each face.
+            if boundary == Boundary::Bounded && (k < 7 || k.is_multiple_of(2) || k > MAX_PER_LAYER) {
+                return Err(v.err(
+                    fields[0],
+                    format!("per_layer = {k}: a bounded block allowed an odd number of sites a side in [7, {MAX_PER_LAYER}]"),
+                ));
+            }
             if !(3..=MAX_PER_LAYER).contains(&k) {
                 return Err(v.err(
                     fields[0],
@@ -119,10 +128,13 @@ impl FccSpec {
                 let at = format!("{field}[{i}]");
                 check_size([&format!("{at}[0]"), &format!("{at}[1]")], k, layers)?;
                 // Runs are told apart (and their files named) by their sphere count.
-                if let Some(j) = sizes
-                    .iter()
-                    .position(|&(a, b): &(usize, usize)| a * a * b == k * k * layers)
-                {
+                if let Some(j) = sizes.iter().position(|&(a, b): &(usize, usize)| {
+                    let count = |k: usize, l: usize| match boundary {
+                        Boundary::Bounded => k * k * l / 2,
+                        _ => k * k * l,
+                    };
+                    count(a, b) == count(k, layers)
+                }) {
                     return Err(v.err(
                         &at,
                         format!(
@@ -150,10 +162,10 @@ impl FccSpec {
             "",
         )?;
         v.list_len("loading.modes", l.modes.len(), 3)?;
-        if boundary == Boundary::WallsZ && l.modes.iter().any(|m| *m != Mode::Axisymmetric) {
+        if boundary != Boundary::Periodic && l.modes.iter().any(|m| *m != Mode::Axisymmetric) {
             return Err(v.err(
                 "loading.modes",
-                "a walls-z column runs \"axisymmetric\" only (its interior measure is derived for it)",
+                "a walls-z column or a bounded block runs \"axisymmetric\" only (its interior measure is derived for it)",
             ));
         }
         if l.modes.contains(&Mode::TrueTriaxial) && l.b.is_empty() {
