@@ -23,7 +23,7 @@ pub use common::RunError;
 
 /// The case files shipped in `cases/`, by id: a package whose case carries one of these ids must
 /// carry its text.
-pub const SHIPPED: [(&str, &str); 6] = [
+pub const SHIPPED: [(&str, &str); 7] = [
     (
         "incline-sphere-artigaut2019",
         include_str!("../../cases/incline-sphere-artigaut2019.toml"),
@@ -47,6 +47,10 @@ pub const SHIPPED: [(&str, &str); 6] = [
     (
         "fcc-walls-otsubo2016",
         include_str!("../../cases/fcc-walls-otsubo2016.toml"),
+    ),
+    (
+        "fcc-walls-odonovan2013",
+        include_str!("../../cases/fcc-walls-odonovan2013.toml"),
     ),
 ];
 

@@ -414,7 +414,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
             let reading = read(&world, &block, INNER_INSET);
             let s = &reading.inner;
             let (sxx, syy, szz) = (s[(0, 0)], s[(1, 1)], s[(2, 2)]);
-            let lateral = 0.5 * (sxx + syy) / p0 - 1.0;
+            let lateral = sxx / p0 - 1.0;
             max_lateral_error = max_lateral_error.max(lateral.abs());
             interval_error = interval_error.max(lateral.abs());
             let widths = reading.inner_widths;
@@ -629,5 +629,207 @@ mod tests {
         // Inside: nothing.
         let inside = block.sites.iter().position(|t| *t == [2, 2, 2]).unwrap();
         assert_eq!(forces[inside], Vector3::zeros());
+    }
+}
+
+/// The report's view of the bounded runs: the inner part's ratio and the whole block's against
+/// axial strain, the peaks against the block's size, and a table of both studies.
+pub mod present {
+    use super::super::figures::{is_main, label, num, peak, points, thin};
+    use super::*;
+    use crate::report::figure::{Axis, Curve, Figure, Style, BLACK_INDEX};
+    use crate::report::format::{sci, sig};
+    use crate::report::Table;
+
+    /// The whole block's peak: the largest whole-sample ratio of the run.
+    pub fn whole_peak(run: &Run) -> Option<f64> {
+        let whole = run.series.column("whole_ratio")?;
+        whole.into_iter().filter(|v| v.is_finite()).reduce(f64::max)
+    }
+
+    /// First-order estimate of the whole block's peak over the inner part's: every contact at
+    /// the inner part's force, the lateral faces exact. A layer's 2k(k − 1) inter-layer contacts
+    /// (every edge of the k × k grid joins two layers) carry the walls' force, where its
+    /// k²/2 spheres' Voronoi cells, at four contacts each, would carry 2k²: (k − 1)/k.
+    pub fn whole_estimate(k: usize) -> f64 {
+        (k - 1) as f64 / k as f64
+    }
+
+    fn sites(run: &Run, spec: &FccSpec) -> Option<usize> {
+        let n = num(run, "particles").map(|n| n as usize);
+        spec.sizes()
+            .iter()
+            .find(|s| Some(Block::count(s.0, s.1)) == n || spec.sizes().len() == 1)
+            .map(|s| s.0)
+    }
+
+    pub fn figures(spec: &FccSpec, outcome: &Outcome) -> Vec<Figure> {
+        let mut curves = Vec::new();
+        let rigid = thornton::axisymmetric_ratio(spec.friction[0]);
+        let mut strain_max = 0.0f64;
+        for (c, run) in outcome.runs.iter().enumerate() {
+            let inner = points(run, "axial_strain", "stress_ratio");
+            strain_max = strain_max.max(inner.last().map_or(0.0, |p| p.0));
+            curves.push(Curve {
+                label: format!("{}, inner part", label(run)),
+                colour: c,
+                style: Style::Markers,
+                points: thin(inner),
+                legend: true,
+            });
+            curves.push(Curve {
+                label: format!("{}, whole block", label(run)),
+                colour: c,
+                style: Style::Line,
+                points: points(run, "axial_strain", "whole_ratio"),
+                legend: true,
+            });
+        }
+        curves.push(Curve {
+            label: "Thornton, 2(1 + μ)/(1 − μ)".into(),
+            colour: BLACK_INDEX,
+            style: Style::Dashed,
+            points: vec![(0.0, rigid), (strain_max, rigid)],
+            legend: true,
+        });
+        let mut out = vec![Figure {
+            id: "bounded-inner-whole".into(),
+            title: "The inner part and the whole block: stress ratio against axial strain".into(),
+            caption: "Markers: σzz/σxx of the inner part (Love–Weber, two grid planes in from each \
+                      lateral face, between the centres of the end layers). Lines: the whole block, \
+                      the walls' force over the block's cross-section against the p0 its faces \
+                      carry. Dashed: Thornton's rigid value."
+                .into(),
+            x: Axis::linear("axial strain ε_zz", "1"),
+            y: Axis::linear("stress ratio σ_zz / σ_xx", "1"),
+            curves,
+            markers: Vec::new(),
+            key: vec!["markers: inner part, lines: whole block, dashed: Thornton".into()],
+        }];
+        // Peaks against the size.
+        let main: Vec<&Run> = outcome.runs.iter().filter(|r| is_main(r)).collect();
+        if main.len() > 1 {
+            let mut inner = Vec::new();
+            let mut whole = Vec::new();
+            let mut ks = Vec::new();
+            for run in &main {
+                let Some(k) = sites(run, spec) else { continue };
+                if let (Some((_, p)), Some(w)) = (peak(spec, run), whole_peak(run)) {
+                    inner.push((k as f64, p));
+                    whole.push((k as f64, w));
+                    ks.push(k);
+                }
+            }
+            inner.sort_by(|a, b| a.0.total_cmp(&b.0));
+            whole.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (lo, hi) = (
+                ks.iter().copied().min().unwrap_or(5),
+                ks.iter().copied().max().unwrap_or(25) + 8,
+            );
+            let estimate: Vec<(f64, f64)> = (lo..=hi)
+                .filter(|k| k % 2 == 1)
+                .map(|k| (k as f64, rigid * whole_estimate(k)))
+                .collect();
+            out.push(Figure {
+                id: "bounded-size".into(),
+                title: "Peak stress ratio against the block's size".into(),
+                caption: "The inner part's peak (circles) and the whole block's (squares) against the \
+                          sites a side k. Solid: the first-order estimate of the whole block's peak, \
+                          (k − 1)/k of Thornton's (the face spheres miss a quarter of their inter-layer \
+                          contacts). Dashed: Thornton."
+                    .into(),
+                x: Axis::linear("sites a side k", "1"),
+                y: Axis::linear("peak σ_zz / σ_xx", "1"),
+                curves: vec![
+                    Curve {
+                        label: "inner part".into(),
+                        colour: 0,
+                        style: Style::Markers,
+                        points: inner,
+                        legend: true,
+                    },
+                    Curve {
+                        label: "whole block".into(),
+                        colour: 1,
+                        style: Style::Markers,
+                        points: whole,
+                        legend: true,
+                    },
+                    Curve {
+                        label: "estimate (k − 1)/k × Thornton".into(),
+                        colour: 1,
+                        style: Style::Line,
+                        points: estimate,
+                        legend: true,
+                    },
+                    Curve {
+                        label: "Thornton".into(),
+                        colour: BLACK_INDEX,
+                        style: Style::Dashed,
+                        points: vec![(lo as f64, rigid), (hi as f64, rigid)],
+                        legend: true,
+                    },
+                ],
+                markers: Vec::new(),
+                key: Vec::new(),
+            });
+        }
+        out
+    }
+
+    pub fn table(spec: &FccSpec, outcome: &Outcome) -> Table {
+        let rigid = thornton::axisymmetric_ratio(spec.friction[0]);
+        let mut rows = Vec::new();
+        for run in &outcome.runs {
+            let k = sites(run, spec);
+            let size = spec
+                .sizes()
+                .iter()
+                .find(|s| Some(s.0) == k)
+                .map(|s| format!("{} × {} ({})", s.0, s.1, Block::count(s.0, s.1)))
+                .unwrap_or_else(|| "—".into());
+            let p0 = num(run, "p0").unwrap_or(spec.confining_stress);
+            let inner = peak(spec, run).map(|(_, p)| p);
+            let whole = whole_peak(run);
+            let lateral = run
+                .summary
+                .get("max_lateral_stress_error")
+                .and_then(Value::as_f64);
+            let cell = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map(f).unwrap_or_else(|| "—".into());
+            rows.push(vec![
+                size,
+                format!("{} kPa", sig(p0 / 1e3, 3)),
+                cell(inner, &|p| format!("{p:.5}")),
+                cell(inner, &|p| sci(p / rigid - 1.0)),
+                cell(whole, &|w| format!("{w:.4}")),
+                cell(whole, &|w| sig(w / rigid, 4)),
+                cell(k.filter(|_| whole.is_some()).map(|k| k as f64), &|k| {
+                    sig(whole_estimate(k as usize), 4)
+                }),
+                cell(lateral, &|e| sig(100.0 * e, 2)),
+            ]);
+        }
+        Table {
+            caption: format!(
+                "The size and confining-stress studies: the inner part's peak against Thornton's {rigid:.5}, \
+                 the whole block's peak and its fraction of Thornton's beside the first-order estimate \
+                 (k − 1)/k, and the largest departure of the inner part's lateral stress from p0 over \
+                 the shear."
+            ),
+            header: [
+                "Block k × L (spheres)",
+                "p0",
+                "Inner peak",
+                "Inner / Thornton − 1",
+                "Whole peak",
+                "Whole / Thornton",
+                "(k − 1)/k",
+                "max |σxx,inner/p0 − 1| (%)",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows,
+            math_columns: vec![],
+        }
     }
 }

@@ -66,6 +66,7 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
     let top = ratio.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let near_peak: Vec<bool> = ratio.iter().map(|r| *r >= 0.9 * top).collect();
     let walls = view.boundary == Boundary::WallsZ;
+    let bounded = view.boundary == Boundary::Bounded;
     if walls && series.index("servo_error").is_none() {
         return Err("a wall-bounded column needs `servo_error` (the whole column's σxx/p0 − 1: the servo holds the column, the series' σxx is its interior)".into());
     }
@@ -159,7 +160,12 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
     }
     let (k, layers) = run.size;
     let lengths_given = series.index("lx").is_some() || series.index("ly").is_some();
-    if !lengths_given && !walls && series.index("layer_spacing").is_none() && series.index("lz").is_none() {
+    if !lengths_given
+        && !walls
+        && !bounded
+        && series.index("layer_spacing").is_none()
+        && series.index("lz").is_none()
+    {
         // No geometry: the periodic cell's is that of the exact affine reference at each
         // sample's axial strain (from the case's material and p0 alone).
         let reference = super::exact::reference(spec, &run)
@@ -212,11 +218,15 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
     let (lx, ly) = (col(series, "lx"), col(series, "ly"));
     let h = match (series.column("layer_spacing"), series.column("lz")) {
         (Some(h), _) => h,
+        // A bounded block's lz is its inner part's height, L − 1 layer spacings.
+        (None, Some(lz)) if bounded => lz.iter().map(|l| l / (layers - 1) as f64).collect(),
         (None, Some(lz)) => lz.iter().map(|l| l / layers as f64).collect(),
         _ => Vec::new(),
     };
     if lx.len() != n || ly.len() != n || h.len() != n {
-        return Err(if walls {
+        return Err(if bounded {
+            "no lengths lx, ly and lz (or layer_spacing) of the inner part: the deformed-lattice reference is computed from them".into()
+        } else if walls {
             "no cell lengths lx, ly and lz (or layer_spacing): between walls the deformed-cell reference is computed from them".into()
         } else {
             "the cell lengths lx, ly and lz (or layer_spacing) go together: give all three or none".into()
@@ -231,7 +241,15 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
             h[i]
         ));
     }
-    let spacing = |i: usize| [lx[i] / k as f64, ly[i] / k as f64, h[i]];
+    // A bounded block's lx and ly are its inner part's widths, k − 1 − 2 m grid steps of a/√2.
+    let spacing = |i: usize| {
+        if bounded {
+            let steps = (k - 1 - 2 * super::bounded::INNER_INSET) as f64;
+            [2f64.sqrt() * lx[i] / steps, 2f64.sqrt() * ly[i] / steps, h[i]]
+        } else {
+            [lx[i] / k as f64, ly[i] / k as f64, h[i]]
+        }
+    };
     // The strain rates where the code gives them; otherwise (axisymmetric runs only, where the
     // sliding direction is fixed by symmetry) their direction from the spacings' logarithms.
     let rates: Option<Vec<Vec<f64>>> = ["strain_rate_x", "strain_rate_y", "strain_rate_z"]
@@ -274,7 +292,16 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
         EXACT,
     )?;
     let ratios: Vec<(f64, f64)> = (0..n)
-        .map(|i| thornton::sliding_ratios(mu, spacing(i), rate(i)))
+        .map(|i| {
+            if bounded {
+                // Axisymmetric by construction: the sliding direction is fixed by symmetry.
+                let [ax, ay, h] = spacing(i);
+                let theta = thornton::interlayer_angle(ax, ay, h);
+                (thornton::axisymmetric_ratio_at_angle(mu, theta), 1.0)
+            } else {
+                thornton::sliding_ratios(mu, spacing(i), rate(i))
+            }
+        })
         .collect();
     put(
         series,
@@ -286,6 +313,10 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
     )?;
     let corrected_intermediate = (0..n)
         .map(|i| {
+            if bounded {
+                // σyy = σxx by symmetry.
+                return 1.0;
+            }
             let [ax, ay, h] = spacing(i);
             let y_overlap = view.diameter - ay;
             let y_force = if y_overlap > 0.0 {

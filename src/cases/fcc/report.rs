@@ -169,8 +169,8 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
             row(&[
                 "Inertial number I = ε̇ d √(ρ/p0)",
                 &sci(f("inertial_number")),
-                if spec.boundary == Boundary::WallsZ {
-                    "the walls load the column through waves: their speed ramps up over 50 transits"
+                if spec.boundary != Boundary::Periodic {
+                    "the walls load the sample through waves: their speed ramps up over 50 transits"
                 } else {
                     "the homogeneous lattice has no fluctuating motion: rate-independent"
                 },
@@ -178,13 +178,19 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
             row(&["Rotations", "blocked", "ω stays exactly 0"]),
             row(&["Local damping", &sig(spec.local_damping, 3), "Cundall's, on out-of-balance forces only"]),
             row(&["Viscous contact damping", if spec.restitution < 1.0 { "from e" } else { "none" }, ""]),
-            if walls {
+            if spec.boundary == Boundary::Bounded {
+                row(&["Consolidation", "faces carry p0, walls fixed", "until the kinetic energy stays under 1e-9 of the elastic for 50 steps (the perfect block starts in equilibrium)"])
+            } else if walls {
                 row(&["Consolidation", "servo on x and y, walls fixed", "until |σ_xx/p0 − 1|, |σ_yy/p0 − 1| < 1e-9 for 50 steps"])
             } else {
                 row(&["Consolidation", "servo on all axes", "until every |σ_ii/p0 − 1| < 1e-9 for 50 steps"])
             },
             row(&["Shear steps per run", &format!("{}", spec.steps()), &format!("after a {ramp}-step ramp of the axial rate")]),
-            row(&["Servo", "Newton step on the affine stiffness", "gains 0.9 (proportional), 0.3 (integral); stiffness refreshed every 8 steps"]),
+            if spec.boundary == Boundary::Bounded {
+                row(&["Lateral loading", "forces on the face spheres", "p0 on the Voronoi facets facing missing neighbours, recomputed every step from the outer planes' spacings; no servo"])
+            } else {
+                row(&["Servo", "Newton step on the affine stiffness", "gains 0.9 (proportional), 0.3 (integral); stiffness refreshed every 8 steps"])
+            },
         ],
     };
     BTreeMap::from([
@@ -359,7 +365,11 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
     figures.extend(peak_vs_size(spec, outcome));
     figures.extend(timestep_figure(spec, outcome));
     figures.extend(confining_figure(spec, outcome));
-    figures.push(servo_figure(outcome));
+    if spec.boundary == Boundary::Bounded {
+        figures.extend(super::bounded::present::figures(spec, outcome));
+    } else {
+        figures.push(servo_figure(outcome));
+    }
 
     // The b ≥ b_max reading, judged against the simulated plane-strain peaks.
     let mut findings = Vec::new();
@@ -409,6 +419,9 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
     let mut bases = crate::report::bases(checks);
     crate::cases::common::unlisted_reasons(&spec.tolerances, &mut bases);
     let mut tables = tables(spec, outcome);
+    if spec.boundary == Boundary::Bounded {
+        tables.insert("bounded".into(), super::bounded::present::table(spec, outcome));
+    }
     if let Some(t) = misalignment_table(checks) {
         tables.insert("misalignment".into(), t);
     }
@@ -425,6 +438,10 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
             ("plateau_deviation", "the ratio along the sliding plateau"),
             ("intermediate_stress_ratio", "σyy/σxx at the peak"),
             ("servo_stress_error", "the lateral stress held by the servo"),
+            (
+                "isotropic_stress_inner",
+                "the inner part's stress under isotropic p0",
+            ),
             (
                 "wall_stress_mismatch",
                 "the wall stress against the interior's σzz",
@@ -459,6 +476,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         "notes": spec.notes.iter().map(|(k, v)| json!({"key": k, "text": v})).collect::<Vec<_>>(),
         "reduced": !spec.full,
         "walls": spec.boundary == Boundary::WallsZ,
+        "bounded": spec.boundary == Boundary::Bounded,
     });
     Presentation {
         template: super::TEMPLATE,

@@ -1,0 +1,198 @@
+//! O'Donovan's bounded block: the face shares, the inner part's stress under isotropic p0, the
+//! case's checks, and grading its series.
+
+mod common;
+
+use std::path::Path;
+
+use demverify::analytic::thornton;
+use demverify::cases::fcc::bounded::{self, Block, INNER_INSET};
+use demverify::cases::fcc::{FccSpec, Mode, RunSpec};
+use demverify::cases::{self, Case};
+use demverify::grade;
+use demverify::outcome::Outcome;
+use indicatif::ProgressBar;
+use nalgebra::Vector3;
+
+const CASE: &str = "cases/fcc-walls-odonovan2013.toml";
+
+fn spec() -> FccSpec {
+    let file = cases::load(Path::new(CASE)).unwrap();
+    file.spec.as_any().downcast_ref::<FccSpec>().unwrap().clone()
+}
+
+/// The inner part's σxx/p0 after `steps` steps of a block whose faces carry `forces` (recomputed
+/// from the block's size by `forces` each step).
+fn settled_inner(
+    spec: &FccSpec,
+    size: (usize, usize),
+    forces: &dyn Fn(&Block, &[Vector3<f64>]) -> Vec<Vector3<f64>>,
+) -> f64 {
+    let (mut world, block) = bounded::lattice(spec, 0.1228, size, spec.timestep);
+    world.applied = forces(&block, &world.particles.position);
+    world.prepare();
+    for _ in 0..3000 {
+        world.applied = forces(&block, &world.particles.position);
+        world.step();
+    }
+    let r = bounded::read(&world, &block, INNER_INSET);
+    r.inner[(0, 0)] / spec.confining_stress
+}
+
+#[test]
+fn the_facet_shares_give_p0_inside_and_the_faces_own_cells_do_not() {
+    let spec = spec();
+    let p0 = spec.confining_stress;
+    let size = (9, 10);
+    let facets = |b: &Block, x: &[Vector3<f64>]| {
+        let mut out = Vec::new();
+        bounded::confining_forces(b, x, p0, &mut out);
+        out
+    };
+    let inside = settled_inner(&spec, size, &facets);
+    assert!((inside - 1.0).abs() < 1e-9, "facet shares: σxx = {inside} p0");
+    // The same total on each face's own square cells (a² mid-face, halved on the face's border):
+    // the edges are a facet short and the block settles well below p0 inside.
+    let cells = |b: &Block, x: &[Vector3<f64>]| {
+        let mut out = Vec::new();
+        bounded::confining_forces(b, x, p0, &mut out);
+        let (k, layers) = (b.k, b.layers);
+        for (site, f) in b.sites.iter().zip(out.iter_mut()) {
+            let border = |v: usize, n: usize| if v == 0 || v == n - 1 { 0.5 } else { 1.0 };
+            let mut g = Vector3::zeros();
+            if site[0] == 0 || site[0] == k - 1 {
+                g.x = f.x.signum() * 2.0 * border(site[1], k) * border(site[2], layers);
+            }
+            if site[1] == 0 || site[1] == k - 1 {
+                g.y = f.y.signum() * 2.0 * border(site[0], k) * border(site[2], layers);
+            }
+            let share = bounded::shares(*site, k, layers);
+            // Scale the facet force per axis to the cell share.
+            *f = Vector3::new(
+                if share.x != 0.0 { f.x * g.x / share.x } else { 0.0 },
+                if share.y != 0.0 { f.y * g.y / share.y } else { 0.0 },
+                0.0,
+            );
+        }
+        out
+    };
+    let off = settled_inner(&spec, size, &cells);
+    assert!(off < 0.95, "the face's own cells: σxx = {off} p0");
+}
+
+#[test]
+fn the_case_passes_and_its_checks_can_fail() {
+    let (case, checks) = common::run_case(CASE);
+    let failed = common::failures(&checks);
+    assert!(failed.is_empty(), "{failed:#?}");
+    let spec = case.as_any().downcast_ref::<FccSpec>().unwrap();
+    let runs = spec.runs().len();
+    for quantity in [
+        "isotropic_stress_inner",
+        "peak_stress_ratio",
+        "peak_stress_ratio_corrected",
+    ] {
+        assert_eq!(
+            checks.iter().filter(|c| c.quantity == quantity).count(),
+            runs,
+            "{quantity}"
+        );
+    }
+    // The inner part meets Thornton; it is not the servo's check that passes it.
+    assert!(checks.iter().all(|c| c.quantity != "servo_stress_error"));
+    let rigid = thornton::axisymmetric_ratio(0.1228);
+    for c in checks.iter().filter(|c| c.quantity == "peak_stress_ratio") {
+        assert_eq!(c.analytic, rigid);
+        assert!((c.simulated / rigid - 1.0).abs() < 2e-3, "{c:?}");
+    }
+}
+
+fn run() -> (Box<dyn Case>, Outcome) {
+    let file = cases::load(Path::new(CASE)).unwrap();
+    let outcome = file.spec.run(&ProgressBar::hidden()).unwrap();
+    (file.spec, outcome)
+}
+
+#[test]
+fn grading_the_series_reproduces_the_verdicts_and_a_bent_series_fails() {
+    let (case, outcome) = run();
+    let checks = case.judge(&outcome).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for r in &outcome.runs {
+        std::fs::write(dir.path().join(format!("{}.csv", r.label)), r.series.to_csv()).unwrap();
+    }
+    let text = grade::own_submission(&outcome.scalars, Default::default());
+    std::fs::write(dir.path().join(grade::SUBMISSION), text).unwrap();
+    let (_, graded) = grade::outcome(case.as_ref(), Path::new("case.toml"), dir.path()).unwrap();
+    let regraded = case.judge(&graded).unwrap();
+    assert_eq!(
+        serde_json::to_string(&regraded).unwrap(),
+        serde_json::to_string(&checks).unwrap()
+    );
+    // An inner part 1e-6 off p0 under isotropic p0, or a peak 1 % low, fails.
+    let mut bent = outcome.clone();
+    let series = &mut bent.runs[0].series;
+    let sxx = series.index("sxx").unwrap();
+    series.rows[0][sxx] *= 1.0 + 1e-6;
+    let ratio = series.index("stress_ratio").unwrap();
+    for row in series.rows.iter_mut() {
+        row[ratio] *= 0.99;
+    }
+    let failed: Vec<String> = case
+        .judge(&bent)
+        .unwrap()
+        .into_iter()
+        .filter(|c| !c.passed)
+        .map(|c| c.quantity)
+        .collect();
+    for q in [
+        "isotropic_stress_inner",
+        "peak_stress_ratio",
+        "peak_stress_ratio_corrected",
+    ] {
+        assert!(failed.iter().any(|f| f == q), "{q} must fail: {failed:?}");
+    }
+}
+
+#[test]
+fn the_whole_block_falls_short_of_thornton_less_as_it_grows() {
+    let spec = spec();
+    let rigid = thornton::axisymmetric_ratio(0.1228);
+    let mut last = 0.0;
+    for size in [(7, 8), (11, 10)] {
+        let run = RunSpec {
+            mu: 0.1228,
+            mode: Mode::Axisymmetric,
+            b: None,
+            size,
+            timestep_fraction: None,
+            confining_stress: None,
+        };
+        let out = bounded::simulate(&spec, &run, &ProgressBar::hidden()).unwrap();
+        let whole = bounded::present::whole_peak(&out).unwrap();
+        // Below Thornton by less than the first-order shortfall of its face spheres, 1/k.
+        let estimate = rigid * bounded::present::whole_estimate(size.0);
+        assert!(whole < rigid && whole > estimate, "k = {}: {whole}", size.0);
+        assert!(whole > last, "k = {}: {whole} after {last}", size.0);
+        last = whole;
+    }
+}
+
+#[test]
+fn a_bad_bounded_block_is_refused_with_its_field() {
+    let text = std::fs::read_to_string(CASE).unwrap();
+    let refused = |t: String| {
+        cases::parse(Path::new("odonovan.toml"), &t)
+            .unwrap_err()
+            .to_string()
+    };
+    let err = refused(text.replace("per_layer = 21", "per_layer = 20"));
+    assert!(
+        err.contains("sample.per_layer") && err.contains("odd") && err.contains("odonovan.toml"),
+        "{err}"
+    );
+    let err = refused(text.replace("[[7, 8], [9, 10]", "[[7, 8], [4, 10]"));
+    assert!(err.contains("sample.reduced_sizes[1][0]"), "{err}");
+    let err = refused(text.replace("modes = [\"axisymmetric\"]", "modes = [\"plane_strain\"]"));
+    assert!(err.contains("loading.modes") && err.contains("bounded"), "{err}");
+}
