@@ -21,13 +21,12 @@ fn spec() -> FccSpec {
     file.spec.as_any().downcast_ref::<FccSpec>().unwrap().clone()
 }
 
+/// Forces on a block's spheres from its current positions.
+type Loading<'a> = &'a dyn Fn(&Block, &[Vector3<f64>]) -> Vec<Vector3<f64>>;
+
 /// The inner part's σxx/p0 after `steps` steps of a block whose faces carry `forces` (recomputed
 /// from the block's size by `forces` each step).
-fn settled_inner(
-    spec: &FccSpec,
-    size: (usize, usize),
-    forces: &dyn Fn(&Block, &[Vector3<f64>]) -> Vec<Vector3<f64>>,
-) -> f64 {
+fn settled_inner(spec: &FccSpec, size: (usize, usize), forces: Loading) -> f64 {
     let (mut world, block) = bounded::lattice(spec, 0.1228, size, spec.timestep);
     world.applied = forces(&block, &world.particles.position);
     world.prepare();

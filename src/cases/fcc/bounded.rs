@@ -563,7 +563,7 @@ mod tests {
         let x = |site: [usize; 3]| Vector3::new(site[0] as f64, site[1] as f64, site[2] as f64) * s;
         for inset in 0..3 {
             let mut virial = nalgebra::Matrix3::<f64>::zeros();
-            for (&a, _) in &index {
+            for &a in index.keys() {
                 for d in [
                     [1i64, 1, 0],
                     [1, -1, 0],
