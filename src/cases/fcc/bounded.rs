@@ -408,6 +408,8 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     let mut series = Series::new(columns(spec.boundary));
     let ramp_steps = run.ramp_steps(spec);
     let mut max_lateral_error = 0.0f64;
+    let mut max_dt_ratio = 0.0f64;
+    world.sums.peak_pair_overlap_ratio = 0.0;
     let mut interval_error = 0.0f64;
     for step in 0..=steps {
         if step % every == 0 || step == steps {
@@ -504,6 +506,18 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                 .check_health()
                 .map_err(|e| stop(format!("unstable at step {step} of the shear"), Some(e)))?;
         }
+        if step % every == 0 {
+            // The stiffest contact so far against the lattice's limit, as for the other boundaries.
+            let overlap = world.sums.peak_pair_overlap_ratio * spec.radius();
+            let c = crate::engine::ContactLaw::coefficients(
+                &world.law,
+                overlap,
+                spec.diameter / 4.0,
+                spec.mass() / 2.0,
+            );
+            let omega = (8.0 * (c.normal_stiffness + c.tangential_stiffness) / spec.mass()).sqrt();
+            max_dt_ratio = max_dt_ratio.max(dt * omega / 2.0);
+        }
     }
     let (label, params) = simulate::identity(spec, run);
     let mut summary = Params::new();
@@ -511,6 +525,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     summary.insert("consolidation_steps".into(), json!(consolidation_steps));
     summary.insert("shear_steps".into(), json!(steps));
     summary.insert("max_lateral_stress_error".into(), json!(max_lateral_error));
+    summary.insert("max_timestep_over_critical".into(), json!(max_dt_ratio));
     summary.insert("neighbor_builds".into(), json!(world.neighbors.builds));
     summary.insert("kinetic_limit".into(), json!(kinetic_limit(spec)));
     summary.insert("ramp_steps".into(), json!(ramp_steps));

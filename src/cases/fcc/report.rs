@@ -17,16 +17,13 @@ use crate::report::row;
 fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
     let p = &outcome.parameters;
     let f = |k: &str| p.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
-    let sizes: Vec<String> = spec
-        .sizes()
-        .iter()
-        .map(|(k, l)| format!("{k} × {k} × {l} = {}", k * k * l))
-        .collect();
-    let study: Vec<String> = spec
-        .sizes_full
-        .iter()
-        .map(|(k, l)| format!("{k} × {k} × {l} = {}", k * k * l))
-        .collect();
+    // A bounded block has every other site of its k × k layers.
+    let count = |&(k, l): &(usize, usize)| match spec.boundary {
+        Boundary::Bounded => format!("{k} × {k} × {l} / 2 = {}", spec.spheres((k, l))),
+        _ => format!("{k} × {k} × {l} = {}", k * k * l),
+    };
+    let sizes: Vec<String> = spec.sizes().iter().map(count).collect();
+    let study: Vec<String> = spec.sizes_full.iter().map(count).collect();
     let parameters = Table {
         caption: format!("Physical parameters. Study: {}.", spec.common.reference),
         header: row(&["Quantity", "Symbol", "Value", "Unit", "Source"]),
@@ -284,7 +281,8 @@ fn misalignment_table(checks: &[Check]) -> Option<Table> {
 /// Plan of a square layer and a side view of the ABAB stacking with the loading axes.
 /// The lattice in plan and side view with the loading: geometry here, markup in
 /// `templates/schematics/fcc-triaxial.svg`.
-fn schematic(walls: bool) -> String {
+fn schematic(boundary: Boundary) -> String {
+    let walls = boundary != Boundary::Periodic;
     let d = 36.0;
     let h = d / 2f64.sqrt();
     let grid = |n: usize, offset: f64| -> Vec<[String; 2]> {
@@ -313,6 +311,14 @@ fn schematic(walls: bool) -> String {
     ctx.insert("layer_b", &grid(3, 0.5));
     ctx.insert("side", &side);
     ctx.insert("walls", &walls);
+    ctx.insert(
+        "walls_label",
+        if boundary == Boundary::Bounded {
+            "free lateral faces, p0 as forces; rigid frictionless walls"
+        } else {
+            "x, y periodic; rigid frictionless walls"
+        },
+    );
     crate::report::schematic(SCHEMATIC, &ctx)
 }
 
@@ -481,7 +487,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
     Presentation {
         template: super::TEMPLATE,
         symbols: [("mu", ("μ", ""))].into_iter().collect(),
-        schematic: schematic(spec.boundary == Boundary::WallsZ),
+        schematic: schematic(spec.boundary),
         figures,
         tables,
         quantities,
