@@ -24,7 +24,7 @@ pub use common::RunError;
 
 /// The case files shipped in `cases/`, by id: a package whose case carries one of these ids must
 /// carry its text.
-pub const SHIPPED: [(&str, &str); 7] = [
+pub const SHIPPED: [(&str, &str); 8] = [
     (
         "incline-sphere-artigaut2019",
         include_str!("../../cases/incline-sphere-artigaut2019.toml"),
@@ -52,6 +52,10 @@ pub const SHIPPED: [(&str, &str); 7] = [
     (
         "impact-chung-ooi2011",
         include_str!("../../cases/impact-chung-ooi2011.toml"),
+    ),
+    (
+        "fcc-walls-odonovan2013",
+        include_str!("../../cases/fcc-walls-odonovan2013.toml"),
     ),
 ];
 
