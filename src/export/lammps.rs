@@ -347,7 +347,13 @@ pub const SERVO_GAIN: f64 = 0.8;
 /// The periodic FCC cell, axisymmetric (the plane-strain deck is written but refused: see below), one deck per run.
 fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.boundary != Boundary::Periodic {
-        return Err("walls-z: the LAMMPS decks are written for the periodic cell only".into());
+        let name = match spec.boundary {
+            Boundary::WallsZ => "walls-z",
+            _ => "bounded",
+        };
+        return Err(format!(
+            "boundary = \"{name}\": the LAMMPS decks are written for the periodic cell only"
+        ));
     }
     if let Some(m) = spec.modes.iter().find(|m| **m == Mode::TrueTriaxial) {
         return Err(format!(
