@@ -268,3 +268,32 @@ fn bad_files_name_the_field_and_the_range() {
         assert!(e.contains(field) && e.contains(says), "{field}: {e}");
     }
 }
+
+#[test]
+fn a_heavily_damped_glass_sphere_slides_at_its_friction_cap() {
+    // Glass on glass at a nominal e of 0.7: in the first steps of contact the dashpot alone
+    // exceeds μN. A contact that held spring and dashpot together at the cap turned its spring
+    // forward there and missed the friction impulse by 1–4 %.
+    let glass = only(&text(), &["oblique", "spinning"])
+        .replace("diameter = 5e-3", "diameter = 2e-2")
+        .replace("density = 4000.0", "density = 2500.0")
+        .replace("youngs_modulus = 3.8e11", "youngs_modulus = 7e10")
+        .replace("poisson_ratio = 0.23", "poisson_ratio = 0.3")
+        .replace("friction = 0.092", "friction = 0.3")
+        .replace("wall = \"rigid\"", "wall = \"same\"")
+        .replace("restitution = 0.98", "restitution = 0.7")
+        .replace("contact_steps = 1000", "contact_steps = 400");
+    assert_eq!(glass.matches("restitution = 0.7").count(), 2);
+    let (_, _, checks) = run(&glass);
+    let q = by_quantity(&checks);
+    // The runs sliding throughout: 55° to 85° and the four fastest spins.
+    assert_eq!(q["tangential_velocity"], (11, 11), "{q:?}");
+    assert_eq!(q["spin"], (11, 11));
+    for c in checks
+        .iter()
+        .filter(|c| c.quantity == "spin" || c.quantity == "tangential_velocity")
+    {
+        let e = ((c.simulated - c.analytic) / c.analytic).abs();
+        assert!(e < 2e-4, "{} {:?}: {e:e}", c.quantity, c.params);
+    }
+}

@@ -9,7 +9,7 @@
 
 /// The contact law of the lattice: simplified Hertz–Mindlin between equal spheres, Fn =
 /// 4/3 E* √R* δ^(3/2), kt = 8 G* √(R* δ) acting on the total tangential displacement (turned with
-/// the contact, capped at μ Fn with the spring shrunk to the capped force), and the viscous
+/// the contact, capped at μ Fn with the spring alone holding the capped force), and the viscous
 /// terms −2√(5/6) β √(S m*) v at the affine relative velocity.
 #[derive(Clone, Copy, Debug)]
 pub struct Lattice {
@@ -151,8 +151,8 @@ impl Lattice {
                 let scale = if magnitude > 0.0 { cap / magnitude } else { 0.0 };
                 for k in 0..3 {
                     force[k] *= scale;
-                    // The spring then holds the capped force (beside the dashpot's share).
-                    held[k] = -(force[k] + gt * vt[k]) / kt;
+                    // The spring alone then holds the capped force.
+                    held[k] = -force[k] / kt;
                 }
             }
             next.history[c] = held;

@@ -359,25 +359,23 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
     }
     // Some lane slides: the cap, its root and the divisions, in every lane.
     for l in 0..W {
-        let vt = [vt[0][l], vt[1][l], vt[2][l]];
-        let (kt, gt) = (out.tangential_stiffness[l], damping_t[l]);
+        let kt = out.tangential_stiffness[l];
         let h = [spring[0][l], spring[1][l], spring[2][l]];
         let t = [trial[0][l], trial[1][l], trial[2][l]];
         let limit = mu * out.normal[l];
         let m2 = mad(t[0], t[0], mad(t[1], t[1], t[2] * t[2]));
         let sliding = m2 > limit * limit;
         let scale = if sliding { limit / m2.sqrt() } else { 1.0 };
-        // Undamped, the force is the spring's alone: the spring shrinks by the cap's factor.
+        // The spring alone holds the capped force while the contact slides. Holding spring and
+        // dashpot together (−(cap + γ v_t)/k_t) turns the spring against the cap whenever the
+        // dashpot alone exceeds μN, as it does in a damped impact's first steps: the rising k_t
+        // then pushes the slip forward and the contact loses part of its friction impulse.
+        // Undamped, this is the spring shrunk by the cap's factor.
         let inv_kt = if VISCOUS && kt > 0.0 { 1.0 / kt } else { 0.0 };
         for k in 0..3 {
             let capped = t[k] * scale;
             out.tangential[k][l] = if sliding { capped } else { t[k] };
-            // The spring then holds the capped force.
-            let held = if VISCOUS {
-                -mad(vt[k], gt, capped) * inv_kt
-            } else {
-                h[k] * scale
-            };
+            let held = if VISCOUS { -capped * inv_kt } else { h[k] * scale };
             history[k][l] = if sliding { held } else { h[k] };
         }
         out.sliding[l] = sliding;
@@ -432,6 +430,35 @@ mod tests {
         assert_relative_eq!(f.tangential.norm(), 0.3 * 1e6 * 1e-9, max_relative = 1e-14);
         assert!(f.tangential.x < 0.0);
         assert_relative_eq!(history.x * 1e5, 0.3 * 1e-3, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn a_damped_sliding_contact_keeps_its_spring_on_the_caps_side() {
+        // The dashpot alone (γ v_t) exceeds μN: the spring must still pull against the slip, so
+        // that a stiffer spring next step cannot turn the friction forward.
+        let law = LinearSpring {
+            normal_stiffness: 1e6,
+            shear_stiffness: 1e5,
+            damping_ratio: 0.7,
+            friction: 0.3,
+        };
+        let mut history = Vector3::zeros();
+        let geo = geometry(Vector3::new(1.0, 0.0, 0.0));
+        let gamma = law
+            .coefficients(geo.overlap, geo.eff_radius, geo.eff_mass)
+            .tangential_damping;
+        let cap = 0.3 * 1e6 * 1e-9;
+        assert!(gamma * 1.0 > cap);
+        let f = resolve(&law, &geo, &mut history, 1e-9);
+        assert!(f.sliding);
+        assert_relative_eq!(f.tangential.x, -cap, max_relative = 1e-14);
+        // The spring's own force −k_t ξ is the cap.
+        assert_relative_eq!(-1e5 * history.x, -cap, max_relative = 1e-12);
+        // Slowing the slip tenfold keeps the contact sliding at the cap.
+        let slower = geometry(Vector3::new(0.1, 0.0, 0.0));
+        let g = resolve(&law, &slower, &mut history, 1e-9);
+        assert!(g.sliding);
+        assert_relative_eq!(g.tangential.x, -cap, max_relative = 1e-12);
     }
 
     #[test]

@@ -735,10 +735,11 @@ pub fn basis_tangential(v: f64, lever: f64) -> String {
     format!(
         "In gross sliding the friction sits at μ N throughout, so the tangential impulse is μ times the \
          normal one, μ (1 + e) m v_z, whatever the tangential spring. What is left: the restitution's \
-         error; for the spin, the lever arm (r or r − δ: δ_max/r is up to {} here); and, in a code \
-         that holds spring and dashpot together at the cap (LAMMPS' rule and ours), the first steps of \
-         contact, where the dashpot alone exceeds μ N and the held spring, stretched by the rising k_t, \
-         pushes forward (1.2e-4 of the friction impulse at 35° on Chung & Ooi's alumina). A friction \
+         error; and for the spin, the lever arm (r or r − δ: δ_max/r is up to {} here). A code that \
+         holds spring and dashpot together at the cap (LAMMPS' gran/hertz/history rule) misses here: \
+         in the first steps of contact the dashpot alone exceeds μ N, the held spring turns against \
+         the cap, and the rising k_t pushes the slip forward (1.2e-4 of the friction impulse at 35° \
+         on Chung & Ooi's alumina, 1–4 % on glass at a nominal e of 0.7). A friction \
          impulse of μ m v_z (the restitution left out) errs by 50 %, a wrong moment of inertia by 25 %; \
          {} separates them.",
         tol(lever),
