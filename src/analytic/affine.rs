@@ -216,6 +216,8 @@ pub fn stress_path(
     }];
     let mut state = start;
     let mut lateral = [start.spacing[0], start.spacing[1]];
+    let mut previous = lateral;
+    let mut jacobian: Option<[[f64; 2]; 2]> = None;
     // What the spacings resolve of the stress: σ ∝ δ^(3/2), δ = d − l.
     let resolution = 16.0 * f64::EPSILON * lattice.diameter / (lattice.diameter - start.spacing[0]);
     for i in 1..=steps {
@@ -241,11 +243,16 @@ pub fn stress_path(
             };
             ([(sx - p0) / p0, second], next, r)
         };
-        // Newton on the two lateral spacings, the Jacobian by central differences. The spacings
-        // resolve the overlap to δ/d ulps only, so it stops when a step no longer moves them.
+        // Newton on the two lateral spacings from the path's linear extrapolation, with the
+        // Jacobian (central differences) of an earlier increment while it still converges, a
+        // fresh one when the residual stops shrinking fourfold (the onset of sliding). The
+        // spacings resolve the overlap to δ/d ulps only, so it stops when a step no longer moves
+        // them.
         let scale = lattice.diameter * 1e-9;
-        let mut x = lateral;
+        let mut x = [0, 1].map(|k| 2.0 * lateral[k] - previous[k]);
         let mut best: Option<(f64, State, Response)> = None;
+        let mut last_size = f64::INFINITY;
+        let mut fresh = false;
         for _ in 0..50 {
             let (r, next, resp) = residual(x);
             let size = r[0].abs().max(r[1].abs());
@@ -255,17 +262,23 @@ pub fn stress_path(
             if size == 0.0 {
                 break;
             }
-            let mut j = [[0.0; 2]; 2];
-            for k in 0..2 {
-                let (mut up, mut down) = (x, x);
-                up[k] += scale;
-                down[k] -= scale;
-                let (ru, _, _) = residual(up);
-                let (rd, _, _) = residual(down);
-                for row in 0..2 {
-                    j[row][k] = (ru[row] - rd[row]) / (2.0 * scale);
+            if jacobian.is_none() || (!fresh && size > 0.25 * last_size) {
+                let mut j = [[0.0; 2]; 2];
+                for k in 0..2 {
+                    let (mut up, mut down) = (x, x);
+                    up[k] += scale;
+                    down[k] -= scale;
+                    let (ru, _, _) = residual(up);
+                    let (rd, _, _) = residual(down);
+                    for row in 0..2 {
+                        j[row][k] = (ru[row] - rd[row]) / (2.0 * scale);
+                    }
                 }
+                jacobian = Some(j);
+                fresh = true;
             }
+            last_size = size;
+            let j = jacobian.expect("set above");
             let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
             if det == 0.0 || !det.is_finite() {
                 return Err(format!("the lattice has no stiffness left at ε = {eps:e}"));
@@ -289,6 +302,7 @@ pub fn stress_path(
             ));
         }
         state = next;
+        previous = lateral;
         lateral = [state.spacing[0], state.spacing[1]];
         path.push(PathPoint {
             axial_strain: eps,
