@@ -235,8 +235,16 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     let index: [[usize; 2]; W] = lanes.map(|[i, j]| [i as usize, j as usize]);
     // SAFETY: `chunk` has checked every index of its pairs against the records.
     let [a, b] = unsafe { loader.states(inputs.states, &index) };
-    let mut branch: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| a[c][l] - b[c][l]));
-    let rel: [[f64; W]; 3] = std::array::from_fn(|c| std::array::from_fn(|l| a[4 + c][l] - b[4 + c][l]));
+    // Plain loops, not `array::from_fn`: its closures are compiled out of line, without this
+    // function's instruction set, and `mad` there became a call to the library's `fma`.
+    let mut branch = [[0.0; W]; 3];
+    let mut rel = [[0.0; W]; 3];
+    for c in 0..3 {
+        for l in 0..W {
+            branch[c][l] = a[c][l] - b[c][l];
+            rel[c][l] = a[4 + c][l] - b[4 + c][l];
+        }
+    }
     let (ri, rj, mi, mj) = (a[3], b[3], a[7], b[7]);
     let mut h = loader.history(&history[start..start + count]);
     let mut touching = [false; W];
@@ -294,15 +302,14 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         }
     }
     let f = resolve_lanes(inputs.law, &geo, &mut h, inputs.dt);
-    let total: [[f64; W]; 3] = std::array::from_fn(|c| {
-        std::array::from_fn(|l| {
+    let mut total = [[0.0; W]; 3];
+    for c in 0..3 {
+        for l in 0..W {
             if touching[l] {
-                mad(geo.normal[c][l], f.normal[l], f.tangential[c][l])
-            } else {
-                0.0
+                total[c][l] = mad(geo.normal[c][l], f.normal[l], f.tangential[c][l]);
             }
-        })
-    });
+        }
+    }
     for l in 0..W {
         // The shear terms only with diagnostics: the servo reads the diagonal.
         for a in 0..3 {
