@@ -109,368 +109,381 @@ pub fn peak_sample(run: &Run, limit: f64) -> Option<(usize, f64)> {
 /// Judges the runs against Thornton.
 pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
     let tol = &spec.tolerances;
-    let mut checks = Vec::new();
-    for run in &outcome.runs {
-        let this = spec
-            .run_of(&run.label)
-            .ok_or_else(|| format!("`{}` is not a run of case `{}`", run.label, spec.common.id))?;
-        let (mu, mode, b) = (this.mu, this.mode, this.b);
-        // A run without samples stopped: its code caught it going unstable, or it failed.
-        let stopped = run.series.rows.is_empty();
-        let dt = this.timestep(spec);
-        if this.timestep_fraction.is_some() && dt > spec.isotropic_critical_step() {
-            // Above the critical step velocity Verlet diverges: the run must be caught, not judged.
-            checks.push(Check::compare(
-                "instability_detected",
-                "1",
-                run.params.clone(),
-                if stopped { 1.0 } else { 0.0 },
-                1.0,
-                Tolerance::absolute(YES_NO),
-                basis_instability(),
-            ));
-            continue;
-        }
-        if stopped && this.timestep_fraction.is_some_and(|f| f >= 1.0) {
-            // Between Δt_crit and the isotropic lattice's critical step a caught run is physics,
-            // not a failure (see basis_instability): nothing to judge.
-            continue;
-        }
-        if stopped {
-            // Below the critical step a study run must finish: one that stopped fails here.
-            checks.push(Check::compare(
-                "run_completed",
-                "1",
-                run.params.clone(),
-                0.0,
-                1.0,
-                Tolerance::absolute(YES_NO),
-                basis_stopped(),
-            ));
-            continue;
-        }
-        let col = |name: &str| {
-            run.series
-                .column(name)
-                .ok_or_else(|| format!("run `{}` has no `{name}`", run.label))
-        };
-        // The energies decide how far the run is homogeneous; a series without them is refused.
-        col("kinetic_energy")?;
-        col("elastic_energy")?;
-        let (ratio, inter, servo, sliding, corrected, corrected_inter, b_col) = (
-            col("stress_ratio")?,
-            col("intermediate_ratio")?,
-            col("servo_error_max")?,
-            col("sliding_fraction")?,
-            col("corrected_ratio")?,
-            col("corrected_intermediate")?,
-            col("b")?,
-        );
-        let limit = kinetic_limit(spec);
-        let (peak, _) =
-            peak_sample(run, limit).ok_or_else(|| format!("run `{}` has no samples", run.label))?;
-        let params = run.params.clone();
-        let rel = Tolerance::relative;
-        let strain = col("axial_strain")?;
-        let reference = super::exact::reference(spec, &this)
-            .transpose()
-            .map_err(|e| format!("run `{}`: the exact reference: {e}", run.label))?;
-        // What the deformed-cell mechanism leaves out (the friction turning into a new sliding
-        // direction, plane strain and true triaxial), measured on the exact reference at the
-        // sample: the checks against that mechanism, and against Thornton, admit it besides
-        // their own tolerance. Zero between walls, where there is no reference.
-        let turning = |i: usize| {
-            reference
-                .as_ref()
-                .map_or(0.0, |r| (r.ratio_at(strain[i]) / corrected[i] - 1.0).abs())
-        };
-        let rigid = mode.rigid_ratio(mu, b.unwrap_or(0.0));
-        // Beyond b_max no rigid failure mode exists: the plane-strain value there is a reading the
-        // report tests, not a value to grade against.
-        if b.is_none_or(|b| b < thornton::b_max(mu)) {
-            // The compliant lattice departs from the rigid one (its normals tilt, its friction
-            // turns): by what the exact reference shows at the peak where there is one, else by
-            // the geometry correction's growth with δ/d ∝ p0^(2/3).
-            let (allowed, detail, rule, terms) = match &reference {
-                Some(r) => {
-                    let compliance = (r.ratio_at(strain[peak]) / rigid - 1.0).abs();
-                    let allowed = tol.peak_rigid + compliance;
-                    (
-                        allowed,
-                        json!({"case_tolerance": tol.peak_rigid, "compliance": compliance}),
-                        tol.stated("peak_rigid", tol.peak_rigid, basis_rigid),
-                        format!(
-                            "the departure {} plus {} = {}",
-                            fmt_tol(compliance),
-                            fmt_tol(tol.peak_rigid),
-                            fmt_tol(allowed)
-                        ),
-                    )
-                }
-                None => {
-                    let stress = this.confining_stress.unwrap_or(spec.confining_stress);
-                    let scale = (stress / spec.confining_stress).powf(2.0 / 3.0).max(1.0);
-                    let allowed = tol.peak_rigid * scale;
-                    (
-                        allowed,
-                        json!({"case_tolerance": tol.peak_rigid, "stress_scale": scale}),
-                        tol.stated("peak_rigid", tol.peak_rigid, basis_rigid_walls),
-                        format!(
-                            "{} × ({} / {})^(2/3) = {}",
-                            fmt_tol(tol.peak_rigid),
-                            crate::report::format::sig(stress, 3),
-                            crate::report::format::sig(spec.confining_stress, 3),
-                            fmt_tol(allowed)
-                        ),
-                    )
-                }
-            };
-            let check = Check::compare(
-                "peak_stress_ratio",
-                "1",
-                params.clone(),
-                ratio[peak],
-                rigid,
-                rel(allowed),
-                rule,
-            )
-            .with_detail(detail);
-            checks.push(if fmt_tol(allowed) == fmt_tol(tol.peak_rigid) {
-                check
-            } else {
-                check.composed(&terms)
-            });
-        }
-        let added = |check: Check, case: f64, extra: f64, what: &str| {
-            if fmt_tol(case + extra) == fmt_tol(case) {
-                check
-            } else {
-                check.composed(&format!(
-                    "{} plus {} {what} = {}",
-                    fmt_tol(case),
-                    fmt_tol(extra),
-                    fmt_tol(case + extra)
-                ))
+    // Each run's exact reference and strain-driven path cost about what its simulation did:
+    // judged side by side, collected in the runs' order.
+    let per_run: Vec<Result<Vec<Check>, String>> = outcome
+        .runs
+        .par_iter()
+        .map(|run| -> Result<Vec<Check>, String> {
+            let mut checks = Vec::new();
+            let this = spec
+                .run_of(&run.label)
+                .ok_or_else(|| format!("`{}` is not a run of case `{}`", run.label, spec.common.id))?;
+            let (mu, mode, b) = (this.mu, this.mode, this.b);
+            // A run without samples stopped: its code caught it going unstable, or it failed.
+            let stopped = run.series.rows.is_empty();
+            let dt = this.timestep(spec);
+            if this.timestep_fraction.is_some() && dt > spec.isotropic_critical_step() {
+                // Above the critical step velocity Verlet diverges: the run must be caught, not judged.
+                checks.push(Check::compare(
+                    "instability_detected",
+                    "1",
+                    run.params.clone(),
+                    if stopped { 1.0 } else { 0.0 },
+                    1.0,
+                    Tolerance::absolute(YES_NO),
+                    basis_instability(),
+                ));
+                return Ok(checks);
             }
-        };
-        checks.push(added(
-            Check::compare(
-                "peak_stress_ratio_corrected",
-                "1",
-                params.clone(),
-                ratio[peak],
-                corrected[peak],
-                rel(tol.peak_corrected + turning(peak)),
-                tol.stated("peak_corrected", tol.peak_corrected, |v| {
-                    basis_corrected(v, tol.servo)
-                }),
-            )
-            .with_detail(json!({"case_tolerance": tol.peak_corrected, "friction_turning": turning(peak)})),
-            tol.peak_corrected,
-            turning(peak),
-            "for the friction's turn",
-        ));
-        // The sliding plateau: the samples after the peak with every inter-layer contact sliding,
-        // while the lattice is still homogeneous (one that has bifurcated carries kinetic energy).
-        let homogeneous = homogeneous_until(run, limit);
-        let most = sliding[..homogeneous].iter().copied().fold(0.0, f64::max);
-        let on_plateau: Vec<usize> = (peak..homogeneous)
-            .filter(|&i| most > 0.0 && sliding[i] >= most - 1e-12)
-            .collect();
-        if !on_plateau.is_empty() {
-            let rms = |d: &dyn Fn(usize) -> f64| {
-                (on_plateau.iter().map(|&i| d(i) * d(i)).sum::<f64>() / on_plateau.len() as f64).sqrt()
-            };
-            let deviation = rms(&|i| ratio[i] / corrected[i] - 1.0);
-            let turned = rms(&turning);
-            checks.push(added(
-                Check::compare(
-                    "plateau_deviation",
+            if stopped && this.timestep_fraction.is_some_and(|f| f >= 1.0) {
+                // Between Δt_crit and the isotropic lattice's critical step a caught run is physics,
+                // not a failure (see basis_instability): nothing to judge.
+                return Ok(checks);
+            }
+            if stopped {
+                // Below the critical step a study run must finish: one that stopped fails here.
+                checks.push(Check::compare(
+                    "run_completed",
                     "1",
-                    params.clone(),
-                    deviation,
+                    run.params.clone(),
                     0.0,
-                    Tolerance::absolute(tol.plateau + turned),
-                    tol.stated("plateau", tol.plateau, basis_plateau),
-                )
-                .with_detail(json!({"case_tolerance": tol.plateau, "friction_turning": turned})),
-                tol.plateau,
-                turned,
-                "for the friction's turn (rms)",
-            ));
-        }
-        if mode == Mode::PlaneStrain {
-            let exact_inter = reference.as_ref().map(|r| {
-                let s = r.stress_at(strain[peak]);
-                s[1] / s[0]
-            });
-            let turned = exact_inter.map_or(0.0, |x| (x / corrected_inter[peak] - 1.0).abs());
-            checks.push(added(
-                Check::compare(
-                    "intermediate_stress_ratio",
+                    1.0,
+                    Tolerance::absolute(YES_NO),
+                    basis_stopped(),
+                ));
+                return Ok(checks);
+            }
+            let col = |name: &str| {
+                run.series
+                    .column(name)
+                    .ok_or_else(|| format!("run `{}` has no `{name}`", run.label))
+            };
+            // The energies decide how far the run is homogeneous; a series without them is refused.
+            col("kinetic_energy")?;
+            col("elastic_energy")?;
+            let (ratio, inter, servo, sliding, corrected, corrected_inter, b_col) = (
+                col("stress_ratio")?,
+                col("intermediate_ratio")?,
+                col("servo_error_max")?,
+                col("sliding_fraction")?,
+                col("corrected_ratio")?,
+                col("corrected_intermediate")?,
+                col("b")?,
+            );
+            let limit = kinetic_limit(spec);
+            let (peak, _) =
+                peak_sample(run, limit).ok_or_else(|| format!("run `{}` has no samples", run.label))?;
+            let params = run.params.clone();
+            let rel = Tolerance::relative;
+            let strain = col("axial_strain")?;
+            let reference = super::exact::reference(spec, &this)
+                .transpose()
+                .map_err(|e| format!("run `{}`: the exact reference: {e}", run.label))?;
+            // What the deformed-cell mechanism leaves out (the friction turning into a new sliding
+            // direction, plane strain and true triaxial), measured on the exact reference at the
+            // sample: the checks against that mechanism, and against Thornton, admit it besides
+            // their own tolerance. Zero between walls, where there is no reference.
+            let turning = |i: usize| {
+                reference
+                    .as_ref()
+                    .map_or(0.0, |r| (r.ratio_at(strain[i]) / corrected[i] - 1.0).abs())
+            };
+            let rigid = mode.rigid_ratio(mu, b.unwrap_or(0.0));
+            // Beyond b_max no rigid failure mode exists: the plane-strain value there is a reading the
+            // report tests, not a value to grade against.
+            if b.is_none_or(|b| b < thornton::b_max(mu)) {
+                // The compliant lattice departs from the rigid one (its normals tilt, its friction
+                // turns): by what the exact reference shows at the peak where there is one, else by
+                // the geometry correction's growth with δ/d ∝ p0^(2/3).
+                let (allowed, detail, rule, terms) = match &reference {
+                    Some(r) => {
+                        let compliance = (r.ratio_at(strain[peak]) / rigid - 1.0).abs();
+                        let allowed = tol.peak_rigid + compliance;
+                        (
+                            allowed,
+                            json!({"case_tolerance": tol.peak_rigid, "compliance": compliance}),
+                            tol.stated("peak_rigid", tol.peak_rigid, basis_rigid),
+                            format!(
+                                "the departure {} plus {} = {}",
+                                fmt_tol(compliance),
+                                fmt_tol(tol.peak_rigid),
+                                fmt_tol(allowed)
+                            ),
+                        )
+                    }
+                    None => {
+                        let stress = this.confining_stress.unwrap_or(spec.confining_stress);
+                        let scale = (stress / spec.confining_stress).powf(2.0 / 3.0).max(1.0);
+                        let allowed = tol.peak_rigid * scale;
+                        (
+                            allowed,
+                            json!({"case_tolerance": tol.peak_rigid, "stress_scale": scale}),
+                            tol.stated("peak_rigid", tol.peak_rigid, basis_rigid_walls),
+                            format!(
+                                "{} × ({} / {})^(2/3) = {}",
+                                fmt_tol(tol.peak_rigid),
+                                crate::report::format::sig(stress, 3),
+                                crate::report::format::sig(spec.confining_stress, 3),
+                                fmt_tol(allowed)
+                            ),
+                        )
+                    }
+                };
+                let check = Check::compare(
+                    "peak_stress_ratio",
                     "1",
                     params.clone(),
-                    inter[peak],
-                    corrected_inter[peak],
-                    rel(tol.intermediate + turned),
-                    tol.stated("intermediate", tol.intermediate, basis_intermediate),
+                    ratio[peak],
+                    rigid,
+                    rel(allowed),
+                    rule,
                 )
-                .with_detail(json!({"case_tolerance": tol.intermediate, "friction_turning": turned})),
-                tol.intermediate,
-                turned,
+                .with_detail(detail);
+                checks.push(if fmt_tol(allowed) == fmt_tol(tol.peak_rigid) {
+                    check
+                } else {
+                    check.composed(&terms)
+                });
+            }
+            let added = |check: Check, case: f64, extra: f64, what: &str| {
+                if fmt_tol(case + extra) == fmt_tol(case) {
+                    check
+                } else {
+                    check.composed(&format!(
+                        "{} plus {} {what} = {}",
+                        fmt_tol(case),
+                        fmt_tol(extra),
+                        fmt_tol(case + extra)
+                    ))
+                }
+            };
+            checks.push(added(
+                Check::compare(
+                    "peak_stress_ratio_corrected",
+                    "1",
+                    params.clone(),
+                    ratio[peak],
+                    corrected[peak],
+                    rel(tol.peak_corrected + turning(peak)),
+                    tol.stated("peak_corrected", tol.peak_corrected, |v| {
+                        basis_corrected(v, tol.servo)
+                    }),
+                )
+                .with_detail(
+                    json!({"case_tolerance": tol.peak_corrected, "friction_turning": turning(peak)}),
+                ),
+                tol.peak_corrected,
+                turning(peak),
                 "for the friction's turn",
             ));
-            if let Some(x) = exact_inter {
-                checks.push(Check::compare(
-                    "intermediate_stress_ratio_exact",
-                    "1",
-                    params.clone(),
-                    inter[peak],
-                    x,
-                    rel(tol.exact),
-                    tol.stated("exact", tol.exact, basis_exact),
+            // The sliding plateau: the samples after the peak with every inter-layer contact sliding,
+            // while the lattice is still homogeneous (one that has bifurcated carries kinetic energy).
+            let homogeneous = homogeneous_until(run, limit);
+            let most = sliding[..homogeneous].iter().copied().fold(0.0, f64::max);
+            let on_plateau: Vec<usize> = (peak..homogeneous)
+                .filter(|&i| most > 0.0 && sliding[i] >= most - 1e-12)
+                .collect();
+            if !on_plateau.is_empty() {
+                let rms = |d: &dyn Fn(usize) -> f64| {
+                    (on_plateau.iter().map(|&i| d(i) * d(i)).sum::<f64>() / on_plateau.len() as f64).sqrt()
+                };
+                let deviation = rms(&|i| ratio[i] / corrected[i] - 1.0);
+                let turned = rms(&turning);
+                checks.push(added(
+                    Check::compare(
+                        "plateau_deviation",
+                        "1",
+                        params.clone(),
+                        deviation,
+                        0.0,
+                        Tolerance::absolute(tol.plateau + turned),
+                        tol.stated("plateau", tol.plateau, basis_plateau),
+                    )
+                    .with_detail(json!({"case_tolerance": tol.plateau, "friction_turning": turned})),
+                    tol.plateau,
+                    turned,
+                    "for the friction's turn (rms)",
                 ));
             }
-        }
-        if let Some(target) = b {
+            if mode == Mode::PlaneStrain {
+                let exact_inter = reference.as_ref().map(|r| {
+                    let s = r.stress_at(strain[peak]);
+                    s[1] / s[0]
+                });
+                let turned = exact_inter.map_or(0.0, |x| (x / corrected_inter[peak] - 1.0).abs());
+                checks.push(added(
+                    Check::compare(
+                        "intermediate_stress_ratio",
+                        "1",
+                        params.clone(),
+                        inter[peak],
+                        corrected_inter[peak],
+                        rel(tol.intermediate + turned),
+                        tol.stated("intermediate", tol.intermediate, basis_intermediate),
+                    )
+                    .with_detail(json!({"case_tolerance": tol.intermediate, "friction_turning": turned})),
+                    tol.intermediate,
+                    turned,
+                    "for the friction's turn",
+                ));
+                if let Some(x) = exact_inter {
+                    checks.push(Check::compare(
+                        "intermediate_stress_ratio_exact",
+                        "1",
+                        params.clone(),
+                        inter[peak],
+                        x,
+                        rel(tol.exact),
+                        tol.stated("exact", tol.exact, basis_exact),
+                    ));
+                }
+            }
+            if let Some(target) = b {
+                checks.push(Check::compare(
+                    "b_at_peak",
+                    "1",
+                    params.clone(),
+                    b_col[peak],
+                    target,
+                    Tolerance::absolute(tol.servo * 2.0),
+                    basis_b(tol.servo, tol.reasons().get("servo").map(String::as_str)),
+                ));
+            }
+            if spec.boundary == Boundary::Bounded {
+                // No servo: the faces carry p0 as forces. The first sample is the settled block under
+                // isotropic p0, whose inner part must be at p0 on every axis.
+                let (sxx, syy, szz) = (col("sxx")?, col("syy")?, col("szz")?);
+                let p0 = this.spec(spec).confining_stress;
+                let worst = [sxx[0], syy[0], szz[0]]
+                    .iter()
+                    .map(|s| (s / p0 - 1.0).abs())
+                    .fold(0.0, f64::max);
+                checks.push(Check::compare(
+                    "isotropic_stress_inner",
+                    "1",
+                    params.clone(),
+                    worst,
+                    0.0,
+                    Tolerance::absolute(tol.isotropic),
+                    tol.stated("isotropic", tol.isotropic, basis_isotropic),
+                ));
+                return Ok(checks);
+            }
+            let worst = servo.iter().map(|e| e.abs()).fold(0.0, f64::max);
             checks.push(Check::compare(
-                "b_at_peak",
-                "1",
-                params.clone(),
-                b_col[peak],
-                target,
-                Tolerance::absolute(tol.servo * 2.0),
-                basis_b(tol.servo, tol.reasons().get("servo").map(String::as_str)),
-            ));
-        }
-        if spec.boundary == Boundary::Bounded {
-            // No servo: the faces carry p0 as forces. The first sample is the settled block under
-            // isotropic p0, whose inner part must be at p0 on every axis.
-            let (sxx, syy, szz) = (col("sxx")?, col("syy")?, col("szz")?);
-            let p0 = this.spec(spec).confining_stress;
-            let worst = [sxx[0], syy[0], szz[0]]
-                .iter()
-                .map(|s| (s / p0 - 1.0).abs())
-                .fold(0.0, f64::max);
-            checks.push(Check::compare(
-                "isotropic_stress_inner",
+                "servo_stress_error",
                 "1",
                 params.clone(),
                 worst,
                 0.0,
-                Tolerance::absolute(tol.isotropic),
-                tol.stated("isotropic", tol.isotropic, basis_isotropic),
+                Tolerance::absolute(tol.servo),
+                tol.stated("servo", tol.servo, |v| basis_servo(v, tol.peak_rigid)),
             ));
-            continue;
-        }
-        let worst = servo.iter().map(|e| e.abs()).fold(0.0, f64::max);
-        checks.push(Check::compare(
-            "servo_stress_error",
-            "1",
-            params.clone(),
-            worst,
-            0.0,
-            Tolerance::absolute(tol.servo),
-            tol.stated("servo", tol.servo, |v| basis_servo(v, tol.peak_rigid)),
-        ));
-        if let Some(reference) = &reference {
-            let exact_detail = |extra: Value| {
-                json!({
-                    "step_strain": reference.increment,
-                    "step_error": reference.step_error,
-                    "continuum_peak": reference.continuum_peak,
-                    "extra": extra,
-                })
-            };
-            let at_peak = reference.ratio_at(strain[peak]);
-            checks.push(
-                Check::compare(
-                    "peak_stress_ratio_exact",
-                    "1",
-                    params.clone(),
-                    ratio[peak],
-                    at_peak,
-                    rel(tol.exact),
-                    tol.stated("exact", tol.exact, basis_exact),
-                )
-                .with_detail(exact_detail(json!({
-                    "axial_strain": strain[peak],
-                    // What the deformed-cell value leaves out, from both sides.
-                    "friction_slip_angle_deg": {
-                        "reference": reference.misalignment_at(strain[peak]).to_degrees(),
-                        "run": run
-                            .series
-                            .column("friction_slip_angle")
-                            .map(|a| a[peak])
-                            .filter(|a| a.is_finite()),
-                    },
-                }))),
-            );
-            // Along the path, what the sample's own servo error does not explain.
-            let servo_now = col("servo_error")?;
-            let (mut excess, mut at) = (0.0f64, 0usize);
-            for i in 0..homogeneous.min(ratio.len()) {
-                let d = (ratio[i] / reference.ratio_at(strain[i]) - 1.0).abs() - 2.0 * servo_now[i].abs();
-                if d > excess {
-                    (excess, at) = (d, i);
-                }
-            }
-            checks.push(
-                Check::compare(
-                    "stress_ratio_path_exact",
-                    "1",
-                    params.clone(),
-                    excess,
-                    0.0,
-                    Tolerance::absolute(tol.exact),
-                    tol.stated("exact", tol.exact, basis_exact),
-                )
-                .with_detail(exact_detail(
-                    json!({"worst_sample": at, "axial_strain": strain[at]}),
-                )),
-            );
-            // A cell the grader took from the reference itself drives nothing.
-            let own_cell = !run
-                .summary
-                .get("derived")
-                .and_then(Value::as_array)
-                .is_some_and(|d| d.iter().any(|x| x.as_str().is_some_and(|x| x.starts_with("lx "))));
-            let driven = own_cell
-                .then(|| super::exact::strain_driven_deviation(spec, &this, &run.series, homogeneous))
-                .flatten();
-            if let Some(driven) = driven {
-                checks.push(added(
+            if let Some(reference) = &reference {
+                let exact_detail = |extra: Value| {
+                    json!({
+                        "step_strain": reference.increment,
+                        "step_error": reference.step_error,
+                        "continuum_peak": reference.continuum_peak,
+                        "extra": extra,
+                    })
+                };
+                let at_peak = reference.ratio_at(strain[peak]);
+                checks.push(
                     Check::compare(
-                        "stress_strain_driven",
+                        "peak_stress_ratio_exact",
                         "1",
                         params.clone(),
-                        driven.deviation,
-                        0.0,
-                        Tolerance::absolute(tol.strain_driven + driven.interpolation),
-                        tol.stated("strain_driven", tol.strain_driven, basis_strain_driven),
+                        ratio[peak],
+                        at_peak,
+                        rel(tol.exact),
+                        tol.stated("exact", tol.exact, basis_exact),
                     )
-                    .with_detail(json!({
-                        "interpolation_bound": driven.interpolation,
-                        "worst_sample": driven.sample,
-                        "worst_component": driven.component,
-                    })),
-                    tol.strain_driven,
-                    driven.interpolation,
-                    "for the interpolation between samples",
+                    .with_detail(exact_detail(json!({
+                        "axial_strain": strain[peak],
+                        // What the deformed-cell value leaves out, from both sides.
+                        "friction_slip_angle_deg": {
+                            "reference": reference.misalignment_at(strain[peak]).to_degrees(),
+                            "run": run
+                                .series
+                                .column("friction_slip_angle")
+                                .map(|a| a[peak])
+                                .filter(|a| a.is_finite()),
+                        },
+                    }))),
+                );
+                // Along the path, what the sample's own servo error does not explain.
+                let servo_now = col("servo_error")?;
+                let (mut excess, mut at) = (0.0f64, 0usize);
+                for i in 0..homogeneous.min(ratio.len()) {
+                    let d = (ratio[i] / reference.ratio_at(strain[i]) - 1.0).abs() - 2.0 * servo_now[i].abs();
+                    if d > excess {
+                        (excess, at) = (d, i);
+                    }
+                }
+                checks.push(
+                    Check::compare(
+                        "stress_ratio_path_exact",
+                        "1",
+                        params.clone(),
+                        excess,
+                        0.0,
+                        Tolerance::absolute(tol.exact),
+                        tol.stated("exact", tol.exact, basis_exact),
+                    )
+                    .with_detail(exact_detail(
+                        json!({"worst_sample": at, "axial_strain": strain[at]}),
+                    )),
+                );
+                // A cell the grader took from the reference itself drives nothing.
+                let own_cell = !run
+                    .summary
+                    .get("derived")
+                    .and_then(Value::as_array)
+                    .is_some_and(|d| d.iter().any(|x| x.as_str().is_some_and(|x| x.starts_with("lx "))));
+                let driven = own_cell
+                    .then(|| super::exact::strain_driven_deviation(spec, &this, &run.series, homogeneous))
+                    .flatten();
+                if let Some(driven) = driven {
+                    checks.push(added(
+                        Check::compare(
+                            "stress_strain_driven",
+                            "1",
+                            params.clone(),
+                            driven.deviation,
+                            0.0,
+                            Tolerance::absolute(tol.strain_driven + driven.interpolation),
+                            tol.stated("strain_driven", tol.strain_driven, basis_strain_driven),
+                        )
+                        .with_detail(json!({
+                            "interpolation_bound": driven.interpolation,
+                            "worst_sample": driven.sample,
+                            "worst_component": driven.component,
+                        })),
+                        tol.strain_driven,
+                        driven.interpolation,
+                        "for the interpolation between samples",
+                    ));
+                }
+            }
+            if let Some(mismatch) = wall_stress_mismatch(&this.spec(spec), &this, &run.series) {
+                checks.push(Check::compare(
+                    "wall_stress_mismatch",
+                    "1",
+                    params,
+                    mismatch,
+                    0.0,
+                    Tolerance::absolute(tol.walls),
+                    tol.stated("walls", tol.walls, basis_walls),
                 ));
             }
-        }
-        if let Some(mismatch) = wall_stress_mismatch(&this.spec(spec), &this, &run.series) {
-            checks.push(Check::compare(
-                "wall_stress_mismatch",
-                "1",
-                params,
-                mismatch,
-                0.0,
-                Tolerance::absolute(tol.walls),
-                tol.stated("walls", tol.walls, basis_walls),
-            ));
-        }
+            Ok(checks)
+        })
+        .collect();
+    let mut checks = Vec::new();
+    for run in per_run {
+        checks.extend(run?);
     }
     Ok(checks)
 }
