@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use serde_json::json;
 
 use crate::cases;
@@ -68,20 +69,32 @@ pub fn run(
         .map(|f| f.spec.plan(threads).particle_steps.max(1.0) as u64)
         .collect();
     let bar = progress_bar(shares.iter().fold(0u64, |a, b| a.saturating_add(*b)));
-    let mut produced = Vec::new();
-    let mut planned_so_far = 0;
-    for (file, share) in files.iter().zip(&shares) {
-        bar.set_message(file.spec.common().id.clone());
-        let started = Instant::now();
-        let (result, outcome) = run_case(file, &bar);
-        planned_so_far = share.saturating_add(planned_so_far);
-        bar.set_position(bar.position().max(planned_so_far));
-        let case = Produced::new(file, result, outcome, started.elapsed().as_secs_f64());
-        let line = case.line();
-        // Verdicts go to stdout, above the bar where there is one.
-        bar.suspend(|| println!("{line}"));
-        produced.push(case);
-    }
+    // The cases run side by side (each also runs its own runs side by side), so that one case's
+    // judging and figures overlap another's simulations. Verdicts print in the cases' order.
+    let planned_so_far = std::sync::atomic::AtomicU64::new(0);
+    let lines = std::sync::Mutex::new((0usize, vec![None; files.len()]));
+    let produced: Vec<Produced> = files
+        .par_iter()
+        .zip(&shares)
+        .enumerate()
+        .map(|(index, (file, share))| {
+            bar.set_message(file.spec.common().id.clone());
+            let started = Instant::now();
+            let (result, outcome) = run_case(file, &bar);
+            let so_far = planned_so_far.fetch_add(*share, std::sync::atomic::Ordering::Relaxed) + share;
+            bar.set_position(bar.position().max(so_far));
+            let case = Produced::new(file, result, outcome, started.elapsed().as_secs_f64());
+            let mut lines = lines.lock().unwrap_or_else(|e| e.into_inner());
+            let (next, ready) = &mut *lines;
+            ready[index] = Some(case.line());
+            while let Some(Some(line)) = ready.get(*next) {
+                // Verdicts go to stdout, above the bar where there is one.
+                bar.suspend(|| println!("{line}"));
+                *next += 1;
+            }
+            case
+        })
+        .collect();
     bar.finish_and_clear();
     finish(claim, out, produced, command, None, Vec::new())
 }
