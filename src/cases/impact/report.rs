@@ -609,6 +609,17 @@ pub fn present(spec: &ImpactSpec, outcome: &Outcome, checks: &[Check]) -> Presen
         spec,
         outcome,
         [
+            "oblique-angle",
+            "Rebound angle of an oblique impact",
+            "Chung & Ooi's test 4 as they draw it: the centre's rebound angle from the normal, tan θ' = v_x'/v_z', against the incidence. In gross sliding tan θ' = (tan θ − μ (1 + e))/e; where the rigid sphere leaves rolling, (5/7) tan θ / e. The marker is where the two meet.",
+        ],
+        Axis::linear("rebound angle θ'", "deg"),
+        |_, after| (after[0] / after[1].abs()).atan().to_degrees(),
+    ));
+    figures.extend(oblique_figure(
+        spec,
+        outcome,
+        [
             "oblique-spin",
             "Spin after an oblique impact",
             "Chung & Ooi's test 4: the spin the friction impulse leaves, μ (1 + e) M v_z r / I in gross sliding. At steeper incidence the rigid theory lets the contact point stop slipping and leave rolling; a compliant tangential spring instead stores and returns part of that impulse, so codes differ from the rigid line there (Maw, Barber & Fawcett 1976), and those runs are shown, not checked.",
