@@ -296,6 +296,10 @@ fn a_liggghts_style_fcc_series_grades_from_its_stresses_and_box() {
             .map(|c| c.simulated)
             .collect::<Vec<_>>()
     };
+    // The box's height alone gives the layer spacing that the strain-driven check reads.
+    let driven = |cs: &[Check]| cs.iter().filter(|c| c.quantity == "stress_strain_driven").count();
+    assert_eq!(driven(&graded), driven(&checks));
+    assert!(driven(&graded) > 0);
     // The peaks are read from the same stresses: the same numbers, though in MPa and negated.
     let (ours, theirs) = (peak(&checks), peak(&graded));
     assert_eq!(ours.len(), theirs.len());

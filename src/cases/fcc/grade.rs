@@ -232,6 +232,10 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
             "the cell lengths lx, ly and lz (or layer_spacing) go together: give all three or none".into()
         });
     }
+    if series.index("layer_spacing").is_none() && !bounded && !walls {
+        // The strain-driven check reads the layer spacing: without it that check would vanish.
+        put(series, "layer_spacing", "m", "lz / layers", h.clone(), EXACT)?;
+    }
     if let Some(i) = (0..n).find(|&i| !(lx[i] > 0.0 && ly[i] > 0.0 && h[i] > 0.0)) {
         return Err(format!(
             "sample {}: the cell lengths must be positive (lx {:e}, ly {:e}, layer spacing {:e} m)",
