@@ -414,16 +414,20 @@ mod tests {
         assert_eq!(c.normal_damping, 0.0);
     }
 
-    #[test]
-    fn tangential_force_is_capped_and_history_consistent() {
+    /// A linear contact of cap 0.3 × 1e6 × 1e-9 N, no history, slipping at 1 m/s along x.
+    fn sliding_spring(damping_ratio: f64) -> (LinearSpring, Vector3<f64>, ContactGeometry) {
         let law = LinearSpring {
             normal_stiffness: 1e6,
             shear_stiffness: 1e5,
-            damping_ratio: 0.0,
+            damping_ratio,
             friction: 0.3,
         };
-        let mut history = Vector3::zeros();
-        let geo = geometry(Vector3::new(1.0, 0.0, 0.0));
+        (law, Vector3::zeros(), geometry(Vector3::new(1.0, 0.0, 0.0)))
+    }
+
+    #[test]
+    fn tangential_force_is_capped_and_history_consistent() {
+        let (law, mut history, geo) = sliding_spring(0.0);
         let f = resolve(&law, &geo, &mut history, 1e-3);
         // Spring: 1e5 N/m × 1e-3 m = 100 N, cap 0.3 × 1e6 × 1e-9 N.
         assert!(f.sliding);
@@ -436,14 +440,7 @@ mod tests {
     fn a_damped_sliding_contact_keeps_its_spring_on_the_caps_side() {
         // The dashpot alone (γ v_t) exceeds μN: the spring must still pull against the slip, so
         // that a stiffer spring next step cannot turn the friction forward.
-        let law = LinearSpring {
-            normal_stiffness: 1e6,
-            shear_stiffness: 1e5,
-            damping_ratio: 0.7,
-            friction: 0.3,
-        };
-        let mut history = Vector3::zeros();
-        let geo = geometry(Vector3::new(1.0, 0.0, 0.0));
+        let (law, mut history, geo) = sliding_spring(0.7);
         let gamma = law
             .coefficients(geo.overlap, geo.eff_radius, geo.eff_mass)
             .tangential_damping;
