@@ -12,6 +12,15 @@ use crate::cases;
 use crate::cases::{CaseFile, Registry, RunOptions};
 use crate::results::{CaseHead, CaseResult, Machine, Results, Status, Tool, SCHEMA};
 
+/// A line on stdout; a closed stdout (`demverify run | head`) must not stop a run before its
+/// report is written.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 /// Exit codes: every check passed, some check failed, bad input or usage.
 pub const EXIT_PASS: u8 = 0;
 pub const EXIT_FAIL: u8 = 1;
@@ -89,7 +98,7 @@ pub fn run(
             ready[index] = Some(case.line());
             while let Some(Some(line)) = ready.get(*next) {
                 // Verdicts go to stdout, above the bar where there is one.
-                bar.suspend(|| println!("{line}"));
+                bar.suspend(|| say!("{line}"));
                 *next += 1;
             }
             case
@@ -215,7 +224,7 @@ fn finish(
         eprintln!("error: {}: cannot write the output folder: {e}", out.display());
         return EXIT_OUTPUT;
     }
-    println!(
+    say!(
         "wrote {}, {} and {}",
         out.join("index.html").display(),
         out.join("results.json").display(),
@@ -279,7 +288,7 @@ pub fn grade(
     if let Some(p) = case.presentation.as_mut() {
         p.tables.insert("numerics".into(), code.numerics_table());
     }
-    println!("{}", case.line());
+    say!("{}", case.line());
     finish(claim, out, vec![case], command, Some(code), Vec::new())
 }
 
@@ -423,7 +432,7 @@ pub fn package(report: &Path, meta: &Path, out: &Path, inputs: Option<&Path>) ->
     });
     match written {
         Ok(()) => {
-            println!("wrote {} ({} bytes)", out.display(), bytes.len());
+            say!("wrote {} ({} bytes)", out.display(), bytes.len());
             EXIT_PASS
         }
         Err(e) => {
@@ -438,7 +447,7 @@ pub fn package(report: &Path, meta: &Path, out: &Path, inputs: Option<&Path>) ->
 pub fn verify_package(registry: &Registry, package: &Path) -> u8 {
     let problems = crate::package::verify(registry, package);
     if problems.is_empty() {
-        println!("{}: verified", package.display());
+        say!("{}: verified", package.display());
         return EXIT_PASS;
     }
     for p in &problems {
@@ -467,7 +476,7 @@ pub fn compare(registry: &Registry, reports: &[PathBuf], out: &Path) -> u8 {
         eprintln!("error: {}: cannot write the output folder: {e}", out.display());
         return EXIT_OUTPUT;
     }
-    println!("wrote {}", out.join("index.html").display());
+    say!("wrote {}", out.join("index.html").display());
     EXIT_PASS
 }
 
@@ -481,7 +490,7 @@ pub fn list(paths: &[PathBuf], full: bool) -> u8 {
                 let c = f.spec.common();
                 let plan = f.spec.plan(threads);
                 let refused = crate::plan::refusal(&plan, threads, crate::plan::machine_memory()).is_some();
-                println!(
+                say!(
                     "{:<40} {:<14} {:>8}{}  {}",
                     c.id,
                     c.kind,
@@ -530,7 +539,7 @@ pub fn bench_incline(steps: u64) -> u8 {
         None => return EXIT_INPUT,
     };
     let wall = cases::incline::time_steps(&spec, 20.0, steps, BENCH_REPEATS);
-    println!(
+    say!(
         "{}",
         json!({
             "bench": "incline",
@@ -654,7 +663,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
             let particles = r.summary["particles"].as_u64().unwrap_or(0);
             // The shear loop runs steps + 1 force evaluations.
             let steps = r.summary["shear_steps"].as_u64().unwrap_or(0) + 1;
-            println!(
+            say!(
                 "{}",
                 json!({
                     "bench": "fcc",
@@ -740,7 +749,7 @@ pub fn export(registry: &Registry, paths: &[PathBuf], engine_name: &str, out: &P
         return EXIT_OUTPUT;
     }
     let decks: usize = exported.iter().map(|c| c.decks.len()).sum();
-    println!(
+    say!(
         "wrote {decks} {} decks for {} case{} and {}",
         engine.name(),
         exported.len(),
@@ -858,7 +867,7 @@ pub fn run_engine(
             p.tables.insert("numerics".into(), c.numerics_table());
         }
         let line = case_done.line();
-        bar.suspend(|| println!("{line}"));
+        bar.suspend(|| say!("{line}"));
         produced.push(case_done);
     }
     bar.finish_and_clear();

@@ -427,3 +427,24 @@ fn a_repeated_sweep_value_is_refused() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_closed_stdout_does_not_stop_a_run_before_its_report() {
+    // `demverify run | head -0`: the verdict lines find the pipe closed.
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "small.toml", SMALL);
+    let out = dir.path().join("report");
+    let mut child = demverify()
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0));
+    assert!(out.join("results.json").is_file() && out.join("index.html").is_file());
+}
