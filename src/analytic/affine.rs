@@ -205,6 +205,19 @@ pub fn stress_path(
     strain: f64,
     increment: f64,
 ) -> Result<Vec<PathPoint>, String> {
+    stress_path_until(lattice, p0, conditions, rate, strain, increment, f64::INFINITY)
+}
+
+/// `stress_path`'s increments, stopped after the first point beyond the axial strain `until`.
+pub fn stress_path_until(
+    lattice: &Lattice,
+    p0: f64,
+    conditions: Conditions,
+    rate: f64,
+    strain: f64,
+    increment: f64,
+    until: f64,
+) -> Result<Vec<PathPoint>, String> {
     let start = lattice.isotropic(p0);
     let (_, first) = lattice.advance(&start, start.spacing, [0.0; 3]);
     let h0 = start.spacing[2];
@@ -309,6 +322,9 @@ pub fn stress_path(
             state,
             response,
         });
+        if eps > until {
+            break;
+        }
     }
     Ok(path)
 }

@@ -96,12 +96,16 @@ pub fn reference(spec: &FccSpec, run: &RunSpec) -> Option<Result<Reference, Stri
     // A little beyond the run's strain: its last sample is at most a step past it.
     let strain = seen.axial_strain * (1.0 + 1e-3) + 2.0 * increment;
     let p0 = seen.confining_stress;
-    let path = |inc: f64| affine::stress_path(&lattice, p0, conditions(run), rate, strain, inc);
+    let path = |inc: f64, until: f64| {
+        affine::stress_path_until(&lattice, p0, conditions(run), rate, strain, inc, until)
+    };
     Some((|| {
-        let coarse = path(increment)?;
-        let fine = path(0.5 * increment)?;
-        let peak = |p: &[PathPoint]| affine::peak(p).expect("a path has its start").ratio();
+        let coarse = path(increment, f64::INFINITY)?;
         let top = affine::peak(&coarse).expect("a path has its start").axial_strain;
+        // The half-step path serves the peak and the step error up to it: a few steps past the
+        // coarse peak hold the fine one.
+        let fine = path(0.5 * increment, top + 8.0 * increment)?;
+        let peak = |p: &[PathPoint]| affine::peak(p).expect("a path has its start").ratio();
         // fine[2i] is at coarse[i]'s strain.
         let step_error = coarse
             .iter()
