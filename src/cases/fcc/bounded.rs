@@ -438,26 +438,14 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                 |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2),
             );
             let strain = 1.0 - (world.walls[1].point.z - world.walls[0].point.z) / gap0;
-            let mut row = vec![
+            let mut row = super::simulate::leading_columns(
                 strain,
-                szz / sxx,
-                syy / sxx,
-                if szz != sxx {
-                    (syy - sxx) / (szz - sxx)
-                } else {
-                    0.0
-                },
-                sxx,
-                syy,
-                szz,
-                lateral,
-                std::mem::take(&mut interval_error),
-                2.0 * contacts.0 as f64 / particles as f64,
-                if contacts.0 > 0 {
-                    contacts.1 as f64 / contacts.0 as f64
-                } else {
-                    0.0
-                },
+                [sxx, syy, szz],
+                [lateral, std::mem::take(&mut interval_error)],
+                (contacts.0, contacts.1),
+                particles as f64,
+            );
+            row.extend([
                 theta.to_degrees(),
                 corrected,
                 // The in-layer contacts are open at the peak: σyy/σxx is 1 by symmetry.
@@ -466,7 +454,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                 contacts.2,
                 // Axisymmetric: the friction lies along the sliding direction by symmetry.
                 0.0,
-            ];
+            ]);
             row.extend([
                 widths.x,
                 widths.y,

@@ -407,26 +407,14 @@ pub fn simulate_timed(
             };
             let corrected_intermediate = inter_layer_yy + y_force / (ax * h * sxx);
             let (touching, sliding) = (contacts.touching, contacts.sliding);
-            series.rows.push(vec![
+            let mut row = leading_columns(
                 strain,
-                szz / sxx,
-                syy / sxx,
-                if szz != sxx {
-                    (syy - sxx) / (szz - sxx)
-                } else {
-                    0.0
-                },
-                sxx,
-                syy,
-                szz,
-                servo_error,
-                std::mem::take(&mut interval_servo_error),
-                2.0 * touching as f64 / n,
-                if touching > 0 {
-                    sliding as f64 / touching as f64
-                } else {
-                    0.0
-                },
+                [sxx, syy, szz],
+                [servo_error, std::mem::take(&mut interval_servo_error)],
+                (touching, sliding),
+                n,
+            );
+            row.extend([
                 theta.to_degrees(),
                 corrected,
                 corrected_intermediate,
@@ -434,6 +422,7 @@ pub fn simulate_timed(
                 contacts.elastic,
                 contacts.misalignment.to_degrees(),
             ]);
+            series.rows.push(row);
             let row = series.rows.last_mut().expect("just pushed");
             row.extend([cell.lengths.x, cell.lengths.y, h, rate.x, rate.y, rate.z]);
             if walls {
@@ -612,4 +601,37 @@ fn stopped_run(spec: &FccSpec, run: &RunSpec, error: &RunError) -> Run {
         series: Series::new(columns(spec.boundary)),
         summary,
     }
+}
+
+/// The columns every FCC series starts with: axial strain, σzz/σxx, σyy/σxx, b, the stresses, the
+/// servo's error at the sample and its largest since the last, the coordination number and the
+/// sliding fraction.
+pub(super) fn leading_columns(
+    strain: f64,
+    [sxx, syy, szz]: [f64; 3],
+    [servo, interval]: [f64; 2],
+    (touching, sliding): (usize, usize),
+    particles: f64,
+) -> Vec<f64> {
+    vec![
+        strain,
+        szz / sxx,
+        syy / sxx,
+        if szz != sxx {
+            (syy - sxx) / (szz - sxx)
+        } else {
+            0.0
+        },
+        sxx,
+        syy,
+        szz,
+        servo,
+        interval,
+        2.0 * touching as f64 / particles,
+        if touching > 0 {
+            sliding as f64 / touching as f64
+        } else {
+            0.0
+        },
+    ]
 }
