@@ -3,6 +3,7 @@
 //! grade` reads (with the `submission.toml` that maps its columns), and a script that runs them.
 
 pub mod lammps;
+pub mod liggghts;
 pub mod run;
 
 use std::path::PathBuf;
@@ -13,15 +14,17 @@ use crate::cases::CaseFile;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Engine {
     Lammps,
+    Liggghts,
 }
 
 impl Engine {
-    pub const ALLOWED: &'static str = "lammps";
+    pub const ALLOWED: &'static str = "lammps, liggghts";
 
     pub fn parse(name: &str) -> Result<Engine, String> {
         match name {
             "lammps" => Ok(Engine::Lammps),
-            "liggghts" | "yade" => Err(format!(
+            "liggghts" => Ok(Engine::Liggghts),
+            "yade" => Err(format!(
                 "--engine {name}: not written yet (allowed: {})",
                 Engine::ALLOWED
             )),
@@ -36,6 +39,23 @@ impl Engine {
     pub fn name(self) -> &'static str {
         match self {
             Engine::Lammps => "lammps",
+            Engine::Liggghts => "liggghts",
+        }
+    }
+
+    /// The code's own name, as reports give it.
+    pub fn code_name(self) -> &'static str {
+        match self {
+            Engine::Lammps => "LAMMPS",
+            Engine::Liggghts => "LIGGGHTS",
+        }
+    }
+
+    /// The code's binary and the variable of `run-all.sh` that overrides it.
+    pub fn program(self) -> (&'static str, &'static str) {
+        match self {
+            Engine::Lammps => ("lmp", "LMP"),
+            Engine::Liggghts => ("liggghts", "LIGGGHTS"),
         }
     }
 }
@@ -66,6 +86,7 @@ pub struct CaseExport {
 pub fn export_case(file: &CaseFile, engine: Engine) -> Result<CaseExport, String> {
     match engine {
         Engine::Lammps => lammps::export(file),
+        Engine::Liggghts => liggghts::export(file),
     }
 }
 
@@ -93,20 +114,22 @@ pub fn files(exports: &[CaseExport], engine: Engine) -> Vec<(PathBuf, Vec<u8>)> 
 pub const RUN_ALL: &str = "run-all.sh";
 
 /// `run-all.sh`: each deck in its case's folder, one after the other; a deck that fails is named
-/// and the others still run. `LMP` overrides the command (an MPI launch, another binary).
+/// and the others still run. `LMP` (LAMMPS) or `LIGGGHTS` overrides the command (an MPI launch,
+/// another binary); both codes take the same `-in`, `-log` and `-screen` options.
 pub fn run_all(exports: &[CaseExport], engine: Engine) -> String {
-    let Engine::Lammps = engine;
-    let mut s = String::from(
+    let (program, var) = engine.program();
+    let mut s = format!(
         "#!/bin/sh\n\
-         # Runs every deck of this export with LAMMPS, each in its case's folder, and says which failed.\n\
-         # LMP is the command: LMP=\"mpirun -np 8 lmp\" sh run-all.sh runs each deck on 8 MPI ranks.\n\
+         # Runs every deck of this export with {name}, each in its case's folder, and says which failed.\n\
+         # {var} is the command: {var}=\"mpirun -np 8 {program}\" sh run-all.sh runs each deck on 8 MPI ranks.\n\
          # Grade a case afterwards with the command printed for it.\n\
          cd \"$(dirname \"$0\")\" || exit 2\n\
-         LMP=${LMP:-lmp}\n\
+         {var}=${{{var}:-{program}}}\n\
          failed=0\n\
-         run() { # case folder, deck\n  \
-           (cd \"$1\" && $LMP -in \"$2\" -log \"${2%.in}.log\" -screen none) || { echo \"failed: $1/$2 (see $1/${2%.in}.log)\" >&2; failed=1; }\n\
-         }\n",
+         run() {{ # case folder, deck\n  \
+           (cd \"$1\" && ${var} -in \"$2\" -log \"${{2%.in}}.log\" -screen none) || {{ echo \"failed: $1/$2 (see $1/${{2%.in}}.log)\" >&2; failed=1; }}\n\
+         }}\n",
+        name = engine.code_name(),
     );
     for case in exports {
         for deck in &case.decks {

@@ -11,33 +11,46 @@ use super::{CaseExport, Engine};
 pub struct Launcher {
     pub program: String,
     pub ranks: usize,
+    pub engine: Engine,
 }
 
 impl Launcher {
     /// The engine's binary on PATH, or how to install it.
     pub fn find(engine: Engine, ranks: usize) -> Result<Launcher, String> {
-        let Engine::Lammps = engine;
-        let program = "lmp".to_string();
+        let (program, _) = engine.program();
+        let program = program.to_string();
         if !on_path(&program) {
-            return Err("lmp (LAMMPS) is not on PATH: install it (Debian, Ubuntu: apt-get install lammps) or put its binary on PATH as lmp".into());
+            return Err(match engine {
+                Engine::Lammps => "lmp (LAMMPS) is not on PATH: install it (Debian, Ubuntu: apt-get install lammps) or put its binary on PATH as lmp".into(),
+                Engine::Liggghts => "liggghts (LIGGGHTS) is not on PATH: install it (Debian, Ubuntu: apt-get install liggghts) or put its binary on PATH as liggghts".into(),
+            });
         }
         if ranks > 1 && !on_path("mpirun") {
             return Err(format!(
                 "--np {ranks}: mpirun is not on PATH (Debian, Ubuntu: apt-get install openmpi-bin)"
             ));
         }
-        Ok(Launcher { program, ranks })
+        Ok(Launcher {
+            program,
+            ranks,
+            engine,
+        })
     }
 
-    /// The version line `lmp -h` prints ("29 Sep 2021 - Update 2").
+    /// The version `-h` prints: LAMMPS' date line ("29 Sep 2021 - Update 2"), LIGGGHTS' first
+    /// line ("LIGGGHTS-PUBLIC 3.8.0, compiled ...").
     pub fn version(&self) -> String {
         let out = Command::new(&self.program).arg("-h").output();
         let text = out
             .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
             .unwrap_or_default();
-        text.lines()
-            .find_map(|l| l.split_once("Simulator - ").map(|(_, v)| v.trim().to_string()))
-            .unwrap_or_else(|| "unknown (lmp -h gave no version)".into())
+        let found = match self.engine {
+            Engine::Lammps => text
+                .lines()
+                .find_map(|l| l.split_once("Simulator - ").map(|(_, v)| v.trim().to_string())),
+            Engine::Liggghts => liggghts_version(&text),
+        };
+        found.unwrap_or_else(|| format!("unknown ({} -h gave no version)", self.program))
     }
 
     fn command(&self) -> Command {
@@ -125,4 +138,27 @@ pub fn stamped_submission(case: &CaseExport, version: &str, launcher: &Launcher)
         }
     }
     out
+}
+
+/// The version in LIGGGHTS' `-h` banner: "LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled ...)".
+pub fn liggghts_version(text: &str) -> Option<String> {
+    text.lines().find_map(|l| {
+        l.split_once("(Version ")
+            .map(|(_, v)| v.trim_end().trim_end_matches(')').trim().to_string())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn liggghts_banner_gives_its_version() {
+        let v = super::liggghts_version(
+            "LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled 2022-01-26-19:42:32 by buildd, git commit unknown)\n\nCommand line options:\n",
+        );
+        assert_eq!(
+            v.as_deref(),
+            Some("LIGGGHTS-PUBLIC 3.8.0, compiled 2022-01-26-19:42:32 by buildd, git commit unknown")
+        );
+        assert_eq!(super::liggghts_version("nothing"), None);
+    }
 }

@@ -1,0 +1,118 @@
+//! The exported LIGGGHTS decks: written for every run, refused where they cannot run the case, and
+//! run through real `liggghts` and graded (a short incline). CI installs LIGGGHTS, so there a
+//! missing `liggghts` fails instead of skipping.
+
+use std::path::Path;
+use std::process::Command;
+
+fn demverify() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_demverify"))
+}
+
+const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
+
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
+}
+
+/// Whether `liggghts` can run here; in CI it must.
+fn liggghts() -> bool {
+    let found = on_path("liggghts");
+    if !found && std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true and liggghts is not on PATH: .ci/run installs Debian's liggghts");
+    }
+    if !found {
+        eprintln!("liggghts not on PATH: the LIGGGHTS run is skipped (apt-get install liggghts)");
+    }
+    found
+}
+
+fn results(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn export_writes_every_run_s_deck_with_the_traps_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("decks");
+    let status = demverify()
+        .args(["export", "--engine", "liggghts", INCLINE, "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let incline = std::fs::read_to_string(out.join("incline-sphere-short/friction_20deg.in")).unwrap();
+    assert!(incline.contains("hard_particles yes\n"), "{incline}");
+    assert!(incline.contains("youngsModulus peratomtype 6e10\n"));
+    assert!(incline.contains("coefficientRestitution peratomtypepair 1 5.1e-2\n"));
+    assert!(incline.contains("primitive type 1 zplane 0.0 limitForce on\n"));
+    // The step-0 row, and the fix appending rather than truncating.
+    assert!(incline.contains("run 0\n"));
+    assert!(incline.contains("append friction_20deg.txt screen no\nrun 200000\n"));
+    assert!(out.join("incline-sphere-short/submission.toml").is_file());
+    let script = std::fs::read_to_string(out.join("run-all.sh")).unwrap();
+    assert!(script.contains("LIGGGHTS=${LIGGGHTS:-liggghts}"), "{script}");
+    assert!(script.contains("run incline-sphere-short friction_10deg.in"));
+}
+
+#[test]
+fn a_case_the_decks_cannot_run_is_refused_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    for (case, why) in [
+        ("cases/incline-disk-kebray1995.toml", "2D disk"),
+        ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
+        ("cases/fcc-truetriaxial-barreto2009.toml", "true_triaxial"),
+    ] {
+        let out = dir.path().join("x");
+        let o = demverify()
+            .args(["export", "--engine", "liggghts", case, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(case) && err.contains(why), "{err}");
+        assert!(!out.exists(), "nothing written");
+    }
+}
+
+#[test]
+fn liggghts_runs_the_exported_decks_and_they_pass() {
+    if !liggghts() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let o = demverify()
+        .args(["run", "--engine", "liggghts", INCLINE, "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    let r = results(&out);
+    assert_eq!(r["verdict"]["status"], "pass", "{text}");
+    assert!(r["code"]["name"] == "LIGGGHTS");
+    assert!(
+        r["code"]["version"].as_str().unwrap().contains("3.8"),
+        "{}",
+        r["code"]
+    );
+    assert!(out
+        .join("liggghts/incline-sphere-short/friction_10deg.log")
+        .is_file());
+}
+
+#[test]
+fn run_engine_without_liggghts_says_how_to_install_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = demverify()
+        .args(["run", "--engine", "liggghts", INCLINE, "--out"])
+        .arg(dir.path().join("r"))
+        .env("PATH", dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("apt-get install liggghts"), "{err}");
+}
