@@ -1,5 +1,5 @@
 //! The exported LIGGGHTS decks: written for every run, refused where they cannot run the case, and
-//! run through real `liggghts` and graded (a short incline). CI installs LIGGGHTS, so there a
+//! run through real `liggghts` and graded (a short incline, a small FCC cell on 1 and 2 MPI ranks). CI installs LIGGGHTS, so there a
 //! missing `liggghts` fails instead of skipping.
 
 use std::path::Path;
@@ -10,6 +10,7 @@ fn demverify() -> Command {
 }
 
 const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
+const FCC: &str = "tests/fixtures/lammps-fcc-small.toml";
 
 fn on_path(program: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
@@ -36,7 +37,7 @@ fn export_writes_every_run_s_deck_with_the_traps_said() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("decks");
     let status = demverify()
-        .args(["export", "--engine", "liggghts", INCLINE, "--out"])
+        .args(["export", "--engine", "liggghts", INCLINE, FCC, "--out"])
         .arg(&out)
         .status()
         .unwrap();
@@ -49,10 +50,22 @@ fn export_writes_every_run_s_deck_with_the_traps_said() {
     // The step-0 row, and the fix appending rather than truncating.
     assert!(incline.contains("run 0\n"));
     assert!(incline.contains("append friction_20deg.txt screen no\nrun 200000\n"));
-    assert!(out.join("incline-sphere-short/submission.toml").is_file());
+    let fcc = std::fs::read_to_string(out.join("fcc-triaxial-small/axisymmetric_mu0p3.in")).unwrap();
+    assert!(fcc.contains("remap v\n") && !fcc.contains("remap x\n"));
+    assert!(fcc.contains("fix move all nve\n"), "rotations blocked");
+    assert!(fcc.contains("fix kick all addforce"));
+    assert!(fcc.contains("compute p all pressure temp virial\n"));
+    assert!(fcc.contains("region box block 0 4 0 4 0 2 units lattice\n"));
+    // No fix halt in LIGGGHTS: runs of one sample, each followed by the catch.
+    assert!(!fcc.contains("all halt") && !fcc.contains("elapsed>"));
+    assert!(fcc.contains("pre no post no\n"));
+    for case in ["incline-sphere-short", "fcc-triaxial-small"] {
+        assert!(out.join(case).join("submission.toml").is_file());
+    }
     let script = std::fs::read_to_string(out.join("run-all.sh")).unwrap();
     assert!(script.contains("LIGGGHTS=${LIGGGHTS:-liggghts}"), "{script}");
     assert!(script.contains("run incline-sphere-short friction_10deg.in"));
+    assert!(script.contains("run fcc-triaxial-small axisymmetric_mu0p3.in"));
 }
 
 #[test]
@@ -84,7 +97,7 @@ fn liggghts_runs_the_exported_decks_and_they_pass() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let o = demverify()
-        .args(["run", "--engine", "liggghts", INCLINE, "--out"])
+        .args(["run", "--engine", "liggghts", INCLINE, FCC, "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -101,6 +114,49 @@ fn liggghts_runs_the_exported_decks_and_they_pass() {
     assert!(out
         .join("liggghts/incline-sphere-short/friction_10deg.log")
         .is_file());
+    let fcc = r["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "fcc-triaxial-small")
+        .unwrap();
+    let quantities: Vec<&str> = fcc["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["quantity"].as_str().unwrap())
+        .collect();
+    for q in [
+        "peak_stress_ratio_exact",
+        "stress_strain_driven",
+        "servo_stress_error",
+    ] {
+        assert!(quantities.contains(&q), "{quantities:?}");
+    }
+    let peak = |case: &serde_json::Value| {
+        case["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["quantity"] == "peak_stress_ratio_exact")
+            .unwrap()["simulated"]
+            .as_f64()
+            .unwrap()
+    };
+    if on_path("mpirun") {
+        // Two ranks grade the same as one, to round-off.
+        let out2 = dir.path().join("report2");
+        let o = demverify()
+            .args(["run", "--engine", "liggghts", "--np", "2", FCC, "--out"])
+            .arg(&out2)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let r2 = results(&out2);
+        assert_eq!(r2["verdict"]["status"], "pass");
+        let (one, two) = (peak(fcc), peak(&r2["cases"][0]));
+        assert!((one / two - 1.0).abs() < 1e-10, "{one} {two}");
+    }
 }
 
 #[test]

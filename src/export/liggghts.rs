@@ -12,17 +12,27 @@
 //!   force (exact), not from its torque;
 //! - `fix wall/gran` must be given the wall's atom type (`primitive type 1`), which is what makes the
 //!   wall's E* the case's for a wall of the sphere's material;
-//! - `create_atoms single` takes lattice units unless `units box`.
+//! - `create_atoms single` takes lattice units unless `units box`, and regions default to box units
+//!   (a lattice region must say `units lattice`);
+//! - `fix print` writes no row at step 0, which the incline's integrated rotation and the FCC's
+//!   strain-driven replay start from: a `run 0` and a `print` write it, and the fix appends;
+//! - `compute pressure` takes no NULL temperature: a `compute temp` is named, `virial` leaves it out;
+//! - `fix deform ... remap x` moves the spheres with the cell, so the tangential springs never see
+//!   the deformation: `remap v` with the affine velocity field, as the LAMMPS decks;
+//! - there is no stress servo and no `fix halt`: the LAMMPS decks' servo is ported, and the runs are
+//!   cut into runs of one step (the settling) or one sample (the shear), each followed by the
+//!   check; the later ones `pre no`, since a setup would make `fix deform`'s variable lengths
+//!   changes from that run's cell, and the servo counts `step`, since `elapsed` restarts per run.
 //!
 //! Not avoidable in a deck: LIGGGHTS tests the spring alone against μ Fn and, below the cap, adds
 //! the tangential dashpot unbounded, so spring plus dashpot can exceed μ Fn in the first steps of a
 //! contact, where this engine caps their sum.
 
-use super::{num, CaseExport, Deck};
+use super::{lammps, num, CaseExport, Deck};
 use crate::analytic::hertz;
 use crate::analytic::incline::Shape;
 use crate::cases::common::ContactSpec;
-use crate::cases::fcc::{Boundary, FccSpec, Mode};
+use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
 use crate::cases::incline::{InclineSpec, InitialState};
 use crate::cases::CaseFile;
 
@@ -262,7 +272,8 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
     Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
 }
 
-/// The periodic FCC cell: what the decks cannot run is refused first.
+/// The periodic FCC cell, axisymmetric, one deck per run; what the decks cannot run is refused
+/// first.
 fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.boundary != Boundary::Periodic {
         let name = match spec.boundary {
@@ -282,7 +293,265 @@ fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.modes.contains(&Mode::PlaneStrain) {
         return Err("mode plane_strain: the decks write no kinetic and elastic energies, which the judge needs to stop where the lattice leaves the homogeneous path after a plane-strain peak".into());
     }
-    Err("the periodic FCC cell: no LIGGGHTS deck yet (its servo needs `fix halt`, which LIGGGHTS 3.8 lacks, replaced)".into())
+    if spec.restitution < 1.0 {
+        restitution_ok(spec.restitution)?;
+    }
+    let labels: Vec<String> = crate::cases::Case::expected_runs(spec)
+        .into_iter()
+        .map(|(l, _)| l)
+        .collect();
+    let mut decks = Vec::new();
+    for (run, label) in spec.runs().iter().zip(labels) {
+        decks.push(fcc_deck(spec, run, &label)?);
+    }
+    let runs: Vec<(String, String)> = decks
+        .iter()
+        .map(|d| (d.label.clone(), d.output.clone()))
+        .collect();
+    let columns = [
+        ("axial_strain", "1"),
+        ("sxx", "Pa"),
+        ("syy", "Pa"),
+        ("szz", "Pa"),
+        ("lx", "m"),
+        ("ly", "m"),
+        ("layer_spacing", "m"),
+        ("strain_rate_x", "1/s"),
+        ("strain_rate_y", "1/s"),
+        ("strain_rate_z", "1/s"),
+        ("servo_error_max", "1"),
+    ];
+    let (e_star, g_star) = lammps::moduli(spec.youngs_modulus, spec.poisson_ratio);
+    let settings = [
+        (
+            "contact_model",
+            format!(
+                "pair gran model hertz tangential history limitForce on (E = {}, ν = {}: E* = {} Pa, 8 G* = {} Pa), rotations blocked (fix nve)",
+                num(spec.youngs_modulus),
+                num(spec.poisson_ratio),
+                num(e_star),
+                num(8.0 * g_star)
+            ),
+        ),
+        ("integrator", "velocity Verlet (fix nve: translations only)".into()),
+        (
+            "cell",
+            "fix deform remap v, the spheres given the affine velocity field and kicked with its changes".into(),
+        ),
+        (
+            "servo",
+            format!("hand-written: lateral strain per step += g/K' (e + Δe), g = {}, K' the isotropic lattice's lateral stiffness over p0", lammps::SERVO_GAIN),
+        ),
+        (
+            "servo_error_max",
+            "an upper bound of the largest |σ/p0 − 1| between samples: (Σ over the interval's steps of e^32)^(1/32), at most (steps per sample)^(1/32) times the largest".into(),
+        ),
+        (
+            "local_damping",
+            format!("not in LIGGGHTS: the case's {} is left out (on the affine lattice the out-of-balance forces it acts on are round-off)", spec.local_damping),
+        ),
+    ];
+    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+}
+
+fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
+    let spec = run.spec(case);
+    let (k, layers) = run.size;
+    let n = k * k * layers;
+    let (_, delta) = spec.isotropic_contact();
+    let spacing = spec.diameter - delta;
+    let dt = run.timestep(&spec);
+    let rate = run.strain_rate(&spec);
+    let (steps, every) = lammps::sampling(
+        (spec.axial_strain / (rate * dt)).ceil() as u64,
+        spec.output_points as u64,
+    )?;
+    let ramp = run.ramp_steps(&spec);
+    let p0 = spec.confining_stress;
+    let restitution = spec.restitution.min(1.0);
+    let stiffness = lammps::lateral_stiffness(&spec, Mode::Axisymmetric);
+    let gain = lammps::SERVO_GAIN * p0 / stiffness;
+    let settle = lammps::SETTLE_STEPS;
+    let output = format!("{label}.txt");
+    let mut d = header(
+        &case.common.title,
+        &case.common.id,
+        label,
+        &format!(
+            "FCC lattice of {k} x {k} x {layers} = {n} spheres (d = {} m, rho = {} kg/m^3), periodic cell, mu = {}, {} loading at p0 = {} Pa.",
+            num(spec.diameter),
+            num(spec.density),
+            run.mu,
+            run.mode.name(),
+            num(p0)
+        ),
+    );
+    let title =
+        "# axial_strain sxx syy szz lx ly layer_spacing strain_rate_x strain_rate_y strain_rate_z servo_error_max";
+    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${h} ${rx} ${ry} ${rzp} ${emax}";
+    d.push_str(PREAMBLE);
+    d.push_str(&format!(
+        "variable p0 equal {p0}\n\
+         variable rate equal {rate}\n\
+         variable ramp equal {ramp}\n\
+         variable nsteps equal {steps}\n\
+         boundary p p p\n\
+         # Square layers normal to z, layers a/sqrt(2) apart and every other one shifted by (a/2, a/2): all 12\n\
+         # contacts at the spacing a = d - delta0 = {a} m of the isotropic state at p0 (delta0 = {delta} m),\n\
+         # so the lattice starts in equilibrium at sigma = p0 and needs no consolidation.\n\
+         lattice custom {a} a1 1 0 0 a2 0 1 0 a3 0 0 {c} basis 0.25 0.25 0.25 basis 0.75 0.75 0.75\n\
+         # LIGGGHTS' regions default to box units: the lattice's are said.\n\
+         region box block 0 {k} 0 {k} 0 {half} units lattice\n\
+         create_box 1 box\n\
+         create_atoms 1 box\n\
+         variable made equal count(all)\n\
+         if \"${{made}} != {n}\" then \"print 'expected {n} spheres, the lattice made ${{made}}'\" \"quit\"\n\
+         set group all diameter {d} density {rho}\n\
+         {materials}\
+         # limitForce on: the case's normal force never pulls.\n\
+         pair_style gran model hertz tangential history limitForce on\n\
+         pair_coeff * *\n\
+         neighbor {skin} bin\n\
+         neigh_modify delay 0 every 1 check yes\n\
+         timestep {dt}\n\
+         variable lx0 equal $(lx)\n\
+         variable ly0 equal $(ly)\n\
+         variable lz0 equal $(lz)\n\
+         variable cx equal $(0.5*(xlo+xhi))\n\
+         variable cy equal $(0.5*(ylo+yhi))\n\
+         variable cz equal $(0.5*(zlo+zhi))\n\
+         # Rotations blocked, as the case: fix nve integrates translations only, so omega stays 0.\n\
+         # (The case's local damping {local} is not in LIGGGHTS; on the affine lattice the out-of-balance\n\
+         # forces it acts on are round-off.)\n\
+         fix move all nve\n\
+         # The stress: the virial alone, compression positive. LIGGGHTS' compute pressure needs a\n\
+         # temperature compute (it takes no NULL); `virial` leaves the kinetic part, which is not stress, out.\n\
+         compute temp all temp\n\
+         compute p all pressure temp virial\n\
+         # Overlaps, for the catch of an unstable run.\n\
+         compute pairs all pair/gran/local delta\n\
+         compute deepest all reduce max c_pairs[1]\n\
+         # The case's own runs consolidate until every |sigma_ii/p0 - 1| stays under 1e-9 for 50 steps. This\n\
+         # lattice starts in equilibrium; it is held at rest for {settle} steps and must stay within 1e-9 (above\n\
+         # the critical step velocity Verlet amplifies the round-off and it does not: caught, as the case's).\n\
+         # LIGGGHTS has no fix halt: the steps are runs of one step, each checked.\n\
+         fix rest all ave/time 1 1 1 c_p[1] c_p[2] c_p[3]\n\
+         variable unsettled equal (abs(f_rest[1]/${{p0}}-1)>1e-9)||(abs(f_rest[2]/${{p0}}-1)>1e-9)||(abs(f_rest[3]/${{p0}}-1)>1e-9)\n\
+         thermo_style custom step c_p[1] c_p[2] c_p[3]\n\
+         thermo {settle}\n\
+         run 1\n\
+         if \"${{unsettled}} > 0.5\" then \"jump SELF stopped\"\n\
+         variable s loop {rest}\n\
+         label settle\n\
+         run 1 pre no post no\n\
+         if \"${{unsettled}} > 0.5\" then \"jump SELF stopped\"\n\
+         next s\n\
+         jump SELF settle\n\
+         unfix rest\n\
+         reset_timestep 0\n\
+         fix p all ave/time 1 1 1 c_p[1] c_p[2] c_p[3]\n\
+         variable eps equal 1-lz/${{lz0}}\n\
+         variable lx equal lx\n\
+         variable ly equal ly\n\
+         variable h equal lz/{layers}\n\
+         variable sxx equal f_p[1]\n\
+         variable syy equal f_p[2]\n\
+         variable szz equal f_p[3]\n\
+         # LIGGGHTS' fix print writes no row at step 0, which the strain-driven replay starts from: a run\n\
+         # of no steps computes the stresses, and the row is printed with the rates that are zero before\n\
+         # the shear (the fix defined after it appends; one opened before would write over the row).\n\
+         run 0\n\
+         print \"{title}\" file {output} screen no\n\
+         print \"${{eps}} ${{sxx}} ${{syy}} ${{szz}} ${{lx}} ${{ly}} ${{h}} 0 0 0 0\" append {output} screen no\n",
+        a = num(spacing),
+        delta = num(delta),
+        c = num(std::f64::consts::SQRT_2),
+        half = layers / 2,
+        d = num(spec.diameter),
+        rho = num(spec.density),
+        materials = materials(spec.youngs_modulus, spec.poisson_ratio, restitution, run.mu),
+        skin = num(0.1 * spec.diameter),
+        dt = num(dt),
+        local = spec.local_damping,
+        rest = settle - 1,
+        title = title,
+        output = output,
+    ));
+    d.push_str(&format!(
+        "# The servo. Its error e = sigma/p0 - 1 (the mean of sxx and syy; x and y strain alike); the lateral\n\
+         # strain per step u follows u_n = u_(n-1) + g/K' (e_n + (e_n - e_(n-1))), K' = {kp} the isotropic\n\
+         # lattice's lateral stiffness over p0 and g = {g} (a step of a linear lattice's Newton correction,\n\
+         # stable while the true stiffness stays under 4/(3g) of K'). Its memory, u and e of the last step, is a\n\
+         # fix ave/time of one step. `step` counts the shear's steps (reset to 0 above): the run is cut into\n\
+         # runs of one sample each, and `elapsed` would restart with every one.\n\
+         variable e equal (c_p[1]+c_p[2])/(2*${{p0}})-1\n\
+         variable r equal (step>0)*(f_snap[1]+{gain}*(2*v_e-f_snap[2])/dt)\n\
+         # The axial true strain rate ramps up over the first {ramp} steps, as in the case's own runs.\n\
+         variable rz equal -${{rate}}*((step<${{ramp}})*step/${{ramp}}+(step>=${{ramp}}))\n\
+         variable rzp equal -${{rate}}*((step-1<${{ramp}})*(step>0)*(step-1)/${{ramp}}+(step-1>=${{ramp}}))\n\
+         # remap v keeps the spheres' velocities about the affine field, which they must carry: they start\n\
+         # at rest and every change of a rate is given to them as a kick m (r_n - r_(n-1)) (x - c)/dt at the\n\
+         # step that decides it (post_force, before the drift it governs). remap x, the obvious choice,\n\
+         # moves them with the cell instead, so their tangential springs never see the deformation and the\n\
+         # friction drops out.\n\
+         variable dr equal (step>0)*(v_r-f_snap[1])\n\
+         variable drz equal v_rz-v_rzp\n\
+         variable kx atom mass*v_dr/dt*(x-v_cx)\n\
+         variable ky atom mass*v_dr/dt*(y-v_cy)\n\
+         variable kz atom mass*v_drz/dt*(z-v_cz)\n\
+         fix kick all addforce v_kx v_ky v_kz\n\
+         # An upper bound of the largest |sigma/p0 - 1| since the last sample: the 32-norm over the interval's\n\
+         # steps (at most (2 x {every} steps)^(1/32) = {over:.3} times the largest).\n\
+         variable e32 equal (abs(c_p[1]/${{p0}}-1)/1e-3)^32+(abs(c_p[2]/${{p0}}-1)/1e-3)^32\n\
+         fix emax all ave/time 1 {every} {every} v_e32\n\
+         variable rx equal f_snap[1]\n\
+         variable ry equal f_snap[1]\n\
+         variable emax equal 1e-3*({every}*f_emax)^(1/32)\n\
+         fix out all print {every} \"{row}\" append {output} screen no\n\
+         fix snap all ave/time 1 1 1 v_r v_e\n\
+         # The cell for the next step, from the rates just decided: the spheres drift by u (x - c) in it.\n\
+         # fix deform's variable lengths are changes from the cell it had when it was defined: every run\n\
+         # after the first is `pre no`, so that it is not set up anew (a setup would take the cell of that\n\
+         # run's start).\n\
+         variable dlx equal lx*(1+f_snap[1]*dt)-${{lx0}}\n\
+         variable vlx equal f_snap[1]*lx\n\
+         variable dly equal ly*(1+f_snap[1]*dt)-${{ly0}}\n\
+         variable vly equal f_snap[1]*ly\n\
+         variable dlz equal lz*(1+v_rz*dt)-${{lz0}}\n\
+         variable vlz equal v_rz*lz\n\
+         fix cell all deform 1 x variable v_dlx v_vlx y variable v_dly v_vly z variable v_dlz v_vlz remap v\n\
+         # Caught unstable, as the case's own runs: an overlap beyond 5 % of the radius or a cell length off\n\
+         # by half, checked at every sample (LIGGGHTS has no fix halt).\n\
+         variable lost equal (c_deepest>{limit})||(abs(lx/${{lx0}}-1)>0.5)||(abs(lz/${{lz0}}-1)>0.5)\n\
+         thermo_style custom step v_eps v_e f_p[3] v_lost\n\
+         thermo {every}\n\
+         run {every}\n\
+         if \"${{lost}} > 0.5\" then \"jump SELF stopped\"\n\
+         variable chunk loop {chunks}\n\
+         label shear\n\
+         run {every} pre no post no\n\
+         if \"${{lost}} > 0.5\" then \"jump SELF stopped\"\n\
+         next chunk\n\
+         jump SELF shear\n\
+         jump SELF done\n\
+         label stopped\n\
+         # A run that stopped is a header without rows, which the grader reads as caught.\n\
+         print \"{title}\" file {output} screen no\n\
+         print \"stopped at step $(step): caught unstable\"\n\
+         label done\n",
+        kp = num(stiffness / p0),
+        g = lammps::SERVO_GAIN,
+        gain = num(gain),
+        over = (every as f64 * 2.0).powf(1.0 / 32.0),
+        limit = num(0.05 * spec.radius()),
+        chunks = steps / every - 1,
+    ));
+    Ok(Deck {
+        label: label.to_string(),
+        file: format!("{label}.in"),
+        output,
+        text: d,
+    })
 }
 
 fn submission(
