@@ -608,4 +608,24 @@ mod tests {
         assert!(text.contains("youngsModulus peratomtype 6e10\n"));
         assert!(text.contains("coefficientRestitution peratomtypepair 1 5.1e-2\n"));
     }
+
+    #[test]
+    fn the_incline_deck_writes_friction_from_the_force_and_the_weight() {
+        let text = include_str!("../../tests/fixtures/lammps-incline-short.toml");
+        let case = crate::cases::parse(std::path::Path::new("i.toml"), text).unwrap();
+        let spec = case.as_any().downcast_ref::<InclineSpec>().unwrap();
+        let (decks, submission) = incline(spec).unwrap();
+        let (m, _) = spec.mass_inertia();
+        let (g, b) = (spec.gravity, spec.angle());
+        let deck = &decks[0].text;
+        // m g sin β − f_x: the plane's friction, exact whatever the lever arm.
+        let line = format!("variable friction_force equal {}-fx[1]\n", num(m * g * b.sin()));
+        assert!(deck.contains(&line), "{deck}");
+        let line = format!("variable normal_force equal fz[1]+{}\n", num(m * g * b.cos()));
+        assert!(deck.contains(&line), "{deck}");
+        // tan 10° for the first run, and the box of four diameters, periodic in x and y.
+        assert!(deck.contains(&format!("peratomtypepair 1 {}\n", num(10f64.to_radians().tan()))));
+        assert!(deck.contains("region box block -2e-3 2e-3 -2e-3 2e-3 -1e-3 4e-3 units box\n"));
+        assert!(submission.contains("name = \"LIGGGHTS\""));
+    }
 }
