@@ -40,7 +40,12 @@ impl Launcher {
     /// The version `-h` prints: LAMMPS' date line ("29 Sep 2021 - Update 2"), LIGGGHTS' first
     /// line ("LIGGGHTS-PUBLIC 3.8.0, compiled ...").
     pub fn version(&self) -> String {
-        let out = Command::new(&self.program).arg("-h").output();
+        // `liggghts -h` writes log.liggghts into the working folder unless told `-log none`.
+        let mut command = Command::new(&self.program);
+        if self.engine == Engine::Liggghts {
+            command.args(["-log", "none"]);
+        }
+        let out = command.arg("-h").output();
         let text = out
             .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
             .unwrap_or_default();
