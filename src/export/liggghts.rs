@@ -1,0 +1,631 @@
+//! LIGGGHTS decks (`pair_style gran model hertz tangential history`, `fix wall/gran`), written for
+//! LIGGGHTS-PUBLIC 3.8.0 (Debian's `liggghts`). Its Hertz–Mindlin is the case's law itself: Fn = 4/3
+//! E* √(R* δ) δ, S_n = 2 E* √(R* δ), k_t = 8 G* √(R* δ), the dashpots −2√(5/6) β √(S m*) v with
+//! β = ln e/√(ln² e + π²), E* and G* formed per type pair from `youngsModulus` and `poissonsRatio`
+//! (the wall with its own type's), so nothing needs solving for. The traps of its input, each
+//! handled where it applies and said in the deck:
+//! - a Young's modulus above 1e9 Pa in SI units is refused unless `hard_particles yes`;
+//! - a `coefficientRestitution` at or below 0.05 is refused: such a case is refused here first;
+//! - the normal force pulls (negative, from the dashpot) unless `limitForce on`, and the wall's
+//!   settings come after its `primitive` arguments (before them, `primitive` is an error);
+//! - the torque's lever arm is r − δ/2, not r: the friction force is written from the sphere's
+//!   force (exact), not from its torque;
+//! - `fix wall/gran` must be given the wall's atom type (`primitive type 1`), which is what makes the
+//!   wall's E* the case's for a wall of the sphere's material;
+//! - `create_atoms single` takes lattice units unless `units box`, and regions default to box units
+//!   (a lattice region must say `units lattice`);
+//! - `fix print` writes no row at step 0, which the incline's integrated rotation and the FCC's
+//!   strain-driven replay start from: a `run 0` and a `print` write it, and the fix appends;
+//! - `compute pressure` takes no NULL temperature: a `compute temp` is named, `virial` leaves it out;
+//! - `fix deform ... remap x` moves the spheres with the cell, so the tangential springs never see
+//!   the deformation: `remap v` with the affine velocity field, as the LAMMPS decks;
+//! - there is no stress servo and no `fix halt`: the LAMMPS decks' servo is ported, and the runs are
+//!   cut into runs of one step (the settling) or one sample (the shear), each followed by the
+//!   check; the later ones `pre no`, since a setup would make `fix deform`'s variable lengths
+//!   changes from that run's cell, and the servo counts `step`, since `elapsed` restarts per run.
+//!
+//! Not avoidable in a deck: LIGGGHTS tests the spring alone against μ Fn and, below the cap, adds
+//! the tangential dashpot unbounded, so spring plus dashpot can exceed μ Fn in the first steps of a
+//! contact, where this engine caps their sum.
+
+use super::{lammps, num, CaseExport, Deck};
+use crate::analytic::hertz;
+use crate::analytic::incline::Shape;
+use crate::cases::common::ContactSpec;
+use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
+use crate::cases::incline::{InclineSpec, InitialState};
+use crate::cases::CaseFile;
+
+/// The release the decks are written for.
+pub const VERSION: &str = "3.8.0";
+
+/// LIGGGHTS refuses a `coefficientRestitution` at or below this (its sanity check).
+pub const LOWEST_RESTITUTION: f64 = 0.05;
+
+/// The decks of a case, or why LIGGGHTS cannot run it from this exporter.
+pub fn export(file: &CaseFile) -> Result<CaseExport, String> {
+    let any = file.spec.as_any();
+    let id = file.spec.common().id.clone();
+    let refuse = |why: String| format!("{}: case {id}: {why}", file.path.display());
+    let (decks, submission) = if let Some(spec) = any.downcast_ref::<InclineSpec>() {
+        incline(spec).map_err(refuse)?
+    } else if let Some(spec) = any.downcast_ref::<FccSpec>() {
+        fcc(spec).map_err(refuse)?
+    } else {
+        return Err(refuse(format!(
+            "kind `{}` has no LIGGGHTS deck",
+            file.spec.common().kind
+        )));
+    };
+    Ok(CaseExport {
+        id,
+        case_file: file.path.clone(),
+        decks,
+        submission,
+    })
+}
+
+/// The damping coefficient LIGGGHTS forms from a restitution: β = ln e/√(ln² e + π²), as the
+/// case's law.
+pub fn beta(restitution: f64) -> f64 {
+    let l = restitution.ln();
+    l / (l * l + std::f64::consts::PI.powi(2)).sqrt()
+}
+
+fn restitution_ok(e: f64) -> Result<(), String> {
+    if e <= LOWEST_RESTITUTION {
+        return Err(format!(
+            "restitution {e}: LIGGGHTS refuses a coefficientRestitution at or below {LOWEST_RESTITUTION}"
+        ));
+    }
+    Ok(())
+}
+
+fn header(title: &str, id: &str, label: &str, what: &str) -> String {
+    format!(
+        "# demverify export for LIGGGHTS ({VERSION}): case {id}, run {label}.\n# {title}\n# {what}\n\
+         # Written by `demverify export`; every departure from the obvious input says why.\n"
+    )
+}
+
+/// The materials, one atom type: E, ν, e and μ as LIGGGHTS reads them, with why the moduli need
+/// `hard_particles`.
+fn materials(e: f64, nu: f64, restitution: f64, mu: f64) -> String {
+    let (e_star, g_star) = (
+        hertz::effective_modulus(e, nu, e, nu),
+        hertz::effective_shear_modulus(e, nu, e, nu),
+    );
+    format!(
+        "# One material (atom type 1, the wall's too): LIGGGHTS forms E* = E/(2(1-nu^2)) = {es} Pa and\n\
+         # G* = E/(4(2-nu)(1+nu)) = {gs} Pa, and beta = ln e/sqrt(ln^2 e + pi^2) = {b} from e, as the case.\n\
+         fix m1 all property/global youngsModulus peratomtype {e}\n\
+         fix m2 all property/global poissonsRatio peratomtype {nu}\n\
+         fix m3 all property/global coefficientRestitution peratomtypepair 1 {rest}\n\
+         fix m4 all property/global coefficientFriction peratomtypepair 1 {mu}\n",
+        es = num(e_star),
+        gs = num(g_star),
+        b = num(beta(restitution)),
+        e = num(e),
+        nu = num(nu),
+        rest = num(restitution),
+        mu = num(mu),
+    )
+}
+
+const PREAMBLE: &str = "units si\n\
+# LIGGGHTS refuses a Young's modulus above 1e9 Pa in SI units unless told the particles are hard.\n\
+hard_particles yes\n\
+atom_style granular\n\
+atom_modify map array\n\
+# The granular pair needs the ghosts' velocities.\n\
+communicate single vel yes\n\
+newton off\n";
+
+/// The incline: one sphere per friction angle on the plane z = 0, gravity tilted by β.
+fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
+    if spec.shape == Shape::Disk {
+        return Err(
+            "a 2D disk: the LIGGGHTS decks are written for spheres only (no `dimension 2` deck yet)".into(),
+        );
+    }
+    let ContactSpec::HertzMindlin {
+        youngs_modulus: e,
+        poisson_ratio: nu,
+        restitution,
+    } = spec.contact
+    else {
+        return Err("a linear contact law: the LIGGGHTS decks are written for Hertz–Mindlin only".into());
+    };
+    restitution_ok(restitution)?;
+    let e_star = hertz::effective_modulus(e, nu, e, nu);
+    let r = spec.radius();
+    let (mass, _) = spec.mass_inertia();
+    let beta_angle = spec.angle();
+    let normal = mass * spec.gravity * beta_angle.cos();
+    let downhill = mass * spec.gravity * beta_angle.sin();
+    let z0 = match spec.initial_state {
+        InitialState::Touching => r,
+        InitialState::StaticOverlap => r - hertz::static_overlap(normal, e_star, r),
+    };
+    let steps = spec.steps();
+    let every = spec.steps_per_sample();
+    if !steps.is_multiple_of(every) {
+        return Err(format!(
+            "{steps} steps are not a whole number of output intervals ({every} steps): the last sample would miss the end"
+        ));
+    }
+    let mut decks = Vec::new();
+    for &phi in &spec.friction_deg {
+        let label = crate::cases::incline::run_label(phi);
+        let output = format!("{label}.txt");
+        let mu = phi.to_radians().tan();
+        let mut d = header(
+            &spec.common.title,
+            &spec.common.id,
+            &label,
+            &format!(
+                "A sphere (d = {} m, rho = {} kg/m^3) released on a plane inclined by {} deg, friction angle {phi} deg.",
+                num(spec.diameter),
+                num(spec.density),
+                spec.angle_deg
+            ),
+        );
+        d.push_str(PREAMBLE);
+        d.push_str(&format!(
+            "# The plane is z = 0 and gravity is tilted by beta: downhill is +x and rolling downhill spins about +y.\n\
+             # A box of a few diameters, periodic in x and y: the sphere leaves through +x and comes back through -x.\n\
+             boundary p p f\n\
+             region box block {lo} {hi} {lo} {hi} {zlo} {zhi} units box\n\
+             create_box 1 box\n\
+             # Released {state}. (Without `units box`, create_atoms reads lattice units.)\n\
+             create_atoms 1 single 0 0 {z0} units box\n\
+             set atom 1 diameter {d} density {rho}\n\
+             {materials}\
+             # limitForce on: the case's normal force never pulls (LIGGGHTS' dashpot otherwise makes it negative).\n\
+             # One sphere has no pair contacts; the pair style gives the neighbour list its cutoff.\n\
+             pair_style gran model hertz tangential history limitForce on\n\
+             pair_coeff * *\n\
+             neighbor {skin} bin\n\
+             neigh_modify delay 0 every 1 check yes\n\
+             timestep {dt}\n\
+             fix move all nve/sphere\n\
+             fix gravity all gravity {g} vector {sx} 0 {sz}\n\
+             # The wall is atom type 1, so its E* and G* are the pair's. Its settings (limitForce) must follow the\n\
+             # primitive's arguments: before them LIGGGHTS rejects `primitive`.\n\
+             fix plane all wall/gran model hertz tangential history primitive type 1 zplane 0.0 limitForce on\n\
+             # The series. LIGGGHTS' wall torque has the lever arm r - delta/2, not r: the friction force is\n\
+             # what the plane adds to the weight's downhill part (exact), not the torque over r. The normal\n\
+             # force is what the plane adds to the weight's normal part.\n\
+             variable time equal time\n\
+             compute spin all property/atom omegay tqy\n\
+             variable angular_velocity equal c_spin[1][1]\n\
+             variable velocity equal vx[1]\n\
+             variable torque equal c_spin[1][2]\n\
+             variable normal_force equal fz[1]+{mgc}\n\
+             variable friction_force equal {mgs}-fx[1]\n\
+             # LIGGGHTS' fix print writes no row at step 0, and the grader integrates the angular velocity\n\
+             # from the first row: a run of no steps makes the compute current (thermo invokes it), the\n\
+             # title and the step-0 row are printed, and the fix appends (a fix print with `file` would\n\
+             # truncate the file, and one opened before a print command writes over the print's row).\n\
+             thermo_style custom step v_angular_velocity v_torque\n\
+             thermo {thermo}\n\
+             run 0\n\
+             print \"{title}\" file {output} screen no\n\
+             print \"{row}\" append {output} screen no\n\
+             fix out all print {every} \"{row}\" append {output} screen no\n\
+             run {steps}\n",
+            title = "# time angular_velocity velocity torque normal_force friction_force",
+            row = "${time} ${angular_velocity} ${velocity} ${torque} ${normal_force} ${friction_force}",
+            lo = num(-2.0 * spec.diameter),
+            hi = num(2.0 * spec.diameter),
+            zlo = num(-spec.diameter),
+            zhi = num(4.0 * spec.diameter),
+            state = match spec.initial_state {
+                InitialState::Touching => "touching the plane (zero overlap), at rest",
+                InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
+            },
+            z0 = num(z0),
+            d = num(spec.diameter),
+            rho = num(spec.density),
+            materials = materials(e, nu, restitution, mu),
+            skin = num(0.1 * spec.diameter),
+            dt = num(spec.timestep),
+            g = num(spec.gravity),
+            sx = num(beta_angle.sin()),
+            sz = num(-beta_angle.cos()),
+            mgc = num(normal),
+            mgs = num(downhill),
+            thermo = steps.max(1),
+        ));
+        decks.push(Deck {
+            label: label.clone(),
+            file: format!("{label}.in"),
+            output,
+            text: d,
+        });
+    }
+    let runs: Vec<(String, String)> = decks
+        .iter()
+        .map(|d| (d.label.clone(), d.output.clone()))
+        .collect();
+    let columns = [
+        ("time", "s"),
+        ("angular_velocity", "rad/s"),
+        ("velocity", "m/s"),
+        ("torque", "N m"),
+        ("normal_force", "N"),
+        ("friction_force", "N"),
+    ];
+    let settings = [
+        (
+            "contact_model",
+            format!(
+                "fix wall/gran model hertz tangential history limitForce on, wall atom type 1 (E = {}, ν = {}, e = {restitution}: E* = {} Pa)",
+                num(e),
+                num(nu),
+                num(e_star)
+            ),
+        ),
+        ("integrator", "velocity Verlet (fix nve/sphere)".into()),
+        ("incline_setup", "tilted gravity, plane z = 0, box periodic in x and y".into()),
+    ];
+    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+}
+
+/// The periodic FCC cell, axisymmetric, one deck per run; what the decks cannot run is refused
+/// first.
+fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
+    if spec.boundary != Boundary::Periodic {
+        let name = match spec.boundary {
+            Boundary::WallsZ => "walls-z",
+            _ => "bounded",
+        };
+        return Err(format!(
+            "boundary = \"{name}\": the LIGGGHTS decks are written for the periodic cell only"
+        ));
+    }
+    if let Some(m) = spec.modes.iter().find(|m| **m == Mode::TrueTriaxial) {
+        return Err(format!(
+            "mode {}: the decks' servo holds σxx and σyy at p0; a servo on b is not written",
+            m.name()
+        ));
+    }
+    if spec.modes.contains(&Mode::PlaneStrain) {
+        return Err("mode plane_strain: the decks write no kinetic and elastic energies, which the judge needs to stop where the lattice leaves the homogeneous path after a plane-strain peak".into());
+    }
+    if spec.restitution < 1.0 {
+        restitution_ok(spec.restitution)?;
+    }
+    let labels: Vec<String> = crate::cases::Case::expected_runs(spec)
+        .into_iter()
+        .map(|(l, _)| l)
+        .collect();
+    let mut decks = Vec::new();
+    for (run, label) in spec.runs().iter().zip(labels) {
+        decks.push(fcc_deck(spec, run, &label)?);
+    }
+    let runs: Vec<(String, String)> = decks
+        .iter()
+        .map(|d| (d.label.clone(), d.output.clone()))
+        .collect();
+    let columns = [
+        ("axial_strain", "1"),
+        ("sxx", "Pa"),
+        ("syy", "Pa"),
+        ("szz", "Pa"),
+        ("lx", "m"),
+        ("ly", "m"),
+        ("layer_spacing", "m"),
+        ("strain_rate_x", "1/s"),
+        ("strain_rate_y", "1/s"),
+        ("strain_rate_z", "1/s"),
+        ("servo_error_max", "1"),
+    ];
+    let (e_star, g_star) = lammps::moduli(spec.youngs_modulus, spec.poisson_ratio);
+    let settings = [
+        (
+            "contact_model",
+            format!(
+                "pair gran model hertz tangential history limitForce on (E = {}, ν = {}: E* = {} Pa, 8 G* = {} Pa), rotations blocked (fix nve)",
+                num(spec.youngs_modulus),
+                num(spec.poisson_ratio),
+                num(e_star),
+                num(8.0 * g_star)
+            ),
+        ),
+        ("integrator", "velocity Verlet (fix nve: translations only)".into()),
+        (
+            "cell",
+            "fix deform remap v, the spheres given the affine velocity field and kicked with its changes".into(),
+        ),
+        (
+            "servo",
+            format!("hand-written: lateral strain per step += g/K' (e + Δe), g = {}, K' the isotropic lattice's lateral stiffness over p0", lammps::SERVO_GAIN),
+        ),
+        (
+            "servo_error_max",
+            "an upper bound of the largest |σ/p0 − 1| between samples: (Σ over the interval's steps of e^32)^(1/32), at most (steps per sample)^(1/32) times the largest".into(),
+        ),
+        (
+            "local_damping",
+            format!("not in LIGGGHTS: the case's {} is left out (on the affine lattice the out-of-balance forces it acts on are round-off)", spec.local_damping),
+        ),
+    ];
+    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+}
+
+fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
+    let spec = run.spec(case);
+    let (k, layers) = run.size;
+    let n = k * k * layers;
+    let (_, delta) = spec.isotropic_contact();
+    let spacing = spec.diameter - delta;
+    let dt = run.timestep(&spec);
+    let rate = run.strain_rate(&spec);
+    let (steps, every) = lammps::sampling(
+        (spec.axial_strain / (rate * dt)).ceil() as u64,
+        spec.output_points as u64,
+    )?;
+    let ramp = run.ramp_steps(&spec);
+    let p0 = spec.confining_stress;
+    let restitution = spec.restitution.min(1.0);
+    let stiffness = lammps::lateral_stiffness(&spec, Mode::Axisymmetric);
+    let gain = lammps::SERVO_GAIN * p0 / stiffness;
+    let settle = lammps::SETTLE_STEPS;
+    let output = format!("{label}.txt");
+    let mut d = header(
+        &case.common.title,
+        &case.common.id,
+        label,
+        &format!(
+            "FCC lattice of {k} x {k} x {layers} = {n} spheres (d = {} m, rho = {} kg/m^3), periodic cell, mu = {}, {} loading at p0 = {} Pa.",
+            num(spec.diameter),
+            num(spec.density),
+            run.mu,
+            run.mode.name(),
+            num(p0)
+        ),
+    );
+    let title =
+        "# axial_strain sxx syy szz lx ly layer_spacing strain_rate_x strain_rate_y strain_rate_z servo_error_max";
+    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${h} ${rx} ${ry} ${rzp} ${emax}";
+    d.push_str(PREAMBLE);
+    d.push_str(&format!(
+        "variable p0 equal {p0}\n\
+         variable rate equal {rate}\n\
+         variable ramp equal {ramp}\n\
+         variable nsteps equal {steps}\n\
+         boundary p p p\n\
+         # Square layers normal to z, layers a/sqrt(2) apart and every other one shifted by (a/2, a/2): all 12\n\
+         # contacts at the spacing a = d - delta0 = {a} m of the isotropic state at p0 (delta0 = {delta} m),\n\
+         # so the lattice starts in equilibrium at sigma = p0 and needs no consolidation.\n\
+         lattice custom {a} a1 1 0 0 a2 0 1 0 a3 0 0 {c} basis 0.25 0.25 0.25 basis 0.75 0.75 0.75\n\
+         # LIGGGHTS' regions default to box units: the lattice's are said.\n\
+         region box block 0 {k} 0 {k} 0 {half} units lattice\n\
+         create_box 1 box\n\
+         create_atoms 1 box\n\
+         variable made equal count(all)\n\
+         if \"${{made}} != {n}\" then \"print 'expected {n} spheres, the lattice made ${{made}}'\" \"quit\"\n\
+         set group all diameter {d} density {rho}\n\
+         {materials}\
+         # limitForce on: the case's normal force never pulls.\n\
+         pair_style gran model hertz tangential history limitForce on\n\
+         pair_coeff * *\n\
+         neighbor {skin} bin\n\
+         neigh_modify delay 0 every 1 check yes\n\
+         timestep {dt}\n\
+         variable lx0 equal $(lx)\n\
+         variable ly0 equal $(ly)\n\
+         variable lz0 equal $(lz)\n\
+         variable cx equal $(0.5*(xlo+xhi))\n\
+         variable cy equal $(0.5*(ylo+yhi))\n\
+         variable cz equal $(0.5*(zlo+zhi))\n\
+         # Rotations blocked, as the case: fix nve integrates translations only, so omega stays 0.\n\
+         # (The case's local damping {local} is not in LIGGGHTS; on the affine lattice the out-of-balance\n\
+         # forces it acts on are round-off.)\n\
+         fix move all nve\n\
+         # The stress: the virial alone, compression positive. LIGGGHTS' compute pressure needs a\n\
+         # temperature compute (it takes no NULL); `virial` leaves the kinetic part, which is not stress, out.\n\
+         compute temp all temp\n\
+         compute p all pressure temp virial\n\
+         # Overlaps, for the catch of an unstable run.\n\
+         compute pairs all pair/gran/local delta\n\
+         compute deepest all reduce max c_pairs[1]\n\
+         # The case's own runs consolidate until every |sigma_ii/p0 - 1| stays under 1e-9 for 50 steps. This\n\
+         # lattice starts in equilibrium; it is held at rest for {settle} steps and must stay within 1e-9 (above\n\
+         # the critical step velocity Verlet amplifies the round-off and it does not: caught, as the case's).\n\
+         # LIGGGHTS has no fix halt: the steps are runs of one step, each checked.\n\
+         fix rest all ave/time 1 1 1 c_p[1] c_p[2] c_p[3]\n\
+         variable unsettled equal (abs(f_rest[1]/${{p0}}-1)>1e-9)||(abs(f_rest[2]/${{p0}}-1)>1e-9)||(abs(f_rest[3]/${{p0}}-1)>1e-9)\n\
+         thermo_style custom step c_p[1] c_p[2] c_p[3]\n\
+         thermo {settle}\n\
+         run 1\n\
+         if \"${{unsettled}} > 0.5\" then \"jump SELF stopped\"\n\
+         variable s loop {rest}\n\
+         label settle\n\
+         run 1 pre no post no\n\
+         if \"${{unsettled}} > 0.5\" then \"jump SELF stopped\"\n\
+         next s\n\
+         jump SELF settle\n\
+         unfix rest\n\
+         reset_timestep 0\n\
+         fix p all ave/time 1 1 1 c_p[1] c_p[2] c_p[3]\n\
+         variable eps equal 1-lz/${{lz0}}\n\
+         variable lx equal lx\n\
+         variable ly equal ly\n\
+         variable h equal lz/{layers}\n\
+         variable sxx equal f_p[1]\n\
+         variable syy equal f_p[2]\n\
+         variable szz equal f_p[3]\n\
+         # LIGGGHTS' fix print writes no row at step 0, which the strain-driven replay starts from: a run\n\
+         # of no steps computes the stresses, and the row is printed with the rates that are zero before\n\
+         # the shear (the fix defined after it appends; one opened before would write over the row).\n\
+         run 0\n\
+         print \"{title}\" file {output} screen no\n\
+         print \"${{eps}} ${{sxx}} ${{syy}} ${{szz}} ${{lx}} ${{ly}} ${{h}} 0 0 0 0\" append {output} screen no\n",
+        a = num(spacing),
+        delta = num(delta),
+        c = num(std::f64::consts::SQRT_2),
+        half = layers / 2,
+        d = num(spec.diameter),
+        rho = num(spec.density),
+        materials = materials(spec.youngs_modulus, spec.poisson_ratio, restitution, run.mu),
+        skin = num(0.1 * spec.diameter),
+        dt = num(dt),
+        local = spec.local_damping,
+        rest = settle - 1,
+        title = title,
+        output = output,
+    ));
+    d.push_str(&format!(
+        "# The servo. Its error e = sigma/p0 - 1 (the mean of sxx and syy; x and y strain alike); the lateral\n\
+         # strain per step u follows u_n = u_(n-1) + g/K' (e_n + (e_n - e_(n-1))), K' = {kp} the isotropic\n\
+         # lattice's lateral stiffness over p0 and g = {g} (a step of a linear lattice's Newton correction,\n\
+         # stable while the true stiffness stays under 4/(3g) of K'). Its memory, u and e of the last step, is a\n\
+         # fix ave/time of one step. `step` counts the shear's steps (reset to 0 above): the run is cut into\n\
+         # runs of one sample each, and `elapsed` would restart with every one.\n\
+         variable e equal (c_p[1]+c_p[2])/(2*${{p0}})-1\n\
+         variable r equal (step>0)*(f_snap[1]+{gain}*(2*v_e-f_snap[2])/dt)\n\
+         # The axial true strain rate ramps up over the first {ramp} steps, as in the case's own runs.\n\
+         variable rz equal -${{rate}}*((step<${{ramp}})*step/${{ramp}}+(step>=${{ramp}}))\n\
+         variable rzp equal -${{rate}}*((step-1<${{ramp}})*(step>0)*(step-1)/${{ramp}}+(step-1>=${{ramp}}))\n\
+         # remap v keeps the spheres' velocities about the affine field, which they must carry: they start\n\
+         # at rest and every change of a rate is given to them as a kick m (r_n - r_(n-1)) (x - c)/dt at the\n\
+         # step that decides it (post_force, before the drift it governs). remap x, the obvious choice,\n\
+         # moves them with the cell instead, so their tangential springs never see the deformation and the\n\
+         # friction drops out.\n\
+         variable dr equal (step>0)*(v_r-f_snap[1])\n\
+         variable drz equal v_rz-v_rzp\n\
+         variable kx atom mass*v_dr/dt*(x-v_cx)\n\
+         variable ky atom mass*v_dr/dt*(y-v_cy)\n\
+         variable kz atom mass*v_drz/dt*(z-v_cz)\n\
+         fix kick all addforce v_kx v_ky v_kz\n\
+         # An upper bound of the largest |sigma/p0 - 1| since the last sample: the 32-norm over the interval's\n\
+         # steps (at most (2 x {every} steps)^(1/32) = {over:.3} times the largest).\n\
+         variable e32 equal (abs(c_p[1]/${{p0}}-1)/1e-3)^32+(abs(c_p[2]/${{p0}}-1)/1e-3)^32\n\
+         fix emax all ave/time 1 {every} {every} v_e32\n\
+         variable rx equal f_snap[1]\n\
+         variable ry equal f_snap[1]\n\
+         variable emax equal 1e-3*({every}*f_emax)^(1/32)\n\
+         fix out all print {every} \"{row}\" append {output} screen no\n\
+         fix snap all ave/time 1 1 1 v_r v_e\n\
+         # The cell for the next step, from the rates just decided: the spheres drift by u (x - c) in it.\n\
+         # fix deform's variable lengths are changes from the cell it had when it was defined: every run\n\
+         # after the first is `pre no`, so that it is not set up anew (a setup would take the cell of that\n\
+         # run's start).\n\
+         variable dlx equal lx*(1+f_snap[1]*dt)-${{lx0}}\n\
+         variable vlx equal f_snap[1]*lx\n\
+         variable dly equal ly*(1+f_snap[1]*dt)-${{ly0}}\n\
+         variable vly equal f_snap[1]*ly\n\
+         variable dlz equal lz*(1+v_rz*dt)-${{lz0}}\n\
+         variable vlz equal v_rz*lz\n\
+         fix cell all deform 1 x variable v_dlx v_vlx y variable v_dly v_vly z variable v_dlz v_vlz remap v\n\
+         # Caught unstable, as the case's own runs: an overlap beyond 5 % of the radius or a cell length off\n\
+         # by half, checked at every sample (LIGGGHTS has no fix halt).\n\
+         variable lost equal (c_deepest>{limit})||(abs(lx/${{lx0}}-1)>0.5)||(abs(lz/${{lz0}}-1)>0.5)\n\
+         thermo_style custom step v_eps v_e f_p[3] v_lost\n\
+         thermo {every}\n\
+         run {every}\n\
+         if \"${{lost}} > 0.5\" then \"jump SELF stopped\"\n\
+         variable chunk loop {chunks}\n\
+         label shear\n\
+         run {every} pre no post no\n\
+         if \"${{lost}} > 0.5\" then \"jump SELF stopped\"\n\
+         next chunk\n\
+         jump SELF shear\n\
+         jump SELF done\n\
+         label stopped\n\
+         # A run that stopped is a header without rows, which the grader reads as caught.\n\
+         print \"{title}\" file {output} screen no\n\
+         print \"stopped at step $(step): caught unstable\"\n\
+         label done\n",
+        kp = num(stiffness / p0),
+        g = lammps::SERVO_GAIN,
+        gain = num(gain),
+        over = (every as f64 * 2.0).powf(1.0 / 32.0),
+        limit = num(0.05 * spec.radius()),
+        chunks = steps / every - 1,
+    ));
+    Ok(Deck {
+        label: label.to_string(),
+        file: format!("{label}.in"),
+        output,
+        text: d,
+    })
+}
+
+fn submission(
+    runs: &[(String, String)],
+    columns: &[(&str, &str)],
+    settings: &[(&str, String)],
+    timestep: f64,
+) -> String {
+    let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
+    let mut s = format!(
+        "# Written by `demverify export --engine liggghts`: maps the decks' series onto the case's.\n\
+         [code]\nname = \"LIGGGHTS\"\nversion = {}\ntimestep_s = {}\n",
+        quote(&format!("the installed liggghts (decks written for {VERSION})")),
+        num(timestep)
+    );
+    for (k, v) in settings {
+        s.push_str(&format!("{k} = {}\n", quote(v)));
+    }
+    // LIGGGHTS' fix print writes the title line alone, which the lammps-print reader takes.
+    s.push_str("\n[files]\nformat = \"lammps-print\"\n\n[files.runs]\n");
+    for (label, file) in runs {
+        s.push_str(&format!("{label} = {}\n", quote(file)));
+    }
+    for (name, unit) in columns {
+        s.push_str(&format!("\n[columns.{name}]\nunit = {}\n", quote(unit)));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn beta_is_the_case_s_damping_coefficient() {
+        for e in [0.051, 0.5, 0.9] {
+            assert!((beta(e) - hertz::restitution_beta(e)).abs() < 1e-15, "{e}");
+        }
+        assert_eq!(beta(1.0), 0.0);
+    }
+
+    #[test]
+    fn a_restitution_liggghts_refuses_is_refused_first() {
+        assert!(restitution_ok(0.051).is_ok());
+        let why = restitution_ok(0.05).unwrap_err();
+        assert!(why.contains("0.05"), "{why}");
+    }
+
+    #[test]
+    fn the_one_type_material_gives_the_case_s_moduli() {
+        let text = materials(6e10, 0.2, 0.051, 0.2);
+        // E* = E/(2(1 − ν²)) = 3.125e10 Pa for a sphere on a wall of its own material.
+        assert!(text.contains("E* = E/(2(1-nu^2)) = 3.125e10 Pa"), "{text}");
+        assert!(text.contains("youngsModulus peratomtype 6e10\n"));
+        assert!(text.contains("coefficientRestitution peratomtypepair 1 5.1e-2\n"));
+    }
+
+    #[test]
+    fn the_incline_deck_writes_friction_from_the_force_and_the_weight() {
+        let text = include_str!("../../tests/fixtures/lammps-incline-short.toml");
+        let case = crate::cases::parse(std::path::Path::new("i.toml"), text).unwrap();
+        let spec = case.as_any().downcast_ref::<InclineSpec>().unwrap();
+        let (decks, submission) = incline(spec).unwrap();
+        let (m, _) = spec.mass_inertia();
+        let (g, b) = (spec.gravity, spec.angle());
+        let deck = &decks[0].text;
+        // m g sin β − f_x: the plane's friction, exact whatever the lever arm.
+        let line = format!("variable friction_force equal {}-fx[1]\n", num(m * g * b.sin()));
+        assert!(deck.contains(&line), "{deck}");
+        let line = format!("variable normal_force equal fz[1]+{}\n", num(m * g * b.cos()));
+        assert!(deck.contains(&line), "{deck}");
+        // tan 10° for the first run, and the box of four diameters, periodic in x and y.
+        assert!(deck.contains(&format!("peratomtypepair 1 {}\n", num(10f64.to_radians().tan()))));
+        assert!(deck.contains("region box block -2e-3 2e-3 -2e-3 2e-3 -1e-3 4e-3 units box\n"));
+        assert!(submission.contains("name = \"LIGGGHTS\""));
+    }
+}
