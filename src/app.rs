@@ -836,7 +836,8 @@ pub fn run_engine(
         };
         let mut case_done = Produced::new(file, result, outcome, started.elapsed().as_secs_f64());
         case_done.result.graded = Some(format!(
-            "LAMMPS {version} ({}, decks under {}/{})",
+            "{} {version} ({}, decks under {}/{})",
+            engine.title(),
             launcher.describe(),
             engine.name(),
             case.id
@@ -867,7 +868,7 @@ pub fn run_engine(
     }
     extra.sort();
     let code = code.unwrap_or_else(|| crate::grade::CodeInfo {
-        name: "LAMMPS".into(),
+        name: engine.title().into(),
         version: version.clone(),
         settings: Default::default(),
     });

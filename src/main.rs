@@ -35,10 +35,10 @@ enum Command {
         /// estimated, 1e7 samples, the machine's memory).
         #[arg(long)]
         allow_long: bool,
-        /// Run the cases in another code (`lammps`): its decks are exported, run and graded.
+        /// Run the cases in another code (`lammps`, `yade`): its decks are exported, run and graded.
         #[arg(long)]
         engine: Option<String>,
-        /// MPI ranks for --engine (mpirun -np N when N > 1).
+        /// MPI ranks for --engine (mpirun -np N when N > 1); for yade, OpenMP threads (yade -j N).
         #[arg(long)]
         np: Option<usize>,
     },
@@ -48,7 +48,7 @@ enum Command {
         /// Case files or folders of them.
         #[arg(required = true)]
         paths: Vec<PathBuf>,
-        /// The code (`lammps`).
+        /// The code (`lammps`, `yade`).
         #[arg(long)]
         engine: String,
         /// Output folder: new, empty, or an earlier export (anything else is refused).

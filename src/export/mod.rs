@@ -4,6 +4,7 @@
 
 pub mod lammps;
 pub mod run;
+pub mod yade;
 
 use std::path::PathBuf;
 
@@ -13,15 +14,17 @@ use crate::cases::CaseFile;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Engine {
     Lammps,
+    Yade,
 }
 
 impl Engine {
-    pub const ALLOWED: &'static str = "lammps";
+    pub const ALLOWED: &'static str = "lammps, yade";
 
     pub fn parse(name: &str) -> Result<Engine, String> {
         match name {
             "lammps" => Ok(Engine::Lammps),
-            "liggghts" | "yade" => Err(format!(
+            "yade" => Ok(Engine::Yade),
+            "liggghts" => Err(format!(
                 "--engine {name}: not written yet (allowed: {})",
                 Engine::ALLOWED
             )),
@@ -36,6 +39,15 @@ impl Engine {
     pub fn name(self) -> &'static str {
         match self {
             Engine::Lammps => "lammps",
+            Engine::Yade => "yade",
+        }
+    }
+
+    /// The code's name as its reports give it.
+    pub fn title(self) -> &'static str {
+        match self {
+            Engine::Lammps => "LAMMPS",
+            Engine::Yade => "YADE",
         }
     }
 }
@@ -66,6 +78,7 @@ pub struct CaseExport {
 pub fn export_case(file: &CaseFile, engine: Engine) -> Result<CaseExport, String> {
     match engine {
         Engine::Lammps => lammps::export(file),
+        Engine::Yade => yade::export(file),
     }
 }
 
@@ -95,7 +108,9 @@ pub const RUN_ALL: &str = "run-all.sh";
 /// `run-all.sh`: each deck in its case's folder, one after the other; a deck that fails is named
 /// and the others still run. `LMP` overrides the command (an MPI launch, another binary).
 pub fn run_all(exports: &[CaseExport], engine: Engine) -> String {
-    let Engine::Lammps = engine;
+    if engine == Engine::Yade {
+        return yade::run_all(exports);
+    }
     let mut s = String::from(
         "#!/bin/sh\n\
          # Runs every deck of this export with LAMMPS, each in its case's folder, and says which failed.\n\
@@ -122,7 +137,7 @@ pub fn run_all(exports: &[CaseExport], engine: Engine) -> String {
     s
 }
 
-fn shell_word(s: &str) -> String {
+pub(crate) fn shell_word(s: &str) -> String {
     if !s.is_empty()
         && s.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_./+".contains(c))

@@ -6,17 +6,28 @@ use std::process::Command;
 
 use super::{CaseExport, Engine};
 
-/// How a deck is launched: the binary, and MPI ranks (`mpirun -np N` when N > 1).
+/// How a deck is launched: the binary, and MPI ranks (`mpirun -np N` when N > 1; for YADE,
+/// OpenMP threads, `yade -j N`).
 #[derive(Clone, Debug)]
 pub struct Launcher {
     pub program: String,
     pub ranks: usize,
+    pub engine: Engine,
 }
 
 impl Launcher {
     /// The engine's binary on PATH, or how to install it.
     pub fn find(engine: Engine, ranks: usize) -> Result<Launcher, String> {
-        let Engine::Lammps = engine;
+        if engine == Engine::Yade {
+            if !on_path("yade") {
+                return Err("yade (YADE) is not on PATH: install it (Debian, Ubuntu: apt-get install yade) or put its binary on PATH as yade".into());
+            }
+            return Ok(Launcher {
+                program: "yade".into(),
+                ranks,
+                engine,
+            });
+        }
         let program = "lmp".to_string();
         if !on_path(&program) {
             return Err("lmp (LAMMPS) is not on PATH: install it (Debian, Ubuntu: apt-get install lammps) or put its binary on PATH as lmp".into());
@@ -26,11 +37,26 @@ impl Launcher {
                 "--np {ranks}: mpirun is not on PATH (Debian, Ubuntu: apt-get install openmpi-bin)"
             ));
         }
-        Ok(Launcher { program, ranks })
+        Ok(Launcher {
+            program,
+            ranks,
+            engine,
+        })
     }
 
     /// The version line `lmp -h` prints ("29 Sep 2021 - Update 2").
     pub fn version(&self) -> String {
+        if self.engine == Engine::Yade {
+            // `yade --version` prints "Yade version: 2023.02a".
+            let out = Command::new(&self.program).arg("--version").output();
+            let text = out
+                .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+                .unwrap_or_default();
+            return text
+                .lines()
+                .find_map(|l| l.split_once("Yade version:").map(|(_, v)| v.trim().to_string()))
+                .unwrap_or_else(|| "unknown (yade --version gave no version)".into());
+        }
         let out = Command::new(&self.program).arg("-h").output();
         let text = out
             .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
@@ -41,6 +67,13 @@ impl Launcher {
     }
 
     fn command(&self) -> Command {
+        if self.engine == Engine::Yade {
+            let mut c = Command::new(&self.program);
+            if self.ranks > 1 {
+                c.arg("-j").arg(self.ranks.to_string());
+            }
+            return c;
+        }
         if self.ranks > 1 {
             let mut c = Command::new("mpirun");
             // Open MPI refuses root without the first and more ranks than cores without the second.
@@ -55,7 +88,11 @@ impl Launcher {
 
     /// The command line as a user would type it.
     pub fn describe(&self) -> String {
-        if self.ranks > 1 {
+        if self.engine == Engine::Yade && self.ranks > 1 {
+            format!("{} -j {}", self.program, self.ranks)
+        } else if self.engine == Engine::Yade {
+            self.program.clone()
+        } else if self.ranks > 1 {
             format!(
                 "mpirun --allow-run-as-root --oversubscribe -np {} {}",
                 self.ranks, self.program
@@ -67,6 +104,9 @@ impl Launcher {
 
     /// Runs one deck in `dir`; an error gives the end of its log.
     pub fn run(&self, dir: &Path, deck: &str) -> Result<(), String> {
+        if self.engine == Engine::Yade {
+            return self.run_yade(dir, deck);
+        }
         let log = format!("{}.log", deck.trim_end_matches(".in"));
         let status = self
             .command()
@@ -97,6 +137,36 @@ impl Launcher {
     }
 }
 
+impl Launcher {
+    /// A YADE script run as `yade -n -x <script>` (no GUI, exit at its end), its output in
+    /// `<run>.log`; an error gives the log's end, where Python's traceback is.
+    fn run_yade(&self, dir: &Path, deck: &str) -> Result<(), String> {
+        let log = format!("{}.log", deck.trim_end_matches(".py"));
+        let file = std::fs::File::create(dir.join(&log)).map_err(|e| format!("{deck}: {log}: {e}"))?;
+        let err = file.try_clone().map_err(|e| format!("{deck}: {log}: {e}"))?;
+        let status = self
+            .command()
+            .current_dir(dir)
+            .args(["-n", "-x", deck])
+            .stdin(std::process::Stdio::null())
+            .stdout(file)
+            .stderr(err)
+            .status()
+            .map_err(|e| format!("{}: cannot start {}: {e}", deck, self.describe()))?;
+        if status.success() {
+            return Ok(());
+        }
+        let text = std::fs::read_to_string(dir.join(&log)).unwrap_or_default();
+        let tail: Vec<&str> = text.lines().rev().take(4).collect();
+        let tail: Vec<&str> = tail.into_iter().rev().collect();
+        Err(format!(
+            "{deck}: {} -n -x exited with {status}: {}",
+            self.describe(),
+            tail.join(" | ")
+        ))
+    }
+}
+
 fn on_path(program: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|paths| {
         std::env::split_paths(&paths).any(|p| {
@@ -118,7 +188,11 @@ pub fn stamped_submission(case: &CaseExport, version: &str, launcher: &Launcher)
         if line.starts_with("version = ") {
             out.push_str(&format!("version = {}\n", quote(version)));
             out.push_str(&format!("command = {}\n", quote(&launcher.describe())));
-            out.push_str(&format!("mpi_ranks = {}\n", launcher.ranks));
+            if launcher.engine == Engine::Yade {
+                out.push_str(&format!("threads = {}\n", launcher.ranks));
+            } else {
+                out.push_str(&format!("mpi_ranks = {}\n", launcher.ranks));
+            }
         } else {
             out.push_str(line);
             out.push('\n');

@@ -1,0 +1,308 @@
+//! YADE scripts (`Ip2_FrictMat_FrictMat_MindlinPhys`, `Law2_ScGeom_MindlinPhys_Mindlin`), written
+//! for 2023.02a (Debian's `yade`), run as `yade -n -x <script>.py`. The traps of that law, each
+//! avoided where it applies and said in the script:
+//! - a wall's contact takes R = r/2 (a wall's refR1 is 0, replaced by the sphere's radius) where a
+//!   plane is R* = r: both stiffnesses come out √(1/2) of the case's, so the materials are given
+//!   √2 E, which makes E_pair √(r/2) the case's E* √r;
+//! - the `en`/`es` damping lets the normal force pull (a bounce at e = 0.051 comes back at 0.051,
+//!   the case's law, which never pulls, at 0.215) and damps tangentially with the normal
+//!   coefficient: the `betan`/`betas` path is the case's dashpots and cut, at betan = betas =
+//!   √(5/6) |β|;
+//! - not avoidable: the law caps the tangential spring alone and adds the tangential dashpot
+//!   beyond the cap while the spring is under it (the case caps the two together), so a sphere
+//!   released sliding gains a fixed extra friction impulse in its first contact periods;
+//! - NewtonIntegrator's default local damping of 0.2 is set to 0;
+//! - leapfrog keeps velocities half a step behind the positions: the series bring them to the
+//!   sample's step, and the run starts from v(−dt/2) so that it is velocity Verlet's trajectory.
+//!
+//! The law's own expressions, which the rest relies on (`kno` = 4/3 E_pair √R with E_pair =
+//! E_a E_b/((1 − ν_a²) E_b + (1 − ν_b²) E_a); `kso` = 2 √(4R) G/(2 − ν) with G and ν averaged;
+//! k_n = 3/2 kno √δ = 2 E* a, k_s = kso √δ = 8 G* a for one material), are checked in the tests.
+
+use super::{num, CaseExport, Deck};
+use crate::analytic::hertz;
+use crate::analytic::incline::Shape;
+use crate::cases::common::ContactSpec;
+use crate::cases::incline::{InclineSpec, InitialState};
+use crate::cases::CaseFile;
+
+/// The release the scripts are written for.
+pub const VERSION: &str = "2023.02a";
+
+const INCLINE_BODY: &str = include_str!("yade/incline.py");
+
+/// The scripts of a case, or why YADE cannot run it from this exporter.
+pub fn export(file: &CaseFile) -> Result<CaseExport, String> {
+    let any = file.spec.as_any();
+    let id = file.spec.common().id.clone();
+    let refuse = |why: String| format!("{}: case {id}: {why}", file.path.display());
+    let (decks, submission) = if let Some(spec) = any.downcast_ref::<InclineSpec>() {
+        incline(spec).map_err(refuse)?
+    } else {
+        return Err(refuse(format!(
+            "kind `{}` has no YADE script",
+            file.spec.common().kind
+        )));
+    };
+    Ok(CaseExport {
+        id,
+        case_file: file.path.clone(),
+        decks,
+        submission,
+    })
+}
+
+/// The factor on E that makes a sphere-on-wall contact's stiffnesses the case's: YADE takes R =
+/// r/2 for it, the case R* = r, and both stiffnesses go as E √R.
+pub const WALL_MODULUS_FACTOR: f64 = std::f64::consts::SQRT_2;
+
+/// YADE's `kno` for two materials (E, ν) at R: 4/3 E_pair √R.
+pub fn yade_kno(a: (f64, f64), b: (f64, f64), r: f64) -> f64 {
+    let e = a.0 * b.0 / ((1.0 - a.1 * a.1) * b.0 + (1.0 - b.1 * b.1) * a.0);
+    4.0 / 3.0 * e * r.sqrt()
+}
+
+/// YADE's `kso` for two materials (E, ν) at R: 2 √(4R) G/(2 − ν), G and ν the two's means.
+pub fn yade_kso(a: (f64, f64), b: (f64, f64), r: f64) -> f64 {
+    let g = 0.5 * (a.0 / (2.0 * (1.0 + a.1)) + b.0 / (2.0 * (1.0 + b.1)));
+    let nu = 0.5 * (a.1 + b.1);
+    2.0 * (4.0 * r).sqrt() * g / (2.0 - nu)
+}
+
+/// `betan` (and `betas`) for the case's dashpot at restitution `e`: YADE's damping is
+/// 2 √(m k) betan with k = 2 E* a (normal) or 8 G* a (tangential), the case's 2 √(5/6) |β| √(S m*).
+pub fn betan(restitution: f64) -> Result<f64, String> {
+    if !(restitution > 0.0 && restitution <= 1.0) {
+        return Err(format!(
+            "restitution {restitution}: the dashpot is written for 0 < e ≤ 1"
+        ));
+    }
+    Ok((5.0f64 / 6.0).sqrt() * hertz::restitution_beta(restitution).abs())
+}
+
+/// `run-all.sh`: each script in its case's folder, one after the other, its output in
+/// `<run>.log`; a script that fails is named and the others still run.
+pub fn run_all(exports: &[CaseExport]) -> String {
+    let mut s = String::from(
+        "#!/bin/sh\n\
+         # Runs every script of this export with YADE, each in its case's folder, and says which failed.\n\
+         # YADE is the command: YADE=\"yade -j 4\" sh run-all.sh runs each script on 4 OpenMP threads.\n\
+         # Grade a case afterwards with the command printed for it.\n\
+         cd \"$(dirname \"$0\")\" || exit 2\n\
+         YADE=${YADE:-yade}\n\
+         failed=0\n\
+         run() { # case folder, script\n  \
+           (cd \"$1\" && $YADE -n -x \"$2\" >\"${2%.py}.log\" 2>&1 </dev/null) || { echo \"failed: $1/$2 (see $1/${2%.py}.log)\" >&2; failed=1; }\n\
+         }\n",
+    );
+    for case in exports {
+        for deck in &case.decks {
+            s.push_str(&format!("run {} {}\n", case.id, deck.file));
+        }
+        s.push_str(&format!(
+            "echo \"grade: demverify grade {} {}\"\n",
+            super::shell_word(&case.case_file.display().to_string()),
+            case.id
+        ));
+    }
+    s.push_str("exit $failed\n");
+    s
+}
+
+fn header(title: &str, id: &str, label: &str, what: &str) -> String {
+    format!(
+        "# demverify export for YADE ({VERSION}): case {id}, run {label}.\n# {title}\n# {what}\n\
+         # Written by `demverify export`; every departure from the obvious script says why.\n\
+         # Run: yade -n -x <this file>\n"
+    )
+}
+
+fn py_str(s: &str) -> String {
+    format!("'{}'", s.replace('\\', "\\\\").replace('\'', "\\'"))
+}
+
+/// The incline: one sphere per friction angle on the wall z = 0, gravity tilted by β.
+fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
+    if spec.shape == Shape::Disk {
+        return Err("a 2D disk: the YADE scripts are written for spheres only".into());
+    }
+    let ContactSpec::HertzMindlin {
+        youngs_modulus: e,
+        poisson_ratio: nu,
+        restitution,
+    } = spec.contact
+    else {
+        return Err("a linear contact law: the YADE scripts are written for Hertz–Mindlin only".into());
+    };
+    let b = betan(restitution)?;
+    let e_star = hertz::effective_modulus(e, nu, e, nu);
+    let r = spec.radius();
+    let (mass, inertia) = spec.mass_inertia();
+    let beta = spec.angle();
+    let g = spec.gravity;
+    let normal = mass * g * beta.cos();
+    let (z0, a0z) = match spec.initial_state {
+        InitialState::Touching => (r, -g * beta.cos()),
+        InitialState::StaticOverlap => (r - hertz::static_overlap(normal, e_star, r), 0.0),
+    };
+    let steps = spec.steps();
+    let every = spec.steps_per_sample();
+    if !steps.is_multiple_of(every) {
+        return Err(format!(
+            "{steps} steps are not a whole number of output intervals ({every} steps): the last sample would miss the end"
+        ));
+    }
+    let mut decks = Vec::new();
+    for &phi in &spec.friction_deg {
+        let label = crate::cases::incline::run_label(phi);
+        let output = format!("{label}.csv");
+        let mut d = header(
+            &spec.common.title,
+            &spec.common.id,
+            &label,
+            &format!(
+                "A sphere (d = {} m, rho = {} kg/m^3) released on a plane inclined by {} deg, friction angle {phi} deg.",
+                num(spec.diameter),
+                num(spec.density),
+                spec.angle_deg
+            ),
+        );
+        d.push_str(&format!(
+            "# The plane is the wall z = 0 and gravity is tilted by beta: downhill is +x and rolling downhill\n\
+             # spins about +y. Released {state}.\n\
+             E = {e}  # Pa, the sphere's and the plane's (E* = E/(2(1-nu^2)) = {es} Pa)\n\
+             NU = {nu}\n\
+             RHO = {rho}\n\
+             MU = {mu}  # tan of the friction angle\n\
+             R = {r}\n\
+             Z0 = {z0}\n\
+             MASS = {mass}\n\
+             INERTIA = {inertia}\n\
+             GX = {gx}\n\
+             GZ = {gz}\n\
+             A0Z = {a0z}  # the sphere's acceleration normal to the plane at t = 0\n\
+             BETAN = {b}  # sqrt(5/6) |ln e| / sqrt(ln^2 e + pi^2), e = {restitution}\n\
+             DT = {dt}\n\
+             STEPS = {steps}\n\
+             EVERY = {every}\n\
+             OUTPUT = {output}\n",
+            state = match spec.initial_state {
+                InitialState::Touching => "touching the plane (zero overlap), at rest",
+                InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
+            },
+            e = num(e),
+            es = num(e_star),
+            nu = num(nu),
+            rho = num(spec.density),
+            mu = num(phi.to_radians().tan()),
+            r = num(r),
+            z0 = num(z0),
+            mass = num(mass),
+            inertia = num(inertia),
+            gx = num(g * beta.sin()),
+            gz = num(-g * beta.cos()),
+            a0z = num(a0z),
+            b = num(b),
+            dt = num(spec.timestep),
+            output = py_str(&output),
+        ));
+        d.push_str(INCLINE_BODY);
+        decks.push(Deck {
+            label: label.clone(),
+            file: format!("{label}.py"),
+            output,
+            text: d,
+        });
+    }
+    let runs: Vec<(String, String)> = decks
+        .iter()
+        .map(|d| (d.label.clone(), d.output.clone()))
+        .collect();
+    let columns = [
+        ("time", "s"),
+        ("angular_velocity", "rad/s"),
+        ("velocity", "m/s"),
+        ("torque", "N m"),
+        ("normal_force", "N"),
+        ("friction_force", "N"),
+    ];
+    let settings = [
+        (
+            "contact_model",
+            format!(
+                "Ip2_FrictMat_FrictMat_MindlinPhys(betan = betas = {} for e = {restitution}), Law2_ScGeom_MindlinPhys_Mindlin; FrictMat young {} (√2 E: a wall's contact takes R = r/2) for E* = {} Pa",
+                num(b),
+                num(WALL_MODULUS_FACTOR * e),
+                num(e_star)
+            ),
+        ),
+        (
+            "integrator",
+            "leapfrog (NewtonIntegrator, damping 0) from v(−dt/2), velocities brought to the sample's step".into(),
+        ),
+        ("incline_setup", "tilted gravity, wall z = 0".into()),
+    ];
+    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+}
+
+fn submission(
+    runs: &[(String, String)],
+    columns: &[(&str, &str)],
+    settings: &[(&str, String)],
+    timestep: f64,
+) -> String {
+    let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
+    let mut s = format!(
+        "# Written by `demverify export --engine yade`: maps the scripts' series onto the case's.\n\
+         [code]\nname = \"YADE\"\nversion = {}\ntimestep_s = {}\n",
+        quote(&format!("the installed yade (scripts written for {VERSION})")),
+        num(timestep)
+    );
+    for (k, v) in settings {
+        s.push_str(&format!("{k} = {}\n", quote(v)));
+    }
+    s.push_str("\n[files]\nformat = \"csv\"\n\n[files.runs]\n");
+    for (label, file) in runs {
+        s.push_str(&format!("{label} = {}\n", quote(file)));
+    }
+    for (name, unit) in columns {
+        s.push_str(&format!("\n[columns.{name}]\nunit = {}\n", quote(unit)));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_wall_factor_makes_yade_s_stiffnesses_the_case_s() {
+        let (e, nu, r) = (6e10, 0.2, 5e-4);
+        let e_star = hertz::effective_modulus(e, nu, e, nu);
+        let g_star = hertz::effective_shear_modulus(e, nu, e, nu);
+        let m = (WALL_MODULUS_FACTOR * e, nu);
+        // Sphere on a wall: YADE's R is r/2; the case's plane R* = r.
+        let kno = yade_kno(m, m, r / 2.0);
+        let kso = yade_kso(m, m, r / 2.0);
+        assert!((kno / (4.0 / 3.0 * e_star * r.sqrt()) - 1.0).abs() < 1e-14);
+        assert!((kso / (8.0 * g_star * r.sqrt()) - 1.0).abs() < 1e-14);
+        // Without the factor, √(1/2) of it (as YADE measured: 0.7071).
+        let plain = yade_kno((e, nu), (e, nu), r / 2.0);
+        assert!((plain / (4.0 / 3.0 * e_star * r.sqrt()) - 0.5f64.sqrt()).abs() < 1e-14);
+        // Two spheres (R = R* = r/2) need no factor: k_n = 3/2 kno √δ = 2 E* a, k_s = 8 G* a.
+        let rs = r / 2.0;
+        let d: f64 = 1e-7;
+        let a = (rs * d).sqrt();
+        assert!((1.5 * yade_kno((e, nu), (e, nu), rs) * d.sqrt() / (2.0 * e_star * a) - 1.0).abs() < 1e-14);
+        assert!((yade_kso((e, nu), (e, nu), rs) * d.sqrt() / (8.0 * g_star * a) - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn betan_is_the_case_s_dashpot() {
+        // 2 √(m k) betan = 2 √(5/6) |β| √(k m).
+        let b = betan(0.051).unwrap();
+        assert!((b / ((5.0f64 / 6.0).sqrt() * 0.6873) - 1.0).abs() < 1e-3, "{b}");
+        assert_eq!(betan(1.0).unwrap(), 0.0);
+        assert!(betan(0.0).is_err() && betan(1.5).is_err());
+    }
+}

@@ -1,0 +1,111 @@
+//! The exported YADE scripts: written for every run, refused where they cannot run the case, and
+//! run through real `yade` and graded (a 50 ms incline). CI installs YADE, so there a missing
+//! `yade` fails instead of skipping.
+
+use std::path::Path;
+use std::process::Command;
+
+fn demverify() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_demverify"))
+}
+
+const INCLINE: &str = "tests/fixtures/yade-incline-short.toml";
+
+fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
+}
+
+/// Whether `yade` can run here; in CI it must.
+fn yade() -> bool {
+    let found = on_path("yade");
+    if !found && std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true and yade is not on PATH: .ci/run installs Debian's yade");
+    }
+    if !found {
+        eprintln!("yade not on PATH: the YADE run is skipped (apt-get install yade)");
+    }
+    found
+}
+
+fn results(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn export_writes_every_run_s_script_with_the_traps_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scripts");
+    let status = demverify()
+        .args(["export", "--engine", "yade", INCLINE, "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let incline = std::fs::read_to_string(out.join("incline-sphere-short/friction_20deg.py")).unwrap();
+    // √2 E for the wall's R = r/2, the betan/betas path, no local damping.
+    assert!(incline.contains("young=math.sqrt(2.0) * E"), "{incline}");
+    assert!(incline.contains("betan=BETAN, betas=BETAN"));
+    assert!(incline.contains("NewtonIntegrator(damping=0.0"));
+    assert!(incline.contains("E = 6e10"));
+    assert!(out.join("incline-sphere-short/submission.toml").is_file());
+    let script = std::fs::read_to_string(out.join("run-all.sh")).unwrap();
+    assert!(script.contains("run incline-sphere-short friction_10deg.py"));
+    assert!(script.contains("-n -x"));
+}
+
+#[test]
+fn a_case_the_scripts_cannot_run_is_refused_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    for (case, why) in [
+        ("cases/incline-disk-kebray1995.toml", "2D disk"),
+        ("cases/impact-chung-ooi2011.toml", "no YADE script"),
+    ] {
+        let out = dir.path().join("x");
+        let o = demverify()
+            .args(["export", "--engine", "yade", case, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(case) && err.contains(why), "{err}");
+        assert!(!out.exists(), "nothing written");
+    }
+}
+
+#[test]
+fn yade_runs_the_exported_incline_and_it_passes() {
+    if !yade() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let o = demverify()
+        .args(["run", "--engine", "yade", INCLINE, "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    let r = results(&out);
+    assert_eq!(r["verdict"]["status"], "pass", "{text}");
+    assert_eq!(r["code"]["name"], "YADE");
+    // The scripts, logs and series are kept in the report.
+    for f in ["friction_10deg.py", "friction_10deg.log", "friction_10deg.csv"] {
+        assert!(out.join("yade/incline-sphere-short").join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn run_engine_without_yade_says_how_to_install_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = demverify()
+        .args(["run", "--engine", "yade", INCLINE, "--out"])
+        .arg(dir.path().join("r"))
+        .env("PATH", dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("apt-get install yade"), "{err}");
+}
