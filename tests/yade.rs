@@ -10,6 +10,7 @@ fn demverify() -> Command {
 }
 
 const INCLINE: &str = "tests/fixtures/yade-incline-short.toml";
+const FCC: &str = "tests/fixtures/yade-fcc-small.toml";
 
 fn on_path(program: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
@@ -36,7 +37,7 @@ fn export_writes_every_run_s_script_with_the_traps_said() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("scripts");
     let status = demverify()
-        .args(["export", "--engine", "yade", INCLINE, "--out"])
+        .args(["export", "--engine", "yade", INCLINE, FCC, "--out"])
         .arg(&out)
         .status()
         .unwrap();
@@ -47,9 +48,16 @@ fn export_writes_every_run_s_script_with_the_traps_said() {
     assert!(incline.contains("betan=BETAN, betas=BETAN"));
     assert!(incline.contains("NewtonIntegrator(damping=0.0"));
     assert!(incline.contains("E = 6e10"));
-    assert!(out.join("incline-sphere-short/submission.toml").is_file());
+    let fcc = std::fs::read_to_string(out.join("fcc-triaxial-small/axisymmetric_mu0p3.py")).unwrap();
+    assert!(fcc.contains("O.periodic = True") && fcc.contains("O.cell.homoDeform = 2"));
+    assert!(fcc.contains("b.state.blockedDOFs = 'XYZ'"), "rotations blocked");
+    assert!(fcc.contains("O.cell.velGrad = Matrix3(u, 0, 0, 0, u, 0, 0, 0, rz)"));
+    for case in ["incline-sphere-short", "fcc-triaxial-small"] {
+        assert!(out.join(case).join("submission.toml").is_file());
+    }
     let script = std::fs::read_to_string(out.join("run-all.sh")).unwrap();
     assert!(script.contains("run incline-sphere-short friction_10deg.py"));
+    assert!(script.contains("run fcc-triaxial-small axisymmetric_mu0p3.py"));
     assert!(script.contains("-n -x"));
 }
 
@@ -59,6 +67,8 @@ fn a_case_the_scripts_cannot_run_is_refused_naming_it() {
     for (case, why) in [
         ("cases/incline-disk-kebray1995.toml", "2D disk"),
         ("cases/impact-chung-ooi2011.toml", "no YADE script"),
+        ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
+        ("cases/fcc-truetriaxial-barreto2009.toml", "axisymmetric only"),
     ] {
         let out = dir.path().join("x");
         let o = demverify()
@@ -94,6 +104,51 @@ fn yade_runs_the_exported_incline_and_it_passes() {
     for f in ["friction_10deg.py", "friction_10deg.log", "friction_10deg.csv"] {
         assert!(out.join("yade/incline-sphere-short").join(f).is_file(), "{f}");
     }
+}
+
+/// The FCC cell in YADE: its peak is the exact one and the servo holds p0, but YADE's incremental
+/// tangential spring leaves the path before the peak off the case's (see the README): those two
+/// checks fail, and only those.
+#[test]
+fn yade_runs_the_exported_fcc_cell_to_the_exact_peak() {
+    if !yade() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let o = demverify()
+        .args(["run", "--engine", "yade", FCC, "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    let r = results(&out);
+    let checks = r["cases"][0]["checks"].as_array().unwrap();
+    let passed = |q: &str| {
+        checks
+            .iter()
+            .find(|c| c["quantity"] == q)
+            .unwrap_or_else(|| panic!("no {q}: {text}"))["passed"]
+            == true
+    };
+    for q in [
+        "peak_stress_ratio",
+        "peak_stress_ratio_corrected",
+        "peak_stress_ratio_exact",
+        "servo_stress_error",
+    ] {
+        assert!(passed(q), "{q}: {text}");
+    }
+    for q in ["stress_ratio_path_exact", "stress_strain_driven"] {
+        assert!(
+            !passed(q),
+            "{q} passes now: the README's YADE section is out of date"
+        );
+    }
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(out
+        .join("yade/fcc-triaxial-small/axisymmetric_mu0p3.csv")
+        .is_file());
 }
 
 #[test]

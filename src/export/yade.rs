@@ -15,6 +15,14 @@
 //! - leapfrog keeps velocities half a step behind the positions: the series bring them to the
 //!   sample's step, and the run starts from v(−dt/2) so that it is velocity Verlet's trajectory.
 //!
+//! - `utils.sphere` takes no `blockedDOFs`: it is set on the state; a periodic cell refuses a body
+//!   whose box exceeds half the cell, which a 4-layer cell's spheres do with the collider's default
+//!   sweep margin (half a radius): 5 % of the radius;
+//! - not avoidable: the law's tangential spring is incremental (ΔF = −k_s(δ) Δu), the case's the
+//!   current stiffness times the whole displacement (F = −k_t(δ) ξ): where the overlaps change
+//!   under a stuck contact, as in the FCC cell before its peak, the two part (the peak, all contacts
+//!   sliding, is the same).
+//!
 //! The law's own expressions, which the rest relies on (`kno` = 4/3 E_pair √R with E_pair =
 //! E_a E_b/((1 − ν_a²) E_b + (1 − ν_b²) E_a); `kso` = 2 √(4R) G/(2 − ν) with G and ν averaged;
 //! k_n = 3/2 kno √δ = 2 E* a, k_s = kso √δ = 8 G* a for one material), are checked in the tests.
@@ -23,6 +31,7 @@ use super::{num, CaseExport, Deck};
 use crate::analytic::hertz;
 use crate::analytic::incline::Shape;
 use crate::cases::common::ContactSpec;
+use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
 use crate::cases::incline::{InclineSpec, InitialState};
 use crate::cases::CaseFile;
 
@@ -30,6 +39,7 @@ use crate::cases::CaseFile;
 pub const VERSION: &str = "2023.02a";
 
 const INCLINE_BODY: &str = include_str!("yade/incline.py");
+const FCC_BODY: &str = include_str!("yade/fcc.py");
 
 /// The scripts of a case, or why YADE cannot run it from this exporter.
 pub fn export(file: &CaseFile) -> Result<CaseExport, String> {
@@ -38,6 +48,8 @@ pub fn export(file: &CaseFile) -> Result<CaseExport, String> {
     let refuse = |why: String| format!("{}: case {id}: {why}", file.path.display());
     let (decks, submission) = if let Some(spec) = any.downcast_ref::<InclineSpec>() {
         incline(spec).map_err(refuse)?
+    } else if let Some(spec) = any.downcast_ref::<FccSpec>() {
+        fcc(spec).map_err(refuse)?
     } else {
         return Err(refuse(format!(
             "kind `{}` has no YADE script",
@@ -243,6 +255,166 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
         ("incline_setup", "tilted gravity, wall z = 0".into()),
     ];
     Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+}
+
+/// The periodic FCC cell, axisymmetric, one script per run.
+fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
+    if spec.boundary != Boundary::Periodic {
+        let name = match spec.boundary {
+            Boundary::WallsZ => "walls-z",
+            _ => "bounded",
+        };
+        return Err(format!(
+            "boundary = \"{name}\": the YADE scripts are written for the periodic cell only"
+        ));
+    }
+    if let Some(m) = spec.modes.iter().find(|m| **m != Mode::Axisymmetric) {
+        return Err(format!(
+            "mode {}: the scripts' servo holds σxx and σyy together at p0 (axisymmetric only)",
+            m.name()
+        ));
+    }
+    let labels: Vec<String> = crate::cases::Case::expected_runs(spec)
+        .into_iter()
+        .map(|(l, _)| l)
+        .collect();
+    let mut decks = Vec::new();
+    for (run, label) in spec.runs().iter().zip(labels) {
+        decks.push(fcc_script(spec, run, &label)?);
+    }
+    let runs: Vec<(String, String)> = decks
+        .iter()
+        .map(|d| (d.label.clone(), d.output.clone()))
+        .collect();
+    let columns = [
+        ("axial_strain", "1"),
+        ("sxx", "Pa"),
+        ("syy", "Pa"),
+        ("szz", "Pa"),
+        ("lx", "m"),
+        ("ly", "m"),
+        ("layer_spacing", "m"),
+        ("strain_rate_x", "1/s"),
+        ("strain_rate_y", "1/s"),
+        ("strain_rate_z", "1/s"),
+        ("servo_error_max", "1"),
+    ];
+    let settings = [
+        (
+            "contact_model",
+            "Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin (kno = 4/3 E* √R*, ks = 8 G* a for one material), rotations blocked (blockedDOFs XYZ)".to_string(),
+        ),
+        ("integrator", "leapfrog (NewtonIntegrator, damping 0)".into()),
+        ("cell", "O.periodic, O.cell.velGrad with homoDeform 2 (the affine field in the velocities)".into()),
+        (
+            "servo",
+            format!("hand-written (PyRunner each step): lateral strain rate += g/K' (e + Δe)/dt, g = {}, K' the isotropic lattice's lateral stiffness over p0", super::lammps::SERVO_GAIN),
+        ),
+        (
+            "servo_error_max",
+            "an upper bound of the largest |σ/p0 − 1| between samples: (Σ over the interval's steps of e^32)^(1/32)".into(),
+        ),
+        (
+            "local_damping",
+            format!("left out (0): the case's {} acts on round-off on the affine lattice", spec.local_damping),
+        ),
+    ];
+    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+}
+
+fn fcc_script(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
+    use super::lammps::{lateral_stiffness, sampling, SERVO_GAIN, SETTLE_STEPS};
+    let spec = run.spec(case);
+    let (k, layers) = run.size;
+    if !layers.is_multiple_of(2) {
+        return Err(format!(
+            "{layers} layers: the lattice is built two layers at a time"
+        ));
+    }
+    let n = k * k * layers;
+    let (_, delta) = spec.isotropic_contact();
+    let dt = run.timestep(&spec);
+    let rate = run.strain_rate(&spec);
+    let (steps, every) = sampling(
+        (spec.axial_strain / (rate * dt)).ceil() as u64,
+        spec.output_points as u64,
+    )?;
+    let p0 = spec.confining_stress;
+    let b = if spec.restitution < 1.0 {
+        betan(spec.restitution)?
+    } else {
+        0.0
+    };
+    let gain = SERVO_GAIN * p0 / lateral_stiffness(&spec, Mode::Axisymmetric);
+    // Runs of the time-step study above the critical step must be caught: check every step.
+    let halt_every = if run.timestep_fraction.is_some_and(|f| f >= 1.0) {
+        1
+    } else {
+        10
+    };
+    let output = format!("{label}.csv");
+    let mut d = header(
+        &case.common.title,
+        &case.common.id,
+        label,
+        &format!(
+            "FCC lattice of {k} x {k} x {layers} = {n} spheres (d = {} m, rho = {} kg/m^3), periodic cell, mu = {}, axisymmetric loading at p0 = {} Pa.",
+            num(spec.diameter),
+            num(spec.density),
+            run.mu,
+            num(p0)
+        ),
+    );
+    d.push_str(&format!(
+        "E = {e}\n\
+         NU = {nu}\n\
+         RHO = {rho}\n\
+         MU = {mu}\n\
+         D = {dd}\n\
+         MASS = {mass}\n\
+         K = {k}  # spheres along x and y in a layer\n\
+         LAYERS = {layers}\n\
+         HALF = {half}  # pairs of layers\n\
+         N = {n}\n\
+         SPACING = {a}  # d - delta0, delta0 = {delta} m the overlap at p0\n\
+         BETAN = {b}\n\
+         DT = {dt}\n\
+         P0 = {p0}\n\
+         RATE = {rate}\n\
+         RAMP = {ramp}\n\
+         STEPS = {steps}\n\
+         EVERY = {every}\n\
+         GAIN = {gain}  # g/K', g = {g}, K' = {kp} the isotropic lattice's lateral stiffness over p0\n\
+         SETTLE = {settle}\n\
+         HALT_EVERY = {halt_every}\n\
+         OUTPUT = {output}\n",
+        e = num(spec.youngs_modulus),
+        nu = num(spec.poisson_ratio),
+        rho = num(spec.density),
+        mu = num(run.mu),
+        dd = num(spec.diameter),
+        mass = num(spec.mass()),
+        half = layers / 2,
+        a = num(spec.diameter - delta),
+        delta = num(delta),
+        b = num(b),
+        dt = num(dt),
+        p0 = num(p0),
+        rate = num(rate),
+        ramp = run.ramp_steps(&spec),
+        gain = num(gain),
+        g = SERVO_GAIN,
+        kp = num(lateral_stiffness(&spec, Mode::Axisymmetric) / p0),
+        settle = SETTLE_STEPS,
+        output = py_str(&output),
+    ));
+    d.push_str(FCC_BODY);
+    Ok(Deck {
+        label: label.to_string(),
+        file: format!("{label}.py"),
+        output,
+        text: d,
+    })
 }
 
 fn submission(
