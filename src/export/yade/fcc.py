@@ -32,15 +32,14 @@ O.engines = [
         [Ip2_FrictMat_FrictMat_MindlinPhys(betan=BETAN, betas=BETAN)],
         [Law2_ScGeom_MindlinPhys_Mindlin()]),
     PyRunner(command='servo()', iterPeriod=1, label='servoRunner', dead=True),
-    # damping=0: YADE's default local damping (0.2) is the case's value, but on the affine lattice
-    # the out-of-balance forces it acts on are round-off, and YADE's acts on the velocities with the
-    # cell's affine field in them.
+    # damping=0: the case's local damping is left out, as in the LAMMPS decks: on the affine
+    # lattice the out-of-balance forces it acts on are round-off.
     NewtonIntegrator(damping=0.0),
 ]
 O.dt = DT
-# The cell's velocity gradient moves the spheres with it (homoDeform 2: each change of velGrad is
-# given to the spheres' velocities as the affine field), so the contacts' tangential springs see
-# the deformation. (homoDeform 1 would move positions only.)
+# The cell's velocity gradient moves the spheres with it (homoDeform 2, the default, stated: each
+# change of velGrad is given to the spheres' velocities as the affine field, as the LAMMPS decks'
+# kicks, with the field's convective term), so the contacts' tangential springs see the deformation.
 O.cell.homoDeform = 2
 
 def stress():
