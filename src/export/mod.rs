@@ -5,6 +5,7 @@
 pub mod lammps;
 pub mod liggghts;
 pub mod run;
+pub mod yade;
 
 use std::path::PathBuf;
 
@@ -15,19 +16,17 @@ use crate::cases::CaseFile;
 pub enum Engine {
     Lammps,
     Liggghts,
+    Yade,
 }
 
 impl Engine {
-    pub const ALLOWED: &'static str = "lammps, liggghts";
+    pub const ALLOWED: &'static str = "lammps, liggghts, yade";
 
     pub fn parse(name: &str) -> Result<Engine, String> {
         match name {
             "lammps" => Ok(Engine::Lammps),
             "liggghts" => Ok(Engine::Liggghts),
-            "yade" => Err(format!(
-                "--engine {name}: not written yet (allowed: {})",
-                Engine::ALLOWED
-            )),
+            "yade" => Ok(Engine::Yade),
             other => Err(format!(
                 "--engine {}: not a code demverify writes decks for (allowed: {})",
                 crate::spec::clip(other),
@@ -40,6 +39,7 @@ impl Engine {
         match self {
             Engine::Lammps => "lammps",
             Engine::Liggghts => "liggghts",
+            Engine::Yade => "yade",
         }
     }
 
@@ -48,6 +48,7 @@ impl Engine {
         match self {
             Engine::Lammps => "LAMMPS",
             Engine::Liggghts => "LIGGGHTS",
+            Engine::Yade => "YADE",
         }
     }
 
@@ -56,6 +57,7 @@ impl Engine {
         match self {
             Engine::Lammps => ("lmp", "LMP"),
             Engine::Liggghts => ("liggghts", "LIGGGHTS"),
+            Engine::Yade => ("yade", "YADE"),
         }
     }
 }
@@ -87,6 +89,7 @@ pub fn export_case(file: &CaseFile, engine: Engine) -> Result<CaseExport, String
     match engine {
         Engine::Lammps => lammps::export(file),
         Engine::Liggghts => liggghts::export(file),
+        Engine::Yade => yade::export(file),
     }
 }
 
@@ -117,6 +120,9 @@ pub const RUN_ALL: &str = "run-all.sh";
 /// and the others still run. `LMP` (LAMMPS) or `LIGGGHTS` overrides the command (an MPI launch,
 /// another binary); both codes take the same `-in`, `-log` and `-screen` options.
 pub fn run_all(exports: &[CaseExport], engine: Engine) -> String {
+    if engine == Engine::Yade {
+        return yade::run_all(exports);
+    }
     let (program, var) = engine.program();
     let mut s = format!(
         "#!/bin/sh\n\
@@ -145,7 +151,7 @@ pub fn run_all(exports: &[CaseExport], engine: Engine) -> String {
     s
 }
 
-fn shell_word(s: &str) -> String {
+pub(crate) fn shell_word(s: &str) -> String {
     if !s.is_empty()
         && s.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_./+".contains(c))
