@@ -2,8 +2,10 @@
 //! run through real `lmp` and graded (a short incline, a small FCC cell on 1 and 2 MPI ranks). CI
 //! installs LAMMPS, so there a missing `lmp` fails instead of skipping.
 
-use std::path::Path;
 use std::process::Command;
+
+mod common;
+use common::{on_path, results};
 
 fn demverify() -> Command {
     Command::new(env!("CARGO_BIN_EXE_demverify"))
@@ -12,24 +14,8 @@ fn demverify() -> Command {
 const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
 const FCC: &str = "tests/fixtures/lammps-fcc-small.toml";
 
-fn on_path(program: &str) -> bool {
-    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
-}
-
-/// Whether `lmp` can run here; in CI it must.
 fn lammps() -> bool {
-    let found = on_path("lmp");
-    if !found && std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("CI=true and lmp is not on PATH: .ci/run installs Debian's lammps");
-    }
-    if !found {
-        eprintln!("lmp not on PATH: the LAMMPS run is skipped (apt-get install lammps)");
-    }
-    found
-}
-
-fn results(dir: &Path) -> serde_json::Value {
-    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+    common::engine_available("lmp", "lammps")
 }
 
 #[test]

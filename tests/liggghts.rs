@@ -2,8 +2,10 @@
 //! run through real `liggghts` and graded (a short incline, a small FCC cell on 1 and 2 MPI ranks). CI installs LIGGGHTS, so there a
 //! missing `liggghts` fails instead of skipping.
 
-use std::path::Path;
 use std::process::Command;
+
+mod common;
+use common::{on_path, results};
 
 fn demverify() -> Command {
     Command::new(env!("CARGO_BIN_EXE_demverify"))
@@ -12,24 +14,8 @@ fn demverify() -> Command {
 const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
 const FCC: &str = "tests/fixtures/lammps-fcc-small.toml";
 
-fn on_path(program: &str) -> bool {
-    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
-}
-
-/// Whether `liggghts` can run here; in CI it must.
 fn liggghts() -> bool {
-    let found = on_path("liggghts");
-    if !found && std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("CI=true and liggghts is not on PATH: .ci/run installs Debian's liggghts");
-    }
-    if !found {
-        eprintln!("liggghts not on PATH: the LIGGGHTS run is skipped (apt-get install liggghts)");
-    }
-    found
-}
-
-fn results(dir: &Path) -> serde_json::Value {
-    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+    common::engine_available("liggghts", "liggghts")
 }
 
 #[test]

@@ -2,8 +2,10 @@
 //! run through real `yade` and graded (a 50 ms incline). CI installs YADE, so there a missing
 //! `yade` fails instead of skipping.
 
-use std::path::Path;
 use std::process::Command;
+
+mod common;
+use common::results;
 
 fn demverify() -> Command {
     Command::new(env!("CARGO_BIN_EXE_demverify"))
@@ -12,24 +14,8 @@ fn demverify() -> Command {
 const INCLINE: &str = "tests/fixtures/yade-incline-short.toml";
 const FCC: &str = "tests/fixtures/yade-fcc-small.toml";
 
-fn on_path(program: &str) -> bool {
-    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
-}
-
-/// Whether `yade` can run here; in CI it must.
 fn yade() -> bool {
-    let found = on_path("yade");
-    if !found && std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("CI=true and yade is not on PATH: .ci/run installs Debian's yade");
-    }
-    if !found {
-        eprintln!("yade not on PATH: the YADE run is skipped (apt-get install yade)");
-    }
-    found
-}
-
-fn results(dir: &Path) -> serde_json::Value {
-    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+    common::engine_available("yade", "yade")
 }
 
 #[test]

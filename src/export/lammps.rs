@@ -277,18 +277,8 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
             text: d,
         });
     }
-    let runs: Vec<(String, String)> = decks
-        .iter()
-        .map(|d| (d.label.clone(), d.output.clone()))
-        .collect();
-    let columns = [
-        ("time", "s"),
-        ("angular_velocity", "rad/s"),
-        ("velocity", "m/s"),
-        ("torque", "N m"),
-        ("normal_force", "N"),
-        ("friction_force", "N"),
-    ];
+    let runs = super::series_files(&decks);
+    let columns = super::INCLINE_COLUMNS;
     let settings = [
         (
             "contact_model",
@@ -306,33 +296,17 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
         ("integrator", "velocity Verlet (fix nve/sphere)".into()),
         ("incline_setup", "tilted gravity, plane z = 0, box periodic in x and y".into()),
     ];
-    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
-}
-
-fn submission(
-    runs: &[(String, String)],
-    columns: &[(&str, &str)],
-    settings: &[(&str, String)],
-    timestep: f64,
-) -> String {
-    let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
-    let mut s = format!(
-        "# Written by `demverify export --engine lammps`: maps the decks' series onto the case's.\n\
-         [code]\nname = \"LAMMPS\"\nversion = {}\ntimestep_s = {}\n",
-        quote(&format!("the installed lmp (decks written for {VERSION})")),
-        num(timestep)
-    );
-    for (k, v) in settings {
-        s.push_str(&format!("{k} = {}\n", quote(v)));
-    }
-    s.push_str("\n[files]\nformat = \"lammps-print\"\n\n[files.runs]\n");
-    for (label, file) in runs {
-        s.push_str(&format!("{label} = {}\n", quote(file)));
-    }
-    for (name, unit) in columns {
-        s.push_str(&format!("\n[columns.{name}]\nunit = {}\n", quote(unit)));
-    }
-    s
+    Ok((
+        decks,
+        super::submission(
+            super::Engine::Lammps,
+            VERSION,
+            &runs,
+            &columns,
+            &settings,
+            spec.timestep,
+        ),
+    ))
 }
 
 /// Steps the lattice is held at rest before the shear, every stress within 1e-9 of p0 (the case's
@@ -374,23 +348,8 @@ fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     for (run, label) in spec.runs().iter().zip(labels) {
         decks.push(fcc_deck(spec, run, &label)?);
     }
-    let runs: Vec<(String, String)> = decks
-        .iter()
-        .map(|d| (d.label.clone(), d.output.clone()))
-        .collect();
-    let columns = [
-        ("axial_strain", "1"),
-        ("sxx", "Pa"),
-        ("syy", "Pa"),
-        ("szz", "Pa"),
-        ("lx", "m"),
-        ("ly", "m"),
-        ("layer_spacing", "m"),
-        ("strain_rate_x", "1/s"),
-        ("strain_rate_y", "1/s"),
-        ("strain_rate_z", "1/s"),
-        ("servo_error_max", "1"),
-    ];
+    let runs = super::series_files(&decks);
+    let columns = super::FCC_COLUMNS;
     let (e_star, g_star) = moduli(spec.youngs_modulus, spec.poisson_ratio);
     let settings = [
         (
@@ -421,7 +380,17 @@ fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
             format!("not in LAMMPS: the case's {} is left out (on the affine lattice the out-of-balance forces it acts on are round-off)", spec.local_damping),
         ),
     ];
-    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+    Ok((
+        decks,
+        super::submission(
+            super::Engine::Lammps,
+            VERSION,
+            &runs,
+            &columns,
+            &settings,
+            spec.timestep,
+        ),
+    ))
 }
 
 /// The steps of a run and its sample interval: a whole number of intervals, so that every sample,

@@ -244,18 +244,8 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
             text: d,
         });
     }
-    let runs: Vec<(String, String)> = decks
-        .iter()
-        .map(|d| (d.label.clone(), d.output.clone()))
-        .collect();
-    let columns = [
-        ("time", "s"),
-        ("angular_velocity", "rad/s"),
-        ("velocity", "m/s"),
-        ("torque", "N m"),
-        ("normal_force", "N"),
-        ("friction_force", "N"),
-    ];
+    let runs = super::series_files(&decks);
+    let columns = super::INCLINE_COLUMNS;
     let settings = [
         (
             "contact_model",
@@ -269,7 +259,17 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
         ("integrator", "velocity Verlet (fix nve/sphere)".into()),
         ("incline_setup", "tilted gravity, plane z = 0, box periodic in x and y".into()),
     ];
-    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+    Ok((
+        decks,
+        super::submission(
+            super::Engine::Liggghts,
+            VERSION,
+            &runs,
+            &columns,
+            &settings,
+            spec.timestep,
+        ),
+    ))
 }
 
 /// The periodic FCC cell, axisymmetric, one deck per run; what the decks cannot run is refused
@@ -304,23 +304,8 @@ fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     for (run, label) in spec.runs().iter().zip(labels) {
         decks.push(fcc_deck(spec, run, &label)?);
     }
-    let runs: Vec<(String, String)> = decks
-        .iter()
-        .map(|d| (d.label.clone(), d.output.clone()))
-        .collect();
-    let columns = [
-        ("axial_strain", "1"),
-        ("sxx", "Pa"),
-        ("syy", "Pa"),
-        ("szz", "Pa"),
-        ("lx", "m"),
-        ("ly", "m"),
-        ("layer_spacing", "m"),
-        ("strain_rate_x", "1/s"),
-        ("strain_rate_y", "1/s"),
-        ("strain_rate_z", "1/s"),
-        ("servo_error_max", "1"),
-    ];
+    let runs = super::series_files(&decks);
+    let columns = super::FCC_COLUMNS;
     let (e_star, g_star) = lammps::moduli(spec.youngs_modulus, spec.poisson_ratio);
     let settings = [
         (
@@ -351,7 +336,17 @@ fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
             format!("not in LIGGGHTS: the case's {} is left out (on the affine lattice the out-of-balance forces it acts on are round-off)", spec.local_damping),
         ),
     ];
-    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+    Ok((
+        decks,
+        super::submission(
+            super::Engine::Liggghts,
+            VERSION,
+            &runs,
+            &columns,
+            &settings,
+            spec.timestep,
+        ),
+    ))
 }
 
 fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
@@ -552,33 +547,6 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
         output,
         text: d,
     })
-}
-
-fn submission(
-    runs: &[(String, String)],
-    columns: &[(&str, &str)],
-    settings: &[(&str, String)],
-    timestep: f64,
-) -> String {
-    let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
-    let mut s = format!(
-        "# Written by `demverify export --engine liggghts`: maps the decks' series onto the case's.\n\
-         [code]\nname = \"LIGGGHTS\"\nversion = {}\ntimestep_s = {}\n",
-        quote(&format!("the installed liggghts (decks written for {VERSION})")),
-        num(timestep)
-    );
-    for (k, v) in settings {
-        s.push_str(&format!("{k} = {}\n", quote(v)));
-    }
-    // LIGGGHTS' fix print writes the title line alone, which the lammps-print reader takes.
-    s.push_str("\n[files]\nformat = \"lammps-print\"\n\n[files.runs]\n");
-    for (label, file) in runs {
-        s.push_str(&format!("{label} = {}\n", quote(file)));
-    }
-    for (name, unit) in columns {
-        s.push_str(&format!("\n[columns.{name}]\nunit = {}\n", quote(unit)));
-    }
-    s
 }
 
 #[cfg(test)]

@@ -113,6 +113,82 @@ pub fn files(exports: &[CaseExport], engine: Engine) -> Vec<(PathBuf, Vec<u8>)> 
     out
 }
 
+/// The columns an incline deck writes, in the case's units.
+pub const INCLINE_COLUMNS: [(&str, &str); 6] = [
+    ("time", "s"),
+    ("angular_velocity", "rad/s"),
+    ("velocity", "m/s"),
+    ("torque", "N m"),
+    ("normal_force", "N"),
+    ("friction_force", "N"),
+];
+
+/// The columns a periodic FCC deck writes, in the case's units.
+pub const FCC_COLUMNS: [(&str, &str); 11] = [
+    ("axial_strain", "1"),
+    ("sxx", "Pa"),
+    ("syy", "Pa"),
+    ("szz", "Pa"),
+    ("lx", "m"),
+    ("ly", "m"),
+    ("layer_spacing", "m"),
+    ("strain_rate_x", "1/s"),
+    ("strain_rate_y", "1/s"),
+    ("strain_rate_z", "1/s"),
+    ("servo_error_max", "1"),
+];
+
+/// Each deck's run label and series file, as `submission.toml` lists them.
+pub fn series_files(decks: &[Deck]) -> Vec<(String, String)> {
+    decks
+        .iter()
+        .map(|d| (d.label.clone(), d.output.clone()))
+        .collect()
+}
+
+/// `submission.toml`: the code, what its decks set, the series files and their columns. LAMMPS'
+/// and LIGGGHTS' `fix print` files (LIGGGHTS writes the title line alone) are read as
+/// `lammps-print`, YADE's scripts write CSV.
+pub fn submission(
+    engine: Engine,
+    written_for: &str,
+    runs: &[(String, String)],
+    columns: &[(&str, &str)],
+    settings: &[(&str, String)],
+    timestep: f64,
+) -> String {
+    let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
+    let (inputs, format) = match engine {
+        Engine::Yade => ("scripts", "csv"),
+        Engine::Lammps | Engine::Liggghts => ("decks", "lammps-print"),
+    };
+    let mut s = format!(
+        "# Written by `demverify export --engine {}`: maps the {inputs}' series onto the case's.\n\
+         [code]\nname = {}\nversion = {}\ntimestep_s = {}\n",
+        engine.name(),
+        quote(engine.code_name()),
+        quote(&format!(
+            "the installed {} ({inputs} written for {written_for})",
+            engine.program().0
+        )),
+        num(timestep)
+    );
+    for (k, v) in settings {
+        s.push_str(&format!("{k} = {}\n", quote(v)));
+    }
+    s.push_str(&format!(
+        "\n[files]\nformat = {}\n\n[files.runs]\n",
+        quote(format)
+    ));
+    for (label, file) in runs {
+        s.push_str(&format!("{label} = {}\n", quote(file)));
+    }
+    for (name, unit) in columns {
+        s.push_str(&format!("\n[columns.{name}]\nunit = {}\n", quote(unit)));
+    }
+    s
+}
+
 /// The script that runs every deck of an export.
 pub const RUN_ALL: &str = "run-all.sh";
 

@@ -226,18 +226,8 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
             text: d,
         });
     }
-    let runs: Vec<(String, String)> = decks
-        .iter()
-        .map(|d| (d.label.clone(), d.output.clone()))
-        .collect();
-    let columns = [
-        ("time", "s"),
-        ("angular_velocity", "rad/s"),
-        ("velocity", "m/s"),
-        ("torque", "N m"),
-        ("normal_force", "N"),
-        ("friction_force", "N"),
-    ];
+    let runs = super::series_files(&decks);
+    let columns = super::INCLINE_COLUMNS;
     let settings = [
         (
             "contact_model",
@@ -254,7 +244,17 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
         ),
         ("incline_setup", "tilted gravity, wall z = 0".into()),
     ];
-    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+    Ok((
+        decks,
+        super::submission(
+            super::Engine::Yade,
+            VERSION,
+            &runs,
+            &columns,
+            &settings,
+            spec.timestep,
+        ),
+    ))
 }
 
 /// The periodic FCC cell, axisymmetric, one script per run.
@@ -282,23 +282,8 @@ fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     for (run, label) in spec.runs().iter().zip(labels) {
         decks.push(fcc_script(spec, run, &label)?);
     }
-    let runs: Vec<(String, String)> = decks
-        .iter()
-        .map(|d| (d.label.clone(), d.output.clone()))
-        .collect();
-    let columns = [
-        ("axial_strain", "1"),
-        ("sxx", "Pa"),
-        ("syy", "Pa"),
-        ("szz", "Pa"),
-        ("lx", "m"),
-        ("ly", "m"),
-        ("layer_spacing", "m"),
-        ("strain_rate_x", "1/s"),
-        ("strain_rate_y", "1/s"),
-        ("strain_rate_z", "1/s"),
-        ("servo_error_max", "1"),
-    ];
+    let runs = super::series_files(&decks);
+    let columns = super::FCC_COLUMNS;
     let settings = [
         (
             "contact_model",
@@ -319,7 +304,17 @@ fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
             format!("left out (0): the case's {} acts on round-off on the affine lattice", spec.local_damping),
         ),
     ];
-    Ok((decks, submission(&runs, &columns, &settings, spec.timestep)))
+    Ok((
+        decks,
+        super::submission(
+            super::Engine::Yade,
+            VERSION,
+            &runs,
+            &columns,
+            &settings,
+            spec.timestep,
+        ),
+    ))
 }
 
 fn fcc_script(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
@@ -415,32 +410,6 @@ fn fcc_script(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String
         output,
         text: d,
     })
-}
-
-fn submission(
-    runs: &[(String, String)],
-    columns: &[(&str, &str)],
-    settings: &[(&str, String)],
-    timestep: f64,
-) -> String {
-    let quote = |s: &str| toml::Value::String(s.to_string()).to_string();
-    let mut s = format!(
-        "# Written by `demverify export --engine yade`: maps the scripts' series onto the case's.\n\
-         [code]\nname = \"YADE\"\nversion = {}\ntimestep_s = {}\n",
-        quote(&format!("the installed yade (scripts written for {VERSION})")),
-        num(timestep)
-    );
-    for (k, v) in settings {
-        s.push_str(&format!("{k} = {}\n", quote(v)));
-    }
-    s.push_str("\n[files]\nformat = \"csv\"\n\n[files.runs]\n");
-    for (label, file) in runs {
-        s.push_str(&format!("{label} = {}\n", quote(file)));
-    }
-    for (name, unit) in columns {
-        s.push_str(&format!("\n[columns.{name}]\nunit = {}\n", quote(unit)));
-    }
-    s
 }
 
 #[cfg(test)]

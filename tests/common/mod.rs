@@ -79,3 +79,26 @@ angular_velocity_at_end = { value = 5e-3, reason = "soft shear spring" }
 velocity_at_end = { value = 5e-3, reason = "soft shear spring" }
 slip_ratio = { value = 5e-3, reason = "soft shear spring" }
 "#;
+
+/// Whether `program` (an engine's binary, Debian's package `package`) can run here. Under
+/// CI=true it must: .ci/run installs it, and a missing binary fails rather than skips.
+pub fn engine_available(program: &str, package: &str) -> bool {
+    let found = on_path(program);
+    if !found && std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true and {program} is not on PATH: .ci/run installs Debian's {package}");
+    }
+    if !found {
+        eprintln!("{program} not on PATH: its run is skipped (apt-get install {package})");
+    }
+    found
+}
+
+/// A report folder's `results.json`.
+pub fn results(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+}
+
+/// Whether `program` is a file in one of PATH's folders.
+pub fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
+}
