@@ -18,39 +18,15 @@
 
 use std::f64::consts::SQRT_2;
 
-use super::{num, CaseExport, Deck};
+use super::{num, Deck};
 use crate::analytic::hertz;
 use crate::analytic::incline::Shape;
 use crate::cases::common::ContactSpec;
 use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
 use crate::cases::incline::{InclineSpec, InitialState};
-use crate::cases::CaseFile;
 
 /// The release the decks are written for.
 pub const VERSION: &str = "29 Sep 2021";
-
-/// The decks of a case, or why LAMMPS cannot run it from this exporter.
-pub fn export(file: &CaseFile) -> Result<CaseExport, String> {
-    let any = file.spec.as_any();
-    let id = file.spec.common().id.clone();
-    let refuse = |why: String| format!("{}: case {id}: {why}", file.path.display());
-    let (decks, submission) = if let Some(spec) = any.downcast_ref::<InclineSpec>() {
-        incline(spec).map_err(refuse)?
-    } else if let Some(spec) = any.downcast_ref::<FccSpec>() {
-        fcc(spec).map_err(refuse)?
-    } else {
-        return Err(refuse(format!(
-            "kind `{}` has no LAMMPS deck",
-            file.spec.common().kind
-        )));
-    };
-    Ok(CaseExport {
-        id,
-        case_file: file.path.clone(),
-        decks,
-        submission,
-    })
-}
 
 /// E* and G* of two bodies of one material.
 pub fn moduli(e: f64, nu: f64) -> (f64, f64) {
@@ -149,7 +125,7 @@ fn header(title: &str, id: &str, label: &str, what: &str) -> String {
 }
 
 /// The incline: one sphere per friction angle on the plane z = 0, gravity tilted by β.
-fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
+pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.shape == Shape::Disk {
         return Err(
             "a 2D disk: the LAMMPS decks are written for spheres only (no `dimension 2` deck yet)".into(),
@@ -319,7 +295,7 @@ pub const SETTLE_STEPS: u64 = 100;
 pub const SERVO_GAIN: f64 = 0.8;
 
 /// The periodic FCC cell, axisymmetric (the plane-strain deck is written but refused: see below), one deck per run.
-fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
+pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.boundary != Boundary::Periodic {
         let name = match spec.boundary {
             Boundary::WallsZ => "walls-z",

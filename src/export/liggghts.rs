@@ -28,42 +28,18 @@
 //! the tangential dashpot unbounded, so spring plus dashpot can exceed μ Fn in the first steps of a
 //! contact, where this engine caps their sum.
 
-use super::{lammps, num, CaseExport, Deck};
+use super::{lammps, num, Deck};
 use crate::analytic::hertz;
 use crate::analytic::incline::Shape;
 use crate::cases::common::ContactSpec;
 use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
 use crate::cases::incline::{InclineSpec, InitialState};
-use crate::cases::CaseFile;
 
 /// The release the decks are written for.
 pub const VERSION: &str = "3.8.0";
 
 /// LIGGGHTS refuses a `coefficientRestitution` at or below this (its sanity check).
 pub const LOWEST_RESTITUTION: f64 = 0.05;
-
-/// The decks of a case, or why LIGGGHTS cannot run it from this exporter.
-pub fn export(file: &CaseFile) -> Result<CaseExport, String> {
-    let any = file.spec.as_any();
-    let id = file.spec.common().id.clone();
-    let refuse = |why: String| format!("{}: case {id}: {why}", file.path.display());
-    let (decks, submission) = if let Some(spec) = any.downcast_ref::<InclineSpec>() {
-        incline(spec).map_err(refuse)?
-    } else if let Some(spec) = any.downcast_ref::<FccSpec>() {
-        fcc(spec).map_err(refuse)?
-    } else {
-        return Err(refuse(format!(
-            "kind `{}` has no LIGGGHTS deck",
-            file.spec.common().kind
-        )));
-    };
-    Ok(CaseExport {
-        id,
-        case_file: file.path.clone(),
-        decks,
-        submission,
-    })
-}
 
 /// The damping coefficient LIGGGHTS forms from a restitution: β = ln e/√(ln² e + π²), as the
 /// case's law.
@@ -122,7 +98,7 @@ communicate single vel yes\n\
 newton off\n";
 
 /// The incline: one sphere per friction angle on the plane z = 0, gravity tilted by β.
-fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
+pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.shape == Shape::Disk {
         return Err(
             "a 2D disk: the LIGGGHTS decks are written for spheres only (no `dimension 2` deck yet)".into(),
@@ -274,7 +250,7 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
 
 /// The periodic FCC cell, axisymmetric, one deck per run; what the decks cannot run is refused
 /// first.
-fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
+pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.boundary != Boundary::Periodic {
         let name = match spec.boundary {
             Boundary::WallsZ => "walls-z",

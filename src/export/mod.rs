@@ -9,6 +9,8 @@ pub mod yade;
 
 use std::path::PathBuf;
 
+use crate::cases::fcc::FccSpec;
+use crate::cases::incline::InclineSpec;
 use crate::cases::CaseFile;
 
 /// The codes decks are written for.
@@ -86,11 +88,37 @@ pub struct CaseExport {
 
 /// The decks of `file` for `engine`, or why the engine cannot run it.
 pub fn export_case(file: &CaseFile, engine: Engine) -> Result<CaseExport, String> {
-    match engine {
-        Engine::Lammps => lammps::export(file),
-        Engine::Liggghts => liggghts::export(file),
-        Engine::Yade => yade::export(file),
-    }
+    let any = file.spec.as_any();
+    let id = file.spec.common().id.clone();
+    let refuse = |why: String| format!("{}: case {id}: {why}", file.path.display());
+    let (decks, submission) = if let Some(spec) = any.downcast_ref::<InclineSpec>() {
+        match engine {
+            Engine::Lammps => lammps::incline(spec),
+            Engine::Liggghts => liggghts::incline(spec),
+            Engine::Yade => yade::incline(spec),
+        }
+        .map_err(refuse)?
+    } else if let Some(spec) = any.downcast_ref::<FccSpec>() {
+        match engine {
+            Engine::Lammps => lammps::fcc(spec),
+            Engine::Liggghts => liggghts::fcc(spec),
+            Engine::Yade => yade::fcc(spec),
+        }
+        .map_err(refuse)?
+    } else {
+        let input = if engine == Engine::Yade { "script" } else { "deck" };
+        return Err(refuse(format!(
+            "kind `{}` has no {} {input}",
+            file.spec.common().kind,
+            engine.code_name()
+        )));
+    };
+    Ok(CaseExport {
+        id,
+        case_file: file.path.clone(),
+        decks,
+        submission,
+    })
 }
 
 /// The files of an export, relative to its folder: `<case-id>/<run>.in`, each case's

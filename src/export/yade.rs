@@ -33,36 +33,12 @@ use crate::analytic::incline::Shape;
 use crate::cases::common::ContactSpec;
 use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
 use crate::cases::incline::{InclineSpec, InitialState};
-use crate::cases::CaseFile;
 
 /// The release the scripts are written for.
 pub const VERSION: &str = "2023.02a";
 
 const INCLINE_BODY: &str = include_str!("yade/incline.py");
 const FCC_BODY: &str = include_str!("yade/fcc.py");
-
-/// The scripts of a case, or why YADE cannot run it from this exporter.
-pub fn export(file: &CaseFile) -> Result<CaseExport, String> {
-    let any = file.spec.as_any();
-    let id = file.spec.common().id.clone();
-    let refuse = |why: String| format!("{}: case {id}: {why}", file.path.display());
-    let (decks, submission) = if let Some(spec) = any.downcast_ref::<InclineSpec>() {
-        incline(spec).map_err(refuse)?
-    } else if let Some(spec) = any.downcast_ref::<FccSpec>() {
-        fcc(spec).map_err(refuse)?
-    } else {
-        return Err(refuse(format!(
-            "kind `{}` has no YADE script",
-            file.spec.common().kind
-        )));
-    };
-    Ok(CaseExport {
-        id,
-        case_file: file.path.clone(),
-        decks,
-        submission,
-    })
-}
 
 /// The factor on E that makes a sphere-on-wall contact's stiffnesses the case's: YADE takes R =
 /// r/2 for it, the case R* = r, and both stiffnesses go as E √R.
@@ -134,7 +110,7 @@ fn py_str(s: &str) -> String {
 }
 
 /// The incline: one sphere per friction angle on the wall z = 0, gravity tilted by β.
-fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
+pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.shape == Shape::Disk {
         return Err("a 2D disk: the YADE scripts are written for spheres only".into());
     }
@@ -258,7 +234,7 @@ fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
 }
 
 /// The periodic FCC cell, axisymmetric, one script per run.
-fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
+pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     if spec.boundary != Boundary::Periodic {
         let name = match spec.boundary {
             Boundary::WallsZ => "walls-z",
