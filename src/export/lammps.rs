@@ -22,7 +22,7 @@ use super::{num, Deck};
 use crate::analytic::hertz;
 use crate::analytic::incline::Shape;
 use crate::cases::common::ContactSpec;
-use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
+use crate::cases::fcc::{FccSpec, Mode, RunSpec};
 use crate::cases::incline::{InclineSpec, InitialState};
 
 /// The release the decks are written for.
@@ -296,34 +296,8 @@ pub const SERVO_GAIN: f64 = 0.8;
 
 /// The periodic FCC cell, axisymmetric (the plane-strain deck is written but refused: see below), one deck per run.
 pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
-    if spec.boundary != Boundary::Periodic {
-        let name = match spec.boundary {
-            Boundary::WallsZ => "walls-z",
-            _ => "bounded",
-        };
-        return Err(format!(
-            "boundary = \"{name}\": the LAMMPS decks are written for the periodic cell only"
-        ));
-    }
-    if let Some(m) = spec.modes.iter().find(|m| **m == Mode::TrueTriaxial) {
-        return Err(format!(
-            "mode {}: the decks' servo holds σxx and σyy at p0; a servo on b is not written",
-            m.name()
-        ));
-    }
-    if spec.modes.contains(&Mode::PlaneStrain) {
-        // Measured on a 64-sphere cell at μ = 0.3: the peak is exact to 1.3e-8, but past it the
-        // path and strain-driven checks fail by 7e-3 and 5e-2, judged where our runs' energies end them.
-        return Err("mode plane_strain: the decks write no kinetic and elastic energies, which the judge needs to stop where the lattice leaves the homogeneous path after a plane-strain peak; without them it judges beyond it".into());
-    }
-    let labels: Vec<String> = crate::cases::Case::expected_runs(spec)
-        .into_iter()
-        .map(|(l, _)| l)
-        .collect();
-    let mut decks = Vec::new();
-    for (run, label) in spec.runs().iter().zip(labels) {
-        decks.push(fcc_deck(spec, run, &label)?);
-    }
+    super::periodic_axisymmetric_only(spec, "LAMMPS")?;
+    let decks = super::fcc_decks(spec, fcc_deck)?;
     let runs = super::series_files(&decks);
     let columns = super::FCC_COLUMNS;
     let (e_star, g_star) = moduli(spec.youngs_modulus, spec.poisson_ratio);

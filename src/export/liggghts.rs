@@ -32,7 +32,7 @@ use super::{lammps, num, Deck};
 use crate::analytic::hertz;
 use crate::analytic::incline::Shape;
 use crate::cases::common::ContactSpec;
-use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
+use crate::cases::fcc::{FccSpec, Mode, RunSpec};
 use crate::cases::incline::{InclineSpec, InitialState};
 
 /// The release the decks are written for.
@@ -251,35 +251,11 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
 /// The periodic FCC cell, axisymmetric, one deck per run; what the decks cannot run is refused
 /// first.
 pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
-    if spec.boundary != Boundary::Periodic {
-        let name = match spec.boundary {
-            Boundary::WallsZ => "walls-z",
-            _ => "bounded",
-        };
-        return Err(format!(
-            "boundary = \"{name}\": the LIGGGHTS decks are written for the periodic cell only"
-        ));
-    }
-    if let Some(m) = spec.modes.iter().find(|m| **m == Mode::TrueTriaxial) {
-        return Err(format!(
-            "mode {}: the decks' servo holds σxx and σyy at p0; a servo on b is not written",
-            m.name()
-        ));
-    }
-    if spec.modes.contains(&Mode::PlaneStrain) {
-        return Err("mode plane_strain: the decks write no kinetic and elastic energies, which the judge needs to stop where the lattice leaves the homogeneous path after a plane-strain peak".into());
-    }
+    super::periodic_axisymmetric_only(spec, "LIGGGHTS")?;
     if spec.restitution < 1.0 {
         restitution_ok(spec.restitution)?;
     }
-    let labels: Vec<String> = crate::cases::Case::expected_runs(spec)
-        .into_iter()
-        .map(|(l, _)| l)
-        .collect();
-    let mut decks = Vec::new();
-    for (run, label) in spec.runs().iter().zip(labels) {
-        decks.push(fcc_deck(spec, run, &label)?);
-    }
+    let decks = super::fcc_decks(spec, fcc_deck)?;
     let runs = super::series_files(&decks);
     let columns = super::FCC_COLUMNS;
     let (e_star, g_star) = lammps::moduli(spec.youngs_modulus, spec.poisson_ratio);

@@ -9,7 +9,7 @@ pub mod yade;
 
 use std::path::PathBuf;
 
-use crate::cases::fcc::FccSpec;
+use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
 use crate::cases::incline::InclineSpec;
 use crate::cases::CaseFile;
 
@@ -215,6 +215,48 @@ pub fn submission(
         s.push_str(&format!("\n[columns.{name}]\nunit = {}\n", quote(unit)));
     }
     s
+}
+
+/// One deck per run of an FCC case, in the order and with the labels the grader expects.
+pub fn fcc_decks(
+    spec: &FccSpec,
+    deck: impl Fn(&FccSpec, &RunSpec, &str) -> Result<Deck, String>,
+) -> Result<Vec<Deck>, String> {
+    let labels = crate::cases::Case::expected_runs(spec)
+        .into_iter()
+        .map(|(l, _)| l);
+    spec.runs()
+        .iter()
+        .zip(labels)
+        .map(|(run, label)| deck(spec, run, &label))
+        .collect()
+}
+
+/// Why the LAMMPS and LIGGGHTS decks cannot run an FCC case: they are written for the periodic
+/// cell, and their servo holds σxx and σyy at p0.
+pub fn periodic_axisymmetric_only(spec: &FccSpec, code: &str) -> Result<(), String> {
+    if spec.boundary != Boundary::Periodic {
+        let name = match spec.boundary {
+            Boundary::WallsZ => "walls-z",
+            _ => "bounded",
+        };
+        return Err(format!(
+            "boundary = \"{name}\": the {code} decks are written for the periodic cell only"
+        ));
+    }
+    if let Some(m) = spec.modes.iter().find(|m| **m == Mode::TrueTriaxial) {
+        return Err(format!(
+            "mode {}: the decks' servo holds σxx and σyy at p0; a servo on b is not written",
+            m.name()
+        ));
+    }
+    if spec.modes.contains(&Mode::PlaneStrain) {
+        // Measured on a 64-sphere cell at μ = 0.3 in LAMMPS: the peak is exact to 1.3e-8, but past
+        // it the path and strain-driven checks fail by 7e-3 and 5e-2, judged where our runs'
+        // energies end them.
+        return Err("mode plane_strain: the decks write no kinetic and elastic energies, which the judge needs to stop where the lattice leaves the homogeneous path after a plane-strain peak; without them it judges beyond it".into());
+    }
+    Ok(())
 }
 
 /// The script that runs every deck of an export.

@@ -250,14 +250,7 @@ pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
             m.name()
         ));
     }
-    let labels: Vec<String> = crate::cases::Case::expected_runs(spec)
-        .into_iter()
-        .map(|(l, _)| l)
-        .collect();
-    let mut decks = Vec::new();
-    for (run, label) in spec.runs().iter().zip(labels) {
-        decks.push(fcc_script(spec, run, &label)?);
-    }
+    let decks = super::fcc_decks(spec, fcc_script)?;
     let runs = super::series_files(&decks);
     let columns = super::FCC_COLUMNS;
     let settings = [
