@@ -22,12 +22,7 @@ fn lammps() -> bool {
 fn export_writes_every_run_s_deck_with_the_traps_said() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("decks");
-    let status = demverify()
-        .args(["export", "--engine", "lammps", INCLINE, FCC, "--out"])
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success());
+    assert!(common::export("lammps", &[INCLINE, FCC], &out).status.success());
     let incline = std::fs::read_to_string(out.join("incline-sphere-short/friction_20deg.in")).unwrap();
     // The wall's E/(1 + ν) = 5e10 Pa, 8 G* explicitly, the solved tsuji argument.
     assert!(
@@ -57,11 +52,7 @@ fn a_case_the_decks_cannot_run_is_refused_naming_it() {
         ("cases/fcc-truetriaxial-barreto2009.toml", "true_triaxial"),
     ] {
         let out = dir.path().join("x");
-        let o = demverify()
-            .args(["export", "--engine", "lammps", case, "--out"])
-            .arg(&out)
-            .output()
-            .unwrap();
+        let o = common::export("lammps", &[case], &out);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");
         assert!(err.contains(case) && err.contains(why), "{err}");

@@ -22,12 +22,7 @@ fn yade() -> bool {
 fn export_writes_every_run_s_script_with_the_traps_said() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("scripts");
-    let status = demverify()
-        .args(["export", "--engine", "yade", INCLINE, FCC, "--out"])
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success());
+    assert!(common::export("yade", &[INCLINE, FCC], &out).status.success());
     let incline = std::fs::read_to_string(out.join("incline-sphere-short/friction_20deg.py")).unwrap();
     // √2 E for the wall's R = r/2, the betan/betas path, no local damping.
     assert!(incline.contains("young=math.sqrt(2.0) * E"), "{incline}");
@@ -57,11 +52,7 @@ fn a_case_the_scripts_cannot_run_is_refused_naming_it() {
         ("cases/fcc-truetriaxial-barreto2009.toml", "axisymmetric only"),
     ] {
         let out = dir.path().join("x");
-        let o = demverify()
-            .args(["export", "--engine", "yade", case, "--out"])
-            .arg(&out)
-            .output()
-            .unwrap();
+        let o = common::export("yade", &[case], &out);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");
         assert!(err.contains(case) && err.contains(why), "{err}");

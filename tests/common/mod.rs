@@ -102,3 +102,14 @@ pub fn results(dir: &Path) -> serde_json::Value {
 pub fn on_path(program: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file()))
 }
+
+/// `demverify export --engine ENGINE CASES... --out OUT`, its output kept.
+pub fn export(engine: &str, cases: &[&str], out: &Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_demverify"))
+        .args(["export", "--engine", engine])
+        .args(cases)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
