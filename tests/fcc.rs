@@ -347,3 +347,49 @@ fn a_bad_boundary_or_mode_is_refused_with_its_field() {
         "{err}"
     );
 }
+
+/// Above one block of particles a step runs on a team of threads (and above `PARALLEL_MIN` its
+/// per-particle passes too): 9,000 spheres, sheared, with rotations blocked and free, must give
+/// the same bits on 1, 2 and 3 threads.
+#[test]
+fn a_large_sample_steps_to_the_same_bits_on_any_number_of_threads() {
+    let spec = small(SMALL);
+    for blocked in [true, false] {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut world = lattice(&spec, 0.3, (15, 40), spec.timestep);
+            world.params.rotations_blocked = blocked;
+            world.cell.as_mut().unwrap().strain_rate = Vector3::new(30.0, 20.0, -50.0);
+            // A deterministic scatter of velocities, so that every contact slides or sticks its own way.
+            for (i, v) in world.particles.velocity.iter_mut().enumerate() {
+                let s = ((i * 7919) % 1000) as f64 / 1000.0 - 0.5;
+                *v = Vector3::new(s, -0.7 * s, 0.3 * s) * 1e-2;
+            }
+            pool.install(|| {
+                for _ in 0..40 {
+                    world.step();
+                }
+            });
+            world
+        };
+        let one = run(1);
+        assert!(one.particles.len() == 9000 && one.neighbors.cross_start() < one.neighbors.pairs.len());
+        assert!(one.particles.force.iter().any(|f| f.norm() > 0.0));
+        for threads in [2, 3] {
+            let other = run(threads);
+            let what = format!("{threads} threads against 1, rotations blocked: {blocked}");
+            assert_eq!(one.particles.position, other.particles.position, "{what}");
+            assert_eq!(one.particles.velocity, other.particles.velocity, "{what}");
+            assert_eq!(
+                one.particles.angular_velocity, other.particles.angular_velocity,
+                "{what}"
+            );
+            assert_eq!(one.particles.force, other.particles.force, "{what}");
+            assert_eq!(one.neighbors.history, other.neighbors.history, "{what}");
+            assert_eq!(one.sums.virial, other.sums.virial, "{what}");
+        }
+    }
+}

@@ -1,41 +1,42 @@
 //! Velocity Verlet: the two per-particle passes around the force evaluation.
 
 use nalgebra::Vector3;
-use rayon::prelude::*;
 
 use super::contact::ContactLaw;
 use super::neighbors::NeighborList;
 use super::particles::PointState;
 use super::schedule::add_cross;
+use super::team::{Handoff, Par};
 use super::world::{Dimension, World};
 
 /// Particles from which the per-particle passes run on all threads.
 pub(super) const PARALLEL_MIN: usize = 8192;
 
-/// Runs `one((index, (refs...)))` on every particle, on all threads from `PARALLEL_MIN` particles
-/// and in a plain loop below (a parallel call from outside a thread pool costs microseconds, which
-/// a single sphere cannot afford). Each array is passed `mut` (as `&mut`) or `ref` (as `&`).
+/// Runs `one((index, (refs...)))` on every particle: in pieces of `PARALLEL_MIN / 4` consecutive
+/// particles spread by `par` from `PARALLEL_MIN` particles, and in a plain loop below. Each array
+/// is passed `mut` (as `&mut`) or `ref` (as `&`).
 macro_rules! each_particle {
-    ($one:expr, $($name:ident: $kind:ident $array:expr),+ $(,)?) => {{
+    ($par:expr, $one:expr, $($name:ident: $kind:ident $array:expr),+ $(,)?) => {{
+        let par: Par = $par;
         let n = each_particle!(@len $($array),+);
         // Slices of one length: the loop's indexing needs no bounds checks.
         $(let $name = each_particle!(@slice $kind $array, n);)+
         // The closure is written out in each loop: one closure called from both would be a call
         // per particle in the plain loop (two call sites, so it is not inlined).
-        if n >= PARALLEL_MIN {
-            // Pieces of consecutive particles, each run as the plain loop.
+        if n >= PARALLEL_MIN && par.is_parallel() {
             const PIECE: usize = PARALLEL_MIN / 4;
-            ($(each_particle!(@par $kind $name),)+)
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(piece, ($($name,)+))| {
-                    let m = each_particle!(@len $($name),+);
-                    $(let $name = each_particle!(@slice $kind $name, m);)+
-                    let one = $one;
-                    for k in 0..m {
-                        one((piece * PIECE + k, ($(each_particle!(@one $kind $name, k),)+)));
-                    }
-                });
+            let count = n.div_ceil(PIECE);
+            $(let mut $name = each_particle!(@chunks $kind $name);)+
+            let pieces = Handoff::new((0..count).map(|_| ($($name.next().expect("a chunk per piece"),)+)));
+            par.for_each(count, &|piece| {
+                let ($($name,)+) = pieces.take(piece);
+                let m = each_particle!(@len $($name),+);
+                $(let $name = each_particle!(@slice $kind $name, m);)+
+                let one = $one;
+                for k in 0..m {
+                    one((piece * PIECE + k, ($(each_particle!(@one $kind $name, k),)+)));
+                }
+            });
         } else {
             let one = $one;
             for i in 0..n {
@@ -46,8 +47,8 @@ macro_rules! each_particle {
     (@len $first:expr $(, $rest:expr)*) => { $first.len() };
     (@slice mut $a:expr, $n:ident) => { &mut $a[..$n] };
     (@slice ref $a:expr, $n:ident) => { &$a[..$n] };
-    (@par mut $a:ident) => { $a.par_chunks_mut(PIECE) };
-    (@par ref $a:ident) => { $a.par_chunks(PIECE) };
+    (@chunks mut $a:ident) => { $a.chunks_mut(PIECE) };
+    (@chunks ref $a:ident) => { $a.chunks(PIECE) };
     (@one mut $a:ident, $i:ident) => { &mut $a[$i] };
     (@one ref $a:ident, $i:ident) => { &$a[$i] };
 }
@@ -169,7 +170,7 @@ fn begin_contact_state(
 impl<L: ContactLaw> World<L> {
     /// Half kick, drift (with the cell's affine map and the wrap) and the state the contact loops
     /// read, in one pass: then the forces start from gravity.
-    pub(super) fn first_half(&mut self, dt: f64) {
+    pub(super) fn first_half(&mut self, dt: f64, par: Par) {
         let h = 0.5 * dt;
         // How far ahead the contact loops see the velocities: see `begin_contact_state`.
         let lead = if self.law.viscous() || self.params.local_damping > 0.0 {
@@ -194,6 +195,7 @@ impl<L: ContactLaw> World<L> {
                 self.scratch.turning_cleared = true;
             }
             each_particle!(
+                par,
                 |(_, (x, v, s, f, im)): (usize, TranslationDrift)| {
                     // On copies, as in `finish_forces`.
                     let velocity = *v + *f * (h * im);
@@ -218,6 +220,7 @@ impl<L: ContactLaw> World<L> {
         }
         self.scratch.turning_cleared = false;
         each_particle!(
+                par,
             |(_, (x, v, w, a, s, spin, f, t, im, ii)): (usize, ParticleRefs)| {
                 *v += *f * (h * im);
                 if !blocked {
@@ -246,7 +249,7 @@ impl<L: ContactLaw> World<L> {
 
     /// The cross-block pair forces, local damping, the plane constraint of disks, and the second
     /// half kick, in one pass.
-    pub(super) fn second_half(&mut self, dt: f64) {
+    pub(super) fn second_half(&mut self, dt: f64, par: Par) {
         let h = 0.5 * dt;
         let (alpha, blocked, planar) = (
             self.params.local_damping,
@@ -261,6 +264,7 @@ impl<L: ContactLaw> World<L> {
         );
         if blocked {
             each_particle!(
+                par,
                 |(i, (v, f, s, im)): (usize, TranslationKick)| {
                     let mut t = Vector3::zeros();
                     let (force, _) = finish_forces(i, list, (forces, torques), true, alpha, planar, s, f, &mut t);
@@ -274,6 +278,7 @@ impl<L: ContactLaw> World<L> {
             return;
         }
         each_particle!(
+                par,
             |(i, (v, w, f, t, s, im, ii)): (usize, KickRefs)| {
                 let (force, torque) = finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
                 *v += force * (h * im);
@@ -312,7 +317,7 @@ impl<L: ContactLaw> World<L> {
                 gravity,
             );
         }
-        self.compute_forces(2.0 * h);
+        self.compute_forces(2.0 * h, Par::Rayon);
         let (alpha, planar) = (self.params.local_damping, self.params.dimension == Dimension::Two);
         let p = &mut self.particles;
         let (list, forces, torques) = (

@@ -11,6 +11,7 @@ pub mod particles;
 mod schedule;
 pub mod servo;
 pub mod stability;
+mod team;
 pub mod walls;
 pub mod world;
 

@@ -1,10 +1,10 @@
 //! Verlet neighbour list with a skin, built from a cell list in the periodic box (or by direct
 //! search without one), keeping each pair's tangential history across rebuilds.
 
-use nalgebra::Vector3;
-use rayon::prelude::*;
-
 use super::cell::Cell;
+use super::integrate::PARALLEL_MIN;
+use super::team::{Par, Slots};
+use nalgebra::Vector3;
 
 /// Particles per block of the pair loop. Fixed (it must not follow the thread count): the pairs
 /// inside one block add straight into its particles, so blocks run in parallel without a
@@ -47,6 +47,17 @@ impl NeighborList {
     /// Whether some pair may have come within contact range since the last build: twice the largest
     /// non-affine displacement plus the affine change of the longest branch must stay under the skin.
     pub fn needs_rebuild(&self, positions: &[Vector3<f64>], max_radius: f64, cell: Option<&Cell>) -> bool {
+        self.needs_rebuild_on(Par::Rayon, positions, max_radius, cell)
+    }
+
+    /// `needs_rebuild`, spread over the threads by `par`.
+    pub(super) fn needs_rebuild_on(
+        &self,
+        par: Par,
+        positions: &[Vector3<f64>],
+        max_radius: f64,
+        cell: Option<&Cell>,
+    ) -> bool {
         if !self.built || positions.len() != self.reference.len() {
             return true;
         }
@@ -67,13 +78,16 @@ impl NeighborList {
             d.norm_squared()
         };
         // A maximum is exact in any order, so the parallel one is the same.
-        let worst = if positions.len() >= 8192 {
-            positions
-                .par_iter()
-                .zip(&self.reference)
-                .with_min_len(2048)
-                .map(moved)
-                .reduce(|| 0.0, f64::max)
+        let worst = if positions.len() >= PARALLEL_MIN && par.is_parallel() {
+            const PIECE: usize = PARALLEL_MIN / 4;
+            let count = positions.len().div_ceil(PIECE);
+            let worst = Slots::new(count);
+            par.for_each(count, &|k| {
+                let range = k * PIECE..((k + 1) * PIECE).min(positions.len());
+                let piece = positions[range.clone()].iter().zip(&self.reference[range]);
+                worst.set(k, piece.map(moved).fold(0.0, f64::max));
+            });
+            worst.into_ordered().fold(0.0, f64::max)
         } else {
             positions
                 .iter()

@@ -2,12 +2,12 @@
 //! the pairs across blocks through per-pair slots, and the sums in a fixed order.
 
 use nalgebra::{Matrix3, Vector3};
-use rayon::prelude::*;
 
 use super::contact::ContactLaw;
 use super::neighbors::{NeighborList, BLOCK};
 use super::pairs::{run_chunk, ChunkSums, Frame, Inputs};
 use super::particles::PairOut;
+use super::team::{Handoff, Par, Slots};
 use super::world::{clock, lap, World};
 
 /// whatever the number of threads.
@@ -69,7 +69,7 @@ impl<L: ContactLaw> World<L> {
     /// Pair forces from the neighbour list (see `pair_loop` for the order of the sums, which does
     /// not depend on the thread count). The lever arm is the full radius on each side (as in
     /// LAMMPS' granular pair styles).
-    pub(super) fn compute_pair_forces(&mut self, dt: f64, worst: &mut (f64, usize)) {
+    pub(super) fn compute_pair_forces(&mut self, dt: f64, worst: &mut (f64, usize), par: Par) {
         let n = self.particles.len();
         if n < 2 {
             return;
@@ -82,7 +82,7 @@ impl<L: ContactLaw> World<L> {
         let start = clock(&self.timing);
         if self
             .neighbors
-            .needs_rebuild(&self.particles.position, max_radius, cell)
+            .needs_rebuild_on(par, &self.particles.position, max_radius, cell)
         {
             if let Some(t) = self.timing.as_mut() {
                 t.rebuilds += 1;
@@ -101,14 +101,14 @@ impl<L: ContactLaw> World<L> {
             self.requests.diagnostics,
             self.requests.stiffness,
         ) {
-            (true, false, false) => self.pair_loop::<true, false, false>(dt),
-            (true, false, true) => self.pair_loop::<true, false, true>(dt),
-            (true, true, false) => self.pair_loop::<true, true, false>(dt),
-            (true, true, true) => self.pair_loop::<true, true, true>(dt),
-            (false, false, false) => self.pair_loop::<false, false, false>(dt),
-            (false, false, true) => self.pair_loop::<false, false, true>(dt),
-            (false, true, false) => self.pair_loop::<false, true, false>(dt),
-            (false, true, true) => self.pair_loop::<false, true, true>(dt),
+            (true, false, false) => self.pair_loop::<true, false, false>(dt, par),
+            (true, false, true) => self.pair_loop::<true, false, true>(dt, par),
+            (true, true, false) => self.pair_loop::<true, true, false>(dt, par),
+            (true, true, true) => self.pair_loop::<true, true, true>(dt, par),
+            (false, false, false) => self.pair_loop::<false, false, false>(dt, par),
+            (false, false, true) => self.pair_loop::<false, false, true>(dt, par),
+            (false, true, false) => self.pair_loop::<false, true, false>(dt, par),
+            (false, true, true) => self.pair_loop::<false, true, true>(dt, par),
         };
         if self.requests.stiffness {
             self.sums.stiffness = Matrix3::zeros();
@@ -138,6 +138,7 @@ impl<L: ContactLaw> World<L> {
     fn pair_loop<const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         &mut self,
         dt: f64,
+        par: Par,
     ) -> Vec<ChunkSums> {
         let p = &mut self.particles;
         let inputs = Inputs {
@@ -197,73 +198,81 @@ impl<L: ContactLaw> World<L> {
             });
         }
         let inputs = &inputs;
-        work.into_par_iter()
-            .with_max_len(1)
-            .flat_map_iter(|item| match item {
-                Work::Block {
-                    base,
-                    pairs,
-                    history,
-                    out,
-                    force,
-                    torque,
-                } => {
-                    let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
-                    chunks
-                        .zip(out.chunks_mut(PAIR_CHUNK))
-                        .map(|((some, history), out)| {
-                            run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, |k, c| {
-                                if let Some(c) = c {
-                                    let [i, j] = some[k];
-                                    let (i, j) = (i as usize - base, j as usize - base);
-                                    force[i] += c.force;
-                                    force[j] -= c.force;
-                                    if !BLOCKED {
-                                        torque[i] += c.torque[0];
-                                        torque[j] += c.torque[1];
+        // Claimed from the front by this thread and from the back by the others, the first half
+        // of the blocks, the shorter runs of cross pairs, then the second half: each thread starts
+        // on its own blocks (the particles it kicks and drifts) and the short runs come last, so
+        // the threads finish together. The sums keep the list's order.
+        let (items, blocks) = (work.len(), list.interior.len() - 1);
+        let half = blocks.div_ceil(2);
+        let order: Vec<usize> = (0..half).chain(blocks..items).chain(half..blocks).collect();
+        let sums = Slots::new(items);
+        let work = Handoff::new(work);
+        par.for_each(items, &|claim| {
+            let k = order[claim];
+            let item_sums =
+                match work.take(k) {
+                    Work::Block {
+                        base,
+                        pairs,
+                        history,
+                        out,
+                        force,
+                        torque,
+                    } => {
+                        let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
+                        chunks
+                            .zip(out.chunks_mut(PAIR_CHUNK))
+                            .map(|((some, history), out)| {
+                                run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, |k, c| {
+                                    if let Some(c) = c {
+                                        let [i, j] = some[k];
+                                        let (i, j) = (i as usize - base, j as usize - base);
+                                        force[i] += c.force;
+                                        force[j] -= c.force;
+                                        if !BLOCKED {
+                                            torque[i] += c.torque[0];
+                                            torque[j] += c.torque[1];
+                                        }
                                     }
-                                }
+                                })
                             })
-                        })
-                        .collect::<Vec<_>>()
-                }
-                Work::Cross {
-                    pairs,
-                    history,
-                    forces,
-                    torques,
-                    out,
-                } => {
-                    let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
-                    let slots = forces.chunks_mut(PAIR_CHUNK).zip(torques.chunks_mut(PAIR_CHUNK));
-                    chunks
-                        .zip(slots)
-                        .zip(out.chunks_mut(PAIR_CHUNK))
-                        .map(|(((some, history), (forces, torques)), out)| {
-                            run_chunk::<L, _, BLOCKED, DIAG, STIFF>(
-                                inputs,
-                                some,
-                                history,
-                                out,
-                                |k, c| match c {
-                                    Some(c) => {
-                                        forces[k] = c.force;
-                                        if !BLOCKED {
-                                            torques[k] = c.torque;
+                            .collect::<Vec<_>>()
+                    }
+                    Work::Cross {
+                        pairs,
+                        history,
+                        forces,
+                        torques,
+                        out,
+                    } => {
+                        let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
+                        let slots = forces.chunks_mut(PAIR_CHUNK).zip(torques.chunks_mut(PAIR_CHUNK));
+                        chunks
+                            .zip(slots)
+                            .zip(out.chunks_mut(PAIR_CHUNK))
+                            .map(|(((some, history), (forces, torques)), out)| {
+                                run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, |k, c| {
+                                    match c {
+                                        Some(c) => {
+                                            forces[k] = c.force;
+                                            if !BLOCKED {
+                                                torques[k] = c.torque;
+                                            }
+                                        }
+                                        None => {
+                                            forces[k] = Vector3::zeros();
+                                            if !BLOCKED {
+                                                torques[k] = [Vector3::zeros(); 2];
+                                            }
                                         }
                                     }
-                                    None => {
-                                        forces[k] = Vector3::zeros();
-                                        if !BLOCKED {
-                                            torques[k] = [Vector3::zeros(); 2];
-                                        }
-                                    }
-                                },
-                            )
-                        })
-                        .collect::<Vec<_>>()
-                }
-            })
-            .collect()
+                                })
+                            })
+                            .collect::<Vec<_>>()
+                    }
+                };
+            sums.set(k, item_sums);
+        });
+        sums.into_ordered().flatten().collect()
     }
 }

@@ -9,8 +9,9 @@ use rayon::prelude::*;
 use super::cell::Cell;
 use super::contact::ContactLaw;
 use super::integrate::PARALLEL_MIN;
-use super::neighbors::NeighborList;
+use super::neighbors::{NeighborList, BLOCK};
 use super::particles::{PairOut, Particles};
+use super::team::{Par, Team};
 use super::walls::{Wall, WallContact};
 
 /// Spheres move in 3D; disks move in the xy plane and turn about z only.
@@ -208,13 +209,22 @@ impl<L: ContactLaw> World<L> {
         if !self.scratch.forces_ready {
             self.prepare();
         }
+        // One block of particles has nothing to share out.
+        if self.particles.len() > BLOCK && rayon::current_num_threads() > 1 {
+            Team::with(|team| self.advance(Par::Team(team)));
+        } else {
+            self.advance(Par::Serial);
+        }
+    }
+
+    fn advance(&mut self, par: Par) {
         let dt = self.params.dt;
         let start = clock(&self.timing);
-        self.first_half(dt);
+        self.first_half(dt, par);
         lap(&mut self.timing, start, |t| &mut t.first_half);
-        self.compute_forces(dt);
+        self.compute_forces(dt, par);
         let start = clock(&self.timing);
-        self.second_half(dt);
+        self.second_half(dt, par);
         lap(&mut self.timing, start, |t| &mut t.second_half);
         self.steps += 1;
         self.time = self.steps as f64 * dt;
@@ -228,7 +238,7 @@ impl<L: ContactLaw> World<L> {
     }
 
     /// Wall and pair forces onto the forces `begin_contact_state` started.
-    pub(super) fn compute_forces(&mut self, dt: f64) {
+    pub(super) fn compute_forces(&mut self, dt: f64, par: Par) {
         let mut worst = self.scratch.max_overlap_ratio;
         if !self.applied.is_empty() {
             assert_eq!(
@@ -248,7 +258,7 @@ impl<L: ContactLaw> World<L> {
             self.wall_forces_dispatched(dt, &mut worst);
             lap(&mut self.timing, start, |t| &mut t.walls);
         }
-        self.compute_pair_forces(dt, &mut worst);
+        self.compute_pair_forces(dt, &mut worst, par);
         self.scratch.max_overlap_ratio = worst;
     }
 

@@ -1,0 +1,259 @@
+//! How a step's passes are spread over the threads. A rayon parallel loop per pass let the second
+//! thread fall asleep between passes (its idle spin is a few dozen `sched_yield`s, shorter than a
+//! pass's tail), and waking it cost 20–45 µs on a 2-vCPU Xeon guest: up to a third of a pass.
+//! A `Team` lives for one step instead: its helpers are rayon workers that spin between the passes
+//! and claim pieces of each pass as it is published. Any number of them may join, late or never:
+//! the leader claims pieces too, so a pass never waits for a helper that is busy elsewhere (a case
+//! running beside this one), and each piece's result goes to its own slot, so the sums are the same
+//! on any number of threads.
+
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering::SeqCst};
+use std::sync::{Mutex, OnceLock};
+
+use rayon::prelude::*;
+
+/// Where a pass's pieces run.
+#[derive(Clone, Copy)]
+pub(super) enum Par<'t> {
+    /// In order on this thread.
+    Serial,
+    /// One rayon task per piece (outside a step: `prepare` and the like).
+    Rayon,
+    /// On this step's team.
+    Team(&'t Team),
+}
+
+impl Par<'_> {
+    /// Runs `piece(k)` once for each k in 0..n, in any order and on any thread.
+    pub(super) fn for_each(self, n: usize, piece: &(dyn Fn(usize) + Sync)) {
+        match self {
+            Par::Serial => (0..n).for_each(piece),
+            Par::Rayon => (0..n).into_par_iter().with_max_len(1).for_each(piece),
+            Par::Team(team) => team.for_each(n, piece),
+        }
+    }
+
+    /// Whether the pieces may run on more than one thread.
+    pub(super) fn is_parallel(self) -> bool {
+        !matches!(self, Par::Serial)
+    }
+}
+
+/// Hands each piece of a pass its own mutable slices: piece k takes item k, once.
+pub(super) struct Handoff<T>(Vec<Mutex<Option<T>>>);
+
+impl<T> Handoff<T> {
+    pub(super) fn new(items: impl IntoIterator<Item = T>) -> Self {
+        Handoff(items.into_iter().map(|t| Mutex::new(Some(t))).collect())
+    }
+
+    /// Item k; each is taken once.
+    pub(super) fn take(&self, k: usize) -> T {
+        self.0[k]
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+            .expect("each piece runs once")
+    }
+}
+
+/// One result per piece, read back in piece order.
+pub(super) struct Slots<T>(Vec<OnceLock<T>>);
+
+impl<T> Slots<T> {
+    pub(super) fn new(n: usize) -> Self {
+        Slots((0..n).map(|_| OnceLock::new()).collect())
+    }
+
+    pub(super) fn set(&self, k: usize, value: T) {
+        assert!(self.0[k].set(value).is_ok(), "each piece runs once");
+    }
+
+    pub(super) fn into_ordered(self) -> impl Iterator<Item = T> {
+        self.0
+            .into_iter()
+            .map(|s| s.into_inner().expect("every piece ran"))
+    }
+}
+
+/// A published pass.
+struct Job<'a> {
+    piece: &'a (dyn Fn(usize) + Sync),
+}
+
+/// Bits of the claim word's two ends; passes have fewer pieces than this.
+const END_BITS: u32 = 20;
+const END: u64 = (1 << END_BITS) - 1;
+
+/// The claim word: the pass's generation, the next piece from the front and the end of the
+/// unclaimed pieces (a pass is over when they meet).
+fn word(generation: u64, front: u64, back: u64) -> u64 {
+    generation << (2 * END_BITS) | front << END_BITS | back
+}
+
+fn generation_of(word: u64) -> u64 {
+    word >> (2 * END_BITS)
+}
+
+fn ends(word: u64) -> (u64, u64) {
+    ((word >> END_BITS) & END, word & END)
+}
+
+/// Runs a step's passes on the calling thread and whichever helpers join it.
+pub(super) struct Team {
+    /// See `word`. A claim is one compare-and-swap, valid only in its generation. The leader
+    /// claims from the front and the helpers from the back: on two threads each keeps the same
+    /// half of the particles (and of the blocks) from pass to pass, in its own cache.
+    word: AtomicU64,
+    /// The published pass; read only by a helper counted in `active`.
+    job: AtomicPtr<Job<'static>>,
+    /// Helpers inside a pass: the leader frees a pass only when none is.
+    active: AtomicUsize,
+    /// Pieces of the current pass finished.
+    done: AtomicUsize,
+    /// The step is over: helpers go back to rayon.
+    finished: AtomicBool,
+}
+
+impl Team {
+    /// Runs `body` with a team of this thread and up to `rayon::current_num_threads() − 1`
+    /// helpers; the helpers leave when it returns.
+    pub(super) fn with<R: Send>(body: impl FnOnce(&Team) -> R + Send) -> R {
+        let team = Team {
+            word: AtomicU64::new(0),
+            job: AtomicPtr::new(std::ptr::null_mut()),
+            active: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+            finished: AtomicBool::new(false),
+        };
+        let helpers = rayon::current_num_threads().saturating_sub(1);
+        rayon::scope(|s| {
+            for _ in 0..helpers {
+                s.spawn(|_| team.help());
+            }
+            let result = body(&team);
+            team.finished.store(true, SeqCst);
+            result
+        })
+    }
+
+    fn for_each(&self, pieces: usize, piece: &(dyn Fn(usize) + Sync)) {
+        if pieces <= 1 {
+            (0..pieces).for_each(piece);
+            return;
+        }
+        assert!((pieces as u64) < END, "a pass of {pieces} pieces");
+        let job = Job { piece };
+        let generation = generation_of(self.word.load(SeqCst)) + 1;
+        self.done.store(0, SeqCst);
+        // The pointer is published before the generation that makes it claimable, and withdrawn
+        // (with the generation closed, and no helper inside) before `job` goes out of scope.
+        let erased = &job as *const Job<'_> as *mut Job<'static>;
+        self.job.store(erased, SeqCst);
+        self.word.store(word(generation, 0, pieces as u64), SeqCst);
+        self.work(generation, &job, true);
+        while self.done.load(SeqCst) < pieces {
+            std::hint::spin_loop();
+        }
+        self.word.store(word(generation, 0, 0), SeqCst);
+        self.job.store(std::ptr::null_mut(), SeqCst);
+        while self.active.load(SeqCst) > 0 {
+            std::hint::spin_loop();
+        }
+    }
+
+    /// Claims and runs pieces of pass `generation`, from the front or the back, until none is left.
+    fn work(&self, generation: u64, job: &Job<'_>, front: bool) {
+        let mut now = self.word.load(SeqCst);
+        loop {
+            let (f, b) = ends(now);
+            if generation_of(now) != generation || f >= b {
+                return;
+            }
+            let (claimed, next) = if front {
+                (f, word(generation, f + 1, b))
+            } else {
+                (b - 1, word(generation, f, b - 1))
+            };
+            match self.word.compare_exchange_weak(now, next, SeqCst, SeqCst) {
+                Ok(_) => {
+                    (job.piece)(claimed as usize);
+                    self.done.fetch_add(1, SeqCst);
+                    now = self.word.load(SeqCst);
+                }
+                Err(actual) => now = actual,
+            }
+        }
+    }
+
+    /// A helper: spins until the leader publishes a pass, joins it, and leaves when the step ends.
+    fn help(&self) {
+        let mut seen = 0;
+        while !self.finished.load(SeqCst) {
+            let now = self.word.load(SeqCst);
+            let generation = generation_of(now);
+            let (f, b) = ends(now);
+            if generation == seen || f >= b {
+                std::hint::spin_loop();
+                continue;
+            }
+            self.active.fetch_add(1, SeqCst);
+            // Counted as active, the helper re-reads the pass: a pointer read now belongs to an
+            // open pass whose leader waits for it (a claim checks the generation again).
+            let job = self.job.load(SeqCst);
+            if !job.is_null() {
+                // SAFETY: `for_each` withdraws the pointer and then waits for `active` to fall to
+                // zero before the job is dropped, and this helper is counted in `active`.
+                let job = unsafe { &*job };
+                self.work(generation, job, false);
+            }
+            self.active.fetch_sub(1, SeqCst);
+            seen = generation;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicU32;
+
+    #[test]
+    fn every_piece_of_every_pass_runs_once_on_a_team() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+        let counts: Vec<AtomicU32> = (0..257).map(|_| AtomicU32::new(0)).collect();
+        pool.install(|| {
+            Team::with(|team| {
+                for pass in 0..2000 {
+                    let n = 1 + pass % 257;
+                    Par::Team(team).for_each(n, &|k| {
+                        counts[k].fetch_add(1, SeqCst);
+                    });
+                }
+            })
+        });
+        let expected = |k: usize| (0..2000).filter(|p| 1 + p % 257 > k).count() as u32;
+        for (k, c) in counts.iter().enumerate() {
+            assert_eq!(c.load(SeqCst), expected(k), "piece {k}");
+        }
+    }
+
+    #[test]
+    fn a_team_whose_helpers_are_busy_elsewhere_still_finishes() {
+        // Both workers of the pool are taken by steps of their own: neither helps the other.
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let sums: Vec<u64> = pool.install(|| {
+            (0..2u64)
+                .into_par_iter()
+                .map(|r| {
+                    Team::with(|team| {
+                        let slots = Slots::new(64);
+                        Par::Team(team).for_each(64, &|k| slots.set(k, k as u64 * (r + 1)));
+                        slots.into_ordered().sum()
+                    })
+                })
+                .collect()
+        });
+        assert_eq!(sums, vec![2016, 4032]);
+    }
+}
