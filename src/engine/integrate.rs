@@ -6,7 +6,7 @@ use super::contact::ContactLaw;
 use super::neighbors::NeighborList;
 use super::particles::PointState;
 use super::schedule::add_cross;
-use super::team::{Handoff, Par};
+use super::team::{Handoff, Par, Slots};
 use super::world::{Dimension, World};
 
 /// Particles from which the per-particle passes run on all threads.
@@ -14,7 +14,8 @@ pub(super) const PARALLEL_MIN: usize = 8192;
 
 /// Runs `one((index, (refs...)))` on every particle: in pieces of `PARALLEL_MIN / 4` consecutive
 /// particles spread by `par` from `PARALLEL_MIN` particles, and in a plain loop below. Each array
-/// is passed `mut` (as `&mut`) or `ref` (as `&`).
+/// is passed `mut` (as `&mut`) or `ref` (as `&`). `one` returns an f64 and the pass the largest
+/// (a maximum is the same in any order).
 macro_rules! each_particle {
     ($par:expr, $one:expr, $($name:ident: $kind:ident $array:expr),+ $(,)?) => {{
         let par: Par = $par;
@@ -28,20 +29,26 @@ macro_rules! each_particle {
             let count = n.div_ceil(PIECE);
             $(let mut $name = each_particle!(@chunks $kind $name);)+
             let pieces = Handoff::new((0..count).map(|_| ($($name.next().expect("a chunk per piece"),)+)));
+            let largest = Slots::new(count);
             par.for_each(count, &|piece| {
                 let ($($name,)+) = pieces.take(piece);
                 let m = each_particle!(@len $($name),+);
                 $(let $name = each_particle!(@slice $kind $name, m);)+
                 let one = $one;
+                let mut most = 0.0f64;
                 for k in 0..m {
-                    one((piece * PIECE + k, ($(each_particle!(@one $kind $name, k),)+)));
+                    most = most.max(one((piece * PIECE + k, ($(each_particle!(@one $kind $name, k),)+))));
                 }
+                largest.set(piece, most);
             });
+            largest.into_ordered().fold(0.0f64, f64::max)
         } else {
             let one = $one;
+            let mut most = 0.0f64;
             for i in 0..n {
-                one((i, ($(each_particle!(@one $kind $name, i),)+)));
+                most = most.max(one((i, ($(each_particle!(@one $kind $name, i),)+))));
             }
+            most
         }
     }};
     (@len $first:expr $(, $rest:expr)*) => { $first.len() };
@@ -65,6 +72,7 @@ type ParticleRefs<'a> = (
     &'a mut Vector3<f64>,
     &'a f64,
     &'a f64,
+    &'a Vector3<f64>,
 );
 
 /// The last touches on a particle's force once the pair loop is done: its cross-block pairs, local
@@ -111,6 +119,7 @@ type TranslationDrift<'a> = (
     &'a mut PointState,
     &'a mut Vector3<f64>,
     &'a f64,
+    &'a Vector3<f64>,
 );
 
 /// What the second pass takes of a particle whose rotation is blocked.
@@ -187,6 +196,20 @@ impl<L: ContactLaw> World<L> {
         }
         let frame = frame.as_ref();
         let p = &mut self.particles;
+        // The neighbour list's displacement check rides along: each particle's drift from where
+        // it was at the list's build (to zero, with no list to compare with yet).
+        let n = p.len();
+        let built = self.neighbors.reference_for(n);
+        let (_, scale) = self.neighbors.stretch(frame);
+        let unbuilt;
+        let reference = match built {
+            Some(r) => r,
+            None => {
+                unbuilt = vec![Vector3::zeros(); n];
+                &unbuilt[..]
+            }
+        };
+        let checked = built.is_some();
         if blocked {
             // Spins and torques stay zero: the pass reads and writes only what translates.
             if !self.scratch.turning_cleared {
@@ -194,9 +217,9 @@ impl<L: ContactLaw> World<L> {
                 p.torque.fill(Vector3::zeros());
                 self.scratch.turning_cleared = true;
             }
-            each_particle!(
+            let worst = each_particle!(
                 par,
-                |(_, (x, v, s, f, im)): (usize, TranslationDrift)| {
+                |(_, (x, v, s, f, im, x0)): (usize, TranslationDrift)| {
                     // On copies, as in `finish_forces`.
                     let velocity = *v + *f * (h * im);
                     let mut position = *x + velocity * dt;
@@ -209,19 +232,26 @@ impl<L: ContactLaw> World<L> {
                     s.position = position;
                     s.velocity = velocity + *f * (lead * im);
                     *f = gravity * s.mass;
+                    if checked {
+                        NeighborList::moved(&position, x0, &scale, frame)
+                    } else {
+                        0.0
+                    }
                 },
                 x: mut p.position,
                 v: mut p.velocity,
                 s: mut p.at_contact,
                 f: mut p.force,
                 im: ref p.inv_mass,
+                x0: ref reference,
             );
+            self.scratch.moved = checked.then_some(worst);
             return;
         }
         self.scratch.turning_cleared = false;
-        each_particle!(
-                par,
-            |(_, (x, v, w, a, s, spin, f, t, im, ii)): (usize, ParticleRefs)| {
+        let worst = each_particle!(
+            par,
+            |(_, (x, v, w, a, s, spin, f, t, im, ii, x0)): (usize, ParticleRefs)| {
                 *v += *f * (h * im);
                 if !blocked {
                     *w += *t * (h * ii);
@@ -233,6 +263,11 @@ impl<L: ContactLaw> World<L> {
                     c.wrap(x);
                 }
                 begin_contact_state(s, spin, f, t, x, v, w, *im, *ii, lead, blocked, gravity);
+                if checked {
+                    NeighborList::moved(x, x0, &scale, frame)
+                } else {
+                    0.0
+                }
             },
             x: mut p.position,
             v: mut p.velocity,
@@ -244,7 +279,9 @@ impl<L: ContactLaw> World<L> {
             t: mut p.torque,
             im: ref p.inv_mass,
             ii: ref p.inv_inertia,
+            x0: ref reference,
         );
+        self.scratch.moved = checked.then_some(worst);
     }
 
     /// The cross-block pair forces, local damping, the plane constraint of disks, and the second
@@ -269,6 +306,7 @@ impl<L: ContactLaw> World<L> {
                     let mut t = Vector3::zeros();
                     let (force, _) = finish_forces(i, list, (forces, torques), true, alpha, planar, s, f, &mut t);
                     *v += force * (h * im);
+                    0.0
                 },
                 v: mut p.velocity,
                 f: mut p.force,
@@ -278,13 +316,14 @@ impl<L: ContactLaw> World<L> {
             return;
         }
         each_particle!(
-                par,
+            par,
             |(i, (v, w, f, t, s, im, ii)): (usize, KickRefs)| {
                 let (force, torque) = finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
                 *v += force * (h * im);
                 if !blocked {
                     *w += torque * (h * ii);
                 }
+                0.0
             },
             v: mut p.velocity,
             w: mut p.angular_velocity,

@@ -6,10 +6,23 @@ use super::integrate::PARALLEL_MIN;
 use super::team::{Par, Slots};
 use nalgebra::Vector3;
 
-/// Particles per block of the pair loop. Fixed (it must not follow the thread count): the pairs
-/// inside one block add straight into its particles, so blocks run in parallel without a
-/// conflict, and only the pairs between blocks go through per-pair slots.
+/// Particles per block of the pair loop, at least. The pairs inside one block add straight into
+/// its particles, so blocks run in parallel without a conflict, and only the pairs between blocks
+/// go through per-pair slots. The size follows the sample, never the thread count.
 pub const BLOCK: usize = 4096;
+
+/// Blocks a large sample is cut into: enough for a few threads each (the runs of cross pairs fill
+/// in between), few enough that a block spans several layers of a lattice whose layers are
+/// thousands of spheres wide (with 4,096-sphere blocks, 432,000 spheres of 3,600 per layer had
+/// most pairs across blocks, each through a slot and a gather).
+const BLOCKS: usize = 32;
+
+/// Particles per block for a sample of `n`: `BLOCK`, or `n / BLOCKS` rounded up to whole pieces
+/// of the per-particle passes (so that a thread's blocks and its pieces are the same particles).
+pub fn block_size(n: usize) -> usize {
+    const PIECE: usize = PARALLEL_MIN / 4;
+    n.div_ceil(BLOCKS).next_multiple_of(PIECE).max(BLOCK)
+}
 
 /// Pairs (i < j) closer than r_i + r_j + skin when the list was built. Ordered block by block
 /// (pairs with both particles in block b, sorted by (i, j)), then the pairs across blocks, sorted.
@@ -21,6 +34,8 @@ pub struct NeighborList {
     pub history: Vec<Vector3<f64>>,
     /// `pairs[interior[b]..interior[b + 1]]` lie inside block b; `pairs[cross_start()..]` across.
     pub interior: Vec<usize>,
+    /// Particles per block (`block_size` of the sample when the list was built).
+    pub block: usize,
     /// For particle p, `entries[offsets[p]..offsets[p+1]]` lists 2 × k + (0 if p is the pair's i,
     /// 1 if its j) for the cross pairs k (counted from `cross_start`), in list order.
     pub offsets: Vec<u32>,
@@ -29,6 +44,8 @@ pub struct NeighborList {
     reference_lengths: Vector3<f64>,
     built: bool,
     pub builds: u64,
+    /// Wall-clock seconds spent in `build`, summed over the builds.
+    pub build_seconds: f64,
 }
 
 impl NeighborList {
@@ -58,25 +75,11 @@ impl NeighborList {
         max_radius: f64,
         cell: Option<&Cell>,
     ) -> bool {
-        if !self.built || positions.len() != self.reference.len() {
+        let Some(reference) = self.reference_for(positions.len()) else {
             return true;
-        }
-        let (stretch, scale) = match cell {
-            Some(c) => {
-                let ratio = c.lengths.component_div(&self.reference_lengths);
-                let stretch = ratio.iter().map(|r| (r - 1.0).abs()).fold(0.0, f64::max);
-                (stretch, ratio)
-            }
-            None => (0.0, Vector3::repeat(1.0)),
         };
-        let moved = |(x, x0): (&Vector3<f64>, &Vector3<f64>)| {
-            let mapped = x0.component_mul(&scale);
-            let d = match cell {
-                Some(c) => c.branch(x, &mapped),
-                None => x - mapped,
-            };
-            d.norm_squared()
-        };
+        let (stretch, scale) = self.stretch(cell);
+        let moved = |(x, x0): (&Vector3<f64>, &Vector3<f64>)| Self::moved(x, x0, &scale, cell);
         // A maximum is exact in any order, so the parallel one is the same.
         let worst = if positions.len() >= PARALLEL_MIN && par.is_parallel() {
             const PIECE: usize = PARALLEL_MIN / 4;
@@ -84,7 +87,7 @@ impl NeighborList {
             let worst = Slots::new(count);
             par.for_each(count, &|k| {
                 let range = k * PIECE..((k + 1) * PIECE).min(positions.len());
-                let piece = positions[range.clone()].iter().zip(&self.reference[range]);
+                let piece = positions[range.clone()].iter().zip(&reference[range]);
                 worst.set(k, piece.map(moved).fold(0.0, f64::max));
             });
             worst.into_ordered().fold(0.0, f64::max)
@@ -95,15 +98,57 @@ impl NeighborList {
                 .map(moved)
                 .fold(0.0, f64::max)
         };
+        self.beyond_skin(worst, stretch, max_radius)
+    }
+
+    /// The positions at the last build, if the list was built for `n` particles.
+    pub(super) fn reference_for(&self, n: usize) -> Option<&[Vector3<f64>]> {
+        (self.built && self.reference.len() == n).then_some(&self.reference[..])
+    }
+
+    /// How far the cell has stretched along its most stretched axis since the build, and the
+    /// scale that maps a position at the build into today's cell.
+    pub(super) fn stretch(&self, cell: Option<&Cell>) -> (f64, Vector3<f64>) {
+        match cell {
+            Some(c) => {
+                let ratio = c.lengths.component_div(&self.reference_lengths);
+                let stretch = ratio.iter().map(|r| (r - 1.0).abs()).fold(0.0, f64::max);
+                (stretch, ratio)
+            }
+            None => (0.0, Vector3::repeat(1.0)),
+        }
+    }
+
+    /// The squared non-affine displacement of a particle now at `x` that was at `x0` at the build.
+    #[inline(always)]
+    pub(super) fn moved(
+        x: &Vector3<f64>,
+        x0: &Vector3<f64>,
+        scale: &Vector3<f64>,
+        cell: Option<&Cell>,
+    ) -> f64 {
+        let mapped = x0.component_mul(scale);
+        let d = match cell {
+            Some(c) => c.branch(x, &mapped),
+            None => x - mapped,
+        };
+        d.norm_squared()
+    }
+
+    /// Whether the largest squared displacement `worst` and the stretch may have brought a pair
+    /// within contact range.
+    pub(super) fn beyond_skin(&self, worst: f64, stretch: f64, max_radius: f64) -> bool {
         2.0 * worst.sqrt() + stretch * (2.0 * max_radius + self.skin) > self.skin
     }
 
     /// Rebuilds the list; pairs still listed keep their history.
     pub fn build(&mut self, positions: &[Vector3<f64>], radii: &[f64], cell: Option<&Cell>) {
+        let clock = std::time::Instant::now();
         let n = positions.len();
         let max_radius = radii.iter().copied().fold(0.0, f64::max);
         let reach = 2.0 * max_radius + self.skin;
-        let mut pairs: Vec<[u32; 2]> = Vec::new();
+        // A rebuild finds about as many pairs as the last: no doublings of a vector that large.
+        let mut pairs: Vec<[u32; 2]> = Vec::with_capacity(self.pairs.len() + self.pairs.len() / 16);
         let mut consider = |i: usize, j: usize| {
             let (a, b) = if i < j { (i, j) } else { (j, i) };
             let d = match cell {
@@ -181,38 +226,38 @@ impl NeighborList {
                 }
             }
         }
-        pairs.sort_unstable();
-        // Block order: a stable partition of the sorted pairs by block (cross pairs last).
-        let blocks = n.div_ceil(BLOCK).max(1);
+        // Block order: by block (cross pairs last), then by (i, j); sorted in place, since the list
+        // is the largest thing the engine holds after the histories.
+        let block = block_size(n);
+        let blocks = n.div_ceil(block).max(1);
         let block_of = |p: &[u32; 2]| {
-            let (a, b) = (p[0] as usize / BLOCK, p[1] as usize / BLOCK);
+            let (a, b) = (p[0] as usize / block, p[1] as usize / block);
             if a == b {
                 a
             } else {
                 blocks
             }
         };
+        pairs.sort_unstable_by_key(|p| (block_of(p), *p));
+        pairs.shrink_to_fit();
+        let ordered = pairs;
         let mut counts = vec![0usize; blocks + 2];
-        for p in &pairs {
+        for p in &ordered {
             counts[block_of(p) + 1] += 1;
         }
         for b in 0..=blocks {
             counts[b + 1] += counts[b];
         }
-        let mut ordered = vec![[0u32; 2]; pairs.len()];
-        let mut fill = counts.clone();
-        for p in &pairs {
-            let b = block_of(p);
-            ordered[fill[b]] = *p;
-            fill[b] += 1;
-        }
-        // Carry the history of pairs that stay listed (looked up in the old list, sorted).
-        let mut old: Vec<(usize, [u32; 2])> = self.pairs.iter().copied().enumerate().collect();
-        old.sort_unstable_by_key(|&(_, p)| p);
+        // Carry the history of pairs that stay listed: the old list is in its own block order.
+        let (old_block, old_blocks) = (self.block.max(1), self.interior.len().saturating_sub(1));
+        let old_key = |p: &[u32; 2]| {
+            let (a, b) = (p[0] as usize / old_block, p[1] as usize / old_block);
+            (if a == b { a } else { old_blocks }, *p)
+        };
         let history: Vec<Vector3<f64>> = ordered
             .iter()
-            .map(|p| match old.binary_search_by_key(p, |&(_, q)| q) {
-                Ok(at) => self.history[old[at].0],
+            .map(|p| match self.pairs.binary_search_by_key(&old_key(p), old_key) {
+                Ok(at) => self.history[at],
                 Err(_) => Vector3::zeros(),
             })
             .collect();
@@ -237,6 +282,7 @@ impl NeighborList {
             }
         }
         counts.truncate(blocks + 1);
+        self.block = block;
         self.pairs = ordered;
         self.history = history;
         self.interior = counts;
@@ -246,6 +292,7 @@ impl NeighborList {
         self.reference_lengths = cell.map(|c| c.lengths).unwrap_or_else(|| Vector3::repeat(1.0));
         self.built = true;
         self.builds += 1;
+        self.build_seconds += clock.elapsed().as_secs_f64();
     }
 }
 
@@ -316,27 +363,41 @@ mod tests {
     }
 
     #[test]
+    fn large_samples_are_cut_into_blocks_of_whole_pieces() {
+        assert_eq!(block_size(10), BLOCK);
+        assert_eq!(block_size(16_000), BLOCK);
+        assert_eq!(block_size(32 * BLOCK), BLOCK);
+        assert_eq!(block_size(432_000), 14_336);
+        for n in [131_073, 432_000, 1_000_000, 10_000_000] {
+            let b = block_size(n);
+            assert!(b.is_multiple_of(PARALLEL_MIN / 4) && n.div_ceil(b) <= BLOCKS, "{n}: {b}");
+        }
+    }
+
+    #[test]
     fn pairs_are_ordered_block_by_block_then_across() {
         let (positions, cell) = scatter(17, 1.0);
         let radii = vec![0.5; positions.len()];
         assert!(positions.len() > BLOCK);
         let mut list = NeighborList::new(0.2);
         list.build(&positions, &radii, Some(&cell));
-        let blocks = positions.len().div_ceil(BLOCK);
+        let block = list.block;
+        assert_eq!(block, BLOCK);
+        let blocks = positions.len().div_ceil(block);
         assert_eq!(list.interior.len(), blocks + 1);
         for b in 0..blocks {
             let inside = &list.pairs[list.interior[b]..list.interior[b + 1]];
             assert!(inside.windows(2).all(|w| w[0] < w[1]));
             assert!(inside
                 .iter()
-                .all(|p| p[0] as usize / BLOCK == b && p[1] as usize / BLOCK == b));
+                .all(|p| p[0] as usize / block == b && p[1] as usize / block == b));
         }
         let cross = &list.pairs[list.cross_start()..];
         assert!(!cross.is_empty());
         assert!(cross.windows(2).all(|w| w[0] < w[1]));
         assert!(cross
             .iter()
-            .all(|p| p[0] as usize / BLOCK != p[1] as usize / BLOCK));
+            .all(|p| p[0] as usize / block != p[1] as usize / block));
         assert_eq!(list.entries.len(), 2 * cross.len());
         let mut all = list.pairs.clone();
         all.sort_unstable();

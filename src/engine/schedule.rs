@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::contact::ContactLaw;
-use super::neighbors::{NeighborList, BLOCK};
+use super::neighbors::NeighborList;
 use super::pairs::{run_chunk, ChunkSums, Frame, Inputs};
 use super::particles::PairOut;
 use super::team::{Handoff, Par, Slots};
@@ -80,19 +80,27 @@ impl<L: ContactLaw> World<L> {
         }
         let cell = self.cell.as_ref();
         let start = clock(&self.timing);
-        if self
-            .neighbors
-            .needs_rebuild_on(par, &self.particles.position, max_radius, cell)
-        {
+        let rebuild = match self.scratch.moved.take() {
+            Some(worst) => {
+                let (stretch, _) = self.neighbors.stretch(cell);
+                self.neighbors.beyond_skin(worst, stretch, max_radius)
+            }
+            None => self
+                .neighbors
+                .needs_rebuild_on(par, &self.particles.position, max_radius, cell),
+        };
+        if rebuild {
             if let Some(t) = self.timing.as_mut() {
                 t.rebuilds += 1;
             }
+            // The per-pair buffers go first: the new list is built beside the old one only.
+            self.scratch.pair_out = Vec::new();
+            self.scratch.pair_force = Vec::new();
+            self.scratch.pair_torque = Vec::new();
             self.neighbors
                 .build(&self.particles.position, &self.particles.radius, cell);
             let n = self.neighbors.pairs.len();
             self.scratch.pair_out = vec![PairOut::default(); n];
-            self.scratch.pair_force.clear();
-            self.scratch.pair_torque.clear();
         }
         lap(&mut self.timing, start, |t| &mut t.neighbors);
         let start = clock(&self.timing);
@@ -154,10 +162,11 @@ impl<L: ContactLaw> World<L> {
         let (mut inner_history, cross_history) = list.history.split_at_mut(cross_start);
         let (mut inner_out, cross_out) = self.scratch.pair_out.split_at_mut(cross_start);
         let mut work = Vec::with_capacity(list.interior.len());
+        let block = list.block;
         for (b, (force, torque)) in p
             .force
-            .chunks_mut(BLOCK)
-            .zip(p.torque.chunks_mut(BLOCK))
+            .chunks_mut(block)
+            .zip(p.torque.chunks_mut(block))
             .enumerate()
         {
             let range = list.interior[b]..list.interior[b + 1];
@@ -166,7 +175,7 @@ impl<L: ContactLaw> World<L> {
             let (out, rest) = std::mem::take(&mut inner_out).split_at_mut(range.len());
             inner_out = rest;
             work.push(Work::Block {
-                base: b * BLOCK,
+                base: b * block,
                 pairs: &inner_pairs[range],
                 history,
                 out,
@@ -177,17 +186,28 @@ impl<L: ContactLaw> World<L> {
         let m = cross_pairs.len();
         if self.scratch.pair_force.len() != m {
             self.scratch.pair_force = vec![Vector3::zeros(); m];
-            // Zeroed and left untouched when rotations are blocked: the pages are never mapped.
-            self.scratch.pair_torque = vec![[Vector3::zeros(); 2]; m];
         }
-        // The cross pairs join the same parallel loop, a few chunks per work item.
-        let per_item = PAIR_CHUNK;
+        // No torque slots while rotations are blocked (48 bytes a cross pair, never read).
+        let torque_slots = if BLOCKED { 0 } else { m };
+        if self.scratch.pair_torque.len() != torque_slots {
+            self.scratch.pair_torque = vec![[Vector3::zeros(); 2]; torque_slots];
+        }
+        // The cross pairs join the same parallel loop, one chunk per work item.
+        let mut torque_chunks = self.scratch.pair_torque.chunks_mut(PAIR_CHUNK);
         let pieces = cross_pairs
-            .chunks(per_item)
-            .zip(cross_history.chunks_mut(per_item))
-            .zip(self.scratch.pair_force.chunks_mut(per_item))
-            .zip(self.scratch.pair_torque.chunks_mut(per_item))
-            .zip(cross_out.chunks_mut(per_item));
+            .chunks(PAIR_CHUNK)
+            .zip(cross_history.chunks_mut(PAIR_CHUNK))
+            .zip(self.scratch.pair_force.chunks_mut(PAIR_CHUNK))
+            .map(|((pairs, history), forces)| {
+                let torques = if BLOCKED {
+                    &mut [][..]
+                } else {
+                    torque_chunks.next().expect("a torque chunk per chunk")
+                };
+                ((pairs, history), forces, torques)
+            })
+            .zip(cross_out.chunks_mut(PAIR_CHUNK))
+            .map(|((a, forces, torques), out)| (((a, forces), torques), out));
         for ((((pairs, history), forces), torques), out) in pieces {
             work.push(Work::Cross {
                 pairs,
@@ -209,70 +229,87 @@ impl<L: ContactLaw> World<L> {
         let work = Handoff::new(work);
         par.for_each(items, &|claim| {
             let k = order[claim];
-            let item_sums =
-                match work.take(k) {
-                    Work::Block {
-                        base,
-                        pairs,
-                        history,
-                        out,
-                        force,
-                        torque,
-                    } => {
-                        let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
-                        chunks
-                            .zip(out.chunks_mut(PAIR_CHUNK))
-                            .map(|((some, history), out)| {
-                                run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, |k, c| {
-                                    if let Some(c) = c {
-                                        let [i, j] = some[k];
-                                        let (i, j) = (i as usize - base, j as usize - base);
-                                        force[i] += c.force;
-                                        force[j] -= c.force;
-                                        if !BLOCKED {
-                                            torque[i] += c.torque[0];
-                                            torque[j] += c.torque[1];
-                                        }
-                                    }
-                                })
-                            })
-                            .collect::<Vec<_>>()
-                    }
-                    Work::Cross {
-                        pairs,
-                        history,
-                        forces,
-                        torques,
-                        out,
-                    } => {
-                        let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
-                        let slots = forces.chunks_mut(PAIR_CHUNK).zip(torques.chunks_mut(PAIR_CHUNK));
-                        chunks
-                            .zip(slots)
-                            .zip(out.chunks_mut(PAIR_CHUNK))
-                            .map(|(((some, history), (forces, torques)), out)| {
-                                run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, |k, c| {
-                                    match c {
-                                        Some(c) => {
-                                            forces[k] = c.force;
-                                            if !BLOCKED {
-                                                torques[k] = c.torque;
-                                            }
-                                        }
-                                        None => {
-                                            forces[k] = Vector3::zeros();
-                                            if !BLOCKED {
-                                                torques[k] = [Vector3::zeros(); 2];
-                                            }
-                                        }
-                                    }
-                                })
-                            })
-                            .collect::<Vec<_>>()
-                    }
-                };
+            let item_sums = match work.take(k) {
+                Work::Block {
+                    base,
+                    pairs,
+                    history,
+                    out,
+                    force,
+                    torque,
+                } => {
+                    block_item::<L, BLOCKED, DIAG, STIFF>(inputs, base, pairs, history, out, (force, torque))
+                }
+                Work::Cross {
+                    pairs,
+                    history,
+                    forces,
+                    torques,
+                    out,
+                } => vec![cross_item::<L, BLOCKED, DIAG, STIFF>(
+                    inputs,
+                    pairs,
+                    history,
+                    out,
+                    (forces, torques),
+                )],
+            };
             sums.set(k, item_sums);
         });
         sums.into_ordered().flatten().collect()
     }
+}
+
+/// A block's inner pairs, chunk by chunk, added straight into its particles (`base` is its first).
+fn block_item<L: ContactLaw, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+    inputs: &Inputs<L>,
+    base: usize,
+    pairs: &[[u32; 2]],
+    history: &mut [Vector3<f64>],
+    out: &mut [PairOut],
+    (force, torque): (&mut [Vector3<f64>], &mut [Vector3<f64>]),
+) -> Vec<ChunkSums> {
+    let chunks = pairs.chunks(PAIR_CHUNK).zip(history.chunks_mut(PAIR_CHUNK));
+    chunks
+        .zip(out.chunks_mut(PAIR_CHUNK))
+        .map(|((some, history), out)| {
+            run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, |k, c| {
+                if let Some(c) = c {
+                    let [i, j] = some[k];
+                    let (i, j) = (i as usize - base, j as usize - base);
+                    force[i] += c.force;
+                    force[j] -= c.force;
+                    if !BLOCKED {
+                        torque[i] += c.torque[0];
+                        torque[j] += c.torque[1];
+                    }
+                }
+            })
+        })
+        .collect()
+}
+
+/// One chunk of cross pairs, each written to its slots (the torque slots are empty while
+/// rotations are blocked).
+fn cross_item<L: ContactLaw, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+    inputs: &Inputs<L>,
+    pairs: &[[u32; 2]],
+    history: &mut [Vector3<f64>],
+    out: &mut [PairOut],
+    (forces, torques): (&mut [Vector3<f64>], &mut [[Vector3<f64>; 2]]),
+) -> ChunkSums {
+    run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, |k, c| match c {
+        Some(c) => {
+            forces[k] = c.force;
+            if !BLOCKED {
+                torques[k] = c.torque;
+            }
+        }
+        None => {
+            forces[k] = Vector3::zeros();
+            if !BLOCKED {
+                torques[k] = [Vector3::zeros(); 2];
+            }
+        }
+    })
 }

@@ -153,6 +153,9 @@ pub(super) struct Scratch {
     /// The largest overlap over the radius since the last health check, and its particle.
     pub(super) max_overlap_ratio: (f64, usize),
     pub(super) forces_ready: bool,
+    /// The largest squared displacement since the list's build, found by this step's drift
+    /// (`None` when the drift had no list to compare with); the neighbour check takes it.
+    pub(super) moved: Option<f64>,
     /// Spins and torques are zero (the blocked pass then leaves them alone).
     pub(super) turning_cleared: bool,
 }
