@@ -574,6 +574,18 @@ fn thread_sleeps() -> Option<u64> {
     Some(total)
 }
 
+/// The process's peak resident set (bytes), where the kernel reports it.
+fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb = status.lines().find_map(|l| l.strip_prefix("VmHWM:"))?;
+    kb.trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse::<u64>()
+        .ok()
+        .map(|k| k * 1024)
+}
+
 /// `demverify bench fcc`: one axisymmetric test of Knight's material at μ = 0.3; the shear phase
 /// (the stress and the servo every step, sampling every 1/10 of it) is timed, and the whole run
 /// (lattice, neighbour list, consolidation) is reported beside it.
@@ -627,6 +639,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
     // The best of five: the machine's other load only ever slows a run down.
     let (mut wall, mut whole) = (f64::INFINITY, f64::INFINITY);
     let mut phases = None;
+    let mut fastest = None;
     let mut sleeps = None;
     let mut result = None;
     for _ in 0..BENCH_REPEATS {
@@ -641,6 +654,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                 if shear.wall.as_secs_f64() < wall {
                     wall = shear.wall.as_secs_f64();
                     phases = shear.phases;
+                    fastest = Some(*shear);
                     let steps = ["consolidation_steps", "shear_steps"]
                         .iter()
                         .filter_map(|k| run.summary.get(*k).and_then(serde_json::Value::as_u64))
@@ -689,6 +703,15 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                     // How often a thread ran out of work and slept, per step of the whole run
                     // (consolidation and shear): each is a wake-up the next parallel pass waits for.
                     "thread_sleeps_per_step": sleeps,
+                    // The rest of the fastest repeat: the lattice and its first list, the
+                    // consolidation, and every list build of the test (within both phases).
+                    "setup_s": fastest.map(|s| s.setup.as_secs_f64()),
+                    "consolidation_s": fastest.map(|s| s.consolidation.as_secs_f64()),
+                    "list_builds": fastest.map(|s| s.list_builds),
+                    "list_build_s": fastest.map(|s| s.list_build.as_secs_f64()),
+                    // The process's peak resident memory over all repeats (VmHWM).
+                    "peak_rss_bytes": peak_rss(),
+                    "bytes_per_particle": peak_rss().map(|b| b as f64 / particles.max(1) as f64),
                 })
             );
             EXIT_PASS

@@ -243,6 +243,13 @@ fn contact_summary(world: &World<HertzMindlin>, rate: &Vector3<f64>) -> ContactS
 pub struct Shear {
     pub wall: std::time::Duration,
     pub phases: Option<PhaseTimes>,
+    /// The lattice and its first forces (with the first neighbour list).
+    pub setup: std::time::Duration,
+    /// The isotropic consolidation, up to the shear.
+    pub consolidation: std::time::Duration,
+    /// Neighbour-list builds over the whole test, and their summed wall-clock time.
+    pub list_builds: u64,
+    pub list_build: std::time::Duration,
 }
 
 /// One test: isotropic consolidation to p0, then shear to the axial strain.
@@ -269,9 +276,12 @@ pub fn simulate_timed(
     let fail = |reason: String| stop(reason, None);
     let unstable = |context: String, e| stop(context, Some(e));
     let dt = run.timestep(spec);
+    let setup_clock = std::time::Instant::now();
     let mut world = lattice(spec, mu, size, dt);
     let p0 = spec.confining_stress;
     world.prepare();
+    let setup = setup_clock.elapsed();
+    let consolidation_clock = std::time::Instant::now();
     let (k, layers) = size;
     let n = world.particles.len() as f64;
     let particles = world.particles.len() as u64;
@@ -353,6 +363,7 @@ pub fn simulate_timed(
         world.timing = Some(PhaseTimes::default());
     }
     world.sums.peak_pair_overlap_ratio = 0.0;
+    let consolidation = consolidation_clock.elapsed();
     let shear_clock = std::time::Instant::now();
     for step in 0..=steps {
         let v = volume(&world);
@@ -497,6 +508,10 @@ pub fn simulate_timed(
     let shear = Shear {
         wall: shear_clock.elapsed(),
         phases: world.timing,
+        setup,
+        consolidation,
+        list_builds: world.neighbors.builds,
+        list_build: std::time::Duration::from_secs_f64(world.neighbors.build_seconds),
     };
     let (label, params) = identity(spec, run);
     let mut summary = Params::new();
