@@ -640,6 +640,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
     let (mut wall, mut whole) = (f64::INFINITY, f64::INFINITY);
     let mut phases = None;
     let mut fastest = None;
+    let mut first_peak = None;
     let mut sleeps = None;
     let mut result = None;
     for _ in 0..BENCH_REPEATS {
@@ -647,6 +648,9 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
         let before = thread_sleeps();
         let r = pool.install(|| cases::fcc::simulate_timed(&spec, &run, &ProgressBar::hidden(), true));
         let slept = thread_sleeps().zip(before).map(|(a, b)| a.saturating_sub(b));
+        // One test's footprint, as a single run of another code has it: later repeats reuse
+        // memory the allocator kept.
+        first_peak = first_peak.or_else(peak_rss);
         whole = whole.min(start.elapsed().as_secs_f64());
         let failed = match &r {
             Ok((run, shear)) => {
@@ -709,9 +713,9 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                     "consolidation_s": fastest.map(|s| s.consolidation.as_secs_f64()),
                     "list_builds": fastest.map(|s| s.list_builds),
                     "list_build_s": fastest.map(|s| s.list_build.as_secs_f64()),
-                    // The process's peak resident memory over all repeats (VmHWM).
-                    "peak_rss_bytes": peak_rss(),
-                    "bytes_per_particle": peak_rss().map(|b| b as f64 / particles.max(1) as f64),
+                    // The process's peak resident memory (VmHWM) at the end of the first repeat.
+                    "peak_rss_bytes": first_peak,
+                    "bytes_per_particle": first_peak.map(|b| b as f64 / particles.max(1) as f64),
                 })
             );
             EXIT_PASS
