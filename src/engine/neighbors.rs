@@ -370,7 +370,10 @@ mod tests {
         assert_eq!(block_size(432_000), 14_336);
         for n in [131_073, 432_000, 1_000_000, 10_000_000] {
             let b = block_size(n);
-            assert!(b.is_multiple_of(PARALLEL_MIN / 4) && n.div_ceil(b) <= BLOCKS, "{n}: {b}");
+            assert!(
+                b.is_multiple_of(PARALLEL_MIN / 4) && n.div_ceil(b) <= BLOCKS,
+                "{n}: {b}"
+            );
         }
     }
 
