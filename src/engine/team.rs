@@ -99,6 +99,15 @@ fn ends(word: u64) -> (u64, u64) {
     ((word >> END_BITS) & END, word & END)
 }
 
+/// Sets the team's `finished` flag when dropped.
+struct Finished<'a>(&'a AtomicBool);
+
+impl Drop for Finished<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, SeqCst);
+    }
+}
+
 /// Runs a step's passes on the calling thread and whichever helpers join it.
 pub(super) struct Team {
     /// See `word`. A claim is one compare-and-swap, valid only in its generation. The leader
@@ -113,6 +122,9 @@ pub(super) struct Team {
     done: AtomicUsize,
     /// The step is over: helpers go back to rayon.
     finished: AtomicBool,
+    /// A piece that panicked: the pass still counts it done (no one waits for it forever) and the
+    /// leader raises the panic once the pass is over.
+    panic: Mutex<Option<Box<dyn std::any::Any + Send>>>,
 }
 
 impl Team {
@@ -125,15 +137,16 @@ impl Team {
             active: AtomicUsize::new(0),
             done: AtomicUsize::new(0),
             finished: AtomicBool::new(false),
+            panic: Mutex::new(None),
         };
         let helpers = rayon::current_num_threads().saturating_sub(1);
         rayon::scope(|s| {
             for _ in 0..helpers {
                 s.spawn(|_| team.help());
             }
-            let result = body(&team);
-            team.finished.store(true, SeqCst);
-            result
+            // The helpers leave even when `body` unwinds: the scope waits for them.
+            let _finished = Finished(&team.finished);
+            body(&team)
         })
     }
 
@@ -160,6 +173,10 @@ impl Team {
         while self.active.load(SeqCst) > 0 {
             std::hint::spin_loop();
         }
+        let panic = self.panic.lock().unwrap_or_else(|e| e.into_inner()).take();
+        if let Some(payload) = panic {
+            std::panic::resume_unwind(payload);
+        }
     }
 
     /// Claims and runs pieces of pass `generation`, from the front or the back, until none is left.
@@ -177,7 +194,13 @@ impl Team {
             };
             match self.word.compare_exchange_weak(now, next, SeqCst, SeqCst) {
                 Ok(_) => {
-                    (job.piece)(claimed as usize);
+                    let run = std::panic::AssertUnwindSafe(|| (job.piece)(claimed as usize));
+                    if let Err(payload) = std::panic::catch_unwind(run) {
+                        self.panic
+                            .lock()
+                            .unwrap_or_else(|e| e.into_inner())
+                            .get_or_insert(payload);
+                    }
                     self.done.fetch_add(1, SeqCst);
                     now = self.word.load(SeqCst);
                 }
@@ -235,6 +258,23 @@ mod tests {
         let expected = |k: usize| (0..2000).filter(|p| 1 + p % 257 > k).count() as u32;
         for (k, c) in counts.iter().enumerate() {
             assert_eq!(c.load(SeqCst), expected(k), "piece {k}");
+        }
+    }
+
+    #[test]
+    fn a_piece_that_panics_on_any_thread_reaches_the_caller() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        for bad in [0, 63] {
+            let caught = pool.install(|| {
+                std::panic::catch_unwind(|| {
+                    Team::with(|team| {
+                        Par::Team(team).for_each(64, &|k| assert!(k != bad, "piece {k}"));
+                    })
+                })
+            });
+            let message = caught.expect_err("the panic comes through");
+            let text = message.downcast_ref::<String>().cloned().unwrap_or_default();
+            assert_eq!(text, format!("piece {bad}"));
         }
     }
 
