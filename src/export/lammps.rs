@@ -14,7 +14,12 @@
 //!   velocity field given to the spheres and kept up as the servo changes the rates;
 //! - there is no stress servo for a periodic cell: a hand-written one (a `fix ave/time` snapshot as
 //!   its memory, `fix deform` driven by variables) holds σxx (and σyy) at p0;
-//! - `fix nve` integrates translations only: rotations stay blocked where the case blocks them.
+//! - `fix nve` integrates translations only: rotations stay blocked where the case blocks them;
+//! - in 2D, `set density` gives a sphere's mass and `fix nve/sphere` a sphere's inertia, 2/5 m r²:
+//!   the disk deck sets `density/disc` (ρ π r², checked in the deck) and `fix nve/sphere disc`
+//!   (½ m r²);
+//! - the linear law's dashpots 2ζ √(k m*) are `damping tsuji` with its argument solved for α = 2ζ
+//!   and the tangential one scaled by √(k_t/k_n).
 
 use std::f64::consts::SQRT_2;
 
@@ -58,20 +63,7 @@ pub fn needed_alpha(restitution: f64) -> f64 {
 /// The `damping tsuji` argument whose coefficient is the case's dashpot at restitution `e`
 /// (bisection on [−1, 1], where the fit decreases); `None` where the fit cannot reach it.
 pub fn tsuji_argument(restitution: f64) -> Option<f64> {
-    let target = needed_alpha(restitution);
-    let (mut lo, mut hi) = (-1.0f64, 1.0f64);
-    if !(tsuji_alpha(lo) >= target && tsuji_alpha(hi) <= target) {
-        return None;
-    }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if tsuji_alpha(mid) > target {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    Some(0.5 * (lo + hi))
+    tsuji_solve(needed_alpha(restitution))
 }
 
 /// The `damping` part of a Hertz–Mindlin `pair_coeff` or wall, with its tangential damping factor
@@ -124,34 +116,171 @@ fn header(title: &str, id: &str, label: &str, what: &str) -> String {
     )
 }
 
-/// The incline: one sphere per friction angle on the plane z = 0, gravity tilted by β.
-pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
-    if spec.shape == Shape::Disk {
-        return Err(
-            "a 2D disk: the LAMMPS decks are written for spheres only (no `dimension 2` deck yet)".into(),
-        );
+/// `damping tsuji`'s argument whose coefficient α(x) is `target` (bisection on [−1, 1], where
+/// the fit decreases); `None` where the fit cannot reach it.
+pub fn tsuji_solve(target: f64) -> Option<f64> {
+    let (mut lo, mut hi) = (-1.0f64, 1.0f64);
+    if !(tsuji_alpha(lo) >= target && tsuji_alpha(hi) <= target) {
+        return None;
     }
-    let ContactSpec::HertzMindlin {
-        youngs_modulus: e,
-        poisson_ratio: nu,
-        restitution,
-    } = spec.contact
-    else {
-        return Err("a linear contact law: the LAMMPS decks are written for Hertz–Mindlin only".into());
-    };
-    let (e_star, g_star) = moduli(e, nu);
-    let kt = 8.0 * g_star;
-    let damp = damping(Some(restitution), e_star, g_star)?;
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if tsuji_alpha(mid) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// The damping of the case's linear law in `hooke` + `linear_history`: its dashpots are
+/// 2ζ √(k m*) on each spring. `damping tsuji` gives α(x) √(m* k_n) (k_n itself for `hooke`), so
+/// α = 2ζ; the tangential one is x_γt times the normal one, so x_γt = √(k_t/k_n). Returns
+/// (x, x_γt), `None` where the fit cannot give 2ζ.
+pub fn linear_damping(damping_ratio: f64, kn: f64, kt: f64) -> Option<(f64, f64)> {
+    Some((tsuji_solve(2.0 * damping_ratio)?, (kt / kn).sqrt()))
+}
+
+/// The plane's contact: `fix wall/gran granular {model} μ {tail}`, the comment that explains it,
+/// the submission's `contact_model`, and the static overlap under the weight's normal part.
+struct WallContact {
+    model: String,
+    tail: &'static str,
+    comment: String,
+    setting: String,
+    static_overlap: f64,
+}
+
+fn wall_contact(spec: &InclineSpec, normal: f64) -> Result<WallContact, String> {
+    match spec.contact {
+        ContactSpec::HertzMindlin {
+            youngs_modulus: e,
+            poisson_ratio: nu,
+            restitution,
+        } => {
+            let (e_star, g_star) = moduli(e, nu);
+            let kt = 8.0 * g_star;
+            let damp = damping(Some(restitution), e_star, g_star)?;
+            Ok(WallContact {
+                model: format!(
+                    "hertz/material {} {} {} tangential mindlin {} {}",
+                    num(wall_modulus(e, nu)),
+                    num(damp.normal_argument),
+                    num(nu),
+                    num(kt),
+                    num(damp.tangential_factor)
+                ),
+                tail: damp.keyword,
+                comment: format!(
+                    "# The plane is of the sphere's material: E* = E/(2(1-nu^2)) = {es} Pa, G* = E/(4(2-nu)(1+nu)) = {gs} Pa.\n\
+                     # fix wall/gran granular forms the wall's E* with (1-nu) where (1-nu^2) belongs (20 % too stiff at\n\
+                     # nu = 0.2): it is given E/(1+nu) = {ew} Pa, which makes its E* the case's. Its tangential stiffness\n\
+                     # from NULL is not 8 G* then (58 % of it): k_t = 8 G* = {kt} Pa is given explicitly.\n\
+                     {comment}",
+                    es = num(e_star),
+                    gs = num(g_star),
+                    ew = num(wall_modulus(e, nu)),
+                    kt = num(kt),
+                    comment = damp.comment,
+                ),
+                setting: format!(
+                    "fix wall/gran granular hertz/material {} (E/(1+ν), for E* = {} Pa) {} {} tangential mindlin {} (8 G*) {} μ, damping tsuji {} (for e = {restitution}) limit_damping",
+                    num(wall_modulus(e, nu)),
+                    num(e_star),
+                    num(damp.normal_argument),
+                    num(nu),
+                    num(kt),
+                    num(damp.tangential_factor),
+                    num(damp.normal_argument)
+                ),
+                static_overlap: hertz::static_overlap(normal, e_star, spec.radius()),
+            })
+        }
+        ContactSpec::Linear {
+            normal_stiffness: kn,
+            shear_stiffness: kt,
+            damping_ratio: zeta,
+        } => {
+            let springs = "# Linear springs, as the case: hooke k_n is F_n = k_n delta, linear_history k_t the tangential spring\n\
+                 # (its displacement integrated from the slip velocity, capped at mu F_n). Rolling and twisting: none.\n";
+            let held = "# LAMMPS holds spring and dashpot together at the cap, the case the spring alone: alike while the\n\
+                 # slip grows; when it slows LAMMPS sticks before it reverses, the case as it reverses.\n";
+            if zeta == 0.0 {
+                return Ok(WallContact {
+                    model: format!("hooke {} 0 tangential linear_history {} 0", num(kn), num(kt)),
+                    tail: "damping viscoelastic limit_damping",
+                    comment: format!("{springs}# No contact damping in the case: viscoelastic damping with a zero coefficient.\n"),
+                    setting: format!(
+                        "fix wall/gran granular hooke {} 0 tangential linear_history {} 0 μ, damping viscoelastic (zero) limit_damping",
+                        num(kn),
+                        num(kt)
+                    ),
+                    static_overlap: normal / kn,
+                });
+            }
+            let (x, xt) = linear_damping(zeta, kn, kt).ok_or_else(|| {
+                format!("damping ratio {zeta}: LAMMPS' tsuji fit cannot give the coefficient 2 zeta = {} with an argument in [−1, 1]", 2.0 * zeta)
+            })?;
+            Ok(WallContact {
+                model: format!(
+                    "hooke {} {} tangential linear_history {} {}",
+                    num(kn),
+                    num(x),
+                    num(kt),
+                    num(xt)
+                ),
+                tail: "damping tsuji limit_damping",
+                comment: format!(
+                    "{springs}\
+                     # Damping: the case's dashpots are 2 zeta sqrt(k m*) v on each spring, zeta = {zeta} of critical, m* the\n\
+                     # body's mass (the plane's is infinite; fix wall/gran takes the atom's mass as m*). tsuji damping is\n\
+                     # alpha(x) sqrt(m* k_n) v_n with alpha a fit of x read as a restitution: alpha = 2 zeta = {alpha} is\n\
+                     # needed, which the fit gives at x = {x} (solved). The tangential dashpot is the normal one times\n\
+                     # x_gammat = sqrt(k_t/k_n) = {xt}, so 2 zeta sqrt(k_t m*). limit_damping: the normal force never\n\
+                     # pulls, and the cap is mu times the force so limited, as in the case.\n\
+                     {held}",
+                    alpha = num(2.0 * zeta),
+                    x = num(x),
+                    xt = num(xt),
+                ),
+                setting: format!(
+                    "fix wall/gran granular hooke {} {} tangential linear_history {} {} μ, damping tsuji {} (alpha = 2ζ = {}) limit_damping",
+                    num(kn),
+                    num(x),
+                    num(kt),
+                    num(xt),
+                    num(x),
+                    num(2.0 * zeta)
+                ),
+                static_overlap: normal / kn,
+            })
+        }
+    }
+}
+
+/// The incline: one body per friction angle, gravity tilted by β. A sphere on the plane z = 0
+/// (rolling about +y); a 2D disk (`dimension 2`) on the plane y = 0 (rolling about −z), per metre
+/// of thickness.
+pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
     let r = spec.radius();
     let (mass, _) = spec.mass_inertia();
     let beta = spec.angle();
     let normal = mass * spec.gravity * beta.cos();
-    let z0 = match spec.initial_state {
+    let contact = wall_contact(spec, normal)?;
+    let up = match spec.initial_state {
         InitialState::Touching => r,
-        InitialState::StaticOverlap => r - hertz::static_overlap(normal, e_star, r),
+        InitialState::StaticOverlap => r - contact.static_overlap,
     };
     let steps = spec.steps();
     let every = spec.steps_per_sample();
+    if !steps.is_multiple_of(every) {
+        return Err(format!(
+            "{} steps are not a whole number of output intervals ({every} steps): the last sample would miss the end",
+            steps
+        ));
+    }
+    let disk = spec.shape == Shape::Disk;
     let mut decks = Vec::new();
     for &phi in &spec.friction_deg {
         let label = crate::cases::incline::run_label(phi);
@@ -162,90 +291,135 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
             &spec.common.id,
             &label,
             &format!(
-                "A sphere (d = {} m, rho = {} kg/m^3) released on a plane inclined by {} deg, friction angle {phi} deg.",
+                "A {} (d = {} m, rho = {} kg/m^3) released on a plane inclined by {} deg, friction angle {phi} deg.",
+                if disk { "2D disk" } else { "sphere" },
                 num(spec.diameter),
                 num(spec.density),
                 spec.angle_deg
             ),
         );
+        let state = match spec.initial_state {
+            InitialState::Touching => "touching the plane (zero overlap), at rest",
+            InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
+        };
+        let (lo, hi) = (num(-2.0 * spec.diameter), num(2.0 * spec.diameter));
+        let (flo, fhi) = (num(-spec.diameter), num(4.0 * spec.diameter));
+        if disk {
+            d.push_str(&format!(
+                "# A 2D disk, per metre of thickness: its mass is rho pi r^2 = {m} kg/m, its forces N/m, its torque N m/m.\n\
+                 # The plane is y = 0 and gravity is tilted by beta: downhill is +x and rolling downhill spins about -z,\n\
+                 # so the series negate omega_z and the torque. (A tilted gravity keeps the overlap a coordinate of order r.)\n\
+                 units si\n\
+                 dimension 2\n\
+                 atom_style sphere\n\
+                 atom_modify map array\n\
+                 comm_modify vel yes\n\
+                 # A box of a few diameters, periodic in x (the disk leaves through +x and comes back through -x); z is\n\
+                 # the 2D box's thin periodic dimension.\n\
+                 boundary p f p\n\
+                 region box block {lo} {hi} {flo} {fhi} {zlo} {zhi}\n\
+                 create_box 1 box\n\
+                 # Released {state}.\n\
+                 create_atoms 1 single 0 {up} 0\n\
+                 # In 2D `set density` still gives a sphere's mass, 4/3 pi r^3 rho ({sphere} kg here): density/disc\n\
+                 # gives the disk's pi r^2 rho. The deck stops if the mass is not the case's.\n\
+                 set type 1 diameter {dia} density/disc {rho}\n\
+                 if \"$(abs(mass[1]/{m}-1) > 1e-12)\" then \"print 'mass $(mass[1]), the case has {m}'\" \"quit 1\"\n\
+                 # One disk has no pair contacts; the pair style gives the neighbour list its cutoff.\n\
+                 pair_style granular\n\
+                 pair_coeff * * hooke 0 0 tangential linear_nohistory 0 0\n\
+                 neighbor {skin} bin\n\
+                 neigh_modify delay 0 every 1 check yes\n\
+                 # fix nve/sphere integrates a 2D sphere with I = 2/5 m r^2 (a fifth under the disk's: omega 25 % high); disc\n\
+                 # makes it 1/2 m r^2, the case's disk.\n\
+                 fix move all nve/sphere disc\n\
+                 fix gravity all gravity {g} vector {sx} {sy} 0\n",
+                m = num(mass),
+                sphere = num(4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * spec.density),
+                zlo = num(-0.5 * spec.diameter),
+                zhi = num(0.5 * spec.diameter),
+                up = num(up),
+                dia = num(spec.diameter),
+                rho = num(spec.density),
+                skin = num(0.1 * spec.diameter),
+                g = num(spec.gravity),
+                sx = num(beta.sin()),
+                sy = num(-beta.cos()),
+            ));
+        } else {
+            d.push_str(&format!(
+                "# The plane is z = 0 and gravity is tilted by beta: downhill is +x and rolling downhill spins about +y.\n\
+                 # (The case allows either form; a tilted gravity keeps the overlap a coordinate of order r.)\n\
+                 units si\n\
+                 atom_style sphere\n\
+                 atom_modify map array\n\
+                 comm_modify vel yes\n\
+                 # A box of a few diameters, periodic in x and y: the sphere leaves through +x and comes back through\n\
+                 # -x. A box as long as its travel, binned at the neighbour cutoff, makes LAMMPS several times slower.\n\
+                 boundary p p f\n\
+                 region box block {lo} {hi} {lo} {hi} {flo} {fhi}\n\
+                 create_box 1 box\n\
+                 # Released {state}.\n\
+                 create_atoms 1 single 0 0 {up}\n\
+                 set type 1 diameter {dia} density {rho}\n\
+                 # One sphere has no pair contacts; the pair style gives the neighbour list its cutoff.\n\
+                 pair_style granular\n\
+                 pair_coeff * * {pair} tangential linear_nohistory 0 0\n\
+                 neighbor {skin} bin\n\
+                 neigh_modify delay 0 every 1 check yes\n\
+                 fix move all nve/sphere\n\
+                 fix gravity all gravity {g} vector {sx} 0 {sz}\n",
+                up = num(up),
+                dia = num(spec.diameter),
+                rho = num(spec.density),
+                pair = match spec.contact {
+                    ContactSpec::HertzMindlin {
+                        youngs_modulus,
+                        poisson_ratio,
+                        ..
+                    } => format!("hertz/material {} 0 {}", num(youngs_modulus), num(poisson_ratio)),
+                    ContactSpec::Linear { .. } => "hooke 0 0".into(),
+                },
+                skin = num(0.1 * spec.diameter),
+                g = num(spec.gravity),
+                sx = num(beta.sin()),
+                sz = num(-beta.cos()),
+            ));
+        }
+        d.push_str(&contact.comment);
+        let wall = if disk { "yplane 0 NULL" } else { "zplane 0 NULL" };
         d.push_str(&format!(
-            "# The plane is z = 0 and gravity is tilted by beta: downhill is +x and rolling downhill spins about +y.\n\
-             # (The case allows either form; a tilted gravity keeps the overlap a coordinate of order r.)\n\
-             units si\n\
-             atom_style sphere\n\
-             atom_modify map array\n\
-             comm_modify vel yes\n\
-             # A box of a few diameters, periodic in x and y: the sphere leaves through +x and comes back through\n\
-             # -x. A box as long as its travel, binned at the neighbour cutoff, makes LAMMPS several times slower.\n\
-             boundary p p f\n\
-             region box block {lo} {hi} {lo} {hi} {zlo} {zhi}\n\
-             create_box 1 box\n\
-             # Released {state}.\n\
-             create_atoms 1 single 0 0 {z0}\n\
-             set type 1 diameter {d} density {rho}\n\
-             # One sphere has no pair contacts; the pair style gives the neighbour list its cutoff.\n\
-             pair_style granular\n\
-             pair_coeff * * hertz/material {e} 0 {nu} tangential linear_nohistory 0 0\n\
-             neighbor {skin} bin\n\
-             neigh_modify delay 0 every 1 check yes\n\
-             fix move all nve/sphere\n\
-             fix gravity all gravity {g} vector {sx} 0 {sz}\n\
-             # The plane is of the sphere's material: E* = E/(2(1-nu^2)) = {es} Pa, G* = E/(4(2-nu)(1+nu)) = {gs} Pa.\n\
-             # fix wall/gran granular forms the wall's E* with (1-nu) where (1-nu^2) belongs (20 % too stiff at\n\
-             # nu = 0.2): it is given E/(1+nu) = {ew} Pa, which makes its E* the case's. Its tangential stiffness\n\
-             # from NULL is not 8 G* then (58 % of it): k_t = 8 G* = {kt} Pa is given explicitly.\n\
-             {comment}\
-             fix plane all wall/gran granular hertz/material {ew} {x} {nu} tangential mindlin {kt} {xt} {mu} {damping} zplane 0 NULL\n\
-             # The series: the torque is the plane's friction times r (the only torque on the sphere), so the\n\
-             # friction force is tq_y/r; the normal force is what the plane adds to the weight's normal part.\n\
+            "fix plane all wall/gran granular {} {} {} {wall}\n",
+            contact.model,
+            num(mu),
+            contact.tail
+        ));
+        if disk {
+            d.push_str(
+                "# Last, after every fix that adds forces: zeroes f_z and the in-plane torques, so the disk stays in the plane.\n\
+                 fix flat all enforce2d\n",
+            );
+        }
+        let (axis, sign, fnormal) = if disk { ("z", "-", "fy") } else { ("y", "", "fz") };
+        d.push_str(&format!(
+            "# The series: the torque is the plane's friction times r (the only torque on the body), so the\n\
+             # friction force is the torque over r; the normal force is what the plane adds to the weight's normal part.\n\
              variable time equal time\n\
-             compute spin all property/atom omegay tqy\n\
-             variable angular_velocity equal c_spin[1][1]\n\
+             compute spin all property/atom omega{axis} tq{axis}\n\
+             variable angular_velocity equal {sign}c_spin[1][1]\n\
              variable velocity equal vx[1]\n\
-             variable torque equal c_spin[1][2]\n\
-             variable normal_force equal fz[1]+{mgc}\n\
-             variable friction_force equal c_spin[1][2]/{r}\n\
+             variable torque equal {sign}c_spin[1][2]\n\
+             variable normal_force equal {fnormal}[1]+{mgc}\n\
+             variable friction_force equal {sign}c_spin[1][2]/{r}\n\
              fix out all print {every} \"${{time}} ${{angular_velocity}} ${{velocity}} ${{torque}} ${{normal_force}} ${{friction_force}}\" file {output} screen no title \"# time angular_velocity velocity torque normal_force friction_force\"\n\
              timestep {dt}\n\
              thermo {thermo}\n\
              run {steps}\n",
-            lo = num(-2.0 * spec.diameter),
-            hi = num(2.0 * spec.diameter),
-            zlo = num(-spec.diameter),
-            zhi = num(4.0 * spec.diameter),
-            state = match spec.initial_state {
-                InitialState::Touching => "touching the plane (zero overlap), at rest",
-                InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
-            },
-            z0 = num(z0),
-            d = num(spec.diameter),
-            rho = num(spec.density),
-            e = num(e),
-            nu = num(nu),
-            skin = num(0.1 * spec.diameter),
-            g = num(spec.gravity),
-            sx = num(beta.sin()),
-            sz = num(-beta.cos()),
-            es = num(e_star),
-            gs = num(g_star),
-            ew = num(wall_modulus(e, nu)),
-            kt = num(kt),
-            comment = damp.comment,
-            x = num(damp.normal_argument),
-            xt = num(damp.tangential_factor),
-            mu = num(mu),
-            damping = damp.keyword,
             mgc = num(normal),
             r = num(r),
             dt = num(spec.timestep),
             thermo = steps.max(1),
         ));
-        if !steps.is_multiple_of(every) {
-            return Err(format!(
-                "{} steps are not a whole number of output intervals ({every} steps): the last sample would miss the end",
-                steps
-            ));
-        }
         decks.push(Deck {
             label: label.clone(),
             file: format!("{label}.in"),
@@ -254,23 +428,24 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
         });
     }
     let runs = super::series_files(&decks);
-    let columns = super::INCLINE_COLUMNS;
+    let columns = super::incline_columns(spec.shape);
+    let columns: Vec<(&str, &str)> = columns.iter().map(|(n, u)| (*n, u.as_str())).collect();
+    let setup = if disk {
+        "dimension 2 (mass and inertia of the disk: set density/disc, fix nve/sphere disc), tilted gravity, plane y = 0, box periodic in x"
+    } else {
+        "tilted gravity, plane z = 0, box periodic in x and y"
+    };
     let settings = [
+        ("contact_model", contact.setting),
         (
-            "contact_model",
-            format!(
-                "fix wall/gran granular hertz/material {} (E/(1+ν), for E* = {} Pa) {} {} tangential mindlin {} (8 G*) {} μ, damping tsuji {} (for e = {restitution}) limit_damping",
-                num(wall_modulus(e, nu)),
-                num(e_star),
-                num(damp.normal_argument),
-                num(nu),
-                num(kt),
-                num(damp.tangential_factor),
-                num(damp.normal_argument)
-            ),
+            "integrator",
+            if disk {
+                "velocity Verlet (fix nve/sphere disc, fix enforce2d)".into()
+            } else {
+                "velocity Verlet (fix nve/sphere)".into()
+            },
         ),
-        ("integrator", "velocity Verlet (fix nve/sphere)".into()),
-        ("incline_setup", "tilted gravity, plane z = 0, box periodic in x and y".into()),
+        ("incline_setup", setup.into()),
     ];
     Ok((
         decks,
@@ -627,6 +802,94 @@ mod tests {
         // An elastic contact needs no damping: α → 0 near x = 1.
         let x = tsuji_argument(0.999).unwrap();
         assert!(x > 0.9, "{x}");
+    }
+
+    #[test]
+    fn the_linear_law_s_dashpots_are_2_zeta_sqrt_k_m_against_the_plane() {
+        let (kn, kt, zeta) = (1e10, 1e9, 0.3);
+        let (x, xt) = linear_damping(zeta, kn, kt).unwrap();
+        // The fit gives α = 2ζ = 0.6 at x = 0.27554514511519923 (bisected by hand).
+        assert!((x - 0.275_545_145_115_199_23).abs() < 1e-12, "{x}");
+        assert!((tsuji_alpha(x) - 0.6).abs() < 1e-14);
+        assert_eq!(xt, 0.1f64.sqrt());
+        // LAMMPS' coefficients with m* = m = 2650 π kg/m (the wall's): α √(m k_n) and x_γt times it,
+        // against 0.6 √(m k) by hand and the engine's own law.
+        let m = 2650.0 * std::f64::consts::PI;
+        let (gn, gt) = (
+            tsuji_alpha(x) * (m * kn).sqrt(),
+            xt * tsuji_alpha(x) * (m * kn).sqrt(),
+        );
+        assert!((gn / 5_474_558.787_267_393 - 1.0).abs() < 1e-13, "{gn}");
+        assert!((gt / 1_731_207.495_225_417 - 1.0).abs() < 1e-13, "{gt}");
+        let law = crate::engine::contact::LinearSpring {
+            normal_stiffness: kn,
+            shear_stiffness: kt,
+            damping_ratio: zeta,
+            friction: 0.1,
+        };
+        use crate::engine::contact::ContactLaw;
+        let c = law.coefficients(1e-6, 1.0, m);
+        assert!((gn / c.normal_damping - 1.0).abs() < 1e-13);
+        assert!((gt / c.tangential_damping - 1.0).abs() < 1e-13);
+        // Under 1.5e-4 of critical the fit (α(1) = 3e-4) cannot reach it: refused, not rounded.
+        assert!(linear_damping(1e-4, kn, kt).is_none());
+    }
+
+    fn disk_case() -> InclineSpec {
+        let text = include_str!("../../cases/incline-disk-kebray1995.toml");
+        let case = crate::cases::parse(std::path::Path::new("d.toml"), text).unwrap();
+        case.as_any().downcast_ref::<InclineSpec>().unwrap().clone()
+    }
+
+    #[test]
+    fn the_disk_deck_is_2d_with_the_disk_s_mass_and_inertia() {
+        let spec = disk_case();
+        let (decks, submission) = incline(&spec).unwrap();
+        assert_eq!(decks.len(), spec.friction_deg.len());
+        let d = &decks[0].text;
+        assert_eq!(decks[0].label, "friction_5deg");
+        for line in [
+            "dimension 2\n",
+            "boundary p f p\n",
+            // r = 1 m touching the plane y = 0.
+            "create_atoms 1 single 0 1e0 0\n",
+            // ρ π r² = 2650 π kg/m, not the sphere's 4/3 π r³ ρ (11100 kg).
+            "set type 1 diameter 2e0 density/disc 2.65e3\n",
+            "mass[1]/8.325220532012952e3-1",
+            // I = ½ m r².
+            "fix move all nve/sphere disc\n",
+            "fix gravity all gravity 9.81e0 vector 7.071067811865475e-1 -7.071067811865476e-1 0\n",
+            "fix plane all wall/gran granular hooke 1e10 2.7554514511519923e-1 tangential linear_history 1e9 3.1622776601683794e-1 8.748866352592401e-2 damping tsuji limit_damping yplane 0 NULL\n",
+            "variable angular_velocity equal -c_spin[1][1]\n",
+            "variable normal_force equal fy[1]+5.774970315091699e4\n",
+        ] {
+            assert!(d.contains(line), "{line}\n{d}");
+        }
+        // enforce2d after every fix that adds forces.
+        assert!(d.find("fix flat all enforce2d").unwrap() > d.find("fix plane").unwrap());
+        // Per metre of thickness, as the grader requires of a 2D code.
+        assert!(
+            submission.contains("[columns.torque]\nunit = \"N m/m\""),
+            "{submission}"
+        );
+        assert!(submission.contains("[columns.normal_force]\nunit = \"N/m\""));
+    }
+
+    #[test]
+    fn a_static_overlap_release_of_a_linear_spring_starts_at_m_g_cos_beta_over_k_n() {
+        let mut spec = disk_case();
+        spec.initial_state = InitialState::StaticOverlap;
+        let (decks, _) = incline(&spec).unwrap();
+        // δ0 = 2650 π × 9.81 × cos 45° / 1e10 = 5.77497e-6 m.
+        let y: f64 = decks[0]
+            .text
+            .lines()
+            .find_map(|l| l.strip_prefix("create_atoms 1 single 0 "))
+            .and_then(|l| l.split(' ').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(((1.0 - y) / 5.774_970_315_091_7e-6 - 1.0).abs() < 1e-9, "{y}");
     }
 
     #[test]

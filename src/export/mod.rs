@@ -151,6 +151,22 @@ pub const INCLINE_COLUMNS: [(&str, &str); 6] = [
     ("friction_force", "N"),
 ];
 
+/// `INCLINE_COLUMNS` with their units for `shape`: per metre of thickness for the 2D disk (N/m,
+/// N m/m), as the grader requires of a 2D code's output.
+pub fn incline_columns(shape: crate::analytic::incline::Shape) -> Vec<(&'static str, String)> {
+    INCLINE_COLUMNS
+        .iter()
+        .map(|(n, u)| {
+            let unit = if u.starts_with('N') {
+                crate::cases::incline::per_thickness(shape, u)
+            } else {
+                u.to_string()
+            };
+            (*n, unit)
+        })
+        .collect()
+}
+
 /// The columns a periodic FCC deck writes, in the case's units.
 pub const FCC_COLUMNS: [(&str, &str); 11] = [
     ("axial_strain", "1"),
