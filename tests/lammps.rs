@@ -1,6 +1,6 @@
 //! The exported LAMMPS decks: written for every run, refused where they cannot run the case, and
-//! run through real `lmp` and graded (a short incline, a small FCC cell on 1 and 2 MPI ranks). CI
-//! installs LAMMPS, so there a missing `lmp` fails instead of skipping.
+//! run through real `lmp` and graded (a short incline of the sphere and of the 2D disk, a small FCC
+//! cell on 1 and 2 MPI ranks). CI installs LAMMPS, so there a missing `lmp` fails instead of skipping.
 
 use std::process::Command;
 
@@ -13,6 +13,8 @@ fn demverify() -> Command {
 
 const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
 const FCC: &str = "tests/fixtures/lammps-fcc-small.toml";
+/// Ke & Bray's disk for 0.2 s, one sliding and one rolling friction angle.
+const DISK: &str = "tests/fixtures/lammps-incline-disk-short.toml";
 
 fn lammps() -> bool {
     common::engine_available("lmp", "lammps")
@@ -44,10 +46,30 @@ fn export_writes_every_run_s_deck_with_the_traps_said() {
 }
 
 #[test]
+fn the_disk_case_exports_a_2d_deck_per_friction_angle() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("decks");
+    let case = "cases/incline-disk-kebray1995.toml";
+    let o = common::export("lammps", &[case], &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for phi in ["5", "10", "15", "18", "19", "20", "25", "30"] {
+        let deck = std::fs::read_to_string(out.join(format!("incline-disk-kebray1995/friction_{phi}deg.in")))
+            .unwrap();
+        assert!(deck.contains("dimension 2\n") && deck.contains("fix move all nve/sphere disc\n"));
+        assert!(deck.contains("density/disc") && deck.contains("fix flat all enforce2d\n"));
+        assert!(
+            deck.contains("wall/gran granular hooke 1e10 2.75545145115199"),
+            "{deck}"
+        );
+    }
+    let submission = std::fs::read_to_string(out.join("incline-disk-kebray1995/submission.toml")).unwrap();
+    assert!(submission.contains("unit = \"N m/m\""), "{submission}");
+}
+
+#[test]
 fn a_case_the_decks_cannot_run_is_refused_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     for (case, why) in [
-        ("cases/incline-disk-kebray1995.toml", "2D disk"),
         ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
         ("cases/fcc-truetriaxial-barreto2009.toml", "true_triaxial"),
     ] {
@@ -131,6 +153,29 @@ fn lammps_runs_the_exported_decks_and_they_pass() {
         let (one, two) = (peak(fcc_only(&r)), peak(&results(&out2)));
         assert!((one / two - 1.0).abs() < 1e-10, "{one} {two}");
     }
+}
+
+#[test]
+fn lammps_runs_the_exported_disk_decks_and_they_pass() {
+    if !lammps() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let o = demverify()
+        .args(["run", "--engine", "lammps", DISK, "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    let r = results(&out);
+    assert_eq!(r["verdict"]["status"], "pass", "{text}");
+    let checks = r["cases"][0]["checks"].as_array().unwrap();
+    // Five checks per friction angle, each passing: θ, ω and v at the end, the torque, the slip.
+    assert_eq!(checks.len(), 10, "{text}");
+    assert!(checks.iter().all(|c| c["passed"] == true), "{text}");
+    assert!(out.join("lammps/incline-disk-short/friction_30deg.in").is_file());
 }
 
 /// The results with only the FCC case, as a one-case report holds it.
