@@ -15,6 +15,8 @@ const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
 const FCC: &str = "tests/fixtures/lammps-fcc-small.toml";
 /// Ke & Bray's disk for 0.2 s, one sliding and one rolling friction angle.
 const DISK: &str = "tests/fixtures/lammps-incline-disk-short.toml";
+/// The same springs on a sphere: the linear contact on the 3D deck.
+const SPHERE_LINEAR: &str = "tests/fixtures/lammps-incline-sphere-linear-short.toml";
 
 fn lammps() -> bool {
     common::engine_available("lmp", "lammps")
@@ -156,14 +158,14 @@ fn lammps_runs_the_exported_decks_and_they_pass() {
 }
 
 #[test]
-fn lammps_runs_the_exported_disk_decks_and_they_pass() {
+fn lammps_runs_the_exported_disk_and_linear_sphere_decks_and_they_pass() {
     if !lammps() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let o = demverify()
-        .args(["run", "--engine", "lammps", DISK, "--out"])
+        .args(["run", "--engine", "lammps", DISK, SPHERE_LINEAR, "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -171,10 +173,13 @@ fn lammps_runs_the_exported_disk_decks_and_they_pass() {
     assert_eq!(o.status.code(), Some(0), "{text}");
     let r = results(&out);
     assert_eq!(r["verdict"]["status"], "pass", "{text}");
-    let checks = r["cases"][0]["checks"].as_array().unwrap();
-    // Five checks per friction angle, each passing: θ, ω and v at the end, the torque, the slip.
-    assert_eq!(checks.len(), 10, "{text}");
-    assert!(checks.iter().all(|c| c["passed"] == true), "{text}");
+    assert_eq!(r["cases"].as_array().unwrap().len(), 2);
+    for case in r["cases"].as_array().unwrap() {
+        let checks = case["checks"].as_array().unwrap();
+        // Five checks per friction angle, each passing: θ, ω and v at the end, the torque, the slip.
+        assert_eq!(checks.len(), 10, "{text}");
+        assert!(checks.iter().all(|c| c["passed"] == true), "{text}");
+    }
     assert!(out.join("lammps/incline-disk-short/friction_30deg.in").is_file());
 }
 
