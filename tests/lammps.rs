@@ -97,15 +97,7 @@ fn lammps_runs_the_exported_decks_and_they_pass() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
-    let o = demverify()
-        .args(["run", "--engine", "lammps", INCLINE, FCC, "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(0), "{text}");
-    let r = results(&out);
-    assert_eq!(r["verdict"]["status"], "pass", "{text}");
+    let r = common::run_engine_passing("lammps", &[INCLINE, FCC], &out);
     assert!(r["code"]["name"] == "LAMMPS");
     // The decks, logs and series are kept in the report.
     assert!(out
@@ -136,12 +128,7 @@ fn lammps_runs_the_exported_decks_and_they_pass() {
     if on_path("mpirun") {
         // Two ranks grade the same as one, to round-off.
         let out2 = dir.path().join("report2");
-        let o = demverify()
-            .args(["run", "--engine", "lammps", "--np", "2", FCC, "--out"])
-            .arg(&out2)
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        common::run_engine_passing("lammps", &["--np", "2", FCC], &out2);
         let peak = |r: &serde_json::Value| {
             r["cases"][0]["checks"]
                 .as_array()
@@ -164,21 +151,13 @@ fn lammps_runs_the_exported_disk_and_linear_sphere_decks_and_they_pass() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
-    let o = demverify()
-        .args(["run", "--engine", "lammps", DISK, SPHERE_LINEAR, "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(0), "{text}");
-    let r = results(&out);
-    assert_eq!(r["verdict"]["status"], "pass", "{text}");
+    let r = common::run_engine_passing("lammps", &[DISK, SPHERE_LINEAR], &out);
     assert_eq!(r["cases"].as_array().unwrap().len(), 2);
     for case in r["cases"].as_array().unwrap() {
         let checks = case["checks"].as_array().unwrap();
         // Five checks per friction angle, each passing: θ, ω and v at the end, the torque, the slip.
-        assert_eq!(checks.len(), 10, "{text}");
-        assert!(checks.iter().all(|c| c["passed"] == true), "{text}");
+        assert_eq!(checks.len(), 10, "{}", case["id"]);
+        assert!(checks.iter().all(|c| c["passed"] == true), "{}", case["id"]);
     }
     assert!(out.join("lammps/incline-disk-short/friction_30deg.in").is_file());
 }

@@ -5,7 +5,7 @@
 use std::process::Command;
 
 mod common;
-use common::{on_path, results};
+use common::on_path;
 
 fn demverify() -> Command {
     Command::new(env!("CARGO_BIN_EXE_demverify"))
@@ -73,15 +73,7 @@ fn liggghts_runs_the_exported_decks_and_they_pass() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
-    let o = demverify()
-        .args(["run", "--engine", "liggghts", INCLINE, FCC, "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(0), "{text}");
-    let r = results(&out);
-    assert_eq!(r["verdict"]["status"], "pass", "{text}");
+    let r = common::run_engine_passing("liggghts", &[INCLINE, FCC], &out);
     assert!(r["code"]["name"] == "LIGGGHTS");
     assert!(
         r["code"]["version"].as_str().unwrap().contains("3.8"),
@@ -123,14 +115,7 @@ fn liggghts_runs_the_exported_decks_and_they_pass() {
     if on_path("mpirun") {
         // Two ranks grade the same as one, to round-off.
         let out2 = dir.path().join("report2");
-        let o = demverify()
-            .args(["run", "--engine", "liggghts", "--np", "2", FCC, "--out"])
-            .arg(&out2)
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-        let r2 = results(&out2);
-        assert_eq!(r2["verdict"]["status"], "pass");
+        let r2 = common::run_engine_passing("liggghts", &["--np", "2", FCC], &out2);
         let (one, two) = (peak(fcc), peak(&r2["cases"][0]));
         assert!((one / two - 1.0).abs() < 1e-10, "{one} {two}");
     }

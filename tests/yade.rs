@@ -67,15 +67,7 @@ fn yade_runs_the_exported_incline_and_it_passes() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
-    let o = demverify()
-        .args(["run", "--engine", "yade", INCLINE, "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(0), "{text}");
-    let r = results(&out);
-    assert_eq!(r["verdict"]["status"], "pass", "{text}");
+    let r = common::run_engine_passing("yade", &[INCLINE], &out);
     assert_eq!(r["code"]["name"], "YADE");
     // The scripts, logs and series are kept in the report.
     for f in ["friction_10deg.py", "friction_10deg.log", "friction_10deg.csv"] {
@@ -93,12 +85,7 @@ fn yade_runs_the_exported_fcc_cell_to_the_exact_peak() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
-    let o = demverify()
-        .args(["run", "--engine", "yade", FCC, "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    let (code, text) = common::run_engine("yade", &[FCC], &out);
     let r = results(&out);
     let checks = r["cases"][0]["checks"].as_array().unwrap();
     let passed = |q: &str| {
@@ -122,7 +109,7 @@ fn yade_runs_the_exported_fcc_cell_to_the_exact_peak() {
             "{q} passes now: the README's YADE section is out of date"
         );
     }
-    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert_eq!(code, Some(1), "{text}");
     assert!(out
         .join("yade/fcc-triaxial-small/axisymmetric_mu0p3.csv")
         .is_file());

@@ -113,3 +113,25 @@ pub fn export(engine: &str, cases: &[&str], out: &Path) -> std::process::Output 
         .output()
         .unwrap()
 }
+
+/// `demverify run --engine ENGINE ARGS... --out OUT`: its exit code and its stdout and stderr together.
+pub fn run_engine(engine: &str, args: &[&str], out: &Path) -> (Option<i32>, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_demverify"))
+        .args(["run", "--engine", engine])
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    (o.status.code(), text)
+}
+
+/// `run_engine`, which must exit 0 with a passing verdict: the report's results.
+pub fn run_engine_passing(engine: &str, args: &[&str], out: &Path) -> serde_json::Value {
+    let (code, text) = run_engine(engine, args, out);
+    assert_eq!(code, Some(0), "{text}");
+    let r = results(out);
+    assert_eq!(r["verdict"]["status"], "pass", "{text}");
+    r
+}
