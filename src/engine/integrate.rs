@@ -201,11 +201,18 @@ impl<L: ContactLaw> World<L> {
         let n = p.len();
         let built = self.neighbors.reference_for(n);
         let (_, scale) = self.neighbors.stretch(frame);
-        let unbuilt;
+        // Zeros kept between steps: a world too small for a list (one body on a plane) drifts
+        // without one every step, and an allocation per step is a fifth of such a step.
+        let unbuilt = &mut self.scratch.unbuilt_reference;
         let reference = match built {
-            Some(r) => r,
+            Some(r) => {
+                if !unbuilt.is_empty() {
+                    *unbuilt = Vec::new();
+                }
+                r
+            }
             None => {
-                unbuilt = vec![Vector3::zeros(); n];
+                unbuilt.resize(n, Vector3::zeros());
                 &unbuilt[..]
             }
         };

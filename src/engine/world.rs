@@ -158,6 +158,8 @@ pub(super) struct Scratch {
     pub(super) moved: Option<f64>,
     /// Spins and torques are zero (the blocked pass then leaves them alone).
     pub(super) turning_cleared: bool,
+    /// The drift's reference positions while there is no list (zeros; its result is unused).
+    pub(super) unbuilt_reference: Vec<Vector3<f64>>,
 }
 
 impl<L: ContactLaw> World<L> {
