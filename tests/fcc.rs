@@ -349,18 +349,18 @@ fn a_bad_boundary_or_mode_is_refused_with_its_field() {
 }
 
 /// Above one block of particles a step runs on a team of threads (and above `PARALLEL_MIN` its
-/// per-particle passes too): 9,000 spheres, sheared, with rotations blocked and free, must give
-/// the same bits on 1, 2 and 3 threads.
+/// per-particle passes too): 2,400 spheres (four blocks, per-particle passes on one thread) and
+/// 9,000, sheared, with rotations blocked and free, must give the same bits on 1, 2 and 3 threads.
 #[test]
 fn a_large_sample_steps_to_the_same_bits_on_any_number_of_threads() {
     let spec = small(SMALL);
-    for blocked in [true, false] {
+    for ((per_layer, layers), blocked) in [((10, 24), true), ((15, 40), true), ((15, 40), false)] {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            let mut world = lattice(&spec, 0.3, (15, 40), spec.timestep);
+            let mut world = lattice(&spec, 0.3, (per_layer, layers), spec.timestep);
             world.params.rotations_blocked = blocked;
             world.cell.as_mut().unwrap().strain_rate = Vector3::new(30.0, 20.0, -50.0);
             // A deterministic scatter of velocities, so that every contact slides or sticks its own way.
@@ -376,7 +376,9 @@ fn a_large_sample_steps_to_the_same_bits_on_any_number_of_threads() {
             world
         };
         let one = run(1);
-        assert!(one.particles.len() == 9000 && one.neighbors.cross_start() < one.neighbors.pairs.len());
+        let blocks = one.neighbors.interior.len() - 1;
+        assert!(blocks > 1, "{} spheres in one block", one.particles.len());
+        assert!(one.neighbors.cross_start() < one.neighbors.pairs.len());
         assert!(one.particles.force.iter().any(|f| f.norm() > 0.0));
         for threads in [2, 3] {
             let other = run(threads);

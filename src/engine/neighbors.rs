@@ -17,11 +17,27 @@ pub const BLOCK: usize = 4096;
 /// most pairs across blocks, each through a slot and a gather).
 const BLOCKS: usize = 32;
 
-/// Particles per block for a sample of `n`: `BLOCK`, or `n / BLOCKS` rounded up to whole pieces
-/// of the per-particle passes (so that a thread's blocks and its pieces are the same particles).
+/// Samples up to this size are one block: their pair loop is too short to share out.
+pub const ONE_BLOCK: usize = 1024;
+
+/// Blocks a sample below `PARALLEL_MIN` is cut into, so that its pair loop (most of its step) runs
+/// on a few threads while its per-particle passes stay on one (a 3,200-sphere column as one
+/// 4,096-sphere block kept a second core idle for the ten minutes of its run).
+const SMALL_BLOCKS: usize = 4;
+
+/// Particles per block for a sample of `n`. Below `PARALLEL_MIN`: the whole sample up to
+/// `ONE_BLOCK`, else a quarter of it in whole cache lines of forces. From `PARALLEL_MIN`: `BLOCK`,
+/// or `n / BLOCKS` rounded up to whole pieces of the per-particle passes (so that a thread's
+/// blocks and its pieces are the same particles).
 pub fn block_size(n: usize) -> usize {
     const PIECE: usize = PARALLEL_MIN / 4;
-    n.div_ceil(BLOCKS).next_multiple_of(PIECE).max(BLOCK)
+    if n <= ONE_BLOCK {
+        ONE_BLOCK
+    } else if n < PARALLEL_MIN {
+        n.div_ceil(SMALL_BLOCKS).next_multiple_of(64)
+    } else {
+        n.div_ceil(BLOCKS).next_multiple_of(PIECE).max(BLOCK)
+    }
 }
 
 /// Pairs (i < j) closer than r_i + r_j + skin when the list was built. Ordered block by block
@@ -364,7 +380,11 @@ mod tests {
 
     #[test]
     fn large_samples_are_cut_into_blocks_of_whole_pieces() {
-        assert_eq!(block_size(10), BLOCK);
+        assert_eq!(block_size(10), ONE_BLOCK);
+        assert_eq!(block_size(ONE_BLOCK), ONE_BLOCK);
+        assert_eq!(block_size(3_200), 832);
+        assert_eq!(block_size(PARALLEL_MIN - 1), 2_048);
+        assert_eq!(block_size(PARALLEL_MIN), BLOCK);
         assert_eq!(block_size(16_000), BLOCK);
         assert_eq!(block_size(32 * BLOCK), BLOCK);
         assert_eq!(block_size(432_000), 14_336);
@@ -381,11 +401,11 @@ mod tests {
     fn pairs_are_ordered_block_by_block_then_across() {
         let (positions, cell) = scatter(17, 1.0);
         let radii = vec![0.5; positions.len()];
-        assert!(positions.len() > BLOCK);
+        assert!(positions.len() > ONE_BLOCK);
         let mut list = NeighborList::new(0.2);
         list.build(&positions, &radii, Some(&cell));
         let block = list.block;
-        assert_eq!(block, BLOCK);
+        assert_eq!(block, block_size(positions.len()));
         let blocks = positions.len().div_ceil(block);
         assert_eq!(list.interior.len(), blocks + 1);
         for b in 0..blocks {

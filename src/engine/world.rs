@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::cell::Cell;
 use super::contact::ContactLaw;
 use super::integrate::PARALLEL_MIN;
-use super::neighbors::{NeighborList, BLOCK};
+use super::neighbors::{NeighborList, ONE_BLOCK};
 use super::particles::{PairOut, Particles};
 use super::team::{Par, Team};
 use super::walls::{Wall, WallContact};
@@ -215,7 +215,7 @@ impl<L: ContactLaw> World<L> {
             self.prepare();
         }
         // One block of particles has nothing to share out.
-        if self.particles.len() > BLOCK && rayon::current_num_threads() > 1 {
+        if self.particles.len() > ONE_BLOCK && rayon::current_num_threads() > 1 {
             Team::with(|team| self.advance(Par::Team(team)));
         } else {
             self.advance(Par::Serial);
