@@ -13,6 +13,8 @@ fn demverify() -> Command {
 
 const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
 const FCC: &str = "tests/fixtures/lammps-fcc-small.toml";
+/// Barreto's material on 64 spheres: a plane-strain run and a true-triaxial one at b = 0.1, μ = 0.3.
+const FCC_MODES: &str = "tests/fixtures/lammps-fcc-truetriaxial-small.toml";
 /// Ke & Bray's disk for 0.2 s, one sliding and one rolling friction angle.
 const DISK: &str = "tests/fixtures/lammps-incline-disk-short.toml";
 /// The same springs on a sphere: the linear contact on the 3D deck.
@@ -71,17 +73,14 @@ fn the_disk_case_exports_a_2d_deck_per_friction_angle() {
 #[test]
 fn a_case_the_decks_cannot_run_is_refused_naming_it() {
     let dir = tempfile::tempdir().unwrap();
-    for (case, why) in [
-        ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
-        ("cases/fcc-truetriaxial-barreto2009.toml", "true_triaxial"),
-    ] {
-        let out = dir.path().join("x");
-        let o = common::export("lammps", &[case], &out);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{err}");
-        assert!(err.contains(case) && err.contains(why), "{err}");
-        assert!(!out.exists(), "nothing written");
-    }
+    // The wall-bounded column (the plane-strain and true-triaxial modes are written).
+    let (case, why) = ("cases/fcc-walls-otsubo2016.toml", "walls-z");
+    let out = dir.path().join("x");
+    let o = common::export("lammps", &[case], &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(case) && err.contains(why), "{err}");
+    assert!(!out.exists(), "nothing written");
     let o = demverify()
         .args(["export", "--engine", "fluent", INCLINE, "--out"])
         .arg(dir.path().join("y"))
@@ -142,6 +141,82 @@ fn lammps_runs_the_exported_decks_and_they_pass() {
         let (one, two) = (peak(fcc_only(&r)), peak(&results(&out2)));
         assert!((one / two - 1.0).abs() < 1e-10, "{one} {two}");
     }
+}
+
+#[test]
+fn the_barreto_case_exports_a_deck_per_mode_b_value_and_friction() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("decks");
+    let case = "cases/fcc-truetriaxial-barreto2009.toml";
+    let o = common::export("lammps", &[case], &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let folder = out.join("fcc-truetriaxial-barreto2009");
+    let decks = std::fs::read_dir(&folder)
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "in"))
+        .count();
+    assert_eq!(decks, 14, "2 frictions × (plane strain + 6 b-values)");
+    let tt = std::fs::read_to_string(folder.join("true_triaxial_mu0p1_b0p75.in")).unwrap();
+    assert!(
+        tt.contains("variable ty equal ${p0}+7.5e-1*(c_p[3]-${p0})\n"),
+        "{tt}"
+    );
+    let ps = std::fs::read_to_string(folder.join("plane_strain_mu0p3.in")).unwrap();
+    assert!(ps.contains("x variable v_dlx v_vlx z variable v_dlz v_vlz remap v\n"));
+}
+
+#[test]
+fn lammps_runs_the_plane_strain_and_true_triaxial_decks_and_they_pass() {
+    if !lammps() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let r = common::run_engine_passing("lammps", &[FCC_MODES], &out);
+    let checks = r["cases"][0]["checks"].as_array().unwrap();
+    let find = |quantity: &str, mode: &str| {
+        checks
+            .iter()
+            .find(|c| c["quantity"] == quantity && c["params"]["mode"] == mode)
+            .unwrap_or_else(|| panic!("no {quantity} for {mode}: {checks:?}"))
+    };
+    for mode in ["plane_strain", "true_triaxial"] {
+        for q in [
+            "peak_stress_ratio",
+            "peak_stress_ratio_exact",
+            "stress_ratio_path_exact",
+            "stress_strain_driven",
+            "servo_stress_error",
+        ] {
+            find(q, mode);
+        }
+    }
+    find("intermediate_stress_ratio_exact", "plane_strain");
+    // σyy follows b from the current σzz and σxx.
+    let b = find("b_at_peak", "true_triaxial")["simulated"].as_f64().unwrap();
+    assert!((b - 0.1).abs() < 1e-9, "{b}");
+    // No sliding fraction: the plateau is not judged.
+    assert!(checks.iter().all(|c| c["quantity"] != "plateau_deviation"));
+    // The energies are the lattice's: the plane-strain run leaves the homogeneous path after its
+    // peak (its kinetic energy jumps over 1e-9 of the elastic), the true-triaxial one at b = 0.1 does not.
+    let ratio = |run: &str| -> Vec<f64> {
+        let text =
+            std::fs::read_to_string(out.join(format!("lammps/fcc-truetriaxial-small/{run}.txt"))).unwrap();
+        text.lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| {
+                let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                v[11] / v[12]
+            })
+            .collect()
+    };
+    let plane = ratio("plane_strain_mu0p3");
+    let left = plane.iter().position(|q| *q > 1e-9).expect("a bifurcation");
+    assert!(
+        left > plane.len() / 2 && plane[..plane.len() / 2].iter().all(|q| *q < 1e-15),
+        "{plane:?}"
+    );
+    assert!(ratio("true_triaxial_mu0p3_b0p1").iter().all(|q| *q < 1e-15));
 }
 
 #[test]

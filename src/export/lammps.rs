@@ -469,12 +469,15 @@ pub const SETTLE_STEPS: u64 = 100;
 /// (k_n ∝ f^(1/3)); the loop is stable while gain × (actual/assumed stiffness) stays under 4/3.
 pub const SERVO_GAIN: f64 = 0.8;
 
-/// The periodic FCC cell, axisymmetric (the plane-strain deck is written but refused: see below), one deck per run.
+/// The periodic FCC cell in each of the case's modes, one deck per run.
 pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
-    super::periodic_axisymmetric_only(spec, "LAMMPS")?;
+    super::periodic_only(spec, "LAMMPS")?;
     let decks = super::fcc_decks(spec, fcc_deck)?;
     let runs = super::series_files(&decks);
-    let columns = super::FCC_COLUMNS;
+    let columns: Vec<(&str, &str)> = super::FCC_COLUMNS
+        .into_iter()
+        .chain(super::FCC_ENERGY_COLUMNS)
+        .collect();
     let (e_star, g_star) = moduli(spec.youngs_modulus, spec.poisson_ratio);
     let settings = [
         (
@@ -494,7 +497,11 @@ pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
         ),
         (
             "servo",
-            format!("hand-written: lateral strain per step += g/K' (e + Δe), g = {SERVO_GAIN}, K' the isotropic lattice's lateral stiffness over p0"),
+            format!("hand-written: lateral strain per step += g/K' (e + Δe), g = {SERVO_GAIN}, K' the isotropic lattice's lateral stiffness over p0 (x and y together axisymmetric, x alone in plane strain, y fixed; in true triaxial y has the same loop on σyy − p0 − b (σzz − p0))"),
+        ),
+        (
+            "energies",
+            "kinetic_energy: about the affine field (the spheres' velocities less the cell's rates times x − c); elastic_energy: Σ 0.4 f_n δ = 0.4 (d Σ f_n − V tr σ), Σ f_n from compute pair/local force (pair granular reports no energy); no sliding_fraction (a variable cannot compare pair/local's tangential and normal forces contact by contact), so the plateau is not judged".into(),
         ),
         (
             "servo_error_max",
@@ -549,9 +556,90 @@ pub fn lateral_stiffness(spec: &FccSpec, mode: Mode) -> f64 {
     let (kn, kt) = (2.0 * e_star * a, 8.0 * g_star * a);
     let l = spec.diameter - delta;
     match mode {
-        Mode::PlaneStrain => SQRT_2 / l * (1.25 * kn + 0.75 * kt),
-        _ => SQRT_2 / l * (1.5 * kn + 0.5 * kt),
+        Mode::PlaneStrain | Mode::TrueTriaxial => SQRT_2 / l * (1.25 * kn + 0.75 * kt),
+        Mode::Axisymmetric => SQRT_2 / l * (1.5 * kn + 0.5 * kt),
     }
+}
+
+/// The isotropic lattice's cross stiffness dσxx/dεyy over dσxx/dεxx: what straining y alone does
+/// to σxx, from the inter-layer contacts (the in-layer ones do not couple x and y).
+pub fn cross_stiffness_ratio(spec: &FccSpec) -> f64 {
+    let (e_star, g_star) = moduli(spec.youngs_modulus, spec.poisson_ratio);
+    let (kn, kt) = (2.0 * e_star, 8.0 * g_star);
+    (kn - kt) / (5.0 * kn + 3.0 * kt)
+}
+
+/// The servo's lines: the lateral error(s), the rate(s) they decide and the axial ramp. x is held
+/// at p0 (with y, axisymmetric); in true triaxial y has its own loop on σyy = p0 + b (σzz − p0).
+fn servo_lines(spec: &FccSpec, run: &RunSpec, gain: f64, stiffness: f64, error: &str) -> String {
+    let p0 = spec.confining_stress;
+    let mut s = format!(
+        "# The servo. Its error e = sigma/p0 - 1 ({what}); the lateral strain per step u follows\n\
+         # u_n = u_(n-1) + g/K' (e_n + (e_n - e_(n-1))), K' = {kp} the isotropic lattice's lateral stiffness\n\
+         # over p0 and g = {g} (a step of a linear lattice's Newton correction, stable while the true stiffness\n\
+         # stays under 4/(3g) of K'). Its memory, u and e of the last step, is a fix ave/time of one step.\n\
+         variable e equal {error}\n\
+         variable r equal (elapsed>0)*(f_snap[1]+{gain}*(2*v_e-f_snap[2])/dt)\n\
+         # The axial true strain rate ramps up over the first {ramp} steps, as in the case's own runs.\n\
+         variable rz equal -${{rate}}*((elapsed<${{ramp}})*elapsed/${{ramp}}+(elapsed>=${{ramp}}))\n\
+         variable rzp equal -${{rate}}*((elapsed-1<${{ramp}})*(elapsed>0)*(elapsed-1)/${{ramp}}+(elapsed-1>=${{ramp}}))\n",
+        what = match run.mode {
+            Mode::Axisymmetric => "the mean of sxx and syy; x and y strain alike",
+            Mode::PlaneStrain => "sxx; y is held fixed",
+            Mode::TrueTriaxial => "sxx; y has its own loop below",
+        },
+        kp = num(stiffness / p0),
+        g = SERVO_GAIN,
+        gain = num(gain),
+        ramp = run.ramp_steps(spec),
+    );
+    if run.mode == Mode::TrueTriaxial {
+        let b = run.b.unwrap_or(0.0);
+        let c = cross_stiffness_ratio(spec);
+        s.push_str(&format!(
+            "# True triaxial: sigma3 = sxx = p0 (above) and syy servoed to p0 + b (szz - p0), b = {b}, so that\n\
+             # b = (syy - sxx)/(szz - sxx) holds while z is compressed (the case's own servo targets the same).\n\
+             # Its error ey = (syy - target)/p0 and the same loop and gain: y alone is as stiff as x alone (K' above,\n\
+             # the in-layer y contacts and the inter-layer ones), and straining y moves sxx by c = {c:.4} of that\n\
+             # ((k_n - k_t)/(5 k_n + 3 k_t), and x moves syy alike), so the two loops' modes see g (1 +/- c), inside\n\
+             # the 4/3 bound; the target's drift with szz is a steady ramp, which the loop's integral follows\n\
+             # without lag.\n\
+             variable ty equal ${{p0}}+{b}*(c_p[3]-${{p0}})\n\
+             variable ey equal (c_p[2]-v_ty)/${{p0}}\n\
+             variable s equal (elapsed>0)*(f_snap[3]+{gain}*(2*v_ey-f_snap[4])/dt)\n\
+             variable dsy equal (elapsed>0)*(v_s-f_snap[3])\n",
+            b = num(b),
+            gain = num(gain),
+        ));
+    }
+    s
+}
+
+/// The lines of the energies the judge needs to stop where the lattice leaves the homogeneous
+/// path: `ke`, the kinetic energy about the affine field, and `ue`, the contacts' Hertz energy.
+/// `ay` is the y rate of the spheres' field at the output (the field's x and z alike).
+fn energy_lines(spec: &FccSpec, ay: &str) -> String {
+    format!(
+        "# The energies the judge reads to stop where the lattice leaves the homogeneous path (its kinetic\n\
+         # energy above 1e-9 of the elastic): kinetic_energy is that of the motion about the affine field, as\n\
+         # the case's own runs give it. The velocities carry the field (remap v); at the output they have\n\
+         # taken half of this step's kick, so the field's rate is the mean of the last step's and this one's.\n\
+         variable wx equal 0.5*(f_snap[1]+v_r)\n\
+         variable wy equal {ay}\n\
+         variable wz equal 0.5*(v_rz+v_rzp)\n\
+         variable kin atom 0.5*mass*((vx-v_wx*(x-v_cx))^2+(vy-v_wy*(y-v_cy))^2+(vz-v_wz*(z-v_cz))^2)\n\
+         compute kin all reduce sum v_kin\n\
+         variable ke equal c_kin\n\
+         # elastic_energy: the sum over the contacts of 0.4 f_n delta, as the case's own runs give it (Hertz,\n\
+         # no tangential part). pair granular reports no energy and a variable cannot multiply compute\n\
+         # pair/local's columns, but delta = d - r: the sum is 0.4 (d sum f_n - sum f_n r), sum f_n from\n\
+         # pair/local's force (the normal force, zero apart; with the dashpot where the case has one, as\n\
+         # in the case's own runs) and sum f_n r = V (sxx + syy + szz), the virial's trace (the tangential\n\
+         # forces are normal to the branch and add nothing to it).\n\
+         compute fsum all reduce sum c_pairs[2]\n\
+         variable ue equal 0.4*({d}*c_fsum-vol*(f_p[1]+f_p[2]+f_p[3]))\n",
+        d = num(spec.diameter),
+    )
 }
 
 fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
@@ -597,9 +685,8 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
             num(p0)
         ),
     );
-    let title =
-        "# axial_strain sxx syy szz lx ly layer_spacing strain_rate_x strain_rate_y strain_rate_z servo_error_max";
-    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${h} ${rx} ${ry} ${rzp} ${emax}";
+    let title = "# axial_strain sxx syy szz lx ly layer_spacing strain_rate_x strain_rate_y strain_rate_z servo_error_max kinetic_energy elastic_energy";
+    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${h} ${rx} ${ry} ${rzp} ${emax} ${ke} ${ue}";
     d.push_str(&format!(
         "variable p0 equal {p0}\n\
          variable rate equal {rate}\n\
@@ -673,6 +760,7 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
         dt = num(dt),
         local = spec.local_damping,
     ));
+    let mode = run.mode;
     let (error, bound) = if axisymmetric {
         (
             "(c_p[1]+c_p[2])/(2*${p0})-1",
@@ -681,17 +769,30 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
     } else {
         ("c_p[1]/${p0}-1", "(abs(c_p[1]/${p0}-1)/1e-3)^32")
     };
+    d.push_str(&servo_lines(&spec, run, gain, stiffness, error));
+    // The y axis: with x (axisymmetric), fixed (plane strain), or its own servo on b.
+    let (ky, ry, ydeform, ay) = match mode {
+        Mode::Axisymmetric => (
+            "mass*v_dr/dt*(y-v_cy)",
+            "f_snap[1]",
+            "y variable v_dly v_vly ",
+            "0.5*(f_snap[1]+v_r)",
+        ),
+        Mode::PlaneStrain => ("0.0", "0.0", "", "0.0"),
+        Mode::TrueTriaxial => (
+            "mass*v_dsy/dt*(y-v_cy)",
+            "f_snap[3]",
+            "y variable v_dly v_vly ",
+            "0.5*(f_snap[3]+v_s)",
+        ),
+    };
+    let snap = if mode == Mode::TrueTriaxial {
+        "v_r v_e v_s v_ey"
+    } else {
+        "v_r v_e"
+    };
     d.push_str(&format!(
-        "# The servo. Its error e = sigma/p0 - 1 ({what}); the lateral strain per step u follows\n\
-         # u_n = u_(n-1) + g/K' (e_n + (e_n - e_(n-1))), K' = {kp} the isotropic lattice's lateral stiffness\n\
-         # over p0 and g = {g} (a step of a linear lattice's Newton correction, stable while the true stiffness\n\
-         # stays under 4/(3g) of K'). Its memory, u and e of the last step, is a fix ave/time of one step.\n\
-         variable e equal {error}\n\
-         variable r equal (elapsed>0)*(f_snap[1]+{gain}*(2*v_e-f_snap[2])/dt)\n\
-         # The axial true strain rate ramps up over the first {ramp} steps, as in the case's own runs.\n\
-         variable rz equal -${{rate}}*((elapsed<${{ramp}})*elapsed/${{ramp}}+(elapsed>=${{ramp}}))\n\
-         variable rzp equal -${{rate}}*((elapsed-1<${{ramp}})*(elapsed>0)*(elapsed-1)/${{ramp}}+(elapsed-1>=${{ramp}}))\n\
-         # remap v keeps the spheres' velocities about the affine field, which they must carry: they start\n\
+        "# remap v keeps the spheres' velocities about the affine field, which they must carry: they start\n\
          # at rest and every change of a rate is given to them as a kick m (r_n - r_(n-1)) (x - c)/dt at the\n\
          # step that decides it (post_force, before the drift it governs). remap x, the obvious choice,\n\
          # moves them with the cell instead, so their tangential springs never see the deformation and the\n\
@@ -716,46 +817,29 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
          variable rx equal f_snap[1]\n\
          variable ry equal {ry}\n\
          variable emax equal 1e-3*({every}*f_emax)^(1/32)\n\
+         compute pairs all pair/local dist force\n\
+         {energies}\
          fix out all print {every} \"{row}\" file {output} screen no title \"{title}\"\n\
-         fix snap all ave/time 1 1 1 v_r v_e\n\
+         fix snap all ave/time 1 1 1 {snap}\n\
          # The cell for the next step, from the rates just decided: the spheres drift by u (x - c) in it.\n\
          variable dlx equal lx*(1+f_snap[1]*dt)-${{lx0}}\n\
          variable vlx equal f_snap[1]*lx\n\
-         variable dly equal ly*(1+f_snap[1]*dt)-${{ly0}}\n\
-         variable vly equal f_snap[1]*ly\n\
+         variable dly equal ly*(1+{ry}*dt)-${{ly0}}\n\
+         variable vly equal {ry}*ly\n\
          variable dlz equal lz*(1+v_rz*dt)-${{lz0}}\n\
          variable vlz equal v_rz*lz\n\
          fix cell all deform 1 x variable v_dlx v_vlx {ydeform}z variable v_dlz v_vlz remap v\n\
          # Caught unstable, as the case's own runs: an overlap beyond 5 % of the radius or a cell length off by half.\n\
-         compute pairs all pair/local dist\n\
-         compute closest all reduce min c_pairs\n\
-         variable lost equal ({d}-c_closest>{limit})||(abs(lx/${{lx0}}-1)>0.5)||(abs(lz/${{lz0}}-1)>0.5)\n\
+         compute closest all reduce min c_pairs[1]\n\
+         variable lost equal ({d}-c_closest>{limit})||(abs(lx/${{lx0}}-1)>0.5)||(abs(ly/${{ly0}}-1)>0.5)||(abs(lz/${{lz0}}-1)>0.5)\n\
          fix stop all halt {halt_every} v_lost > 0.5 error continue\n\
          thermo {thermo}\n\
          thermo_style custom step v_eps v_e f_p[3]\n\
          run ${{nsteps}}\n\
          unfix out\n\
          if \"$(step) < ${{nsteps}}\" then \"jump SELF stopped\"\n",
-        what = if axisymmetric {
-            "the mean of sxx and syy; x and y strain alike"
-        } else {
-            "sxx; y is held fixed"
-        },
-        kp = num(stiffness / p0),
-        g = SERVO_GAIN,
-        gain = num(gain),
-        ky = if axisymmetric {
-            "mass*v_dr/dt*(y-v_cy)"
-        } else {
-            "0.0"
-        },
-        ry = if axisymmetric { "f_snap[1]" } else { "0.0" },
+        energies = energy_lines(&spec, ay),
         over = (every as f64 * if axisymmetric { 2.0 } else { 1.0 }).powf(1.0 / 32.0),
-        ydeform = if axisymmetric {
-            "y variable v_dly v_vly "
-        } else {
-            ""
-        },
         d = num(spec.diameter),
         limit = num(0.05 * spec.radius()),
         thermo = (steps / 10).max(1),
@@ -909,5 +993,95 @@ mod tests {
         // √2/a (1.5 k_n + 0.5 k_t) at δ0 ≈ 2.56e-4 m: about 1.1e9 Pa, 1e4 times p0.
         assert!((0.9e9..1.3e9).contains(&k), "{k}");
         assert!(lateral_stiffness(spec, Mode::PlaneStrain) < k);
+    }
+
+    fn barreto() -> FccSpec {
+        let text = include_str!("../../cases/fcc-truetriaxial-barreto2009.toml");
+        let case = crate::cases::parse(std::path::Path::new("b.toml"), text).unwrap();
+        case.as_any().downcast_ref::<FccSpec>().unwrap().clone()
+    }
+
+    #[test]
+    fn the_two_lateral_loops_are_stable_together() {
+        let spec = barreto();
+        let c = cross_stiffness_ratio(&spec);
+        // (k_n − k_t)/(5 k_n + 3 k_t), k_t = 8 G* ≈ 0.89 of k_n = 2 E* at ν = 0.2: about 0.0145.
+        assert!((0.013..0.016).contains(&c), "{c}");
+        // x and y strained together are (1 + c) as stiff as x alone: the axisymmetric stiffness.
+        let (ax, x) = (
+            lateral_stiffness(&spec, Mode::Axisymmetric),
+            lateral_stiffness(&spec, Mode::PlaneStrain),
+        );
+        assert!((ax / x / (1.0 + c) - 1.0).abs() < 1e-12, "{ax} {x} {c}");
+        // Each mode of the coupled loops sees g (1 ± c), inside the 4/3 bound.
+        assert!(SERVO_GAIN * (1.0 + c) < 4.0 / 3.0);
+        assert_eq!(
+            lateral_stiffness(&spec, Mode::TrueTriaxial),
+            lateral_stiffness(&spec, Mode::PlaneStrain)
+        );
+    }
+
+    #[test]
+    fn plane_strain_holds_y_and_true_triaxial_servos_it_on_b() {
+        let spec = barreto();
+        let (decks, submission) = fcc(&spec).unwrap();
+        // 2 frictions × (plane strain + 6 b-values).
+        assert_eq!(decks.len(), 14);
+        let plane = decks.iter().find(|d| d.label == "plane_strain_mu0p1").unwrap();
+        let p = &plane.text;
+        // y is left out of fix deform, its rate and kick are zero.
+        assert!(
+            p.contains("fix cell all deform 1 x variable v_dlx v_vlx z variable v_dlz v_vlz remap v\n"),
+            "{p}"
+        );
+        assert!(p.contains("variable ky atom 0.0\n") && p.contains("variable ry equal 0.0\n"));
+        assert!(p.contains("variable e equal c_p[1]/${p0}-1\n"));
+        assert!(p.contains("fix snap all ave/time 1 1 1 v_r v_e\n"));
+        assert!(!p.contains("variable ty "));
+        let labels: Vec<&str> = decks.iter().map(|d| d.label.as_str()).collect();
+        let tt = decks
+            .iter()
+            .find(|d| d.label.starts_with("true_triaxial") && d.label.contains("b0p3"))
+            .unwrap_or_else(|| panic!("{labels:?}"));
+        let t = &tt.text;
+        // σyy's target follows σzz: p0 + b (σzz − p0), its own loop and memory, its own kick and cell rate.
+        assert!(t.contains("variable ty equal ${p0}+3e-1*(c_p[3]-${p0})\n"), "{t}");
+        assert!(t.contains("variable ey equal (c_p[2]-v_ty)/${p0}\n"));
+        assert!(t.contains("fix snap all ave/time 1 1 1 v_r v_e v_s v_ey\n"));
+        assert!(t.contains("variable ky atom mass*v_dsy/dt*(y-v_cy)\n"));
+        assert!(t.contains("variable vly equal f_snap[3]*ly\n"));
+        assert!(t.contains("x variable v_dlx v_vlx y variable v_dly v_vly z variable v_dlz v_vlz remap v"));
+        // The servo error the judge bounds is σxx's alone, as in the case's own runs.
+        assert!(t.contains("variable e32 equal (abs(c_p[1]/${p0}-1)/1e-3)^32\n"));
+        for d in [p, t] {
+            // The energies: about the affine field, and 0.4 (d Σ f_n − V tr σ).
+            assert!(d.contains("compute pairs all pair/local dist force\n"));
+            assert!(d.contains("variable ue equal 0.4*(7.5e-4*c_fsum-vol*(f_p[1]+f_p[2]+f_p[3]))\n"));
+            assert!(d.contains("${ke} ${ue}\" file"));
+            assert!(d.find("compute pairs").unwrap() < d.find("compute fsum").unwrap());
+        }
+        for column in ["kinetic_energy", "elastic_energy"] {
+            assert!(
+                submission.contains(&format!("[columns.{column}]\nunit = \"J\"")),
+                "{submission}"
+            );
+        }
+        assert!(!submission.contains("[columns.sliding_fraction]"));
+    }
+
+    #[test]
+    fn the_axisymmetric_deck_still_moves_x_and_y_together() {
+        let text = include_str!("../../tests/fixtures/lammps-fcc-small.toml");
+        let case = crate::cases::parse(std::path::Path::new("s.toml"), text).unwrap();
+        let spec = case.as_any().downcast_ref::<FccSpec>().unwrap();
+        let (decks, _) = fcc(spec).unwrap();
+        let d = &decks[0].text;
+        assert!(
+            d.contains("variable e equal (c_p[1]+c_p[2])/(2*${p0})-1\n"),
+            "{d}"
+        );
+        assert!(d.contains("variable ky atom mass*v_dr/dt*(y-v_cy)\n"));
+        assert!(d.contains("variable vly equal f_snap[1]*ly\n"));
+        assert!(d.contains("variable wy equal 0.5*(f_snap[1]+v_r)\n"));
     }
 }

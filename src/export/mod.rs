@@ -182,6 +182,10 @@ pub const FCC_COLUMNS: [(&str, &str); 11] = [
     ("servo_error_max", "1"),
 ];
 
+/// The energies a LAMMPS or LIGGGHTS FCC deck writes after `FCC_COLUMNS`: the judge stops where
+/// the kinetic energy (about the affine field) leaves the homogeneous path's round-off.
+pub const FCC_ENERGY_COLUMNS: [(&str, &str); 2] = [("kinetic_energy", "J"), ("elastic_energy", "J")];
+
 /// Each deck's run label and series file, as `submission.toml` lists them.
 pub fn series_files(decks: &[Deck]) -> Vec<(String, String)> {
     decks
@@ -249,8 +253,8 @@ pub fn fcc_decks(
 }
 
 /// Why the LAMMPS and LIGGGHTS decks cannot run an FCC case: they are written for the periodic
-/// cell, and their servo holds σxx and σyy at p0.
-pub fn periodic_axisymmetric_only(spec: &FccSpec, code: &str) -> Result<(), String> {
+/// cell.
+pub fn periodic_only(spec: &FccSpec, code: &str) -> Result<(), String> {
     if spec.boundary != Boundary::Periodic {
         let name = match spec.boundary {
             Boundary::WallsZ => "walls-z",
@@ -260,6 +264,13 @@ pub fn periodic_axisymmetric_only(spec: &FccSpec, code: &str) -> Result<(), Stri
             "boundary = \"{name}\": the {code} decks are written for the periodic cell only"
         ));
     }
+    Ok(())
+}
+
+/// Why a deck whose servo holds σxx and σyy at p0 and which writes no energies cannot run an FCC
+/// case's other modes.
+pub fn periodic_axisymmetric_only(spec: &FccSpec, code: &str) -> Result<(), String> {
+    periodic_only(spec, code)?;
     if let Some(m) = spec.modes.iter().find(|m| **m == Mode::TrueTriaxial) {
         return Err(format!(
             "mode {}: the decks' servo holds σxx and σyy at p0; a servo on b is not written",
