@@ -55,7 +55,7 @@ fn a_case_the_decks_cannot_run_is_refused_naming_it() {
     for (case, why) in [
         ("cases/incline-disk-kebray1995.toml", "2D disk"),
         ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
-        ("cases/fcc-truetriaxial-barreto2009.toml", "true_triaxial"),
+        ("cases/fcc-truetriaxial-barreto2009.toml", "elastic one"),
     ] {
         let out = dir.path().join("x");
         let o = common::export("liggghts", &[case], &out);

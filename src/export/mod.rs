@@ -267,21 +267,18 @@ pub fn periodic_only(spec: &FccSpec, code: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Why a deck whose servo holds σxx and σyy at p0 and which writes no energies cannot run an FCC
-/// case's other modes.
+/// Why the LIGGGHTS decks run the axisymmetric mode only: the other two need the energies that end
+/// the homogeneous path, and LIGGGHTS cannot give the elastic one.
 pub fn periodic_axisymmetric_only(spec: &FccSpec, code: &str) -> Result<(), String> {
     periodic_only(spec, code)?;
-    if let Some(m) = spec.modes.iter().find(|m| **m == Mode::TrueTriaxial) {
+    if let Some(m) = spec.modes.iter().find(|m| **m != Mode::Axisymmetric) {
+        // Measured on a 64-sphere cell at μ = 0.3 in LAMMPS before its decks wrote the energies:
+        // the plane-strain peak is exact to 1.3e-8, but past it the path and strain-driven checks
+        // fail by 7e-3 and 5e-2, judged where our runs' energies end them.
         return Err(format!(
-            "mode {}: the decks' servo holds σxx and σyy at p0; a servo on b is not written",
+            "mode {}: the judge needs the kinetic and elastic energies to stop where the lattice leaves the homogeneous path after the peak (plane strain, true triaxial), and the {code} decks cannot write the elastic one: pair gran reports no energy, and compute pair/gran/local's columns can only be summed, while Σ 0.4 f_n δ needs |f_n| contact by contact (the LAMMPS decks run this mode)",
             m.name()
         ));
-    }
-    if spec.modes.contains(&Mode::PlaneStrain) {
-        // Measured on a 64-sphere cell at μ = 0.3 in LAMMPS: the peak is exact to 1.3e-8, but past
-        // it the path and strain-driven checks fail by 7e-3 and 5e-2, judged where our runs'
-        // energies end them.
-        return Err("mode plane_strain: the decks write no kinetic and elastic energies, which the judge needs to stop where the lattice leaves the homogeneous path after a plane-strain peak; without them it judges beyond it".into());
     }
     Ok(())
 }
