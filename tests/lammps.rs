@@ -1,6 +1,7 @@
 //! The exported LAMMPS decks: written for every run, refused where they cannot run the case, and
 //! run through real `lmp` and graded (a short incline of the sphere and of the 2D disk, a small FCC
-//! cell on 1 and 2 MPI ranks). CI installs LAMMPS, so there a missing `lmp` fails instead of skipping.
+//! cell on 1 and 2 MPI ranks, and a small one in plane strain and true triaxial). CI installs
+//! LAMMPS, so there a missing `lmp` fails instead of skipping.
 
 use std::process::Command;
 
