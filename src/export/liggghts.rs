@@ -1,5 +1,9 @@
 //! LIGGGHTS decks (`pair_style gran model hertz tangential history`, `fix wall/gran`), written for
-//! LIGGGHTS-PUBLIC 3.8.0 (Debian's `liggghts`). Its Hertz–Mindlin is the case's law itself: Fn = 4/3
+//! LIGGGHTS-PUBLIC 3.8.0 (Debian's `liggghts`). The linear springs are `model hooke/stiffness` with
+//! the case's k_n, k_t and dashpots 2ζ √(k m) as `absolute_damping on` coefficients (`model hooke`
+//! derives its stiffness from E, ν, e and a characteristic velocity); the 2D disk is `dimension 2`,
+//! where LIGGGHTS' `set density` gives ρ π r² and `fix nve/sphere` I = ½ m r² (both the disk's,
+//! unlike LAMMPS'), and `fix enforce2d`. Its Hertz–Mindlin is the case's law itself: Fn = 4/3
 //! E* √(R* δ) δ, S_n = 2 E* √(R* δ), k_t = 8 G* √(R* δ), the dashpots −2√(5/6) β √(S m*) v with
 //! β = ln e/√(ln² e + π²), E* and G* formed per type pair from `youngsModulus` and `poissonsRatio`
 //! (the wall with its own type's), so nothing needs solving for. The traps of its input, each
@@ -26,7 +30,9 @@
 //!
 //! Not avoidable in a deck: LIGGGHTS tests the spring alone against μ Fn and, below the cap, adds
 //! the tangential dashpot unbounded, so spring plus dashpot can exceed μ Fn in the first steps of a
-//! contact, where this engine caps their sum.
+//! contact, where this engine caps their sum. The disk's dashpot (ζ = 0.3) makes that a friction
+//! impulse in its start-up which puts a sliding disk's ω(1 s) 1.9e-3 high at 5° (the contact
+//! integrated alone with LIGGGHTS' rule gives its ω to the printed digits).
 
 use super::{lammps, num, Deck};
 use crate::analytic::hertz;
@@ -97,32 +103,102 @@ atom_modify map array\n\
 communicate single vel yes\n\
 newton off\n";
 
-/// The incline: one sphere per friction angle on the plane z = 0, gravity tilted by β.
-pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
-    if spec.shape == Shape::Disk {
-        return Err(
-            "a 2D disk: the LIGGGHTS decks are written for spheres only (no `dimension 2` deck yet)".into(),
-        );
+/// The plane's contact in an incline deck: the model (the pair's and the wall's), its settings,
+/// which the wall takes after its primitive's arguments, the material lines with their comment,
+/// the submission's description and the static overlap under the weight's normal part.
+struct InclineContact {
+    model: &'static str,
+    settings: &'static str,
+    materials: String,
+    setting: String,
+    static_overlap: f64,
+}
+
+/// The linear law's dashpot coefficients against the plane, 2ζ √(k m) for k = k_n, k_t: what
+/// `absolute_damping on` takes as `gamman_abs`, `gammat_abs` (m* is the body's mass, the plane's
+/// being infinite).
+pub fn linear_damping(damping_ratio: f64, kn: f64, kt: f64, mass: f64) -> (f64, f64) {
+    let c = 2.0 * damping_ratio;
+    (c * (kn * mass).sqrt(), c * (kt * mass).sqrt())
+}
+
+fn incline_contact(spec: &InclineSpec, mu: f64, mass: f64, normal: f64) -> Result<InclineContact, String> {
+    match spec.contact {
+        ContactSpec::HertzMindlin {
+            youngs_modulus: e,
+            poisson_ratio: nu,
+            restitution,
+        } => {
+            restitution_ok(restitution)?;
+            let e_star = hertz::effective_modulus(e, nu, e, nu);
+            Ok(InclineContact {
+                model: "hertz",
+                settings: "limitForce on",
+                materials: materials(e, nu, restitution, mu)
+                    + "# limitForce on: the case's normal force never pulls (LIGGGHTS' dashpot otherwise makes it negative).\n",
+                setting: format!(
+                    "fix wall/gran model hertz tangential history limitForce on, wall atom type 1 (E = {}, ν = {}, e = {restitution}: E* = {} Pa)",
+                    num(e),
+                    num(nu),
+                    num(e_star)
+                ),
+                static_overlap: hertz::static_overlap(normal, e_star, spec.radius()),
+            })
+        }
+        ContactSpec::Linear {
+            normal_stiffness: kn,
+            shear_stiffness: kt,
+            damping_ratio: zeta,
+        } => {
+            let (gn, gt) = linear_damping(zeta, kn, kt, mass);
+            Ok(InclineContact {
+                model: "hooke/stiffness",
+                settings: "absolute_damping on limitForce on",
+                materials: format!(
+                    "# Linear springs, as the case: model hooke/stiffness takes k_n and k_t as they are (model hooke\n\
+                     # derives them from E, nu, e and a characteristic velocity). F_n = k_n delta; tangential history\n\
+                     # is the spring k_t on the slip integrated since the contact began, capped at mu F_n.\n\
+                     fix m1 all property/global kn peratomtypepair 1 {kn}\n\
+                     fix m2 all property/global kt peratomtypepair 1 {kt}\n\
+                     # Damping: the case's dashpots are 2 zeta sqrt(k m*) v on each spring, zeta = {zeta} of critical, m* the\n\
+                     # body's mass (the plane's is infinite). absolute_damping on takes the coefficients themselves:\n\
+                     # 2 zeta sqrt(k_n m) = {gn} and 2 zeta sqrt(k_t m) = {gt} N s/m (without it gamman is per unit\n\
+                     # effective mass; tangential_damping, on by default, applies gammat_abs). limitForce on: the normal\n\
+                     # force never pulls, and the cap is mu times it. Not the case's law, and no setting makes it so:\n\
+                     # LIGGGHTS tests the spring alone against the cap and, below it, adds the dashpot unbounded (the\n\
+                     # case caps the two together), which gives a body released sliding a fixed extra friction impulse.\n\
+                     fix m3 all property/global gamman_abs peratomtypepair 1 {gn}\n\
+                     fix m4 all property/global gammat_abs peratomtypepair 1 {gt}\n\
+                     fix m5 all property/global coefficientFriction peratomtypepair 1 {mu}\n",
+                    kn = num(kn),
+                    kt = num(kt),
+                    gn = num(gn),
+                    gt = num(gt),
+                    mu = num(mu),
+                ),
+                setting: format!(
+                    "fix wall/gran model hooke/stiffness tangential history absolute_damping on limitForce on (kn = {} N/m, kt = {} N/m, gamman_abs = {}, gammat_abs = {} N s/m: 2ζ √(k m), ζ = {zeta})",
+                    num(kn),
+                    num(kt),
+                    num(gn),
+                    num(gt)
+                ),
+                static_overlap: normal / kn,
+            })
+        }
     }
-    let ContactSpec::HertzMindlin {
-        youngs_modulus: e,
-        poisson_ratio: nu,
-        restitution,
-    } = spec.contact
-    else {
-        return Err("a linear contact law: the LIGGGHTS decks are written for Hertz–Mindlin only".into());
-    };
-    restitution_ok(restitution)?;
-    let e_star = hertz::effective_modulus(e, nu, e, nu);
+}
+
+/// The incline: one body per friction angle, gravity tilted by β. A sphere on the plane z = 0
+/// (rolling about +y); a 2D disk (`dimension 2`) on the plane y = 0 (rolling about −z), per metre
+/// of thickness.
+pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
     let r = spec.radius();
     let (mass, _) = spec.mass_inertia();
     let beta_angle = spec.angle();
     let normal = mass * spec.gravity * beta_angle.cos();
     let downhill = mass * spec.gravity * beta_angle.sin();
-    let z0 = match spec.initial_state {
-        InitialState::Touching => r,
-        InitialState::StaticOverlap => r - hertz::static_overlap(normal, e_star, r),
-    };
+    let disk = spec.shape == Shape::Disk;
     let steps = spec.steps();
     let every = spec.steps_per_sample();
     if !steps.is_multiple_of(every) {
@@ -131,53 +207,126 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
         ));
     }
     let mut decks = Vec::new();
+    let mut setting = String::new();
     for &phi in &spec.friction_deg {
         let label = crate::cases::incline::run_label(phi);
         let output = format!("{label}.txt");
         let mu = phi.to_radians().tan();
+        let contact = incline_contact(spec, mu, mass, normal)?;
+        let up = match spec.initial_state {
+            InitialState::Touching => r,
+            InitialState::StaticOverlap => r - contact.static_overlap,
+        };
         let mut d = header(
             &spec.common.title,
             &spec.common.id,
             &label,
             &format!(
-                "A sphere (d = {} m, rho = {} kg/m^3) released on a plane inclined by {} deg, friction angle {phi} deg.",
+                "A {} (d = {} m, rho = {} kg/m^3) released on a plane inclined by {} deg, friction angle {phi} deg.",
+                if disk { "2D disk" } else { "sphere" },
                 num(spec.diameter),
                 num(spec.density),
                 spec.angle_deg
             ),
         );
         d.push_str(PREAMBLE);
+        let state = match spec.initial_state {
+            InitialState::Touching => "touching the plane (zero overlap), at rest",
+            InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
+        };
+        let (lo, hi) = (num(-2.0 * spec.diameter), num(2.0 * spec.diameter));
+        let (flo, fhi) = (num(-spec.diameter), num(4.0 * spec.diameter));
+        if disk {
+            d.push_str(&format!(
+                "# A 2D disk, per metre of thickness: its mass is rho pi r^2 = {m} kg/m, its forces N/m, its torque N m/m.\n\
+                 # The plane is y = 0 and gravity is tilted by beta: downhill is +x and rolling downhill spins about -z,\n\
+                 # so the series negate omega_z and the torque.\n\
+                 dimension 2\n\
+                 # A box of a few diameters, periodic in x (the disk leaves through +x and comes back through -x); z is\n\
+                 # the 2D box's thin periodic dimension.\n\
+                 boundary p f p\n\
+                 region box block {lo} {hi} {flo} {fhi} {zlo} {zhi} units box\n\
+                 create_box 1 box\n\
+                 # Released {state}. (Without `units box`, create_atoms reads lattice units.)\n\
+                 create_atoms 1 single 0 {up} 0 units box\n\
+                 # In 2D LIGGGHTS' `set density` gives the disk's mass pi r^2 rho, so the case's density is given as it\n\
+                 # is (LAMMPS gives a sphere's mass there and needs density/disc, which LIGGGHTS does not have). The\n\
+                 # deck stops if the mass is not the case's.\n\
+                 set atom 1 diameter {dia} density {rho}\n\
+                 if \"$(abs(mass[1]/{m}-1) > 1e-12)\" then \"print 'mass $(mass[1]), the case has {m}'\" \"quit\"\n",
+                m = num(mass),
+                zlo = num(-0.5 * spec.diameter),
+                zhi = num(0.5 * spec.diameter),
+                up = num(up),
+                dia = num(spec.diameter),
+                rho = num(spec.density),
+            ));
+        } else {
+            d.push_str(&format!(
+                "# The plane is z = 0 and gravity is tilted by beta: downhill is +x and rolling downhill spins about +y.\n\
+                 # A box of a few diameters, periodic in x and y: the sphere leaves through +x and comes back through -x.\n\
+                 boundary p p f\n\
+                 region box block {lo} {hi} {lo} {hi} {flo} {fhi} units box\n\
+                 create_box 1 box\n\
+                 # Released {state}. (Without `units box`, create_atoms reads lattice units.)\n\
+                 create_atoms 1 single 0 0 {up} units box\n\
+                 set atom 1 diameter {dia} density {rho}\n",
+                up = num(up),
+                dia = num(spec.diameter),
+                rho = num(spec.density),
+            ));
+        }
+        d.push_str(&contact.materials);
+        let (integrator, gravity, plane) = if disk {
+            (
+                "# fix nve/sphere in 2D integrates I = 1/2 m r^2, the disk's (LIGGGHTS' own rule, which has no `disc`\n\
+                 # keyword; LAMMPS integrates 2/5 m r^2 there unless given `disc`).\n\
+                 fix move all nve/sphere\n",
+                format!("{} {} 0", num(beta_angle.sin()), num(-beta_angle.cos())),
+                "yplane",
+            )
+        } else {
+            (
+                "fix move all nve/sphere\n",
+                format!("{} 0 {}", num(beta_angle.sin()), num(-beta_angle.cos())),
+                "zplane",
+            )
+        };
         d.push_str(&format!(
-            "# The plane is z = 0 and gravity is tilted by beta: downhill is +x and rolling downhill spins about +y.\n\
-             # A box of a few diameters, periodic in x and y: the sphere leaves through +x and comes back through -x.\n\
-             boundary p p f\n\
-             region box block {lo} {hi} {lo} {hi} {zlo} {zhi} units box\n\
-             create_box 1 box\n\
-             # Released {state}. (Without `units box`, create_atoms reads lattice units.)\n\
-             create_atoms 1 single 0 0 {z0} units box\n\
-             set atom 1 diameter {d} density {rho}\n\
-             {materials}\
-             # limitForce on: the case's normal force never pulls (LIGGGHTS' dashpot otherwise makes it negative).\n\
-             # One sphere has no pair contacts; the pair style gives the neighbour list its cutoff.\n\
-             pair_style gran model hertz tangential history limitForce on\n\
+            "# One body has no pair contacts; the pair style gives the neighbour list its cutoff.\n\
+             pair_style gran model {model} tangential history {settings}\n\
              pair_coeff * *\n\
              neighbor {skin} bin\n\
              neigh_modify delay 0 every 1 check yes\n\
              timestep {dt}\n\
-             fix move all nve/sphere\n\
-             fix gravity all gravity {g} vector {sx} 0 {sz}\n\
-             # The wall is atom type 1, so its E* and G* are the pair's. Its settings (limitForce) must follow the\n\
+             {integrator}\
+             fix gravity all gravity {g} vector {gravity}\n\
+             # The wall is atom type 1, so its properties are the pair's. Its settings must follow the\n\
              # primitive's arguments: before them LIGGGHTS rejects `primitive`.\n\
-             fix plane all wall/gran model hertz tangential history primitive type 1 zplane 0.0 limitForce on\n\
-             # The series. LIGGGHTS' wall torque has the lever arm r - delta/2, not r: the friction force is\n\
+             fix plane all wall/gran model {model} tangential history primitive type 1 {plane} 0.0 {settings}\n",
+            model = contact.model,
+            settings = contact.settings,
+            skin = num(0.1 * spec.diameter),
+            dt = num(spec.timestep),
+            g = num(spec.gravity),
+        ));
+        if disk {
+            d.push_str(
+                "# Last, after every fix that adds forces: zeroes f_z and the in-plane torques, so the disk stays in the plane.\n\
+                 fix flat all enforce2d\n",
+            );
+        }
+        let (axis, sign, fnormal) = if disk { ("z", "-", "fy") } else { ("y", "", "fz") };
+        d.push_str(&format!(
+            "# The series. LIGGGHTS' wall torque has the lever arm r - delta/2, not r: the friction force is\n\
              # what the plane adds to the weight's downhill part (exact), not the torque over r. The normal\n\
              # force is what the plane adds to the weight's normal part.\n\
              variable time equal time\n\
-             compute spin all property/atom omegay tqy\n\
-             variable angular_velocity equal c_spin[1][1]\n\
+             compute spin all property/atom omega{axis} tq{axis}\n\
+             variable angular_velocity equal {sign}c_spin[1][1]\n\
              variable velocity equal vx[1]\n\
-             variable torque equal c_spin[1][2]\n\
-             variable normal_force equal fz[1]+{mgc}\n\
+             variable torque equal {sign}c_spin[1][2]\n\
+             variable normal_force equal {fnormal}[1]+{mgc}\n\
              variable friction_force equal {mgs}-fx[1]\n\
              # LIGGGHTS' fix print writes no row at step 0, and the grader integrates the angular velocity\n\
              # from the first row: a run of no steps makes the compute current (thermo invokes it), the\n\
@@ -192,23 +341,6 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
              run {steps}\n",
             title = "# time angular_velocity velocity torque normal_force friction_force",
             row = "${time} ${angular_velocity} ${velocity} ${torque} ${normal_force} ${friction_force}",
-            lo = num(-2.0 * spec.diameter),
-            hi = num(2.0 * spec.diameter),
-            zlo = num(-spec.diameter),
-            zhi = num(4.0 * spec.diameter),
-            state = match spec.initial_state {
-                InitialState::Touching => "touching the plane (zero overlap), at rest",
-                InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
-            },
-            z0 = num(z0),
-            d = num(spec.diameter),
-            rho = num(spec.density),
-            materials = materials(e, nu, restitution, mu),
-            skin = num(0.1 * spec.diameter),
-            dt = num(spec.timestep),
-            g = num(spec.gravity),
-            sx = num(beta_angle.sin()),
-            sz = num(-beta_angle.cos()),
             mgc = num(normal),
             mgs = num(downhill),
             thermo = steps.max(1),
@@ -219,21 +351,26 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
             output,
             text: d,
         });
+        setting = contact.setting;
     }
     let runs = super::series_files(&decks);
-    let columns = super::INCLINE_COLUMNS;
-    let settings = [
+    let columns = super::incline_columns(spec.shape);
+    let columns: Vec<(&str, &str)> = columns.iter().map(|(n, u)| (*n, u.as_str())).collect();
+    let (integrator, setup) = if disk {
         (
-            "contact_model",
-            format!(
-                "fix wall/gran model hertz tangential history limitForce on, wall atom type 1 (E = {}, ν = {}, e = {restitution}: E* = {} Pa)",
-                num(e),
-                num(nu),
-                num(e_star)
-            ),
-        ),
-        ("integrator", "velocity Verlet (fix nve/sphere)".into()),
-        ("incline_setup", "tilted gravity, plane z = 0, box periodic in x and y".into()),
+            "velocity Verlet (fix nve/sphere, which in 2D takes I = ½ m r²; fix enforce2d)",
+            "dimension 2 (set density gives ρ π r² there), tilted gravity, plane y = 0, box periodic in x",
+        )
+    } else {
+        (
+            "velocity Verlet (fix nve/sphere)",
+            "tilted gravity, plane z = 0, box periodic in x and y",
+        )
+    };
+    let settings = [
+        ("contact_model", setting),
+        ("integrator", integrator.into()),
+        ("incline_setup", setup.into()),
     ];
     Ok((
         decks,
@@ -547,5 +684,92 @@ mod tests {
         assert!(deck.contains(&format!("peratomtypepair 1 {}\n", num(10f64.to_radians().tan()))));
         assert!(deck.contains("region box block -2e-3 2e-3 -2e-3 2e-3 -1e-3 4e-3 units box\n"));
         assert!(submission.contains("name = \"LIGGGHTS\""));
+    }
+
+    fn disk_case() -> InclineSpec {
+        let text = include_str!("../../cases/incline-disk-kebray1995.toml");
+        let case = crate::cases::parse(std::path::Path::new("d.toml"), text).unwrap();
+        case.as_any().downcast_ref::<InclineSpec>().unwrap().clone()
+    }
+
+    #[test]
+    fn the_linear_law_s_dashpots_are_2_zeta_sqrt_k_m_as_absolute_coefficients() {
+        let m = 2650.0 * std::f64::consts::PI;
+        let (gn, gt) = linear_damping(0.3, 1e10, 1e9, m);
+        // The engine's own law against the plane (m* = m), and the LAMMPS deck's coefficients.
+        let law = crate::engine::contact::LinearSpring {
+            normal_stiffness: 1e10,
+            shear_stiffness: 1e9,
+            damping_ratio: 0.3,
+            friction: 0.1,
+        };
+        use crate::engine::contact::ContactLaw;
+        let c = law.coefficients(1e-6, 1.0, m);
+        assert!((gn / c.normal_damping - 1.0).abs() < 1e-14, "{gn}");
+        assert!((gt / c.tangential_damping - 1.0).abs() < 1e-14, "{gt}");
+        assert!((gn / 5_474_558.787_267_393 - 1.0).abs() < 1e-13, "{gn}");
+        assert!((gt / 1_731_207.495_225_417_2 - 1.0).abs() < 1e-13, "{gt}");
+    }
+
+    #[test]
+    fn the_disk_deck_is_2d_with_the_disk_s_mass_and_the_linear_springs() {
+        let spec = disk_case();
+        let (decks, submission) = incline(&spec).unwrap();
+        assert_eq!(decks.len(), spec.friction_deg.len());
+        assert_eq!(decks[0].label, "friction_5deg");
+        let d = &decks[0].text;
+        for line in [
+            "dimension 2\n",
+            "boundary p f p\n",
+            // r = 1 m touching the plane y = 0.
+            "create_atoms 1 single 0 1e0 0 units box\n",
+            // In 2D LIGGGHTS' own `set density` is ρ π r² (checked in the deck against 2650 π).
+            "set atom 1 diameter 2e0 density 2.65e3\n",
+            "mass[1]/8.325220532012952e3-1",
+            "fix m1 all property/global kn peratomtypepair 1 1e10\n",
+            "fix m2 all property/global kt peratomtypepair 1 1e9\n",
+            "fix m3 all property/global gamman_abs peratomtypepair 1 5.474558787267393e6\n",
+            "fix m4 all property/global gammat_abs peratomtypepair 1 1.7312074952254172e6\n",
+            "pair_style gran model hooke/stiffness tangential history absolute_damping on limitForce on\n",
+            "fix move all nve/sphere\n",
+            "fix gravity all gravity 9.81e0 vector 7.071067811865475e-1 -7.071067811865476e-1 0\n",
+            "fix plane all wall/gran model hooke/stiffness tangential history primitive type 1 yplane 0.0 absolute_damping on limitForce on\n",
+            "variable angular_velocity equal -c_spin[1][1]\n",
+            "variable torque equal -c_spin[1][2]\n",
+            "variable normal_force equal fy[1]+5.774970315091699e4\n",
+        ] {
+            assert!(d.contains(line), "{line}\n{d}");
+        }
+        // tan 5° for the first run; no Young's modulus (hooke/stiffness takes none).
+        assert!(d.contains(&format!(
+            "coefficientFriction peratomtypepair 1 {}\n",
+            num(5f64.to_radians().tan())
+        )));
+        assert!(!d.contains("youngsModulus"));
+        // enforce2d after every fix that adds forces.
+        assert!(d.find("fix flat all enforce2d").unwrap() > d.find("fix plane").unwrap());
+        // Per metre of thickness, as the grader requires of a 2D code.
+        assert!(
+            submission.contains("[columns.torque]\nunit = \"N m/m\""),
+            "{submission}"
+        );
+        assert!(submission.contains("[columns.normal_force]\nunit = \"N/m\""));
+        assert!(submission.contains("hooke/stiffness"));
+    }
+
+    #[test]
+    fn a_static_overlap_release_of_the_disk_starts_at_m_g_cos_beta_over_k_n() {
+        let mut spec = disk_case();
+        spec.initial_state = InitialState::StaticOverlap;
+        let (decks, _) = incline(&spec).unwrap();
+        let y: f64 = decks[0]
+            .text
+            .lines()
+            .find_map(|l| l.strip_prefix("create_atoms 1 single 0 "))
+            .and_then(|l| l.split(' ').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(((1.0 - y) / 5.774_970_315_091_7e-6 - 1.0).abs() < 1e-9, "{y}");
     }
 }
