@@ -38,6 +38,7 @@ use crate::cases::incline::{InclineSpec, InitialState};
 pub const VERSION: &str = "2023.02a";
 
 const INCLINE_BODY: &str = include_str!("yade/incline.py");
+const INCLINE_LINEAR_BODY: &str = include_str!("yade/incline_linear.py");
 const FCC_BODY: &str = include_str!("yade/fcc.py");
 
 /// The factor on E that makes a sphere-on-wall contact's stiffnesses the case's: YADE takes R =
@@ -109,29 +110,19 @@ fn py_str(s: &str) -> String {
     format!("'{}'", s.replace('\\', "\\\\").replace('\'', "\\'"))
 }
 
-/// The incline: one sphere per friction angle on the wall z = 0, gravity tilted by β.
+/// The incline: one body per friction angle on the wall z = 0, gravity tilted by β. A 2D disk is a
+/// sphere held in the xz plane with the disk's mass and inertia per metre of thickness.
 pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String> {
-    if spec.shape == Shape::Disk {
-        return Err("a 2D disk: the YADE scripts are written for spheres only".into());
-    }
-    let ContactSpec::HertzMindlin {
-        youngs_modulus: e,
-        poisson_ratio: nu,
-        restitution,
-    } = spec.contact
-    else {
-        return Err("a linear contact law: the YADE scripts are written for Hertz–Mindlin only".into());
-    };
-    let b = betan(restitution)?;
-    let e_star = hertz::effective_modulus(e, nu, e, nu);
+    let disk = spec.shape == Shape::Disk;
     let r = spec.radius();
     let (mass, inertia) = spec.mass_inertia();
     let beta = spec.angle();
     let g = spec.gravity;
     let normal = mass * g * beta.cos();
+    let contact = incline_contact(spec, mass, normal)?;
     let (z0, a0z) = match spec.initial_state {
         InitialState::Touching => (r, -g * beta.cos()),
-        InitialState::StaticOverlap => (r - hertz::static_overlap(normal, e_star, r), 0.0),
+        InitialState::StaticOverlap => (r - contact.static_overlap, 0.0),
     };
     let steps = spec.steps();
     let every = spec.steps_per_sample();
@@ -149,7 +140,8 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
             &spec.common.id,
             &label,
             &format!(
-                "A sphere (d = {} m, rho = {} kg/m^3) released on a plane inclined by {} deg, friction angle {phi} deg.",
+                "A {} (d = {} m, rho = {} kg/m^3) released on a plane inclined by {} deg, friction angle {phi} deg.",
+                if disk { "2D disk" } else { "sphere" },
                 num(spec.diameter),
                 num(spec.density),
                 spec.angle_deg
@@ -158,18 +150,17 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
         d.push_str(&format!(
             "# The plane is the wall z = 0 and gravity is tilted by beta: downhill is +x and rolling downhill\n\
              # spins about +y. Released {state}.\n\
-             E = {e}  # Pa, the sphere's and the plane's (E* = E/(2(1-nu^2)) = {es} Pa)\n\
-             NU = {nu}\n\
+             {what}\
+             {materials}\
              RHO = {rho}\n\
              MU = {mu}  # tan of the friction angle\n\
              R = {r}\n\
              Z0 = {z0}\n\
-             MASS = {mass}\n\
-             INERTIA = {inertia}\n\
+             MASS = {mass}{per}\n\
+             INERTIA = {inertia}{inertia_why}\n\
              GX = {gx}\n\
              GZ = {gz}\n\
-             A0Z = {a0z}  # the sphere's acceleration normal to the plane at t = 0\n\
-             BETAN = {b}  # sqrt(5/6) |ln e| / sqrt(ln^2 e + pi^2), e = {restitution}\n\
+             A0Z = {a0z}  # the body's acceleration normal to the plane at t = 0\n\
              DT = {dt}\n\
              STEPS = {steps}\n\
              EVERY = {every}\n\
@@ -178,23 +169,29 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
                 InitialState::Touching => "touching the plane (zero overlap), at rest",
                 InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
             },
-            e = num(e),
-            es = num(e_star),
-            nu = num(nu),
+            what = if disk {
+                "# A 2D disk, per metre of thickness: its mass is kg/m, its forces N/m, its torque N m/m.\nDISK = True\n"
+            } else if matches!(spec.contact, ContactSpec::Linear { .. }) {
+                "DISK = False\n"
+            } else {
+                ""
+            },
+            materials = contact.variables,
             rho = num(spec.density),
             mu = num(phi.to_radians().tan()),
             r = num(r),
             z0 = num(z0),
             mass = num(mass),
+            per = if disk { "  # rho pi r^2, per metre of thickness" } else { "" },
             inertia = num(inertia),
+            inertia_why = if disk { "  # 1/2 m r^2, the disk's" } else { "" },
             gx = num(g * beta.sin()),
             gz = num(-g * beta.cos()),
             a0z = num(a0z),
-            b = num(b),
             dt = num(spec.timestep),
             output = py_str(&output),
         ));
-        d.push_str(INCLINE_BODY);
+        d.push_str(contact.body);
         decks.push(Deck {
             label: label.clone(),
             file: format!("{label}.py"),
@@ -203,22 +200,21 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
         });
     }
     let runs = super::series_files(&decks);
-    let columns = super::INCLINE_COLUMNS;
+    let columns = super::incline_columns(spec.shape);
+    let columns: Vec<(&str, &str)> = columns.iter().map(|(n, u)| (*n, u.as_str())).collect();
+    let setup = if disk {
+        "tilted gravity, wall z = 0; the 2D disk a sphere held in the xz plane (blockedDOFs 'yXZ') with the disk's mass ρ π r² and inertia ½ m r² set by hand"
+    } else {
+        "tilted gravity, wall z = 0"
+    };
     let settings = [
-        (
-            "contact_model",
-            format!(
-                "Ip2_FrictMat_FrictMat_MindlinPhys(betan = betas = {} for e = {restitution}), Law2_ScGeom_MindlinPhys_Mindlin; FrictMat young {} (√2 E: a wall's contact takes R = r/2) for E* = {} Pa",
-                num(b),
-                num(WALL_MODULUS_FACTOR * e),
-                num(e_star)
-            ),
-        ),
+        ("contact_model", contact.setting),
         (
             "integrator",
-            "leapfrog (NewtonIntegrator, damping 0) from v(−dt/2), velocities brought to the sample's step".into(),
+            "leapfrog (NewtonIntegrator, damping 0) from v(−dt/2), velocities brought to the sample's step"
+                .into(),
         ),
-        ("incline_setup", "tilted gravity, wall z = 0".into()),
+        ("incline_setup", setup.into()),
     ];
     Ok((
         decks,
@@ -231,6 +227,89 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
             spec.timestep,
         ),
     ))
+}
+
+/// The plane's contact in an incline script: the variables the body reads, the body itself, the
+/// submission's description and the static overlap under the weight's normal part.
+struct InclineContact {
+    variables: String,
+    body: &'static str,
+    setting: String,
+    static_overlap: f64,
+}
+
+/// The linear law's dashpot coefficients against the plane, 2ζ √(k m) for k = k_n, k_t (m* is
+/// the body's mass, the plane's being infinite): ViscElPhys' `cn` and `cs`.
+pub fn linear_damping(damping_ratio: f64, kn: f64, kt: f64, mass: f64) -> (f64, f64) {
+    let c = 2.0 * damping_ratio;
+    (c * (kn * mass).sqrt(), c * (kt * mass).sqrt())
+}
+
+fn incline_contact(spec: &InclineSpec, mass: f64, normal: f64) -> Result<InclineContact, String> {
+    let r = spec.radius();
+    match spec.contact {
+        ContactSpec::HertzMindlin {
+            youngs_modulus: e,
+            poisson_ratio: nu,
+            restitution,
+        } => {
+            if spec.shape == Shape::Disk {
+                return Err(
+                    "a 2D disk with Hertz–Mindlin: the YADE scripts give the disk linear springs only".into(),
+                );
+            }
+            let b = betan(restitution)?;
+            let e_star = hertz::effective_modulus(e, nu, e, nu);
+            Ok(InclineContact {
+                variables: format!(
+                    "E = {e}  # Pa, the sphere's and the plane's (E* = E/(2(1-nu^2)) = {es} Pa)\n\
+                     NU = {nu}\n\
+                     BETAN = {b}  # sqrt(5/6) |ln e| / sqrt(ln^2 e + pi^2), e = {restitution}\n",
+                    e = num(e),
+                    es = num(e_star),
+                    nu = num(nu),
+                    b = num(b),
+                ),
+                body: INCLINE_BODY,
+                setting: format!(
+                    "Ip2_FrictMat_FrictMat_MindlinPhys(betan = betas = {} for e = {restitution}), Law2_ScGeom_MindlinPhys_Mindlin; FrictMat young {} (√2 E: a wall's contact takes R = r/2) for E* = {} Pa",
+                    num(b),
+                    num(WALL_MODULUS_FACTOR * e),
+                    num(e_star)
+                ),
+                static_overlap: hertz::static_overlap(normal, e_star, r),
+            })
+        }
+        ContactSpec::Linear {
+            normal_stiffness: kn,
+            shear_stiffness: kt,
+            damping_ratio: zeta,
+        } => {
+            let (cn, cs) = linear_damping(zeta, kn, kt, mass);
+            Ok(InclineContact {
+                variables: format!(
+                    "KN = {kn}  # N/m, the contact's normal spring\n\
+                     KS = {kt}  # N/m, its tangential spring\n\
+                     # The dashpots 2 zeta sqrt(k m*), zeta = {zeta} of critical, m* the body's mass (the plane's is infinite).\n\
+                     CN = {cn}  # N s/m\n\
+                     CS = {cs}  # N s/m\n",
+                    kn = num(kn),
+                    kt = num(kt),
+                    cn = num(cn),
+                    cs = num(cs),
+                ),
+                body: INCLINE_LINEAR_BODY,
+                setting: format!(
+                    "Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom_ViscElPhys_Basic; ViscElMat kn, ks, cn, cs twice the case's (the contact takes the two materials in series) for kn = {} N/m, ks = {} N/m, cn = {}, cs = {} N s/m (2ζ √(k m), ζ = {zeta})",
+                    num(kn),
+                    num(kt),
+                    num(cn),
+                    num(cs)
+                ),
+                static_overlap: normal / kn,
+            })
+        }
+    }
 }
 
 /// The periodic FCC cell, axisymmetric, one script per run.
@@ -414,5 +493,62 @@ mod tests {
         assert!((b / ((5.0f64 / 6.0).sqrt() * 0.6873) - 1.0).abs() < 1e-3, "{b}");
         assert_eq!(betan(1.0).unwrap(), 0.0);
         assert!(betan(0.0).is_err() && betan(1.5).is_err());
+    }
+
+    fn disk_case() -> InclineSpec {
+        let text = include_str!("../../cases/incline-disk-kebray1995.toml");
+        let case = crate::cases::parse(std::path::Path::new("d.toml"), text).unwrap();
+        case.as_any().downcast_ref::<InclineSpec>().unwrap().clone()
+    }
+
+    #[test]
+    fn the_disk_script_is_a_held_sphere_with_the_disk_s_mass_and_inertia() {
+        let spec = disk_case();
+        let (decks, submission) = incline(&spec).unwrap();
+        assert_eq!(decks.len(), spec.friction_deg.len());
+        assert_eq!(decks[1].label, "friction_10deg");
+        let d = &decks[1].text;
+        let m = 2650.0 * std::f64::consts::PI;
+        for line in [
+            "DISK = True\n".to_string(),
+            // ρ π r² and ½ m r² (r = 1 m), not utils.sphere's 4/3 π r³ ρ and 2/5 m r².
+            format!("MASS = {}  #", num(m)),
+            format!("INERTIA = {}  #", num(0.5 * m)),
+            "KN = 1e10  #".into(),
+            "KS = 1e9  #".into(),
+            // 2ζ √(k m), the engine's dashpots against the plane.
+            "CN = 5.474558787267393e6  #".into(),
+            "CS = 1.7312074952254172e6  #".into(),
+            format!("MU = {}  #", num(10f64.to_radians().tan())),
+            "Z0 = 1e0\n".into(),
+            "b.state.blockedDOFs = 'yXZ'".into(),
+            "ViscElMat(kn=2.0 * KN, ks=2.0 * KS, cn=2.0 * CN, cs=2.0 * CS".into(),
+            "[Law2_ScGeom_ViscElPhys_Basic()]".into(),
+            "NewtonIntegrator(damping=0.0".into(),
+        ] {
+            assert!(d.contains(&line), "{line}\n{d}");
+        }
+        assert!(
+            submission.contains("[columns.torque]\nunit = \"N m/m\""),
+            "{submission}"
+        );
+        assert!(submission.contains("[columns.friction_force]\nunit = \"N/m\""));
+        assert!(submission.contains("ViscElPhys"));
+    }
+
+    #[test]
+    fn a_static_overlap_release_of_the_disk_starts_at_m_g_cos_beta_over_k_n() {
+        let mut spec = disk_case();
+        spec.initial_state = InitialState::StaticOverlap;
+        let (decks, _) = incline(&spec).unwrap();
+        let z: f64 = decks[0]
+            .text
+            .lines()
+            .find_map(|l| l.strip_prefix("Z0 = "))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(((1.0 - z) / 5.774_970_315_091_7e-6 - 1.0).abs() < 1e-9, "{z}");
+        assert!(decks[0].text.contains("A0Z = 0e0"));
     }
 }
