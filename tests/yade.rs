@@ -13,6 +13,10 @@ fn demverify() -> Command {
 
 const INCLINE: &str = "tests/fixtures/yade-incline-short.toml";
 const FCC: &str = "tests/fixtures/yade-fcc-small.toml";
+/// Ke & Bray's disk for 0.2 s, sliding at 15° and rolling at 30°.
+const DISK: &str = "tests/fixtures/incline-disk-engines-short.toml";
+/// The same for 10° and 30°: at 10° the code's cap rule shows (see the README).
+const DISK_10: &str = "tests/fixtures/lammps-incline-disk-short.toml";
 
 fn yade() -> bool {
     common::engine_available("yade", "yade")
@@ -43,10 +47,30 @@ fn export_writes_every_run_s_script_with_the_traps_said() {
 }
 
 #[test]
+fn the_disk_case_exports_a_held_sphere_per_friction_angle() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scripts");
+    let o = common::export("yade", &["cases/incline-disk-kebray1995.toml"], &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for phi in ["5", "10", "15", "18", "19", "20", "25", "30"] {
+        let script =
+            std::fs::read_to_string(out.join(format!("incline-disk-kebray1995/friction_{phi}deg.py")))
+                .unwrap();
+        assert!(script.contains("DISK = True\n") && script.contains("b.state.blockedDOFs = 'yXZ'"));
+        assert!(script.contains("b.state.inertia = Vector3(INERTIA, INERTIA, INERTIA)"));
+        assert!(
+            script.contains("[Ip2_ViscElMat_ViscElMat_ViscElPhys()]"),
+            "{script}"
+        );
+    }
+    let submission = std::fs::read_to_string(out.join("incline-disk-kebray1995/submission.toml")).unwrap();
+    assert!(submission.contains("unit = \"N m/m\""), "{submission}");
+}
+
+#[test]
 fn a_case_the_scripts_cannot_run_is_refused_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     for (case, why) in [
-        ("cases/incline-disk-kebray1995.toml", "2D disk"),
         ("cases/impact-chung-ooi2011.toml", "no YADE script"),
         ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
         ("cases/fcc-truetriaxial-barreto2009.toml", "axisymmetric only"),
@@ -72,6 +96,63 @@ fn yade_runs_the_exported_incline_and_it_passes() {
     // The scripts, logs and series are kept in the report.
     for f in ["friction_10deg.py", "friction_10deg.log", "friction_10deg.csv"] {
         assert!(out.join("yade/incline-sphere-short").join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn yade_runs_the_exported_disk_and_it_passes() {
+    if !yade() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let r = common::run_engine_passing("yade", &[DISK], &out);
+    let checks = r["cases"][0]["checks"].as_array().unwrap();
+    // Five checks per friction angle, each passing: θ, ω and v at the end, the torque, the slip.
+    assert_eq!(checks.len(), 10, "{checks:?}");
+    assert!(checks.iter().all(|c| c["passed"] == true));
+    assert!(out
+        .join("yade/incline-disk-engines-short/friction_30deg.csv")
+        .is_file());
+}
+
+/// YADE caps the tangential spring alone and, below the cap, adds the dashpot beyond it (the
+/// case caps the two together): released from touching at 10°, the disk gains a fixed friction
+/// impulse in its first contact periods, and ω(0.2 s) ends 5.9e-3 high (1.2e-3 at 1 s). The
+/// rolling run at 30° and the sliding torque pass; the README gives the numbers.
+#[test]
+fn yade_s_cap_rule_puts_the_disk_s_spin_high_at_10_degrees() {
+    if !yade() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let (code, text) = common::run_engine("yade", &[DISK_10], &out);
+    assert_eq!(code, Some(1), "{text}");
+    let r = common::results(&out);
+    let checks = r["cases"][0]["checks"].as_array().unwrap();
+    let check = |q: &str, phi: f64| {
+        checks
+            .iter()
+            .find(|c| c["quantity"] == q && c["params"]["friction_deg"] == phi)
+            .unwrap_or_else(|| panic!("no {q} at {phi}: {text}"))
+    };
+    let w = check("angular_velocity_at_end", 10.0);
+    let error = w["simulated"].as_f64().unwrap() / w["analytic"].as_f64().unwrap() - 1.0;
+    assert!(
+        (5.5e-3..6.3e-3).contains(&error),
+        "ω at 10° is {error:e} off: the README's YADE section is out of date"
+    );
+    assert_eq!(w["passed"], false);
+    assert_eq!(check("torque_plateau", 10.0)["passed"], true);
+    for q in [
+        "rotation_at_end",
+        "angular_velocity_at_end",
+        "velocity_at_end",
+        "torque_plateau",
+        "slip_ratio_at_end",
+    ] {
+        assert_eq!(check(q, 30.0)["passed"], true, "{q} at 30°: {text}");
     }
 }
 
