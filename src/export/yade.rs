@@ -23,6 +23,13 @@
 //!   under a stuck contact, as in the FCC cell before its peak, the two part (the peak, all contacts
 //!   sliding, is the same).
 //!
+//! The linear springs (a sphere's or the 2D disk's) are `ViscElMat` given kn, ks, cn, cs with
+//! `Law2_ScGeom_ViscElPhys_Basic`: the contact takes each from the two materials in series, so the
+//! material holds twice the case's values; that law caps the spring alone too (a sliding disk's
+//! ω(1 s) ends 1.9e-3 high at 5°, the contact integrated alone with that rule gives it to 1e-11).
+//! The disk is a sphere held in the xz plane (`blockedDOFs = 'yXZ'`) with its mass and inertia set
+//! by hand to ρ π r² and ½ m r² per metre of thickness (`utils.sphere` gives a sphere's).
+//!
 //! The law's own expressions, which the rest relies on (`kno` = 4/3 E_pair √R with E_pair =
 //! E_a E_b/((1 − ν_a²) E_b + (1 − ν_b²) E_a); `kso` = 2 √(4R) G/(2 − ν) with G and ν averaged;
 //! k_n = 3/2 kno √δ = 2 E* a, k_s = kso √δ = 8 G* a for one material), are checked in the tests.
@@ -152,7 +159,7 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
              # spins about +y. Released {state}.\n\
              {what}\
              {materials}\
-             RHO = {rho}\n\
+             RHO = {rho}{rho_why}\n\
              MU = {mu}  # tan of the friction angle\n\
              R = {r}\n\
              Z0 = {z0}\n\
@@ -170,7 +177,9 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
                 InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
             },
             what = if disk {
-                "# A 2D disk, per metre of thickness: its mass is kg/m, its forces N/m, its torque N m/m.\nDISK = True\n"
+                "# A 2D disk, per metre of thickness: its mass is kg/m, its forces N/m, its torque N m/m; YADE\n\
+                 # has no disk, and the script holds a sphere in the xz plane with the disk's mass and inertia.\n\
+                 DISK = True\n"
             } else if matches!(spec.contact, ContactSpec::Linear { .. }) {
                 "DISK = False\n"
             } else {
@@ -178,6 +187,11 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
             },
             materials = contact.variables,
             rho = num(spec.density),
+            rho_why = if disk {
+                "  # the material's; the body's mass is MASS, set by hand"
+            } else {
+                ""
+            },
             mu = num(phi.to_radians().tan()),
             r = num(r),
             z0 = num(z0),

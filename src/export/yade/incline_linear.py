@@ -17,7 +17,7 @@ if DISK:
     # (no translation along y, no spin about x or z; set on the state, utils.sphere takes no
     # blockedDOFs). utils.sphere gives it a sphere's mass and inertia, 4/3 pi r^3 rho and
     # 2/5 m r^2: they are set by hand to the disk's per metre of thickness, rho pi r^2 and
-    # 1/2 m r^2 (a sphere's inertia would make the rolling disk's omega 25 % high).
+    # 1/2 m r^2 (a sphere's inertia would make a sliding disk's omega 25 % high).
     b.state.blockedDOFs = 'yXZ'
     b.state.mass = MASS
     b.state.inertia = Vector3(INERTIA, INERTIA, INERTIA)
