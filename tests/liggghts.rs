@@ -1,6 +1,7 @@
 //! The exported LIGGGHTS decks: written for every run, refused where they cannot run the case, and
-//! run through real `liggghts` and graded (a short incline, a small FCC cell on 1 and 2 MPI ranks). CI installs LIGGGHTS, so there a
-//! missing `liggghts` fails instead of skipping.
+//! run through real `liggghts` and graded (a short incline of the sphere and of the 2D disk, a small
+//! FCC cell on 1 and 2 MPI ranks). CI installs LIGGGHTS, so there a missing `liggghts` fails
+//! instead of skipping.
 
 use std::process::Command;
 

@@ -1,6 +1,6 @@
 //! The exported YADE scripts: written for every run, refused where they cannot run the case, and
-//! run through real `yade` and graded (a 50 ms incline). CI installs YADE, so there a missing
-//! `yade` fails instead of skipping.
+//! run through real `yade` and graded (a 50 ms incline, a 0.2 s 2D disk, a small FCC cell). CI
+//! installs YADE, so there a missing `yade` fails instead of skipping.
 
 use std::process::Command;
 
