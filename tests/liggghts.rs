@@ -172,35 +172,7 @@ fn liggghts_s_cap_rule_puts_the_disk_s_spin_high_at_10_degrees() {
     if !liggghts() {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("report");
-    let (code, text) = common::run_engine("liggghts", &[DISK_10], &out);
-    assert_eq!(code, Some(1), "{text}");
-    let r = common::results(&out);
-    let checks = r["cases"][0]["checks"].as_array().unwrap();
-    let check = |q: &str, phi: f64| {
-        checks
-            .iter()
-            .find(|c| c["quantity"] == q && c["params"]["friction_deg"] == phi)
-            .unwrap_or_else(|| panic!("no {q} at {phi}: {text}"))
-    };
-    let w = check("angular_velocity_at_end", 10.0);
-    let error = w["simulated"].as_f64().unwrap() / w["analytic"].as_f64().unwrap() - 1.0;
-    assert!(
-        (5.5e-3..6.3e-3).contains(&error),
-        "ω at 10° is {error:e} off: the README's LIGGGHTS section is out of date"
-    );
-    assert_eq!(w["passed"], false);
-    assert_eq!(check("torque_plateau", 10.0)["passed"], true);
-    for q in [
-        "rotation_at_end",
-        "angular_velocity_at_end",
-        "velocity_at_end",
-        "torque_plateau",
-        "slip_ratio_at_end",
-    ] {
-        assert_eq!(check(q, 30.0)["passed"], true, "{q} at 30°: {text}");
-    }
+    common::assert_spring_only_cap_at_10_degrees("liggghts", DISK_10, "LIGGGHTS");
 }
 
 #[test]

@@ -135,3 +135,38 @@ pub fn run_engine_passing(engine: &str, args: &[&str], out: &Path) -> serde_json
     assert_eq!(r["verdict"]["status"], "pass", "{text}");
     r
 }
+
+/// The disk fixture at 10° and 30° through `engine`, whose cap rule (the spring alone capped, its
+/// dashpot added beyond the cap) puts ω(0.2 s) at 10° 5.5e-3 to 6.3e-3 high: that check fails
+/// and every other at 10° and 30° that the rule leaves alone passes. `section` names the README's.
+pub fn assert_spring_only_cap_at_10_degrees(engine: &str, fixture: &str, section: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let (code, text) = run_engine(engine, &[fixture], &out);
+    assert_eq!(code, Some(1), "{text}");
+    let r = results(&out);
+    let checks = r["cases"][0]["checks"].as_array().unwrap();
+    let check = |q: &str, phi: f64| {
+        checks
+            .iter()
+            .find(|c| c["quantity"] == q && c["params"]["friction_deg"] == phi)
+            .unwrap_or_else(|| panic!("no {q} at {phi}: {text}"))
+    };
+    let w = check("angular_velocity_at_end", 10.0);
+    let error = w["simulated"].as_f64().unwrap() / w["analytic"].as_f64().unwrap() - 1.0;
+    assert!(
+        (5.5e-3..6.3e-3).contains(&error),
+        "ω at 10° is {error:e} off: the README's {section} section is out of date"
+    );
+    assert_eq!(w["passed"], false);
+    assert_eq!(check("torque_plateau", 10.0)["passed"], true);
+    for q in [
+        "rotation_at_end",
+        "angular_velocity_at_end",
+        "velocity_at_end",
+        "torque_plateau",
+        "slip_ratio_at_end",
+    ] {
+        assert_eq!(check(q, 30.0)["passed"], true, "{q} at 30°: {text}");
+    }
+}
