@@ -762,14 +762,7 @@ mod tests {
         let mut spec = disk_case();
         spec.initial_state = InitialState::StaticOverlap;
         let (decks, _) = incline(&spec).unwrap();
-        let y: f64 = decks[0]
-            .text
-            .lines()
-            .find_map(|l| l.strip_prefix("create_atoms 1 single 0 "))
-            .and_then(|l| l.split(' ').next())
-            .unwrap()
-            .parse()
-            .unwrap();
+        let y = crate::export::number_after(&decks[0].text, "create_atoms 1 single 0 ");
         assert!(((1.0 - y) / 5.774_970_315_091_7e-6 - 1.0).abs() < 1e-9, "{y}");
     }
 }

@@ -336,3 +336,14 @@ pub(crate) fn shell_word(s: &str) -> String {
 pub fn num(x: f64) -> String {
     format!("{x:e}")
 }
+
+/// The first number after `prefix` on a deck's line that starts with it (for the decks' tests).
+#[cfg(test)]
+pub(crate) fn number_after(deck: &str, prefix: &str) -> f64 {
+    deck.lines()
+        .find_map(|l| l.strip_prefix(prefix))
+        .and_then(|l| l.split(' ').next())
+        .unwrap_or_else(|| panic!("no line starts with {prefix:?}"))
+        .parse()
+        .unwrap()
+}

@@ -555,13 +555,7 @@ mod tests {
         let mut spec = disk_case();
         spec.initial_state = InitialState::StaticOverlap;
         let (decks, _) = incline(&spec).unwrap();
-        let z: f64 = decks[0]
-            .text
-            .lines()
-            .find_map(|l| l.strip_prefix("Z0 = "))
-            .unwrap()
-            .parse()
-            .unwrap();
+        let z = crate::export::number_after(&decks[0].text, "Z0 = ");
         assert!(((1.0 - z) / 5.774_970_315_091_7e-6 - 1.0).abs() < 1e-9, "{z}");
         assert!(decks[0].text.contains("A0Z = 0e0"));
     }
