@@ -298,10 +298,7 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
                 spec.angle_deg
             ),
         );
-        let state = match spec.initial_state {
-            InitialState::Touching => "touching the plane (zero overlap), at rest",
-            InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
-        };
+        let state = super::initial_state_words(spec.initial_state);
         let (lo, hi) = (num(-2.0 * spec.diameter), num(2.0 * spec.diameter));
         let (flo, fhi) = (num(-spec.diameter), num(4.0 * spec.diameter));
         if disk {
@@ -919,15 +916,9 @@ mod tests {
         assert!(linear_damping(1e-4, kn, kt).is_none());
     }
 
-    fn disk_case() -> InclineSpec {
-        let text = include_str!("../../cases/incline-disk-kebray1995.toml");
-        let case = crate::cases::parse(std::path::Path::new("d.toml"), text).unwrap();
-        case.as_any().downcast_ref::<InclineSpec>().unwrap().clone()
-    }
-
     #[test]
     fn the_disk_deck_is_2d_with_the_disk_s_mass_and_inertia() {
-        let spec = disk_case();
+        let spec = crate::export::disk_case();
         let (decks, submission) = incline(&spec).unwrap();
         assert_eq!(decks.len(), spec.friction_deg.len());
         let d = &decks[0].text;
@@ -961,7 +952,7 @@ mod tests {
 
     #[test]
     fn a_static_overlap_release_of_a_linear_spring_starts_at_m_g_cos_beta_over_k_n() {
-        let mut spec = disk_case();
+        let mut spec = crate::export::disk_case();
         spec.initial_state = InitialState::StaticOverlap;
         let (decks, _) = incline(&spec).unwrap();
         // δ0 = 2650 π × 9.81 × cos 45° / 1e10 = 5.77497e-6 m.

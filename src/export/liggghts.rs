@@ -230,10 +230,7 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
             ),
         );
         d.push_str(PREAMBLE);
-        let state = match spec.initial_state {
-            InitialState::Touching => "touching the plane (zero overlap), at rest",
-            InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
-        };
+        let state = super::initial_state_words(spec.initial_state);
         let (lo, hi) = (num(-2.0 * spec.diameter), num(2.0 * spec.diameter));
         let (flo, fhi) = (num(-spec.diameter), num(4.0 * spec.diameter));
         if disk {
@@ -686,12 +683,6 @@ mod tests {
         assert!(submission.contains("name = \"LIGGGHTS\""));
     }
 
-    fn disk_case() -> InclineSpec {
-        let text = include_str!("../../cases/incline-disk-kebray1995.toml");
-        let case = crate::cases::parse(std::path::Path::new("d.toml"), text).unwrap();
-        case.as_any().downcast_ref::<InclineSpec>().unwrap().clone()
-    }
-
     #[test]
     fn the_linear_law_s_dashpots_are_2_zeta_sqrt_k_m_as_absolute_coefficients() {
         let m = 2650.0 * std::f64::consts::PI;
@@ -713,7 +704,7 @@ mod tests {
 
     #[test]
     fn the_disk_deck_is_2d_with_the_disk_s_mass_and_the_linear_springs() {
-        let spec = disk_case();
+        let spec = crate::export::disk_case();
         let (decks, submission) = incline(&spec).unwrap();
         assert_eq!(decks.len(), spec.friction_deg.len());
         assert_eq!(decks[0].label, "friction_5deg");
@@ -759,7 +750,7 @@ mod tests {
 
     #[test]
     fn a_static_overlap_release_of_the_disk_starts_at_m_g_cos_beta_over_k_n() {
-        let mut spec = disk_case();
+        let mut spec = crate::export::disk_case();
         spec.initial_state = InitialState::StaticOverlap;
         let (decks, _) = incline(&spec).unwrap();
         let y = crate::export::number_after(&decks[0].text, "create_atoms 1 single 0 ");

@@ -337,6 +337,23 @@ pub fn num(x: f64) -> String {
     format!("{x:e}")
 }
 
+/// How the incline's body starts, in the words of a deck's comment.
+pub(crate) fn initial_state_words(state: crate::cases::incline::InitialState) -> &'static str {
+    use crate::cases::incline::InitialState;
+    match state {
+        InitialState::Touching => "touching the plane (zero overlap), at rest",
+        InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
+    }
+}
+
+/// The shipped disk case (for the decks' tests).
+#[cfg(test)]
+pub(crate) fn disk_case() -> InclineSpec {
+    let text = include_str!("../../cases/incline-disk-kebray1995.toml");
+    let case = crate::cases::parse(std::path::Path::new("d.toml"), text).unwrap();
+    case.as_any().downcast_ref::<InclineSpec>().unwrap().clone()
+}
+
 /// The first number after `prefix` on a deck's line that starts with it (for the decks' tests).
 #[cfg(test)]
 pub(crate) fn number_after(deck: &str, prefix: &str) -> f64 {

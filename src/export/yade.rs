@@ -172,10 +172,7 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
              STEPS = {steps}\n\
              EVERY = {every}\n\
              OUTPUT = {output}\n",
-            state = match spec.initial_state {
-                InitialState::Touching => "touching the plane (zero overlap), at rest",
-                InitialState::StaticOverlap => "at rest at the static overlap of m g cos(beta)",
-            },
+            state = super::initial_state_words(spec.initial_state),
             what = if disk {
                 "# A 2D disk, per metre of thickness: its mass is kg/m, its forces N/m, its torque N m/m; YADE\n\
                  # has no disk, and the script holds a sphere in the xz plane with the disk's mass and inertia.\n\
@@ -509,15 +506,9 @@ mod tests {
         assert!(betan(0.0).is_err() && betan(1.5).is_err());
     }
 
-    fn disk_case() -> InclineSpec {
-        let text = include_str!("../../cases/incline-disk-kebray1995.toml");
-        let case = crate::cases::parse(std::path::Path::new("d.toml"), text).unwrap();
-        case.as_any().downcast_ref::<InclineSpec>().unwrap().clone()
-    }
-
     #[test]
     fn the_disk_script_is_a_held_sphere_with_the_disk_s_mass_and_inertia() {
-        let spec = disk_case();
+        let spec = crate::export::disk_case();
         let (decks, submission) = incline(&spec).unwrap();
         assert_eq!(decks.len(), spec.friction_deg.len());
         assert_eq!(decks[1].label, "friction_10deg");
@@ -552,7 +543,7 @@ mod tests {
 
     #[test]
     fn a_static_overlap_release_of_the_disk_starts_at_m_g_cos_beta_over_k_n() {
-        let mut spec = disk_case();
+        let mut spec = crate::export::disk_case();
         spec.initial_state = InitialState::StaticOverlap;
         let (decks, _) = incline(&spec).unwrap();
         let z = crate::export::number_after(&decks[0].text, "Z0 = ");
