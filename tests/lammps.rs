@@ -15,7 +15,7 @@ fn demverify() -> Command {
 const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
 const FCC: &str = "tests/fixtures/lammps-fcc-small.toml";
 /// Barreto's material on 64 spheres: a plane-strain run and a true-triaxial one at b = 0.1, μ = 0.3.
-const FCC_MODES: &str = "tests/fixtures/lammps-fcc-truetriaxial-small.toml";
+const FCC_MODES: &str = "tests/fixtures/fcc-modes-small.toml";
 /// Ke & Bray's disk for 0.2 s, one sliding and one rolling friction angle.
 const DISK: &str = "tests/fixtures/lammps-incline-disk-short.toml";
 /// The same springs on a sphere: the linear contact on the 3D deck.

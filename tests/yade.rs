@@ -13,6 +13,8 @@ fn demverify() -> Command {
 
 const INCLINE: &str = "tests/fixtures/yade-incline-short.toml";
 const FCC: &str = "tests/fixtures/yade-fcc-small.toml";
+/// Barreto's material on 64 spheres: a plane-strain run and a true-triaxial one at b = 0.1, μ = 0.3.
+const FCC_MODES: &str = "tests/fixtures/fcc-modes-small.toml";
 /// Ke & Bray's disk for 0.2 s, sliding at 15° and rolling at 30°.
 const DISK: &str = "tests/fixtures/incline-disk-engines-short.toml";
 /// The same for 10° and 30°: at 10° the code's cap rule shows (see the README).
@@ -36,7 +38,8 @@ fn export_writes_every_run_s_script_with_the_traps_said() {
     let fcc = std::fs::read_to_string(out.join("fcc-triaxial-small/axisymmetric_mu0p3.py")).unwrap();
     assert!(fcc.contains("O.periodic = True") && fcc.contains("O.cell.homoDeform = 2"));
     assert!(fcc.contains("b.state.blockedDOFs = 'XYZ'"), "rotations blocked");
-    assert!(fcc.contains("O.cell.velGrad = Matrix3(u, 0, 0, 0, u, 0, 0, 0, rz)"));
+    assert!(fcc.contains("O.cell.velGrad = Matrix3(u, 0, 0, 0, uy, 0, 0, 0, rz)"));
+    assert!(fcc.contains("MODE = 'axisymmetric'") && fcc.contains("        uy = u\n"));
     for case in ["incline-sphere-short", "fcc-triaxial-small"] {
         assert!(out.join(case).join("submission.toml").is_file());
     }
@@ -69,11 +72,11 @@ fn the_disk_case_exports_a_held_sphere_per_friction_angle() {
 
 #[test]
 fn a_case_the_scripts_cannot_run_is_refused_naming_it() {
+    // Every mode of the periodic cell is written (tests below); the wall-bounded column is not.
     let dir = tempfile::tempdir().unwrap();
     for (case, why) in [
         ("cases/impact-chung-ooi2011.toml", "no YADE script"),
         ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
-        ("cases/fcc-truetriaxial-barreto2009.toml", "axisymmetric only"),
     ] {
         let out = dir.path().join("x");
         let o = common::export("yade", &[case], &out);
@@ -128,6 +131,53 @@ fn yade_s_cap_rule_puts_the_disk_s_spin_high_at_10_degrees() {
     common::assert_spring_only_cap_at_10_degrees("yade", DISK_10, "YADE");
 }
 
+/// Runs `case` in YADE and checks that its peak and servo checks pass and its path and
+/// strain-driven ones fail (YADE's incremental tangential spring, see the README), for every run
+/// of `mode`: the results' checks and the folder of the report.
+fn yade_fcc_peaks_exact_paths_off(case: &str, modes: &[&str]) -> (Vec<serde_json::Value>, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let (code, text) = common::run_engine("yade", &[case], &out);
+    let r = results(&out);
+    let checks = r["cases"][0]["checks"].as_array().unwrap().clone();
+    let passed = |q: &str, mode: &str| {
+        checks
+            .iter()
+            .find(|c| c["quantity"] == q && c["params"]["mode"] == mode)
+            .unwrap_or_else(|| panic!("no {q} for {mode}: {text}"))["passed"]
+            == true
+    };
+    for &mode in modes {
+        for q in [
+            "peak_stress_ratio",
+            "peak_stress_ratio_corrected",
+            "peak_stress_ratio_exact",
+            "servo_stress_error",
+        ] {
+            assert!(passed(q, mode), "{q} ({mode}): {text}");
+        }
+        for q in ["stress_ratio_path_exact", "stress_strain_driven"] {
+            assert!(
+                !passed(q, mode),
+                "{q} ({mode}) passes now: the README's YADE section is out of date"
+            );
+        }
+    }
+    let failed: Vec<&str> = checks
+        .iter()
+        .filter(|c| c["passed"] != true)
+        .map(|c| c["quantity"].as_str().unwrap())
+        .collect();
+    assert!(
+        failed
+            .iter()
+            .all(|q| ["stress_ratio_path_exact", "stress_strain_driven"].contains(q)),
+        "{failed:?}"
+    );
+    assert_eq!(code, Some(1), "{text}");
+    (checks, dir)
+}
+
 /// The FCC cell in YADE: its peak is the exact one and the servo holds p0, but YADE's incremental
 /// tangential spring leaves the path before the peak off the case's (see the README): those two
 /// checks fail, and only those.
@@ -136,36 +186,61 @@ fn yade_runs_the_exported_fcc_cell_to_the_exact_peak() {
     if !yade() {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("report");
-    let (code, text) = common::run_engine("yade", &[FCC], &out);
-    let r = results(&out);
-    let checks = r["cases"][0]["checks"].as_array().unwrap();
-    let passed = |q: &str| {
+    let (_, dir) = yade_fcc_peaks_exact_paths_off(FCC, &["axisymmetric"]);
+    assert!(dir
+        .path()
+        .join("report/yade/fcc-triaxial-small/axisymmetric_mu0p3.csv")
+        .is_file());
+}
+
+/// Plane strain and true triaxial: x servoed alone, y fixed or on its own loop at b; the energies
+/// end the homogeneous path where the plane-strain lattice bifurcates, and the sliding fraction
+/// finds the plateau, which is judged.
+#[test]
+fn yade_runs_the_plane_strain_and_true_triaxial_scripts_to_the_exact_peak() {
+    if !yade() {
+        return;
+    }
+    let (checks, dir) = yade_fcc_peaks_exact_paths_off(FCC_MODES, &["plane_strain", "true_triaxial"]);
+    let find = |quantity: &str, mode: &str| {
         checks
             .iter()
-            .find(|c| c["quantity"] == q)
-            .unwrap_or_else(|| panic!("no {q}: {text}"))["passed"]
-            == true
+            .find(|c| c["quantity"] == quantity && c["params"]["mode"] == mode)
+            .unwrap_or_else(|| panic!("no {quantity} for {mode}: {checks:?}"))
+            .clone()
     };
-    for q in [
-        "peak_stress_ratio",
-        "peak_stress_ratio_corrected",
-        "peak_stress_ratio_exact",
-        "servo_stress_error",
-    ] {
-        assert!(passed(q), "{q}: {text}");
+    let exact = find("intermediate_stress_ratio_exact", "plane_strain");
+    assert_eq!(exact["passed"], true, "{exact}");
+    let b = find("b_at_peak", "true_triaxial")["simulated"].as_f64().unwrap();
+    assert!((b - 0.1).abs() < 1e-6, "{b}");
+    for mode in ["plane_strain", "true_triaxial"] {
+        assert_eq!(find("plateau_deviation", mode)["passed"], true);
     }
-    for q in ["stress_ratio_path_exact", "stress_strain_driven"] {
-        assert!(
-            !passed(q),
-            "{q} passes now: the README's YADE section is out of date"
-        );
-    }
-    assert_eq!(code, Some(1), "{text}");
-    assert!(out
-        .join("yade/fcc-triaxial-small/axisymmetric_mu0p3.csv")
-        .is_file());
+    // The energies are the lattice's: the plane-strain run leaves the homogeneous path after its
+    // peak (its kinetic energy over 1e-9 of the elastic), the true-triaxial one at b = 0.1 does not.
+    let ratio = |run: &str| -> Vec<f64> {
+        let file = dir
+            .path()
+            .join(format!("report/yade/fcc-truetriaxial-small/{run}.csv"));
+        let text = std::fs::read_to_string(file).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let at = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let (k, e) = (at("kinetic_energy"), at("elastic_energy"));
+        lines
+            .map(|l| {
+                let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+                v[k] / v[e]
+            })
+            .collect()
+    };
+    let plane = ratio("plane_strain_mu0p3");
+    let left = plane.iter().position(|q| *q > 1e-9).expect("a bifurcation");
+    assert!(
+        left > plane.len() / 2 && plane[..plane.len() / 2].iter().all(|q| *q < 1e-15),
+        "{plane:?}"
+    );
+    assert!(ratio("true_triaxial_mu0p3_b0p1").iter().all(|q| *q < 1e-15));
 }
 
 #[test]

@@ -38,7 +38,7 @@ use super::{num, CaseExport, Deck};
 use crate::analytic::hertz;
 use crate::analytic::incline::Shape;
 use crate::cases::common::ContactSpec;
-use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
+use crate::cases::fcc::{FccSpec, Mode, RunSpec};
 use crate::cases::incline::{InclineSpec, InitialState};
 
 /// The release the scripts are written for.
@@ -323,26 +323,16 @@ fn incline_contact(spec: &InclineSpec, mass: f64, normal: f64) -> Result<Incline
     }
 }
 
-/// The periodic FCC cell, axisymmetric, one script per run.
+/// The periodic FCC cell in each of the case's modes, one script per run.
 pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
-    if spec.boundary != Boundary::Periodic {
-        let name = match spec.boundary {
-            Boundary::WallsZ => "walls-z",
-            _ => "bounded",
-        };
-        return Err(format!(
-            "boundary = \"{name}\": the YADE scripts are written for the periodic cell only"
-        ));
-    }
-    if let Some(m) = spec.modes.iter().find(|m| **m != Mode::Axisymmetric) {
-        return Err(format!(
-            "mode {}: the scripts' servo holds σxx and σyy together at p0 (axisymmetric only)",
-            m.name()
-        ));
-    }
+    super::periodic_only(spec, "YADE")?;
     let decks = super::fcc_decks(spec, fcc_script)?;
     let runs = super::series_files(&decks);
-    let columns = super::FCC_COLUMNS;
+    let columns: Vec<(&str, &str)> = super::FCC_COLUMNS
+        .into_iter()
+        .chain(super::FCC_ENERGY_COLUMNS)
+        .chain([("sliding_fraction", "1")])
+        .collect();
     let settings = [
         (
             "contact_model",
@@ -352,11 +342,15 @@ pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
         ("cell", "O.periodic, O.cell.velGrad with homoDeform 2 (the affine field in the velocities)".into()),
         (
             "servo",
-            format!("hand-written (PyRunner each step): lateral strain rate += g/K' (e + Δe)/dt, g = {}, K' the isotropic lattice's lateral stiffness over p0", super::lammps::SERVO_GAIN),
+            format!("hand-written (PyRunner each step): lateral strain rate += g/K' (e + Δe)/dt, g = {}, K' the isotropic lattice's lateral stiffness over p0 (x and y together axisymmetric, x alone in plane strain, y fixed; in true triaxial y has the same loop on σyy − p0 − b (σzz − p0))", super::lammps::SERVO_GAIN),
+        ),
+        (
+            "energies",
+            "kinetic_energy: about the affine field (state.vel − velGrad · state.pos, the field the cell gave the velocities); elastic_energy: Σ 0.4 |phys.normalForce| penetrationDepth (the Hertz spring's force, the dashpot apart); sliding_fraction: the real contacts with phys.isSliding over all real contacts".into(),
         ),
         (
             "servo_error_max",
-            "an upper bound of the largest |σ/p0 − 1| between samples: (Σ over the interval's steps of e^32)^(1/32)".into(),
+            "an upper bound of the largest |σ/p0 − 1| between samples (σxx and σyy axisymmetric, σxx otherwise): (Σ over the interval's steps of e^32)^(1/32)".into(),
         ),
         (
             "local_damping",
@@ -399,7 +393,8 @@ fn fcc_script(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String
     } else {
         0.0
     };
-    let gain = SERVO_GAIN * p0 / lateral_stiffness(&spec, Mode::Axisymmetric);
+    let stiffness = lateral_stiffness(&spec, run.mode);
+    let gain = SERVO_GAIN * p0 / stiffness;
     // Runs of the time-step study above the critical step must be caught: check every step.
     let halt_every = if run.timestep_fraction.is_some_and(|f| f >= 1.0) {
         1
@@ -412,10 +407,11 @@ fn fcc_script(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String
         &case.common.id,
         label,
         &format!(
-            "FCC lattice of {k} x {k} x {layers} = {n} spheres (d = {} m, rho = {} kg/m^3), periodic cell, mu = {}, axisymmetric loading at p0 = {} Pa.",
+            "FCC lattice of {k} x {k} x {layers} = {n} spheres (d = {} m, rho = {} kg/m^3), periodic cell, mu = {}, {} loading at p0 = {} Pa.",
             num(spec.diameter),
             num(spec.density),
             run.mu,
+            run.mode.name(),
             num(p0)
         ),
     );
@@ -438,7 +434,9 @@ fn fcc_script(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String
          RAMP = {ramp}\n\
          STEPS = {steps}\n\
          EVERY = {every}\n\
-         GAIN = {gain}  # g/K', g = {g}, K' = {kp} the isotropic lattice's lateral stiffness over p0\n\
+         MODE = {mode}  # {what}\n\
+         B = {b_value}  # true triaxial: sigma_yy = p0 + B (sigma_zz - p0)\n\
+         GAIN = {gain}  # g/K', g = {g}, K' = {kp} the isotropic lattice's lateral stiffness over p0 (this mode's strain)\n\
          SETTLE = {settle}\n\
          HALT_EVERY = {halt_every}\n\
          OUTPUT = {output}\n",
@@ -458,7 +456,14 @@ fn fcc_script(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String
         ramp = run.ramp_steps(&spec),
         gain = num(gain),
         g = SERVO_GAIN,
-        kp = num(lateral_stiffness(&spec, Mode::Axisymmetric) / p0),
+        kp = num(stiffness / p0),
+        mode = py_str(run.mode.name()),
+        what = match run.mode {
+            Mode::Axisymmetric => "x and y strain alike, their mean stress held at p0",
+            Mode::PlaneStrain => "sigma_xx held at p0, y fixed",
+            Mode::TrueTriaxial => "sigma_xx held at p0, sigma_yy on b, each with its own loop",
+        },
+        b_value = num(run.b.unwrap_or(0.0)),
         settle = SETTLE_STEPS,
         output = py_str(&output),
     ));
@@ -549,5 +554,45 @@ mod tests {
         let z = crate::export::number_after(&decks[0].text, "Z0 = ");
         assert!(((1.0 - z) / 5.774_970_315_091_7e-6 - 1.0).abs() < 1e-9, "{z}");
         assert!(decks[0].text.contains("A0Z = 0e0"));
+    }
+
+    #[test]
+    fn the_modes_set_their_own_servo_and_the_submission_maps_the_energies() {
+        use crate::export::lammps::{lateral_stiffness, SERVO_GAIN};
+        let text = include_str!("../../cases/fcc-truetriaxial-barreto2009.toml");
+        let case = crate::cases::parse(std::path::Path::new("b.toml"), text).unwrap();
+        let spec = case.as_any().downcast_ref::<FccSpec>().unwrap();
+        let (decks, submission) = fcc(spec).unwrap();
+        assert_eq!(decks.len(), 14, "2 frictions × (plane strain + 6 b-values)");
+        let plane = decks.iter().find(|d| d.label == "plane_strain_mu0p1").unwrap();
+        assert!(plane.text.contains("MODE = 'plane_strain'"), "{}", plane.text);
+        let tt = decks
+            .iter()
+            .find(|d| d.label.starts_with("true_triaxial") && d.label.contains("b0p3"))
+            .unwrap();
+        assert!(tt.text.contains("MODE = 'true_triaxial'") && tt.text.contains("B = 3e-1 "));
+        // Each mode's gain is of the strain its servo applies: x alone is softer than x and y.
+        let gain = |d: &Deck| -> f64 { crate::export::number_after(&d.text, "GAIN = ") };
+        let expected = |s: &FccSpec, m| SERVO_GAIN * s.confining_stress / lateral_stiffness(s, m);
+        for d in [plane, tt] {
+            assert!((gain(d) / expected(spec, Mode::PlaneStrain) - 1.0).abs() < 1e-12);
+        }
+        let axi = crate::cases::parse(
+            std::path::Path::new("k.toml"),
+            include_str!("../../tests/fixtures/yade-fcc-small.toml"),
+        )
+        .unwrap();
+        let axi = axi.as_any().downcast_ref::<FccSpec>().unwrap();
+        let (a, _) = fcc(axi).unwrap();
+        assert!(a[0].text.contains("MODE = 'axisymmetric'"));
+        assert!((gain(&a[0]) / expected(axi, Mode::Axisymmetric) - 1.0).abs() < 1e-12);
+        assert!(expected(axi, Mode::Axisymmetric) < expected(axi, Mode::PlaneStrain));
+        for column in ["kinetic_energy", "elastic_energy"] {
+            assert!(
+                submission.contains(&format!("[columns.{column}]\nunit = \"J\"")),
+                "{submission}"
+            );
+        }
+        assert!(submission.contains("[columns.sliding_fraction]"));
     }
 }
