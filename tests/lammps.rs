@@ -196,8 +196,24 @@ fn lammps_runs_the_plane_strain_and_true_triaxial_decks_and_they_pass() {
     // σyy follows b from the current σzz and σxx.
     let b = find("b_at_peak", "true_triaxial")["simulated"].as_f64().unwrap();
     assert!((b - 0.1).abs() < 1e-9, "{b}");
-    // No sliding fraction: the plateau is not judged.
-    assert!(checks.iter().all(|c| c["quantity"] != "plateau_deviation"));
+    // The sliding fraction finds the plateau, which is judged (and passes, as everything here).
+    for mode in ["plane_strain", "true_triaxial"] {
+        find("plateau_deviation", mode);
+    }
+    let fraction = |run: &str| -> Vec<f64> {
+        let text =
+            std::fs::read_to_string(out.join(format!("lammps/fcc-truetriaxial-small/{run}.txt"))).unwrap();
+        text.lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| l.split_whitespace().nth(13).unwrap().parse().unwrap())
+            .collect()
+    };
+    // In plane strain a sphere's eight inter-layer contacts slide and its two in-layer y ones stay
+    // stuck (the in-layer x ones have opened): 0.8 at most, as in our runs.
+    let most = fraction("plane_strain_mu0p3").into_iter().fold(0.0, f64::max);
+    assert!((most - 0.8).abs() < 1e-12, "{most}");
+    let most = fraction("true_triaxial_mu0p3_b0p1").into_iter().fold(0.0, f64::max);
+    assert!((most - 1.0).abs() < 1e-12, "{most}");
     // The energies are the lattice's: the plane-strain run leaves the homogeneous path after its
     // peak (its kinetic energy jumps over 1e-9 of the elastic), the true-triaxial one at b = 0.1 does not.
     let ratio = |run: &str| -> Vec<f64> {

@@ -466,6 +466,30 @@ pub const SETTLE_STEPS: u64 = 100;
 /// (k_n ∝ f^(1/3)); the loop is stable while gain × (actual/assumed stiffness) stays under 4/3.
 pub const SERVO_GAIN: f64 = 0.8;
 
+/// The body of the deck's `python sliding` function: the fraction of touching contacts at the
+/// friction cap, from `compute pairs` (dist, force, p4 = |f_t|), summed over the ranks. A contact at
+/// the cap has |f_t| = μ |F_n,tot| to round-off (pair granular rescales it to that; its F_ncrit is
+/// the total normal force for Hertz).
+const SLIDING_FUNCTION: &str = r#"def sliding(ptr):
+    try:
+        from lammps import lammps, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY
+    except ImportError:
+        raise ImportError('the sliding fraction needs LAMMPS Python module (Debian, Ubuntu: apt-get install python3-lammps)')
+    lmp = lammps(ptr=ptr)
+    a = lmp.numpy.extract_compute('pairs', LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)
+    counts = [0, 0]
+    if a is not None and len(a.shape) == 2 and a.shape[0] > 0:
+        touching = a[:, 0] < D
+        counts = [int(touching.sum()), int((touching & (a[:, 2] >= MU * abs(a[:, 1]) * (1.0 - 1e-9))).sum())]
+    if lmp.extract_setting('world_size') > 1:
+        try:
+            from mpi4py import MPI
+        except ImportError:
+            raise ImportError('the sliding fraction on several ranks needs mpi4py (Debian, Ubuntu: apt-get install python3-mpi4py)')
+        counts = [MPI.COMM_WORLD.allreduce(c, op=MPI.SUM) for c in counts]
+    return counts[1] / counts[0] if counts[0] else 0.0
+"#;
+
 /// The periodic FCC cell in each of the case's modes, one deck per run.
 pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     super::periodic_only(spec, "LAMMPS")?;
@@ -474,6 +498,7 @@ pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
     let columns: Vec<(&str, &str)> = super::FCC_COLUMNS
         .into_iter()
         .chain(super::FCC_ENERGY_COLUMNS)
+        .chain([("sliding_fraction", "1")])
         .collect();
     let (e_star, g_star) = moduli(spec.youngs_modulus, spec.poisson_ratio);
     let settings = [
@@ -498,7 +523,7 @@ pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
         ),
         (
             "energies",
-            "kinetic_energy: about the affine field (the spheres' velocities less the cell's rates times x − c); elastic_energy: Σ 0.4 f_n δ = 0.4 (d Σ f_n − V tr σ), Σ f_n from compute pair/local force (pair granular reports no energy); no sliding_fraction (a variable cannot compare pair/local's tangential and normal forces contact by contact), so the plateau is not judged".into(),
+            "kinetic_energy: about the affine field (the spheres' velocities less the cell's rates times x − c); elastic_energy: Σ 0.4 f_n δ = 0.4 (d Σ f_n − V tr σ), Σ f_n from compute pair/local force (pair granular reports no energy); sliding_fraction: the touching contacts with |f_t| (pair/local p4) at μ |F_n| to 1e-9, counted by a python function (python3-lammps; mpi4py on several ranks)".into(),
         ),
         (
             "servo_error_max",
@@ -639,6 +664,22 @@ fn energy_lines(spec: &FccSpec, ay: &str) -> String {
     )
 }
 
+/// The lines of the sliding fraction, which finds the plateau the judge reads (every contact that
+/// can slide at the cap): a Python function of the local pairs, since a variable cannot compare
+/// compute pair/local's columns contact by contact.
+fn sliding_lines(spec: &FccSpec, mu: f64) -> String {
+    let body = SLIDING_FUNCTION
+        .replace("D\n", &format!("{}\n", num(spec.diameter)))
+        .replace("MU *", &format!("{} *", num(mu)));
+    format!(
+        "# sliding_fraction: the touching contacts (dist < d) whose |f_t| (pair granular's p4) is at the cap\n\
+         # mu |F_n| over all touching ones, in Python (the PYTHON package, Debian's python3-lammps, and on\n\
+         # several ranks python3-mpi4py): a variable cannot compare pair/local's columns contact by contact.\n\
+         python sliding input 1 SELF return v_sf format pf here \"\"\"\n{body}\"\"\"\n\
+         variable sf python sliding\n"
+    )
+}
+
 fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
     let spec = run.spec(case);
     let (k, layers) = run.size;
@@ -682,8 +723,8 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
             num(p0)
         ),
     );
-    let title = "# axial_strain sxx syy szz lx ly layer_spacing strain_rate_x strain_rate_y strain_rate_z servo_error_max kinetic_energy elastic_energy";
-    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${h} ${rx} ${ry} ${rzp} ${emax} ${ke} ${ue}";
+    let title = "# axial_strain sxx syy szz lx ly layer_spacing strain_rate_x strain_rate_y strain_rate_z servo_error_max kinetic_energy elastic_energy sliding_fraction";
+    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${h} ${rx} ${ry} ${rzp} ${emax} ${ke} ${ue} ${sf}";
     d.push_str(&format!(
         "variable p0 equal {p0}\n\
          variable rate equal {rate}\n\
@@ -814,8 +855,9 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
          variable rx equal f_snap[1]\n\
          variable ry equal {ry}\n\
          variable emax equal 1e-3*({every}*f_emax)^(1/32)\n\
-         compute pairs all pair/local dist force\n\
+         compute pairs all pair/local dist force p4\n\
          {energies}\
+         {sliding}\
          fix out all print {every} \"{row}\" file {output} screen no title \"{title}\"\n\
          fix snap all ave/time 1 1 1 {snap}\n\
          # The cell for the next step, from the rates just decided: the spheres drift by u (x - c) in it.\n\
@@ -836,6 +878,7 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
          unfix out\n\
          if \"$(step) < ${{nsteps}}\" then \"jump SELF stopped\"\n",
         energies = energy_lines(&spec, ay),
+        sliding = sliding_lines(&spec, run.mu),
         over = (every as f64 * if axisymmetric { 2.0 } else { 1.0 }).powf(1.0 / 32.0),
         d = num(spec.diameter),
         limit = num(0.05 * spec.radius()),
@@ -1039,9 +1082,15 @@ mod tests {
         assert!(t.contains("variable e32 equal (abs(c_p[1]/${p0}-1)/1e-3)^32\n"));
         for d in [p, t] {
             // The energies: about the affine field, and 0.4 (d Σ f_n − V tr σ).
-            assert!(d.contains("compute pairs all pair/local dist force\n"));
+            assert!(d.contains("compute pairs all pair/local dist force p4\n"));
             assert!(d.contains("variable ue equal 0.4*(7.5e-4*c_fsum-vol*(f_p[1]+f_p[2]+f_p[3]))\n"));
-            assert!(d.contains("${ke} ${ue}\" file"));
+            assert!(d.contains("${ke} ${ue} ${sf}\" file"));
+            // The sliding fraction: μ and d of the run, in the python function.
+            assert!(
+                d.contains("counts = [int(touching.sum()), int((touching & (a[:, 2] >= 1e-1 * abs(a[:, 1])"),
+                "{d}"
+            );
+            assert!(d.contains("        touching = a[:, 0] < 7.5e-4\n"));
             assert!(d.find("compute pairs").unwrap() < d.find("compute fsum").unwrap());
         }
         for column in ["kinetic_energy", "elastic_energy"] {
@@ -1050,7 +1099,7 @@ mod tests {
                 "{submission}"
             );
         }
-        assert!(!submission.contains("[columns.sliding_fraction]"));
+        assert!(submission.contains("[columns.sliding_fraction]\nunit = \"1\""));
     }
 
     #[test]
