@@ -817,6 +817,15 @@ pub fn run_engine(
             return EXIT_INPUT;
         }
     };
+    let counts_sliding = exported
+        .iter()
+        .any(|c| c.decks.iter().any(|d| d.text.contains("\npython sliding ")));
+    if engine == crate::export::Engine::Lammps && counts_sliding {
+        if let Err(e) = launcher.check_python() {
+            eprintln!("error: {e}");
+            return EXIT_INPUT;
+        }
+    }
     let version = launcher.version();
     let mut inputs: Vec<PathBuf> = paths.to_vec();
     inputs.extend(files.iter().map(|f| f.path.clone()));

@@ -212,7 +212,9 @@ fn lammps_runs_the_plane_strain_and_true_triaxial_decks_and_they_pass() {
     // stuck (the in-layer x ones have opened): 0.8 at most, as in our runs.
     let most = fraction("plane_strain_mu0p3").into_iter().fold(0.0, f64::max);
     assert!((most - 0.8).abs() < 1e-12, "{most}");
-    let most = fraction("true_triaxial_mu0p3_b0p1").into_iter().fold(0.0, f64::max);
+    let most = fraction("true_triaxial_mu0p3_b0p1")
+        .into_iter()
+        .fold(0.0, f64::max);
     assert!((most - 1.0).abs() < 1e-12, "{most}");
     // The energies are the lattice's: the plane-strain run leaves the homogeneous path after its
     // peak (its kinetic energy jumps over 1e-9 of the elastic), the true-triaxial one at b = 0.1 does not.

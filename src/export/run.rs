@@ -48,6 +48,52 @@ impl Launcher {
         })
     }
 
+    /// LAMMPS' embedded Python must import the `lammps` module (and `mpi4py` on several ranks):
+    /// the FCC decks count the sliding contacts with it. Asked of `lmp` itself, since its Python
+    /// need not be the one on PATH.
+    pub fn check_python(&self) -> Result<(), String> {
+        let mut modules = vec![("lammps", "python3-lammps")];
+        if self.ranks > 1 {
+            modules.push(("mpi4py", "python3-mpi4py"));
+        }
+        let imports: String = modules.iter().map(|(m, _)| format!("    import {m}\n")).collect();
+        let input = format!("python check here \"\"\"\ndef check():\n{imports}\"\"\"\npython check invoke\n");
+        let dir = tempfile::tempdir().map_err(|e| format!("cannot make a working folder: {e}"))?;
+        let file = dir.path().join("check.in");
+        std::fs::write(&file, input).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
+        let out = Command::new(&self.program)
+            .args(["-log", "none", "-nocite", "-in"])
+            .arg(&file)
+            .current_dir(dir.path())
+            .output()
+            .map_err(|e| format!("cannot run {}: {e}", self.program))?;
+        if out.status.success() {
+            return Ok(());
+        }
+        let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+        // Python's own line (ModuleNotFoundError: ...) says more than LAMMPS' ERROR line.
+        let why = ["Error:", "ERROR"]
+            .iter()
+            .find_map(|key| text.lines().find(|l| l.contains(key)))
+            .unwrap_or("it failed")
+            .trim()
+            .to_string();
+        let names = |package: bool, sep: &str| {
+            modules
+                .iter()
+                .map(|m| if package { m.1 } else { m.0 })
+                .collect::<Vec<_>>()
+                .join(sep)
+        };
+        Err(format!(
+            "the FCC decks count the sliding contacts in LAMMPS' Python, which cannot import {} ({why}): on Debian or Ubuntu apt-get install {}; elsewhere install LAMMPS' Python module{} for the Python {} embeds (a LAMMPS built with the PYTHON package)",
+            names(false, " and "),
+            names(true, " "),
+            if self.ranks > 1 { " and mpi4py" } else { "" },
+            self.program
+        ))
+    }
+
     /// The version `-h` prints: LAMMPS' date line ("29 Sep 2021 - Update 2"), LIGGGHTS' first
     /// line ("LIGGGHTS-PUBLIC 3.8.0, compiled ...").
     pub fn version(&self) -> String {
