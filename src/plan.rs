@@ -11,6 +11,9 @@ pub struct Plan {
     pub particle_steps: f64,
     /// The largest single run's particle-steps.
     pub largest_run: f64,
+    /// Blocks the largest run's pair loop is cut into: the threads it can share its steps with
+    /// (1 for a run of up to `ONE_BLOCK` particles, or of one body).
+    pub largest_shares: usize,
     /// Runs, of which up to one per thread at a time.
     pub runs: usize,
     /// Samples kept over all runs (rows × columns).
@@ -60,13 +63,34 @@ pub fn fcc_rate(particles: f64) -> f64 {
     base * (2e4 / particles.max(1.0)).powf(0.32).min(1.0)
 }
 
+/// Speed of two threads sharing one run's pair loop against one thread: 1.79–1.91 measured with
+/// `bench fcc` at 16,000 spheres on the README's machines, taken low.
+pub const SHARED_SPEEDUP: f64 = 1.8;
+
 impl Plan {
     /// Estimated wall-clock seconds on `threads` threads, runs side by side.
     pub fn seconds(&self, threads: usize) -> f64 {
-        // Runs go one per thread, in rounds; the case cannot finish before its largest run.
+        let threads = threads.max(1);
         let runs = self.runs.max(1);
-        let rounds = runs.div_ceil(threads.max(1)) as f64;
-        (self.particle_steps / runs as f64 * rounds / self.rate).max(self.largest_run / self.rate)
+        let run = self.particle_steps / runs as f64 / self.rate;
+        if self.largest_shares > 1 && threads > 1 {
+            // Runs go one per thread in whole rounds; the runs left over give their blocks to the
+            // idle threads, at the measured speed-up, as does a largest run beyond the average.
+            let spread = |t: usize| {
+                if t > 1 {
+                    t as f64 * SHARED_SPEEDUP / 2.0
+                } else {
+                    1.0
+                }
+            };
+            let (rounds, left) = (runs / threads, runs % threads);
+            let tail = left as f64 * run / spread(threads);
+            let shares = threads.min(self.largest_shares);
+            return (rounds as f64 * run + tail).max(self.largest_run / self.rate / spread(shares));
+        }
+        // Runs go one per thread, in rounds; the case cannot finish before its largest run.
+        let rounds = runs.div_ceil(threads) as f64;
+        (run * rounds).max(self.largest_run / self.rate)
     }
 }
 
@@ -198,6 +222,7 @@ mod tests {
         Plan {
             particle_steps: steps,
             largest_run: steps / 4.0,
+            largest_shares: 1,
             runs: 4,
             samples,
             peak_bytes: bytes,
@@ -231,6 +256,47 @@ mod tests {
         assert_eq!(p.seconds(2), 20.0);
         assert_eq!(p.seconds(3), 20.0);
         assert_eq!(p.seconds(64), 10.0);
+    }
+
+    #[test]
+    fn runs_of_several_blocks_share_the_threads() {
+        // Three runs on two threads: a round, then the third run on both at 1.8 times one.
+        let p = Plan {
+            runs: 3,
+            largest_run: 4e8 / 3.0,
+            largest_shares: 4,
+            ..plan(4e8, 0.0, 0.0)
+        };
+        let run = 40.0 / 3.0;
+        assert!(
+            (p.seconds(2) - (run + run / 1.8)).abs() < 1e-9,
+            "{}",
+            p.seconds(2)
+        );
+        // Four on two: whole rounds, nothing to share.
+        let four = Plan {
+            runs: 4,
+            largest_run: 1e8,
+            largest_shares: 4,
+            ..plan(4e8, 0.0, 0.0)
+        };
+        assert!((four.seconds(2) - 20.0).abs() < 1e-9);
+        assert_eq!(p.seconds(1), 40.0);
+        // One run of four blocks on 64 threads: four of them.
+        let one = Plan {
+            runs: 1,
+            largest_run: 4e8,
+            largest_shares: 4,
+            ..plan(4e8, 0.0, 0.0)
+        };
+        assert!((one.seconds(64) - 40.0 / 3.6).abs() < 1e-9, "{}", one.seconds(64));
+        // A one-block run cannot share.
+        let single = Plan {
+            runs: 1,
+            largest_run: 4e8,
+            ..plan(4e8, 0.0, 0.0)
+        };
+        assert_eq!(single.seconds(2), 40.0);
     }
 
     #[test]

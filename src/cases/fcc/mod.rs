@@ -729,6 +729,7 @@ impl FccSpec {
         let runs = self.runs();
         let mut total = 0.0;
         let mut largest = 0.0f64;
+        let mut largest_shares = 1;
         let mut samples = 0.0;
         let mut sizes: Vec<f64> = Vec::new();
         for run in &runs {
@@ -736,7 +737,11 @@ impl FccSpec {
             let n = self.spheres(run.size) as f64;
             let steps = (spec.steps() + CONSOLIDATION_ESTIMATE) as f64;
             total += n * steps;
-            largest = largest.max(n * steps);
+            if n * steps > largest {
+                largest = n * steps;
+                let spheres = self.spheres(run.size);
+                largest_shares = spheres.div_ceil(crate::engine::neighbors::block_size(spheres));
+            }
             samples += (spec.output_points as f64).min(steps) * columns(spec.boundary).len() as f64;
             sizes.push(n);
         }
@@ -746,6 +751,7 @@ impl FccSpec {
         Plan {
             particle_steps: total,
             largest_run: largest,
+            largest_shares,
             runs: runs.len(),
             samples,
             peak_bytes: plan::BASE_BYTES + alive * plan::BYTES_PER_PARTICLE + samples * plan::BYTES_PER_SAMPLE,

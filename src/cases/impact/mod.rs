@@ -67,6 +67,7 @@ impl Case for ImpactSpec {
         Plan {
             particle_steps: steps.iter().sum::<f64>(),
             largest_run: steps.iter().cloned().fold(0.0, f64::max),
+            largest_shares: 1,
             runs: runs.len(),
             samples,
             peak_bytes: plan::BASE_BYTES + samples * plan::BYTES_PER_SAMPLE,

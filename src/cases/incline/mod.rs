@@ -468,6 +468,7 @@ impl InclineSpec {
         Plan {
             particle_steps: steps * (runs as f64 + 2.0 * rounds),
             largest_run: steps,
+            largest_shares: 1,
             runs,
             samples,
             // Every series is held until the folder is written, as numbers and as CSV text.
