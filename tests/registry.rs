@@ -70,6 +70,7 @@ impl Case for Fall {
         Plan {
             particle_steps: steps,
             largest_run: steps,
+            largest_shares: 1,
             runs: 1,
             samples: 2.0 * steps,
             peak_bytes: 1e6,
