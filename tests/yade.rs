@@ -15,6 +15,8 @@ const INCLINE: &str = "tests/fixtures/yade-incline-short.toml";
 const FCC: &str = "tests/fixtures/yade-fcc-small.toml";
 /// Barreto's material on 64 spheres: a plane-strain run and a true-triaxial one at b = 0.1, μ = 0.3.
 const FCC_MODES: &str = "tests/fixtures/fcc-modes-small.toml";
+/// Otsubo's material, a 4 × 4 × 8 column between frictionless walls, μ = 0.3, to 1e-3 strain.
+const WALLS: &str = "tests/fixtures/yade-walls-small.toml";
 /// Ke & Bray's disk for 0.2 s, sliding at 15° and rolling at 30°.
 const DISK: &str = "tests/fixtures/incline-disk-engines-short.toml";
 /// The same for 10° and 30°: at 10° the code's cap rule shows (see the README).
@@ -72,11 +74,12 @@ fn the_disk_case_exports_a_held_sphere_per_friction_angle() {
 
 #[test]
 fn a_case_the_scripts_cannot_run_is_refused_naming_it() {
-    // Every mode of the periodic cell is written (tests below); the wall-bounded column is not.
+    // Every mode of the periodic cell and the walls-z column are written (tests below); the
+    // bounded block is not.
     let dir = tempfile::tempdir().unwrap();
     for (case, why) in [
         ("cases/impact-chung-ooi2011.toml", "no YADE script"),
-        ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
+        ("cases/fcc-walls-odonovan2013.toml", "bounded"),
     ] {
         let out = dir.path().join("x");
         let o = common::export("yade", &[case], &out);
@@ -241,6 +244,37 @@ fn yade_runs_the_plane_strain_and_true_triaxial_scripts_to_the_exact_peak() {
         "{plane:?}"
     );
     assert!(ratio("true_triaxial_mu0p3_b0p1").iter().all(|q| *q < 1e-15));
+}
+
+/// The walls-z column in YADE: consolidated with the walls fixed, then closed by them. Between
+/// walls the judge has no exact path to hold it to (only the peak, the plateau, the servo and the
+/// walls' stress against the interior's), and every check passes; the peak is our engine's to
+/// about 1e-8 (see the README).
+#[test]
+fn yade_runs_the_exported_walls_column_and_it_passes() {
+    if !yade() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let r = common::run_engine_passing("yade", &[WALLS], &out);
+    let checks = r["cases"][0]["checks"].as_array().unwrap();
+    let quantities: Vec<&str> = checks.iter().map(|c| c["quantity"].as_str().unwrap()).collect();
+    assert_eq!(
+        quantities,
+        [
+            "peak_stress_ratio",
+            "peak_stress_ratio_corrected",
+            "plateau_deviation",
+            "servo_stress_error",
+            "wall_stress_mismatch"
+        ],
+        "{checks:?}"
+    );
+    let peak = &checks[1];
+    let error = peak["simulated"].as_f64().unwrap() / peak["analytic"].as_f64().unwrap() - 1.0;
+    assert!(error.abs() < 1e-6, "{peak}");
+    assert!(out.join("yade/fcc-walls-small/axisymmetric_mu0p3.csv").is_file());
 }
 
 #[test]

@@ -38,7 +38,7 @@ use super::{num, CaseExport, Deck};
 use crate::analytic::hertz;
 use crate::analytic::incline::Shape;
 use crate::cases::common::ContactSpec;
-use crate::cases::fcc::{FccSpec, Mode, RunSpec};
+use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
 use crate::cases::incline::{InclineSpec, InitialState};
 
 /// The release the scripts are written for.
@@ -47,10 +47,19 @@ pub const VERSION: &str = "2023.02a";
 const INCLINE_BODY: &str = include_str!("yade/incline.py");
 const INCLINE_LINEAR_BODY: &str = include_str!("yade/incline_linear.py");
 const FCC_BODY: &str = include_str!("yade/fcc.py");
+const WALLS_BODY: &str = include_str!("yade/walls.py");
 
 /// The factor on E that makes a sphere-on-wall contact's stiffnesses the case's: YADE takes R =
 /// r/2 for it, the case R* = r, and both stiffnesses go as E √R.
 pub const WALL_MODULUS_FACTOR: f64 = std::f64::consts::SQRT_2;
+
+/// The factor on E of the walls' own material in the wall-bounded column, whose spheres keep E:
+/// at YADE's R = r/2 the pair's E_pair = E E_w/((1 − ν²)(E + E_w)) must be √2 E* = √2 E/(2(1 − ν²)),
+/// so E_w/(E + E_w) = 1/√2 and E_w = E/(√2 − 1).
+pub const WALL_MATERIAL_FACTOR: f64 = 1.0 / (std::f64::consts::SQRT_2 - 1.0);
+
+/// Steps the walls-z script's consolidation may take to settle, as the case's own runs.
+const CONSOLIDATION_MAX: u64 = 20_000;
 
 /// YADE's `kno` for two materials (E, ν) at R: 4/3 E_pair √R.
 pub fn yade_kno(a: (f64, f64), b: (f64, f64), r: f64) -> f64 {
@@ -323,9 +332,16 @@ fn incline_contact(spec: &InclineSpec, mass: f64, normal: f64) -> Result<Incline
     }
 }
 
-/// The periodic FCC cell in each of the case's modes, one script per run.
+/// The periodic FCC cell in each of the case's modes, one script per run; the walls-z column in
+/// the axisymmetric mode.
 pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
-    super::periodic_only(spec, "YADE")?;
+    match spec.boundary {
+        Boundary::WallsZ => return walls(spec),
+        Boundary::Bounded => {
+            return Err("boundary = \"bounded\": the YADE scripts are written for the periodic cell and the walls-z column only (a bounded block's faces carry p0 as forces, which no script applies)".into())
+        }
+        Boundary::Periodic => {}
+    }
     let decks = super::fcc_decks(spec, fcc_script)?;
     let runs = super::series_files(&decks);
     let columns: Vec<(&str, &str)> = super::FCC_COLUMNS
@@ -476,6 +492,182 @@ fn fcc_script(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String
     })
 }
 
+/// The columns the walls-z script writes, in its CSV's order.
+const WALLS_COLUMNS: [(&str, &str); 16] = [
+    ("axial_strain", "1"),
+    ("sxx", "Pa"),
+    ("syy", "Pa"),
+    ("szz", "Pa"),
+    ("servo_error", "1"),
+    ("servo_error_max", "1"),
+    ("lx", "m"),
+    ("ly", "m"),
+    ("layer_spacing", "m"),
+    ("strain_rate_x", "1/s"),
+    ("strain_rate_y", "1/s"),
+    ("strain_rate_z", "1/s"),
+    ("wall_szz", "Pa"),
+    ("kinetic_energy", "J"),
+    ("elastic_energy", "J"),
+    ("sliding_fraction", "1"),
+];
+
+/// The column between frictionless walls at z = 0 and z = height, periodic in x and y: the
+/// axisymmetric mode only, as the case's files have it.
+fn walls(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
+    if let Some(m) = spec.modes.iter().find(|m| **m != Mode::Axisymmetric) {
+        return Err(format!(
+            "mode {} between walls: the YADE walls-z script is written for the axisymmetric mode only (the cases' files have no other)",
+            m.name()
+        ));
+    }
+    let decks = super::fcc_decks(spec, walls_script)?;
+    let runs = super::series_files(&decks);
+    let settings = [
+        (
+            "contact_model",
+            format!("Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin, rotations blocked (blockedDOFs XYZ); walls: utils.wall of a frictionless FrictMat of young E/(√2 − 1) = {} (a wall's contact takes R = r/2: with it the pair's kno is the case's 4/3 E* √r)", num(WALL_MATERIAL_FACTOR * spec.youngs_modulus)),
+        ),
+        (
+            "integrator",
+            format!("leapfrog (NewtonIntegrator, damping {}: Cundall's, on the velocity about the cell's lateral affine field)", spec.local_damping),
+        ),
+        (
+            "cell",
+            "O.periodic with a z period several diameters beyond the top wall (no image meets the column), velGrad lateral only (homoDeform 2), InsertionSortCollider(allowBiggerThanPeriod) for the walls; the walls' velocities set each step".into(),
+        ),
+        (
+            "servo",
+            format!("hand-written (PyRunner each step): lateral strain rate += g/K' (e + Δe)/dt on the whole column's (σxx + σyy)/(2 p0) − 1, g = {}; consolidation with the walls fixed until |σ/p0 − 1| < 1e-9 on x and y for 50 steps", super::lammps::SERVO_GAIN),
+        ),
+        (
+            "interior",
+            "sxx, syy, szz, layer_spacing: the lattice between the first and last layers' centres (in-layer contacts at (L − 1)/L), at the samples; strain_rate_z from the walls' speeds; wall_szz the mean of the walls' forces over lx ly; kinetic_energy about the walls' linear velocity field".into(),
+        ),
+    ];
+    Ok((
+        decks,
+        super::submission(
+            super::Engine::Yade,
+            VERSION,
+            &runs,
+            &WALLS_COLUMNS,
+            &settings,
+            spec.timestep,
+        ),
+    ))
+}
+
+fn walls_script(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
+    use super::lammps::{lateral_stiffness, sampling, SERVO_GAIN};
+    let spec = run.spec(case);
+    let (k, layers) = run.size;
+    if layers < 3 {
+        return Err(format!(
+            "{layers} layers: the column's interior needs at least three"
+        ));
+    }
+    let n = k * k * layers;
+    let (_, delta) = spec.isotropic_contact();
+    let a = spec.diameter - delta;
+    let h = a / std::f64::consts::SQRT_2;
+    let gap = spec.radius() - spec.wall_overlap();
+    let height = 2.0 * gap + (layers - 1) as f64 * h;
+    let dt = run.timestep(&spec);
+    let rate = run.strain_rate(&spec);
+    let (steps, every) = sampling(
+        (spec.axial_strain / (rate * dt)).ceil() as u64,
+        spec.output_points as u64,
+    )?;
+    let p0 = spec.confining_stress;
+    let b = if spec.restitution < 1.0 {
+        betan(spec.restitution)?
+    } else {
+        0.0
+    };
+    let stiffness = lateral_stiffness(&spec, Mode::Axisymmetric);
+    let halt_every = if run.timestep_fraction.is_some_and(|f| f >= 1.0) {
+        1
+    } else {
+        10
+    };
+    let output = format!("{label}.csv");
+    let mut d = header(
+        &case.common.title,
+        &case.common.id,
+        label,
+        &format!(
+            "FCC column of {k} x {k} x {layers} = {n} spheres (d = {} m, rho = {} kg/m^3) between frictionless walls, periodic in x and y, mu = {}, axisymmetric loading at p0 = {} Pa.",
+            num(spec.diameter),
+            num(spec.density),
+            run.mu,
+            num(p0)
+        ),
+    );
+    d.push_str(&format!(
+        "E = {e}\n\
+         NU = {nu}\n\
+         RHO = {rho}\n\
+         MU = {mu}\n\
+         D = {dd}\n\
+         MASS = {mass}\n\
+         K = {k}  # spheres along x and y in a layer\n\
+         LAYERS = {layers}\n\
+         N = {n}\n\
+         SPACING = {a}  # d - delta0, delta0 = {delta} m the overlap at p0\n\
+         H = {h}  # the layer spacing, SPACING/sqrt(2)\n\
+         GAP = {gap}  # an end layer's centre from its wall: r less the overlap carrying 2 sqrt(2) f0\n\
+         HEIGHT = {height}  # the walls' gap, 2 GAP + (LAYERS - 1) H\n\
+         CELL_Z = {cell_z}  # the cell's z period: HEIGHT + 4 D\n\
+         E_WALL = {e_wall}  # E/(sqrt(2) - 1): with R = r/2 the wall contact's kno is 4/3 E* sqrt(r)\n\
+         BETAN = {b}\n\
+         DAMPING = {damping}  # the case's local damping\n\
+         DT = {dt}\n\
+         P0 = {p0}\n\
+         RATE = {rate}  # the axial strain rate the walls close at\n\
+         RAMP = {ramp}  # steps over which their speed ramps up (50 wave transits)\n\
+         STEPS = {steps}\n\
+         EVERY = {every}\n\
+         GAIN = {gain}  # g/K', g = {g}, K' = {kp} the isotropic lattice's lateral stiffness over p0\n\
+         CONSOLIDATION_MAX = {cmax}\n\
+         HALT_EVERY = {halt_every}\n\
+         OUTPUT = {output}\n",
+        e = num(spec.youngs_modulus),
+        nu = num(spec.poisson_ratio),
+        rho = num(spec.density),
+        mu = num(run.mu),
+        dd = num(spec.diameter),
+        mass = num(spec.mass()),
+        a = num(a),
+        delta = num(delta),
+        h = num(h),
+        gap = num(gap),
+        height = num(height),
+        cell_z = num(height + 4.0 * spec.diameter),
+        e_wall = num(WALL_MATERIAL_FACTOR * spec.youngs_modulus),
+        b = num(b),
+        damping = num(spec.local_damping),
+        dt = num(dt),
+        p0 = num(p0),
+        rate = num(rate),
+        ramp = run.ramp_steps(&spec),
+        steps = steps,
+        every = every,
+        gain = num(SERVO_GAIN * p0 / stiffness),
+        g = SERVO_GAIN,
+        kp = num(stiffness / p0),
+        cmax = CONSOLIDATION_MAX,
+        output = py_str(&output),
+    ));
+    d.push_str(WALLS_BODY);
+    Ok(Deck {
+        label: label.to_string(),
+        file: format!("{label}.py"),
+        output,
+        text: d,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -500,6 +692,53 @@ mod tests {
         let a = (rs * d).sqrt();
         assert!((1.5 * yade_kno((e, nu), (e, nu), rs) * d.sqrt() / (2.0 * e_star * a) - 1.0).abs() < 1e-14);
         assert!((yade_kso((e, nu), (e, nu), rs) * d.sqrt() / (8.0 * g_star * a) - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn the_wall_material_makes_the_column_s_wall_contact_the_case_s() {
+        let (e, nu, r) = (6e10, 0.2, 2.54e-3);
+        let e_star = hertz::effective_modulus(e, nu, e, nu);
+        // Spheres of E on a wall of E/(√2 − 1): YADE's R = r/2, the case's plane R* = r.
+        let kno = yade_kno((e, nu), (WALL_MATERIAL_FACTOR * e, nu), r / 2.0);
+        assert!((kno / (4.0 / 3.0 * e_star * r.sqrt()) - 1.0).abs() < 1e-14);
+        assert!((WALL_MATERIAL_FACTOR - (1.0 + std::f64::consts::SQRT_2)).abs() < 1e-14);
+        // The spheres' own contacts keep E.
+        let rs = r / 2.0;
+        assert!((yade_kno((e, nu), (e, nu), rs) / (4.0 / 3.0 * e_star * rs.sqrt()) - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn the_walls_script_has_the_case_s_column() {
+        let text = include_str!("../../cases/fcc-walls-otsubo2016.toml");
+        let case = crate::cases::parse(std::path::Path::new("o.toml"), text).unwrap();
+        let spec = case.as_any().downcast_ref::<FccSpec>().unwrap();
+        let (decks, submission) = fcc(spec).unwrap();
+        assert_eq!(decks.len(), 3, "one run per friction");
+        let d = &decks[0].text;
+        let run = spec.runs()[0].clone();
+        let num_of = |key: &str| crate::export::number_after(d, key);
+        let gap = spec.radius() - spec.wall_overlap();
+        let (_, delta) = spec.isotropic_contact();
+        let h = (spec.diameter - delta) / std::f64::consts::SQRT_2;
+        assert!((num_of("GAP = ") / gap - 1.0).abs() < 1e-15);
+        assert!((num_of("HEIGHT = ") / (2.0 * gap + 19.0 * h) - 1.0).abs() < 1e-15);
+        assert!(num_of("CELL_Z = ") > num_of("HEIGHT = ") + 2.0 * spec.diameter);
+        assert!((num_of("E_WALL = ") / (WALL_MATERIAL_FACTOR * spec.youngs_modulus) - 1.0).abs() < 1e-15);
+        assert_eq!(num_of("DAMPING = "), 0.2);
+        assert_eq!(num_of("RAMP = ") as u64, run.ramp_steps(spec));
+        assert!(d.contains("allowBiggerThanPeriod=True"));
+        assert!(d.contains("NewtonIntegrator(damping=DAMPING)"));
+        assert!(d.contains("O.cell.velGrad = Matrix3(u, 0, 0, 0, u, 0, 0, 0, 0)"));
+        for column in ["servo_error", "wall_szz", "layer_spacing", "sliding_fraction"] {
+            assert!(
+                submission.contains(&format!("[columns.{column}]")),
+                "{submission}"
+            );
+        }
+        // Another mode between walls is refused, naming it.
+        let mut other = spec.clone();
+        other.modes = vec![Mode::PlaneStrain];
+        assert!(fcc(&other).unwrap_err().contains("plane_strain"));
     }
 
     #[test]
