@@ -715,7 +715,7 @@ mod tests {
         let (decks, submission) = fcc(spec).unwrap();
         assert_eq!(decks.len(), 3, "one run per friction");
         let d = &decks[0].text;
-        let run = spec.runs()[0].clone();
+        let run = spec.runs()[0];
         let num_of = |key: &str| crate::export::number_after(d, key);
         let gap = spec.radius() - spec.wall_overlap();
         let (_, delta) = spec.isotropic_contact();
