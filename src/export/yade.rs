@@ -23,6 +23,10 @@
 //!   under a stuck contact, as in the FCC cell before its peak, the two part (the peak, all contacts
 //!   sliding, is the same).
 //!
+//! The walls-z column keeps the spheres' E and gives the walls their own material, E/(√2 − 1), so
+//! that the pair's E_pair √(r/2) is the case's E* √r; the walls' infinite boxes need the collider's
+//! `allowBiggerThanPeriod`, and the cell's z period is left several diameters beyond the top wall.
+//!
 //! The linear springs (a sphere's or the 2D disk's) are `ViscElMat` given kn, ks, cn, cs with
 //! `Law2_ScGeom_ViscElPhys_Basic`: the contact takes each from the two materials in series, so the
 //! material holds twice the case's values; that law caps the spring alone too (a sliding disk's
