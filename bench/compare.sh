@@ -7,7 +7,8 @@
 # All with newton on, LAMMPS' faster setting. Two-thread rows set our 2 threads against LAMMPS on
 # 2 MPI ranks. LAMMPS' figure is its "Loop time" (the run, without setup); ours is the shear phase of
 # `bench fcc` (with the stress and the servo every step, which the decks do not compute).
-# QUICK=1 leaves out the 432,000-sphere rows (about 12 minutes of the script's 20 on 2 cores).
+# QUICK=1 leaves out the 432,000-sphere rows (about 12 minutes of the script's 20 on 2 cores);
+# SIZES picks rows (below).
 # Each FCC run takes ten samples of its shear: 300 steps at 432,000 spheres keep the sampling as
 # small a share of the steps as at the other sizes.
 set -euo pipefail
@@ -50,6 +51,8 @@ echo "| --- | --- | --- | --- | --- |"
 row "1 sphere on a plane, 2e6 steps" "$(ours incline --steps 2000000)" "$(lammps 3 1 incline.in -var steps 2000000)"
 sizes=("8 8 4000 4 4" "20 40 1000 10 20" "30 60 300 15 30" "60 120 300 30 60")
 [ "${QUICK:-0}" = 1 ] && sizes=("${sizes[@]:0:3}")
+# SIZES="60 120 300 30 60" (sizes separated by ';') runs those rows alone, the incline's included.
+[ -n "${SIZES:-}" ] && IFS=';' read -ra sizes <<<"$SIZES"
 for size in "${sizes[@]}"; do
   read -r k layers steps nx nz <<<"$size"
   n=$((k * k * layers))
