@@ -401,3 +401,149 @@ fn derived_columns_must_agree_and_runs_must_reach_their_end() {
     let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
     assert!(e.contains("short of the case's duration"), "{e}");
 }
+
+/// A code's series without the energies and the sliding fraction, and its contacts at every
+/// sample in `dump local` text: the grader derives both, snapshot by snapshot, and refuses a file
+/// that does not match the rows or the map, naming it.
+#[test]
+fn contacts_dumped_at_the_samples_give_the_energy_and_the_sliding_fraction() {
+    let fixture = "tests/fixtures/fcc-modes-small.toml";
+    let (case, outcome, _) = run(fixture);
+    let dir = tempfile::tempdir().unwrap();
+    write_own(dir.path(), &outcome);
+    let mut sub = std::fs::read_to_string(dir.path().join(grade::SUBMISSION)).unwrap();
+    sub.push_str(
+        "\n[files.contacts]\noverlap = \"c_c[7]\"\nnormal_force = [\"c_c[1]\", \"c_c[2]\", \"c_c[3]\"]\ntangential_force = [\"c_c[4]\"]\n\n[files.contacts.runs]\n",
+    );
+    let mu = 0.3;
+    // Per row: 10 touching contacts, s of them at the cap (|f_t| = μ |f_n| to round-off), the
+    // others at half of it, and one apart (δ < 0) whose forces must not count.
+    let fractions = [0.0, 0.3, 0.8, 1.0];
+    let mut expected = Vec::new();
+    for r in &outcome.runs {
+        let keep: Vec<usize> = (0..r.series.columns.len())
+            .filter(|&c| !["elastic_energy", "sliding_fraction"].contains(&r.series.columns[c].name.as_str()))
+            .collect();
+        let mut series =
+            demverify::outcome::Series::new(keep.iter().map(|&c| r.series.columns[c].clone()).collect());
+        series.rows = r
+            .series
+            .rows
+            .iter()
+            .map(|row| keep.iter().map(|&c| row[c]).collect())
+            .collect();
+        std::fs::write(dir.path().join(format!("{}.csv", r.label)), series.to_csv()).unwrap();
+        let mut dump = String::new();
+        let mut energies = Vec::new();
+        for (i, _) in series.rows.iter().enumerate() {
+            let f = fractions[i % fractions.len()];
+            let s = (f * 10.0) as usize;
+            writeln!(
+                dump,
+                "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ENTRIES\n11\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\nITEM: ENTRIES c_c[1] c_c[2] c_c[3] c_c[4] c_c[5] c_c[6] c_c[7]",
+                i * 10
+            )
+            .unwrap();
+            let (fn_, delta) = (0.3 + i as f64 * 1e-3, 1e-7);
+            for k in 0..10 {
+                // |f_n| = |(0.6, 0.8, 0) fn|.
+                let ft = if k < s { mu * fn_ } else { 0.5 * mu * fn_ };
+                writeln!(dump, "{:e} {:e} 0 {:e} 0 0 {delta:e}", 0.6 * fn_, -0.8 * fn_, -ft).unwrap();
+            }
+            writeln!(dump, "5 0 0 5 0 0 -1e-8").unwrap();
+            energies.push((10.0 * 0.4 * fn_ * delta, f));
+        }
+        let name = format!("{}.contacts", r.label);
+        std::fs::write(dir.path().join(&name), &dump).unwrap();
+        writeln!(sub, "{} = \"{name}\"", r.label).unwrap();
+        expected.push((r.label.clone(), energies, dump));
+    }
+    std::fs::write(dir.path().join(grade::SUBMISSION), &sub).unwrap();
+    let (_, graded) = grade::outcome(case.as_ref(), Path::new(fixture), dir.path()).unwrap();
+    for ((label, energies, _), run) in expected.iter().zip(&graded.runs) {
+        assert_eq!(&run.label, label);
+        let (e, f) = (
+            run.series.column("elastic_energy").unwrap(),
+            run.series.column("sliding_fraction").unwrap(),
+        );
+        for (i, (want_e, want_f)) in energies.iter().enumerate() {
+            assert!(
+                (e[i] / want_e - 1.0).abs() < 1e-12,
+                "{label} row {i}: {} {want_e}",
+                e[i]
+            );
+            assert_eq!(f[i], *want_f, "{label} row {i}");
+        }
+        let derived = run.summary["derived"].to_string();
+        assert!(
+            derived.contains(&format!(
+                "elastic_energy (Σ 0.4 |f_n| δ over the touching contacts, from {label}.contacts)"
+            )),
+            "{derived}"
+        );
+        assert!(
+            derived.contains("sliding_fraction") && derived.contains("μ = 0.3"),
+            "{derived}"
+        );
+    }
+    // The plateau is judged again: the sliding fraction is no longer missing.
+    let checks = case.judge(&graded).unwrap();
+    assert!(checks.iter().any(|c| c.quantity == "plateau_deviation"));
+
+    let (label, _, dump) = &expected[0];
+    let file = dir.path().join(format!("{label}.contacts"));
+    let refused = |what: &str| {
+        let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+        assert!(e.contains(&file.display().to_string()), "{what}: {e}");
+        e
+    };
+    // One snapshot short of the rows.
+    let last = dump.rfind("ITEM: TIMESTEP").unwrap();
+    std::fs::write(&file, &dump[..last]).unwrap();
+    let e = refused("short");
+    assert!(
+        e.contains("snapshots, but the series of run") && e.contains("snapshot k must be row k"),
+        "{e}"
+    );
+    // A column the map names is not in the file.
+    std::fs::write(&file, dump.replace("c_c[7]", "c_c[8]")).unwrap();
+    let e = refused("column");
+    assert!(e.contains("no column `c_c[7]` (files.contacts.overlap"), "{e}");
+    std::fs::write(&file, dump).unwrap();
+    assert!(grade_dir(case.as_ref(), dir.path()).is_ok());
+    // The map itself: the field named, in submission.toml.
+    let path = dir.path().join(grade::SUBMISSION);
+    for (bad, field) in [
+        (
+            sub.replace(
+                "tangential_force = [\"c_c[4]\"]",
+                "tangential_force = [\"c_c[4]\", \"c_c[5]\"]",
+            ),
+            "files.contacts.tangential_force",
+        ),
+        (sub.replace("overlap = ", "overlaps = "), "overlaps"),
+        (
+            sub.replace(
+                &format!("{label} = \"{label}.contacts\""),
+                &format!("{label} = \"../{label}.contacts\""),
+            ),
+            "not a file name inside the folder",
+        ),
+        (
+            sub.replace(
+                &format!("{label} = \"{label}.contacts\""),
+                "no_such_run = \"x.contacts\"",
+            ),
+            "files.contacts.runs.no_such_run",
+        ),
+    ] {
+        std::fs::write(&path, &bad).unwrap();
+        let e = grade_dir(case.as_ref(), dir.path()).unwrap_err();
+        assert!(
+            e.contains(&path.display().to_string()) && e.contains(field),
+            "{field}: {e}"
+        );
+    }
+    std::fs::write(&path, &sub).unwrap();
+    assert!(grade_dir(case.as_ref(), dir.path()).is_ok());
+}

@@ -114,6 +114,19 @@ pub trait Case: CaseBase + Send + Sync + std::fmt::Debug {
     /// Completes another code's series of run `label`: derives what it need not write from what
     /// it did and returns what was derived, or says what is missing.
     fn complete(&self, label: &str, series: &mut Series) -> Result<Vec<String>, String>;
+    /// The columns another code's run `label` could not sum contact by contact, from its contacts
+    /// at each sample (`[files.contacts]`): each column, its values (one per snapshot) and how it
+    /// was derived.
+    fn contact_columns(
+        &self,
+        _label: &str,
+        _contacts: &[crate::grade::contacts::ContactSet],
+    ) -> Result<Vec<(Column, Vec<f64>, String)>, String> {
+        Err(format!(
+            "case kind `{}` derives nothing from per-contact files: remove [files.contacts]",
+            self.common().kind
+        ))
+    }
     /// What a run's summary states that another code's series shows too (the incline's regime,
     /// classified from the series' end as for our runs).
     fn summarize(&self, _label: &str, _series: &Series) -> Params {

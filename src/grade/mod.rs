@@ -2,6 +2,7 @@
 //! map onto a case's series) and one file per run, read into the same `Outcome` our engine
 //! produces, then judged by the case's own `judge`.
 
+pub mod contacts;
 pub mod read;
 pub mod units;
 
@@ -95,6 +96,15 @@ fn allowed(field: &str) -> Option<String> {
         "files.format" => format!("one of {}", Format::ALLOWED),
         "files.timestep_s" => "a time step > 0 (s)".into(),
         f if f.starts_with("files.runs") => "a table of run label = \"file name\"".into(),
+        "files.contacts" => {
+            "a table: overlap, normal_force, tangential_force (the dump's column names) and runs".into()
+        }
+        "files.contacts.overlap" => "the dump's column of the overlap (m), a string".into(),
+        "files.contacts.normal_force" | "files.contacts.tangential_force" => {
+            "an array of 1 column name (the magnitude or a signed value) or 3 (x, y, z components), in N"
+                .into()
+        }
+        f if f.starts_with("files.contacts.runs") => "a table of run label = \"dump local file name\"".into(),
         f if f.starts_with("columns") => "a table per series column: source, unit, scale, sign".into(),
         f if f.starts_with("scalars") => "an array of tables with quantity, value, uncertainty".into(),
         _ => return None,
@@ -115,6 +125,9 @@ pub struct Files {
     /// Run label → file (relative to the folder); default `<label>.csv`.
     #[serde(default)]
     pub runs: BTreeMap<String, String>,
+    /// Each run's contacts at every sample (`dump local`), for what the code could not sum
+    /// contact by contact.
+    pub contacts: Option<contacts::ContactsMap>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -194,16 +207,30 @@ impl Submission {
                 ));
             }
         }
-        for (label, file) in &sub.files.runs {
+        let contact_files = sub.files.contacts.iter().flat_map(|c| {
+            c.runs
+                .iter()
+                .map(|(l, f)| (format!("files.contacts.runs.{l}"), f))
+        });
+        for (field, file) in sub
+            .files
+            .runs
+            .iter()
+            .map(|(l, f)| (format!("files.runs.{l}"), f))
+            .chain(contact_files)
+        {
             let plain = Path::new(file)
                 .components()
                 .all(|c| matches!(c, std::path::Component::Normal(_)));
             if !plain || file.is_empty() {
                 return Err(error(
                     &path,
-                    format!("field `files.runs.{label}`: `{file}` is not a file name inside the folder"),
+                    format!("field `{field}`: `{file}` is not a file name inside the folder"),
                 ));
             }
+        }
+        if let Some(c) = &sub.files.contacts {
+            c.check().map_err(|m| error(&path, m))?;
         }
         for (i, s) in sub.scalars.iter().enumerate() {
             if !s.value.is_finite() {
@@ -265,12 +292,24 @@ pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submiss
             ));
         }
     }
-    for label in sub.files.runs.keys() {
+    let contact_labels = sub
+        .files
+        .contacts
+        .iter()
+        .flat_map(|c| c.runs.keys())
+        .map(|l| ("files.contacts.runs", l));
+    for (field, label) in sub
+        .files
+        .runs
+        .keys()
+        .map(|l| ("files.runs", l))
+        .chain(contact_labels)
+    {
         if !expected.iter().any(|(l, _)| l == label) {
             return Err(error(
                 &sub_path,
                 format!(
-                    "field `files.runs.{label}`: case {} has no such run (its runs: {})",
+                    "field `{field}.{label}`: case {} has no such run (its runs: {})",
                     case_file.display(),
                     labels(&expected)
                 ),
@@ -293,6 +332,9 @@ pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submiss
         })?;
         let (mut series, mut derived) = map_table(&table, &targets, &sub, &path)?;
         finite(&series, &table, &path)?;
+        if let Some(file) = sub.files.contacts.as_ref().and_then(|c| c.runs.get(label)) {
+            derived.extend(derive_from_contacts(case, label, dir, file, &sub, &mut series)?);
+        }
         let abscissa = &targets[0].name;
         derived.extend(case.complete(label, &mut series).map_err(|m| error(&path, m))?);
         // `complete` only appends columns: the rows are still the file's.
@@ -352,7 +394,12 @@ fn refuse_strays(
     expected: &[(String, Params)],
     case_file: &Path,
 ) -> Result<(), GradeError> {
-    let wanted: Vec<PathBuf> = expected.iter().map(|(l, _)| sub.file_of(dir, l)).collect();
+    let contact_files = sub.files.contacts.iter().flat_map(|c| c.runs.values());
+    let wanted: Vec<PathBuf> = expected
+        .iter()
+        .map(|(l, _)| sub.file_of(dir, l))
+        .chain(contact_files.map(|f| dir.join(f)))
+        .collect();
     let entries = std::fs::read_dir(dir).map_err(|e| error(dir, e.to_string()))?;
     for entry in entries.flatten() {
         let path = entry.path();
@@ -373,6 +420,51 @@ fn refuse_strays(
         }
     }
     Ok(())
+}
+
+/// The columns the case derives from run `label`'s contacts file, appended where the series lacks
+/// them; returns what was derived. Snapshot k must be row k.
+fn derive_from_contacts(
+    case: &dyn Case,
+    label: &str,
+    dir: &Path,
+    file: &str,
+    sub: &Submission,
+    series: &mut Series,
+) -> Result<Vec<String>, GradeError> {
+    let path = dir.join(file);
+    if !path.is_file() {
+        return Err(error(
+            &path,
+            format!("missing: [files.contacts.runs] names it for run `{label}`"),
+        ));
+    }
+    let strip = |m: String| m.trim_start_matches(&format!("{}: ", path.display())).to_string();
+    let snapshots = contacts::read(&path).map_err(|m| error(&path, strip(m)))?;
+    if snapshots.len() != series.rows.len() {
+        return Err(error(
+            &path,
+            format!(
+                "{} snapshots, but the series of run `{label}` has {} rows: snapshot k must be row k (dump at the series' samples, the first included)",
+                snapshots.len(),
+                series.rows.len()
+            ),
+        ));
+    }
+    let map = sub.files.contacts.as_ref().expect("a contacts file has its map");
+    let sets = contacts::contact_sets(&snapshots, map).map_err(|m| error(&path, m))?;
+    let mut derived = Vec::new();
+    for (column, values, why) in case.contact_columns(label, &sets).map_err(|m| error(&path, m))? {
+        if series.index(&column.name).is_some() {
+            continue;
+        }
+        derived.push(format!("{} ({why}, from {file})", column.name));
+        series.columns.push(column);
+        for (row, v) in series.rows.iter_mut().zip(values) {
+            row.push(v);
+        }
+    }
+    Ok(derived)
 }
 
 /// The case's columns found in `table`, converted to the series' units; returns the names it

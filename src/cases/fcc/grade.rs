@@ -439,3 +439,54 @@ pub fn compare(spec: &FccSpec, codes: &[(String, Outcome)]) -> Vec<crate::report
     }
     figures
 }
+
+/// The elastic energy and the sliding fraction of run `label` from its contacts at each sample:
+/// Σ 0.4 |f_n| δ over the touching contacts (δ > 0; the Hertz energy, as our runs give it) and the
+/// fraction of them with |f_t| ≥ μ |f_n| (1 − 1e-9). That test is the cap as LIGGGHTS and LAMMPS
+/// hold it: a sliding contact's spring is rescaled to μ |F_n| exactly (LIGGGHTS' `ratio`), so
+/// |f_t| = μ |f_n| to round-off, while a stuck one of the undamped lattice (e = 1, no tangential
+/// dashpot) stays below. Where the case has a dashpot LIGGGHTS adds it beyond the cap below the
+/// cap (its rule, see the export's notes), and such a contact counts as sliding.
+pub fn contact_columns(
+    spec: &FccSpec,
+    label: &str,
+    contacts: &[crate::grade::contacts::ContactSet],
+) -> Result<Vec<(Column, Vec<f64>, String)>, String> {
+    let run = spec
+        .run_of(label)
+        .ok_or_else(|| format!("`{label}` is not a run of this case"))?;
+    let mu = run.mu;
+    let mut energy = Vec::with_capacity(contacts.len());
+    let mut fraction = Vec::with_capacity(contacts.len());
+    for set in contacts {
+        let (mut e, mut touching, mut sliding) = (0.0, 0usize, 0usize);
+        for ((&d, &n), &t) in set.overlap.iter().zip(&set.normal).zip(&set.tangential) {
+            if d <= 0.0 {
+                continue;
+            }
+            touching += 1;
+            e += 0.4 * n * d;
+            if t >= mu * n * (1.0 - 1e-9) {
+                sliding += 1;
+            }
+        }
+        energy.push(e);
+        fraction.push(if touching > 0 {
+            sliding as f64 / touching as f64
+        } else {
+            0.0
+        });
+    }
+    Ok(vec![
+        (
+            Column::new("elastic_energy", "J"),
+            energy,
+            "Σ 0.4 |f_n| δ over the touching contacts".into(),
+        ),
+        (
+            Column::new("sliding_fraction", "1"),
+            fraction,
+            format!("touching contacts with |f_t| ≥ μ |f_n| (1 − 1e-9), μ = {mu}, over all touching"),
+        ),
+    ])
+}

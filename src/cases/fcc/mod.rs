@@ -99,6 +99,14 @@ impl Case for FccSpec {
         grade::complete(self, label, series)
     }
 
+    fn contact_columns(
+        &self,
+        label: &str,
+        contacts: &[crate::grade::contacts::ContactSet],
+    ) -> Result<Vec<(Column, Vec<f64>, String)>, String> {
+        grade::contact_columns(self, label, contacts)
+    }
+
     fn compare_figures(&self, codes: &[(String, Outcome)]) -> Vec<crate::report::figure::Figure> {
         grade::compare(self, codes)
     }
