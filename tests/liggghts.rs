@@ -14,6 +14,8 @@ fn demverify() -> Command {
 
 const INCLINE: &str = "tests/fixtures/lammps-incline-short.toml";
 const FCC: &str = "tests/fixtures/lammps-fcc-small.toml";
+/// Plane strain and true triaxial at b = 0.1, 64 spheres (the LAMMPS test's).
+const FCC_MODES: &str = "tests/fixtures/fcc-modes-small.toml";
 /// Ke & Bray's disk for 0.2 s, sliding at 15° and rolling at 30°.
 const DISK: &str = "tests/fixtures/incline-disk-engines-short.toml";
 /// The same for 10° and 30°: at 10° the code's cap rule shows (see the README).
@@ -80,7 +82,7 @@ fn a_case_the_decks_cannot_run_is_refused_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     for (case, why) in [
         ("cases/fcc-walls-otsubo2016.toml", "walls-z"),
-        ("cases/fcc-truetriaxial-barreto2009.toml", "elastic one"),
+        ("cases/fcc-walls-odonovan2013.toml", "bounded"),
     ] {
         let out = dir.path().join("x");
         let o = common::export("liggghts", &[case], &out);
@@ -89,6 +91,122 @@ fn a_case_the_decks_cannot_run_is_refused_naming_it() {
         assert!(err.contains(case) && err.contains(why), "{err}");
         assert!(!out.exists(), "nothing written");
     }
+}
+
+#[test]
+fn plane_strain_and_true_triaxial_are_exported_with_their_servo_and_contacts() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("decks");
+    let o = common::export("liggghts", &[FCC_MODES], &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let folder = out.join("fcc-truetriaxial-small");
+    let ps = std::fs::read_to_string(folder.join("plane_strain_mu0p3.in")).unwrap();
+    // y held: out of fix deform, no kick, σxx alone servoed; the servo counts `step`.
+    assert!(
+        ps.contains("x variable v_dlx v_vlx z variable v_dlz v_vlz remap v\n"),
+        "{ps}"
+    );
+    assert!(ps.contains("variable ky atom 0.0\n") && ps.contains("variable e equal c_p[1]/${p0}-1\n"));
+    assert!(!ps.contains("elapsed>") && !ps.contains("elapsed<"));
+    let tt = std::fs::read_to_string(folder.join("true_triaxial_mu0p3_b0p1.in")).unwrap();
+    assert!(
+        tt.contains("variable ty equal ${p0}+1e-1*(c_p[3]-${p0})\n"),
+        "{tt}"
+    );
+    assert!(tt.contains("fix snap all ave/time 1 1 1 v_r v_e v_s v_ey\n"));
+    for d in [&ps, &tt] {
+        assert!(d.contains("compute pairs all pair/gran/local force_normal force_tangential delta\n"));
+        assert!(d.contains("dump contacts all local "));
+        // The dump is set up before the step-0 row, so that snapshot k is row k.
+        assert!(d.find("dump contacts").unwrap() < d.find("run 0\n").unwrap());
+        assert!(d.contains("variable kin atom 0.5*mass*((vx-v_wx*(x-v_cx))^2"));
+    }
+    let sub = std::fs::read_to_string(folder.join("submission.toml")).unwrap();
+    assert!(
+        sub.contains("[files.contacts]\noverlap = \"c_pairs[7]\"\n"),
+        "{sub}"
+    );
+    assert!(sub.contains("plane_strain_mu0p3 = \"plane_strain_mu0p3.contacts\"\n"));
+    assert!(sub.contains("[columns.kinetic_energy]"));
+}
+
+/// Plane strain and true triaxial at b = 0.1 and μ = 0.3, as the LAMMPS test runs them: every
+/// check passes, the plateau included (its sliding fraction from the dumped contacts), and the
+/// plane-strain run leaves the homogeneous path after its peak.
+#[test]
+fn liggghts_runs_the_plane_strain_and_true_triaxial_decks_and_they_pass() {
+    if !liggghts() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let r = common::run_engine_passing("liggghts", &[FCC_MODES], &out);
+    let checks = r["cases"][0]["checks"].as_array().unwrap();
+    let find = |quantity: &str, mode: &str| {
+        checks
+            .iter()
+            .find(|c| c["quantity"] == quantity && c["params"]["mode"] == mode)
+            .unwrap_or_else(|| panic!("no {quantity} for {mode}: {checks:?}"))
+    };
+    for mode in ["plane_strain", "true_triaxial"] {
+        for q in [
+            "peak_stress_ratio",
+            "peak_stress_ratio_exact",
+            "stress_ratio_path_exact",
+            "stress_strain_driven",
+            "servo_stress_error",
+            "plateau_deviation",
+        ] {
+            assert!(find(q, mode)["passed"] == true, "{q} {mode}");
+        }
+    }
+    find("intermediate_stress_ratio_exact", "plane_strain");
+    let b = find("b_at_peak", "true_triaxial")["simulated"].as_f64().unwrap();
+    assert!((b - 0.1).abs() < 1e-9, "{b}");
+    // The derived columns, as the graded series hold them (our layout, in data/).
+    let series = |run: &str| -> (Vec<String>, Vec<Vec<f64>>) {
+        let text =
+            std::fs::read_to_string(out.join(format!("data/fcc-truetriaxial-small/{run}.csv"))).unwrap();
+        let mut lines = text.lines();
+        let names = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|c| c.split(" [").next().unwrap().to_string())
+            .collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        (names, rows)
+    };
+    let column = |run: &str, name: &str| -> Vec<f64> {
+        let (names, rows) = series(run);
+        let c = names.iter().position(|n| n == name).unwrap();
+        rows.iter().map(|r| r[c]).collect()
+    };
+    // Eight of a sphere's ten touching contacts slide in plane strain, all twelve at b = 0.1.
+    let most = |run: &str| column(run, "sliding_fraction").into_iter().fold(0.0, f64::max);
+    assert!((most("plane_strain_mu0p3") - 0.8).abs() < 1e-12);
+    assert!((most("true_triaxial_mu0p3_b0p1") - 1.0).abs() < 1e-12);
+    // The plane-strain run leaves the homogeneous path after its peak (its kinetic energy jumps
+    // over 1e-9 of the elastic), the true-triaxial one does not.
+    let ratio = |run: &str| -> Vec<f64> {
+        let (ke, ue) = (column(run, "kinetic_energy"), column(run, "elastic_energy"));
+        ke.iter().zip(&ue).map(|(k, u)| k / u).collect()
+    };
+    let plane = ratio("plane_strain_mu0p3");
+    let left = plane.iter().position(|q| *q > 1e-9).expect("a bifurcation");
+    let peak = column("plane_strain_mu0p3", "stress_ratio");
+    let top = (0..peak.len())
+        .max_by(|&a, &b| peak[a].total_cmp(&peak[b]))
+        .unwrap();
+    assert!(
+        left > top && plane[..top].iter().all(|q| *q < 1e-15),
+        "{left} {top} {plane:?}"
+    );
+    assert!(ratio("true_triaxial_mu0p3_b0p1").iter().all(|q| *q < 1e-15));
+    let derived = r["cases"][0]["series"][0]["summary"]["derived"].to_string();
+    assert!(derived.contains("plane_strain_mu0p3.contacts"), "{derived}");
 }
 
 #[test]

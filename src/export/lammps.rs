@@ -593,7 +593,7 @@ pub fn cross_stiffness_ratio(spec: &FccSpec) -> f64 {
 
 /// The servo's lines: the lateral error(s), the rate(s) they decide and the axial ramp. x is held
 /// at p0 (with y, axisymmetric); in true triaxial y has its own loop on σyy = p0 + b (σzz − p0).
-fn servo_lines(spec: &FccSpec, run: &RunSpec, gain: f64, stiffness: f64, error: &str) -> String {
+pub(super) fn servo_lines(spec: &FccSpec, run: &RunSpec, gain: f64, stiffness: f64, error: &str) -> String {
     let p0 = spec.confining_stress;
     let mut s = format!(
         "# The servo. Its error e = sigma/p0 - 1 ({what}); the lateral strain per step u follows\n\

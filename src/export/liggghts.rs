@@ -27,6 +27,12 @@
 //!   cut into runs of one step (the settling) or one sample (the shear), each followed by the
 //!   check; the later ones `pre no`, since a setup would make `fix deform`'s variable lengths
 //!   changes from that run's cell, and the servo counts `step`, since `elapsed` restarts per run.
+//! - no variable can combine `compute pair/gran/local`'s columns contact by contact (and Debian's
+//!   LIGGGHTS has no Python), so the FCC decks dump the touching contacts' forces and overlaps at
+//!   every sample (`dump local`, step 0 included) and the grader derives the elastic energy and the
+//!   sliding fraction from them; the compute's columns come in its own order (force_normal,
+//!   force_tangential, delta) whatever the keywords' order, and `dump local` writes six digits
+//!   (`%g`) unless given a format.
 //!
 //! Not avoidable in a deck: LIGGGHTS tests the spring alone against μ Fn and, below the cap, adds
 //! the tangential dashpot unbounded, so spring plus dashpot can exceed μ Fn in the first steps of a
@@ -382,16 +388,42 @@ pub(super) fn incline(spec: &InclineSpec) -> Result<(Vec<Deck>, String), String>
     ))
 }
 
-/// The periodic FCC cell, axisymmetric, one deck per run; what the decks cannot run is refused
-/// first.
+/// The file of a run's contacts, dumped at every sample.
+pub fn contacts_file(label: &str) -> String {
+    format!("{label}.contacts")
+}
+
+/// `[files.contacts]`: the dump's columns (compute pair/gran/local's force_normal,
+/// force_tangential and delta, in that order) and each run's file.
+fn contacts_table(decks: &[Deck]) -> String {
+    let mut s = String::from(
+        "\n# Each run's touching contacts at every sample (dump local): the grader derives elastic_energy and\n\
+         # sliding_fraction from them.\n\
+         [files.contacts]\n\
+         overlap = \"c_pairs[7]\"\n\
+         normal_force = [\"c_pairs[1]\", \"c_pairs[2]\", \"c_pairs[3]\"]\n\
+         tangential_force = [\"c_pairs[4]\", \"c_pairs[5]\", \"c_pairs[6]\"]\n\n\
+         [files.contacts.runs]\n",
+    );
+    for deck in decks {
+        s.push_str(&format!("{} = \"{}\"\n", deck.label, contacts_file(&deck.label)));
+    }
+    s
+}
+
+/// The periodic FCC cell in each of the case's modes, one deck per run; what the decks cannot run
+/// is refused first.
 pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
-    super::periodic_axisymmetric_only(spec, "LIGGGHTS")?;
+    super::periodic_only(spec, "LIGGGHTS")?;
     if spec.restitution < 1.0 {
         restitution_ok(spec.restitution)?;
     }
     let decks = super::fcc_decks(spec, fcc_deck)?;
     let runs = super::series_files(&decks);
-    let columns = super::FCC_COLUMNS;
+    let columns: Vec<(&str, &str)> = super::FCC_COLUMNS
+        .into_iter()
+        .chain([super::FCC_ENERGY_COLUMNS[0]])
+        .collect();
     let (e_star, g_star) = lammps::moduli(spec.youngs_modulus, spec.poisson_ratio);
     let settings = [
         (
@@ -422,17 +454,18 @@ pub(super) fn fcc(spec: &FccSpec) -> Result<(Vec<Deck>, String), String> {
             format!("not in LIGGGHTS: the case's {} is left out (on the affine lattice the out-of-balance forces it acts on are round-off)", spec.local_damping),
         ),
     ];
-    Ok((
-        decks,
-        super::submission(
-            super::Engine::Liggghts,
-            VERSION,
-            &runs,
-            &columns,
-            &settings,
-            spec.timestep,
-        ),
-    ))
+    let mut submission = super::submission(
+        super::Engine::Liggghts,
+        VERSION,
+        &runs,
+        &columns,
+        &settings,
+        spec.timestep,
+    );
+    // After [files.runs], before the columns.
+    let at = submission.find("\n[columns.").unwrap_or(submission.len());
+    submission.insert_str(at, &contacts_table(&decks));
+    Ok((decks, submission))
 }
 
 fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> {
@@ -450,7 +483,7 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
     let ramp = run.ramp_steps(&spec);
     let p0 = spec.confining_stress;
     let restitution = spec.restitution.min(1.0);
-    let stiffness = lammps::lateral_stiffness(&spec, Mode::Axisymmetric);
+    let stiffness = lammps::lateral_stiffness(&spec, run.mode);
     let gain = lammps::SERVO_GAIN * p0 / stiffness;
     let settle = lammps::SETTLE_STEPS;
     let output = format!("{label}.txt");
@@ -467,9 +500,8 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
             num(p0)
         ),
     );
-    let title =
-        "# axial_strain sxx syy szz lx ly layer_spacing strain_rate_x strain_rate_y strain_rate_z servo_error_max";
-    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${h} ${rx} ${ry} ${rzp} ${emax}";
+    let title = "# axial_strain sxx syy szz lx ly layer_spacing strain_rate_x strain_rate_y strain_rate_z servo_error_max kinetic_energy";
+    let row = "${eps} ${sxx} ${syy} ${szz} ${lx} ${ly} ${h} ${rx} ${ry} ${rzp} ${emax} ${ke}";
     d.push_str(PREAMBLE);
     d.push_str(&format!(
         "variable p0 equal {p0}\n\
@@ -509,9 +541,11 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
          # temperature compute (it takes no NULL); `virial` leaves the kinetic part, which is not stress, out.\n\
          compute temp all temp\n\
          compute p all pressure temp virial\n\
-         # Overlaps, for the catch of an unstable run.\n\
-         compute pairs all pair/gran/local delta\n\
-         compute deepest all reduce max c_pairs[1]\n\
+         # The touching contacts: normal and tangential force on the first sphere (columns 1-3, 4-6) and the\n\
+         # overlap (7), in that order whatever the order of the keywords. The overlaps catch an unstable run;\n\
+         # the dump below writes all three for the grader.\n\
+         compute pairs all pair/gran/local force_normal force_tangential delta\n\
+         compute deepest all reduce max c_pairs[7]\n\
          # The case's own runs consolidate until every |sigma_ii/p0 - 1| stays under 1e-9 for 50 steps. This\n\
          # lattice starts in equilibrium; it is held at rest for {settle} steps and must stay within 1e-9 (above\n\
          # the critical step velocity Verlet amplifies the round-off and it does not: caught, as the case's).\n\
@@ -541,9 +575,16 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
          # LIGGGHTS' fix print writes no row at step 0, which the strain-driven replay starts from: a run\n\
          # of no steps computes the stresses, and the row is printed with the rates that are zero before\n\
          # the shear (the fix defined after it appends; one opened before would write over the row).\n\
+         # The contacts at every sample, step 0 included, so that snapshot k is the series' row k (a dump\n\
+         # writes once per step, however many runs start there). The grader derives the elastic energy\n\
+         # (sum of 0.4 |f_n| delta) and the sliding fraction from them; every digit, since the cap test is\n\
+         # to 1e-9 (dump local writes %g, six digits, unless told).\n\
+         dump contacts all local {every} {contacts} c_pairs[1] c_pairs[2] c_pairs[3] c_pairs[4] c_pairs[5] c_pairs[6] c_pairs[7]\n\
+         dump_modify contacts format \"%.17g %.17g %.17g %.17g %.17g %.17g %.17g\"\n\
          run 0\n\
          print \"{title}\" file {output} screen no\n\
-         print \"${{eps}} ${{sxx}} ${{syy}} ${{szz}} ${{lx}} ${{ly}} ${{h}} 0 0 0 0\" append {output} screen no\n",
+         print \"${{eps}} ${{sxx}} ${{syy}} ${{szz}} ${{lx}} ${{ly}} ${{h}} 0 0 0 0 0\" append {output} screen no\n",
+        contacts = contacts_file(label),
         a = num(spacing),
         delta = num(delta),
         c = num(std::f64::consts::SQRT_2),
@@ -558,19 +599,49 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
         title = title,
         output = output,
     ));
+    let axisymmetric = run.mode == Mode::Axisymmetric;
+    let (error, bound) = if axisymmetric {
+        (
+            "(c_p[1]+c_p[2])/(2*${p0})-1",
+            "(abs(c_p[1]/${p0}-1)/1e-3)^32+(abs(c_p[2]/${p0}-1)/1e-3)^32",
+        )
+    } else {
+        ("c_p[1]/${p0}-1", "(abs(c_p[1]/${p0}-1)/1e-3)^32")
+    };
+    // The LAMMPS deck's servo, counting `step` (reset to 0 above) where LAMMPS counts `elapsed`,
+    // which restarts with every one of these runs of one sample.
+    d.push_str(
+        &lammps::servo_lines(&spec, run, gain, stiffness, error)
+            .replace("elapsed", "step")
+            .replace(
+                "fix ave/time of one step.\n",
+                "fix ave/time of one step. `step` counts the shear's steps: the run is cut into runs of one\n\
+                 # sample each, and `elapsed` would restart with every one.\n",
+            ),
+    );
+    // The y axis: with x (axisymmetric), fixed (plane strain), or its own servo on b.
+    let (ky, ry, ydeform, ay) = match run.mode {
+        Mode::Axisymmetric => (
+            "mass*v_dr/dt*(y-v_cy)",
+            "f_snap[1]",
+            "y variable v_dly v_vly ",
+            "0.5*(f_snap[1]+v_r)",
+        ),
+        Mode::PlaneStrain => ("0.0", "0.0", "", "0.0"),
+        Mode::TrueTriaxial => (
+            "mass*v_dsy/dt*(y-v_cy)",
+            "f_snap[3]",
+            "y variable v_dly v_vly ",
+            "0.5*(f_snap[3]+v_s)",
+        ),
+    };
+    let snap = if run.mode == Mode::TrueTriaxial {
+        "v_r v_e v_s v_ey"
+    } else {
+        "v_r v_e"
+    };
     d.push_str(&format!(
-        "# The servo. Its error e = sigma/p0 - 1 (the mean of sxx and syy; x and y strain alike); the lateral\n\
-         # strain per step u follows u_n = u_(n-1) + g/K' (e_n + (e_n - e_(n-1))), K' = {kp} the isotropic\n\
-         # lattice's lateral stiffness over p0 and g = {g} (a step of a linear lattice's Newton correction,\n\
-         # stable while the true stiffness stays under 4/(3g) of K'). Its memory, u and e of the last step, is a\n\
-         # fix ave/time of one step. `step` counts the shear's steps (reset to 0 above): the run is cut into\n\
-         # runs of one sample each, and `elapsed` would restart with every one.\n\
-         variable e equal (c_p[1]+c_p[2])/(2*${{p0}})-1\n\
-         variable r equal (step>0)*(f_snap[1]+{gain}*(2*v_e-f_snap[2])/dt)\n\
-         # The axial true strain rate ramps up over the first {ramp} steps, as in the case's own runs.\n\
-         variable rz equal -${{rate}}*((step<${{ramp}})*step/${{ramp}}+(step>=${{ramp}}))\n\
-         variable rzp equal -${{rate}}*((step-1<${{ramp}})*(step>0)*(step-1)/${{ramp}}+(step-1>=${{ramp}}))\n\
-         # remap v keeps the spheres' velocities about the affine field, which they must carry: they start\n\
+        "# remap v keeps the spheres' velocities about the affine field, which they must carry: they start\n\
          # at rest and every change of a rate is given to them as a kick m (r_n - r_(n-1)) (x - c)/dt at the\n\
          # step that decides it (post_force, before the drift it governs). remap x, the obvious choice,\n\
          # moves them with the cell instead, so their tangential springs never see the deformation and the\n\
@@ -578,32 +649,44 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
          variable dr equal (step>0)*(v_r-f_snap[1])\n\
          variable drz equal v_rz-v_rzp\n\
          variable kx atom mass*v_dr/dt*(x-v_cx)\n\
-         variable ky atom mass*v_dr/dt*(y-v_cy)\n\
+         variable ky atom {ky}\n\
          variable kz atom mass*v_drz/dt*(z-v_cz)\n\
          fix kick all addforce v_kx v_ky v_kz\n\
          # An upper bound of the largest |sigma/p0 - 1| since the last sample: the 32-norm over the interval's\n\
-         # steps (at most (2 x {every} steps)^(1/32) = {over:.3} times the largest).\n\
-         variable e32 equal (abs(c_p[1]/${{p0}}-1)/1e-3)^32+(abs(c_p[2]/${{p0}}-1)/1e-3)^32\n\
+         # steps (at most ({every} steps)^(1/32) = {over:.3} times the largest).\n\
+         variable e32 equal {bound}\n\
          fix emax all ave/time 1 {every} {every} v_e32\n\
          variable rx equal f_snap[1]\n\
-         variable ry equal f_snap[1]\n\
+         variable ry equal {ry}\n\
          variable emax equal 1e-3*({every}*f_emax)^(1/32)\n\
+         # The kinetic energy the judge reads to stop where the lattice leaves the homogeneous path (above\n\
+         # 1e-9 of the elastic): that of the motion about the affine field, as the case's own runs give it.\n\
+         # At the output the velocities have taken half of this step's kick, so the field's rate is the mean\n\
+         # of the last step's and this one's. The elastic energy and the sliding fraction need the contacts\n\
+         # one by one, which no LIGGGHTS variable can combine: the contacts are dumped below and the grader\n\
+         # derives both from them.\n\
+         variable wx equal 0.5*(f_snap[1]+v_r)\n\
+         variable wy equal {ay}\n\
+         variable wz equal 0.5*(v_rz+v_rzp)\n\
+         variable kin atom 0.5*mass*((vx-v_wx*(x-v_cx))^2+(vy-v_wy*(y-v_cy))^2+(vz-v_wz*(z-v_cz))^2)\n\
+         compute kin all reduce sum v_kin\n\
+         variable ke equal c_kin\n\
          fix out all print {every} \"{row}\" append {output} screen no\n\
-         fix snap all ave/time 1 1 1 v_r v_e\n\
+         fix snap all ave/time 1 1 1 {snap}\n\
          # The cell for the next step, from the rates just decided: the spheres drift by u (x - c) in it.\n\
          # fix deform's variable lengths are changes from the cell it had when it was defined: every run\n\
          # after the first is `pre no`, so that it is not set up anew (a setup would take the cell of that\n\
          # run's start).\n\
          variable dlx equal lx*(1+f_snap[1]*dt)-${{lx0}}\n\
          variable vlx equal f_snap[1]*lx\n\
-         variable dly equal ly*(1+f_snap[1]*dt)-${{ly0}}\n\
-         variable vly equal f_snap[1]*ly\n\
+         variable dly equal ly*(1+{ry}*dt)-${{ly0}}\n\
+         variable vly equal {ry}*ly\n\
          variable dlz equal lz*(1+v_rz*dt)-${{lz0}}\n\
          variable vlz equal v_rz*lz\n\
-         fix cell all deform 1 x variable v_dlx v_vlx y variable v_dly v_vly z variable v_dlz v_vlz remap v\n\
+         fix cell all deform 1 x variable v_dlx v_vlx {ydeform}z variable v_dlz v_vlz remap v\n\
          # Caught unstable, as the case's own runs: an overlap beyond 5 % of the radius or a cell length off\n\
          # by half, checked at every sample (LIGGGHTS has no fix halt).\n\
-         variable lost equal (c_deepest>{limit})||(abs(lx/${{lx0}}-1)>0.5)||(abs(lz/${{lz0}}-1)>0.5)\n\
+         variable lost equal (c_deepest>{limit})||(abs(lx/${{lx0}}-1)>0.5)||(abs(ly/${{ly0}}-1)>0.5)||(abs(lz/${{lz0}}-1)>0.5)\n\
          thermo_style custom step v_eps v_e f_p[3] v_lost\n\
          thermo {every}\n\
          run {every}\n\
@@ -620,10 +703,7 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
          print \"{title}\" file {output} screen no\n\
          print \"stopped at step $(step): caught unstable\"\n\
          label done\n",
-        kp = num(stiffness / p0),
-        g = lammps::SERVO_GAIN,
-        gain = num(gain),
-        over = (every as f64 * 2.0).powf(1.0 / 32.0),
+        over = (every as f64 * if axisymmetric { 2.0 } else { 1.0 }).powf(1.0 / 32.0),
         limit = num(0.05 * spec.radius()),
         chunks = steps / every - 1,
     ));

@@ -9,7 +9,7 @@ pub mod yade;
 
 use std::path::PathBuf;
 
-use crate::cases::fcc::{Boundary, FccSpec, Mode, RunSpec};
+use crate::cases::fcc::{Boundary, FccSpec, RunSpec};
 use crate::cases::incline::InclineSpec;
 use crate::cases::CaseFile;
 
@@ -262,22 +262,6 @@ pub fn periodic_only(spec: &FccSpec, code: &str) -> Result<(), String> {
         };
         return Err(format!(
             "boundary = \"{name}\": the {code} decks are written for the periodic cell only"
-        ));
-    }
-    Ok(())
-}
-
-/// Why the LIGGGHTS decks run the axisymmetric mode only: the other two need the energies that end
-/// the homogeneous path, and LIGGGHTS cannot give the elastic one.
-pub fn periodic_axisymmetric_only(spec: &FccSpec, code: &str) -> Result<(), String> {
-    periodic_only(spec, code)?;
-    if let Some(m) = spec.modes.iter().find(|m| **m != Mode::Axisymmetric) {
-        // Measured on a 64-sphere cell at μ = 0.3 in LAMMPS before its decks wrote the energies:
-        // the plane-strain peak is exact to 1.3e-8, but past it the path and strain-driven checks
-        // fail by 7e-3 and 5e-2, judged where our runs' energies end them.
-        return Err(format!(
-            "mode {}: the judge needs the kinetic and elastic energies to stop where the lattice leaves the homogeneous path after the peak (plane strain, true triaxial), and the {code} decks cannot write the elastic one: pair gran reports no energy, and compute pair/gran/local's columns can only be summed, while Σ 0.4 f_n δ needs |f_n| contact by contact (the LAMMPS decks run this mode)",
-            m.name()
         ));
     }
     Ok(())
