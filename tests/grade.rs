@@ -546,4 +546,12 @@ fn contacts_dumped_at_the_samples_give_the_energy_and_the_sliding_fraction() {
     }
     std::fs::write(&path, &sub).unwrap();
     assert!(grade_dir(case.as_ref(), dir.path()).is_ok());
+    // A run that stopped (a header without rows) needs no contacts: its code may have stopped
+    // before the dump began.
+    std::fs::remove_file(&file).unwrap();
+    let series = dir.path().join(format!("{label}.csv"));
+    let text = std::fs::read_to_string(&series).unwrap();
+    std::fs::write(&series, text.lines().next().unwrap()).unwrap();
+    let (_, stopped) = grade::outcome(case.as_ref(), Path::new(fixture), dir.path()).unwrap();
+    assert!(stopped.runs[0].series.rows.is_empty());
 }

@@ -332,7 +332,10 @@ pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submiss
         })?;
         let (mut series, mut derived) = map_table(&table, &targets, &sub, &path)?;
         finite(&series, &table, &path)?;
-        if let Some(file) = sub.files.contacts.as_ref().and_then(|c| c.runs.get(label)) {
+        // A run that stopped (a header without rows) has no samples to match, and its code may
+        // have stopped before the dump began.
+        let contacts = sub.files.contacts.as_ref().and_then(|c| c.runs.get(label));
+        if let Some(file) = contacts.filter(|_| !series.rows.is_empty()) {
             derived.extend(derive_from_contacts(case, label, dir, file, &sub, &mut series)?);
         }
         let abscissa = &targets[0].name;
