@@ -615,8 +615,9 @@ fn fcc_deck(case: &FccSpec, run: &RunSpec, label: &str) -> Result<Deck, String> 
             .replace("elapsed", "step")
             .replace(
                 "fix ave/time of one step.\n",
-                "fix ave/time of one step. `step` counts the shear's steps: the run is cut into runs of one\n\
-                 # sample each, and `elapsed` would restart with every one.\n",
+                "fix ave/time of one step.\n\
+                 # `step` counts the shear's steps (reset to 0 above): the run is cut into runs of one sample\n\
+                 # each, and `elapsed` would restart with every one.\n",
             ),
     );
     // The y axis: with x (axisymmetric), fixed (plane strain), or its own servo on b.

@@ -445,7 +445,8 @@ pub fn compare(spec: &FccSpec, codes: &[(String, Outcome)]) -> Vec<crate::report
 /// fraction of them with |f_t| ≥ μ |f_n| (1 − 1e-9). That test is the cap as LIGGGHTS and LAMMPS
 /// hold it: a sliding contact's spring is rescaled to μ |F_n| exactly (LIGGGHTS' `ratio`), so
 /// |f_t| = μ |f_n| to round-off, while a stuck one of the undamped lattice (e = 1, no tangential
-/// dashpot) stays below. Where the case has a dashpot LIGGGHTS adds it beyond the cap below the
+/// dashpot) stays below (LIGGGHTS' 64-sphere plane-strain run: sliding ones 1 to 1.3e-15, the
+/// nearest stuck one 1.5e-4 below). Where the case has a dashpot LIGGGHTS adds it beyond the cap below the
 /// cap (its rule, see the export's notes), and such a contact counts as sliding.
 pub fn contact_columns(
     spec: &FccSpec,
