@@ -279,7 +279,7 @@ pub fn grade(
         }
     };
     let head = case_head(&file);
-    let (result, outcome) = match file.spec.judge(&outcome) {
+    let (result, outcome) = match crate::grade::judge(file.spec.as_ref(), &submission, &outcome) {
         Ok(checks) => (CaseResult::from_outcome(head, &outcome, checks), Some(outcome)),
         Err(e) => (CaseResult::from_error(head, e), None),
     };
@@ -884,8 +884,9 @@ pub fn run_engine(
         };
         let (result, outcome) = match graded {
             Ok((submission, outcome)) => {
+                let judged = crate::grade::judge(file.spec.as_ref(), &submission, &outcome);
                 code.get_or_insert(submission.code);
-                match file.spec.judge(&outcome) {
+                match judged {
                     Ok(checks) => (CaseResult::from_outcome(head, &outcome, checks), Some(outcome)),
                     Err(e) => (CaseResult::from_error(head, e), None),
                 }
@@ -929,6 +930,7 @@ pub fn run_engine(
         name: engine.code_name().into(),
         version: version.clone(),
         settings: Default::default(),
+        law: None,
     });
     finish(claim, out, produced, command, Some(code), extra)
 }

@@ -470,15 +470,15 @@ fn rejudge(registry: &Registry, files: &BTreeMap<String, Vec<u8>>, results: &Val
             }
         };
         let data = dir.path().join("data").join(id);
-        let outcome = match crate::grade::outcome(spec.as_ref(), Path::new(&case_name), &data) {
-            Ok((_, o)) => o,
+        let (submission, outcome) = match crate::grade::outcome(spec.as_ref(), Path::new(&case_name), &data) {
+            Ok(x) => x,
             Err(e) => {
                 let shown = e.to_string().replace(&format!("{}/", dir.path().display()), "");
                 problems.push(shown);
                 continue;
             }
         };
-        let checks = match spec.judge(&outcome) {
+        let checks = match crate::grade::judge(spec.as_ref(), &submission, &outcome) {
             Ok(c) => c,
             Err(e) => {
                 problems.push(format!("data/{id}: {e}"));

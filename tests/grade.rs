@@ -555,3 +555,64 @@ fn contacts_dumped_at_the_samples_give_the_energy_and_the_sliding_fraction() {
     let (_, stopped) = grade::outcome(case.as_ref(), Path::new(fixture), dir.path()).unwrap();
     assert!(stopped.runs[0].series.rows.is_empty());
 }
+
+/// Our own series with `[law]` appended to their submission.toml, graded as `grade` does.
+fn grade_declaring(case: &dyn Case, outcome: &Outcome, law: &str) -> Result<Vec<Check>, String> {
+    let dir = tempfile::tempdir().unwrap();
+    write_own(dir.path(), outcome);
+    let path = dir.path().join(grade::SUBMISSION);
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, format!("{text}\n[law]\n{law}\n")).unwrap();
+    let (sub, graded) =
+        grade::outcome(case, Path::new("case.toml"), dir.path()).map_err(|e| e.to_string())?;
+    grade::judge(case, &sub, &graded)
+}
+
+#[test]
+fn a_declared_tangential_spring_is_what_the_fcc_references_integrate() {
+    // Our engine's spring is the total one: declared incremental, the exact path and the
+    // strain-driven replay part from it before the peak (contacts stuck while their overlaps
+    // grow) and those two checks fail; the peak, where every contact slides, still passes.
+    let (case, outcome, checks) = run("tests/fixtures/yade-fcc-small.toml");
+    assert!(checks.iter().all(|c| c.passed), "{}", as_json(&checks));
+    let total = grade_declaring(case.as_ref(), &outcome, "tangential_spring = \"total\"").unwrap();
+    assert_eq!(as_json(&total), as_json(&checks));
+    let incremental =
+        grade_declaring(case.as_ref(), &outcome, "tangential_spring = \"incremental\"").unwrap();
+    let failed: Vec<&str> = incremental
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| c.quantity.as_str())
+        .collect();
+    assert_eq!(
+        failed,
+        ["stress_ratio_path_exact", "stress_strain_driven"],
+        "{}",
+        as_json(&incremental)
+    );
+    let path = incremental
+        .iter()
+        .find(|c| c.quantity == "stress_ratio_path_exact")
+        .unwrap();
+    assert!(path.abs_error > 1e2 * path.tolerance, "{}", as_json(&incremental));
+}
+
+#[test]
+fn a_tangential_spring_is_refused_where_no_reference_takes_it_or_misspelt() {
+    let (case, outcome, _) = run("cases/impact-chung-ooi2011.toml");
+    let e = grade_declaring(case.as_ref(), &outcome, "tangential_spring = \"incremental\"").unwrap_err();
+    assert!(
+        e.contains("law.tangential_spring") && e.contains("impact") && e.contains(grade::SUBMISSION),
+        "{e}"
+    );
+    let e = grade_declaring(case.as_ref(), &outcome, "tangential_spring = \"linear\"").unwrap_err();
+    assert!(
+        e.contains("tangential_spring") && e.contains("incremental"),
+        "{e}"
+    );
+    // The incline's body keeps its static overlap: either spring, the same verdicts.
+    let (case, outcome, checks) = run("cases/incline-sphere-artigaut2019.toml");
+    let incremental =
+        grade_declaring(case.as_ref(), &outcome, "tangential_spring = \"incremental\"").unwrap();
+    assert_eq!(as_json(&incremental), as_json(&checks));
+}

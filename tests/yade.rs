@@ -134,62 +134,72 @@ fn yade_s_cap_rule_puts_the_disk_s_spin_high_at_10_degrees() {
     common::assert_spring_only_cap_at_10_degrees("yade", DISK_10, "YADE");
 }
 
-/// Runs `case` in YADE and checks that its peak and servo checks pass and its path and
-/// strain-driven ones fail (YADE's incremental tangential spring, see the README), for every run
-/// of `mode`: the results' checks and the folder of the report.
-fn yade_fcc_peaks_exact_paths_off(case: &str, modes: &[&str]) -> (Vec<serde_json::Value>, tempfile::TempDir) {
+/// Runs `case` in YADE and checks that every check passes, the path and strain-driven ones
+/// against the incremental tangential spring the exported submission declares; then grades the
+/// same files as if YADE's spring were the case's total one, where those two checks fail for
+/// every run of `modes` and only they (the check can tell the laws apart). Returns the results'
+/// checks and the folder of the report.
+fn yade_fcc_passes_on_its_own_spring(
+    case: &str,
+    case_id: &str,
+    modes: &[&str],
+) -> (Vec<serde_json::Value>, tempfile::TempDir) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
-    let (code, text) = common::run_engine("yade", &[case], &out);
-    let r = results(&out);
+    let r = common::run_engine_passing("yade", &[case], &out);
     let checks = r["cases"][0]["checks"].as_array().unwrap().clone();
-    let passed = |q: &str, mode: &str| {
-        checks
-            .iter()
-            .find(|c| c["quantity"] == q && c["params"]["mode"] == mode)
-            .unwrap_or_else(|| panic!("no {q} for {mode}: {text}"))["passed"]
-            == true
-    };
+    let results_dir = out.join("yade").join(case_id);
+    let submission = results_dir.join("submission.toml");
+    let text = std::fs::read_to_string(&submission).unwrap();
+    assert!(text.contains("tangential_spring = \"incremental\""), "{text}");
+    std::fs::write(
+        &submission,
+        text.replace(
+            "tangential_spring = \"incremental\"",
+            "tangential_spring = \"total\"",
+        ),
+    )
+    .unwrap();
+    let regraded = dir.path().join("total");
+    let o = demverify()
+        .arg("grade")
+        .arg(case)
+        .arg(&results_dir)
+        .arg("--out")
+        .arg(&regraded)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let total = results(&regraded);
+    let total_checks = total["cases"][0]["checks"].as_array().unwrap();
+    let path_checks = ["stress_ratio_path_exact", "stress_strain_driven"];
     for &mode in modes {
-        for q in [
-            "peak_stress_ratio",
-            "peak_stress_ratio_corrected",
-            "peak_stress_ratio_exact",
-            "servo_stress_error",
-        ] {
-            assert!(passed(q, mode), "{q} ({mode}): {text}");
-        }
-        for q in ["stress_ratio_path_exact", "stress_strain_driven"] {
-            assert!(
-                !passed(q, mode),
-                "{q} ({mode}) passes now: the README's YADE section is out of date"
+        for q in path_checks {
+            let c = total_checks
+                .iter()
+                .find(|c| c["quantity"] == q && c["params"]["mode"] == mode)
+                .unwrap_or_else(|| panic!("no {q} for {mode}"));
+            assert_eq!(
+                c["passed"], false,
+                "{q} ({mode}) passes with the total spring: {c}"
             );
         }
     }
-    let failed: Vec<&str> = checks
+    assert!(total_checks
         .iter()
         .filter(|c| c["passed"] != true)
-        .map(|c| c["quantity"].as_str().unwrap())
-        .collect();
-    assert!(
-        failed
-            .iter()
-            .all(|q| ["stress_ratio_path_exact", "stress_strain_driven"].contains(q)),
-        "{failed:?}"
-    );
-    assert_eq!(code, Some(1), "{text}");
+        .all(|c| path_checks.contains(&c["quantity"].as_str().unwrap())));
     (checks, dir)
 }
 
-/// The FCC cell in YADE: its peak is the exact one and the servo holds p0, but YADE's incremental
-/// tangential spring leaves the path before the peak off the case's (see the README): those two
-/// checks fail, and only those.
+/// The FCC cell in YADE: its peak is the exact one, the servo holds p0 and the path before the
+/// peak is the exact one of YADE's incremental tangential spring (see the README).
 #[test]
 fn yade_runs_the_exported_fcc_cell_to_the_exact_peak() {
     if !yade() {
         return;
     }
-    let (_, dir) = yade_fcc_peaks_exact_paths_off(FCC, &["axisymmetric"]);
+    let (_, dir) = yade_fcc_passes_on_its_own_spring(FCC, "fcc-triaxial-small", &["axisymmetric"]);
     assert!(dir
         .path()
         .join("report/yade/fcc-triaxial-small/axisymmetric_mu0p3.csv")
@@ -204,7 +214,11 @@ fn yade_runs_the_plane_strain_and_true_triaxial_scripts_to_the_exact_peak() {
     if !yade() {
         return;
     }
-    let (checks, dir) = yade_fcc_peaks_exact_paths_off(FCC_MODES, &["plane_strain", "true_triaxial"]);
+    let (checks, dir) = yade_fcc_passes_on_its_own_spring(
+        FCC_MODES,
+        "fcc-truetriaxial-small",
+        &["plane_strain", "true_triaxial"],
+    );
     let find = |quantity: &str, mode: &str| {
         checks
             .iter()

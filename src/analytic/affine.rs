@@ -7,10 +7,35 @@
 //! Written from the formulas, sharing no code with the engine it checks. Compression positive;
 //! the axial strain is ε = 1 − h/h0 (h the layer spacing).
 
+/// How a code's tangential spring carries its force as the overlap changes. Both turn with the
+/// contact and are capped at μ Fn with the spring alone holding the capped force; they part only
+/// where a stuck contact's overlap changes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TangentialSpring {
+    /// F = −kt(δ) ξ, the current stiffness times the whole displacement (LIGGGHTS, LAMMPS'
+    /// `tangential mindlin`, demverify's engine).
+    #[default]
+    Total,
+    /// ΔF = −kt(δ) Δu, the current stiffness times each increment, added to the force carried
+    /// (YADE's `Law2_ScGeom_MindlinPhys_Mindlin`, Mindlin's tangent law without slip).
+    Incremental,
+}
+
+impl TangentialSpring {
+    /// How a report states the law.
+    pub fn formula(self) -> &'static str {
+        match self {
+            TangentialSpring::Total => "total: F = −kt(δ) ξ",
+            TangentialSpring::Incremental => "incremental: ΔF = −kt(δ) Δu",
+        }
+    }
+}
+
 /// The contact law of the lattice: simplified Hertz–Mindlin between equal spheres, Fn =
-/// 4/3 E* √R* δ^(3/2), kt = 8 G* √(R* δ) acting on the total tangential displacement (turned with
-/// the contact, capped at μ Fn with the spring alone holding the capped force), and the viscous
-/// terms −2√(5/6) β √(S m*) v at the affine relative velocity.
+/// 4/3 E* √R* δ^(3/2), kt = 8 G* √(R* δ) acting on the tangential displacement as `spring` says
+/// (turned with the contact, capped at μ Fn with the spring alone holding the capped force), and
+/// the viscous terms −2√(5/6) β √(S m*) v at the affine relative velocity.
 #[derive(Clone, Copy, Debug)]
 pub struct Lattice {
     pub diameter: f64,
@@ -21,6 +46,7 @@ pub struct Lattice {
     /// Mass of one sphere (kg).
     pub mass: f64,
     pub friction: f64,
+    pub spring: TangentialSpring,
 }
 
 /// The six contacts of a sphere in lattice coordinates: the branch is diag(a_x, a_y, h) u.
@@ -34,7 +60,8 @@ const BRANCHES: [[f64; 3]; 6] = [
 ];
 
 /// The lattice at one instant: in-layer spacings, layer spacing, and each contact's tangential
-/// displacement (of the sphere at +l relative to the one at the origin).
+/// history: its displacement (of the sphere at +l relative to the one at the origin) with the
+/// total spring, the elastic force on the sphere at +l with the incremental one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct State {
     pub spacing: [f64; 3],
@@ -128,14 +155,23 @@ impl Lattice {
             if after > 0.0 {
                 turned = turned.map(|t| t * before / after);
             }
-            let spring = [turned[0] + slip[0], turned[1] + slip[1], turned[2] + slip[2]];
+            // The spring's force and what it keeps: the displacement, or the force itself.
+            let (elastic, mut held) = match self.spring {
+                TangentialSpring::Total => {
+                    let spring = [turned[0] + slip[0], turned[1] + slip[1], turned[2] + slip[2]];
+                    (spring.map(|s| -kt * s), spring)
+                }
+                TangentialSpring::Incremental => {
+                    let force = [0, 1, 2].map(|k| turned[k] - kt * slip[k]);
+                    (force, force)
+                }
+            };
             let mut force = [0.0; 3];
             for k in 0..3 {
-                force[k] = -(kt * spring[k] + gt * vt[k]);
+                force[k] = elastic[k] - gt * vt[k];
             }
             let magnitude = dot(force, force).sqrt();
             let cap = self.friction * normal;
-            let mut held = spring;
             if magnitude > cap {
                 sliding += 1;
                 // atan2(|f × s|, −f · s): accurate at small angles, where acos is not.
@@ -152,7 +188,10 @@ impl Lattice {
                 for k in 0..3 {
                     force[k] *= scale;
                     // The spring alone then holds the capped force.
-                    held[k] = -force[k] / kt;
+                    held[k] = match self.spring {
+                        TangentialSpring::Total => -force[k] / kt,
+                        TangentialSpring::Incremental => force[k],
+                    };
                 }
             }
             next.history[c] = held;
@@ -205,10 +244,14 @@ pub fn stress_path(
     strain: f64,
     increment: f64,
 ) -> Result<Vec<PathPoint>, String> {
-    stress_path_until(lattice, p0, conditions, rate, strain, increment, f64::INFINITY)
+    stress_path_until(lattice, p0, conditions, rate, strain, increment, 0, f64::INFINITY)
 }
 
 /// `stress_path`'s increments, stopped after the first point beyond the axial strain `until`.
+/// With `ramp` > 0 the increments rise as a run's loading does, the k-th (from 1) being
+/// `increment` × min(k / ramp, 1), up to beyond `strain`: an incremental spring's path depends
+/// on the steps it took (at first order), and a run's first steps are the ramp's.
+#[allow(clippy::too_many_arguments)]
 pub fn stress_path_until(
     lattice: &Lattice,
     p0: f64,
@@ -216,12 +259,24 @@ pub fn stress_path_until(
     rate: f64,
     strain: f64,
     increment: f64,
+    ramp: usize,
     until: f64,
 ) -> Result<Vec<PathPoint>, String> {
     let start = lattice.isotropic(p0);
     let (_, first) = lattice.advance(&start, start.spacing, [0.0; 3]);
     let h0 = start.spacing[2];
     let steps = (strain / increment).ceil() as usize;
+    let strains: Vec<f64> = if ramp == 0 {
+        (1..=steps).map(|i| strain * i as f64 / steps as f64).collect()
+    } else {
+        let mut v = Vec::new();
+        let mut e = 0.0;
+        while e < strain {
+            e += increment * ((v.len() + 1) as f64 / ramp as f64).min(1.0);
+            v.push(e);
+        }
+        v
+    };
     let mut path = vec![PathPoint {
         axial_strain: 0.0,
         state: start,
@@ -233,10 +288,16 @@ pub fn stress_path_until(
     let mut jacobian: Option<[[f64; 2]; 2]> = None;
     // What the spacings resolve of the stress: σ ∝ δ^(3/2), δ = d − l.
     let resolution = 16.0 * f64::EPSILON * lattice.diameter / (lattice.diameter - start.spacing[0]);
-    for i in 1..=steps {
-        let eps = strain * i as f64 / steps as f64;
+    let mut last = 0.0;
+    for &eps in &strains {
+        let step = if ramp == 0 {
+            strain / steps as f64
+        } else {
+            eps - last
+        };
+        last = eps;
         let dt = if rate.is_finite() {
-            (strain / steps as f64) / rate
+            step / rate
         } else {
             f64::INFINITY
         };
@@ -355,8 +416,25 @@ pub fn strain_path(
     for i in 1..n {
         let (a, b) = (spacings[i - 1], spacings[i]);
         let (ra, rb) = (rates[i - 1], rates[i]);
-        // Four samples around the interval [i − 1, i], shifted inward at the ends.
-        let lo = (i as isize - 2).clamp(0, n.saturating_sub(4) as isize) as usize;
+        // Four samples around the interval [i − 1, i], shifted inward at the ends. With the
+        // incremental spring, shifted by one where that stencil's third difference is far the
+        // smaller: a kink in the lateral path (the servo's answer to the onset of sliding) bends
+        // a cubic through it, and that spring's stuck force depends on the path, not only on its
+        // ends. The total spring's stuck force does not, and where its contacts slide the centred
+        // cubic follows the friction's turn better (Barreto's b = 0.1, μ = 0.1 run: 7.5e-5 of p0
+        // with the shifted stencils, beyond its 5.6e-5 bound).
+        let centred = (i as isize - 2).clamp(0, n.saturating_sub(4) as isize) as usize;
+        let shifts = match lattice.spring {
+            TangentialSpring::Total => vec![],
+            TangentialSpring::Incremental => vec![centred.saturating_sub(1), centred + 1],
+        };
+        let lo = shifts
+            .into_iter()
+            .filter(|&lo| lo < i && lo + 3 >= i && lo + 4 <= n && lo != centred)
+            .map(|lo| (third_difference(&spacings[lo..lo + 4]), lo))
+            .filter(|&(d, _)| 4.0 * d < third_difference(&spacings[centred..(centred + 4).min(n)]))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(centred, |(_, lo)| lo);
         let near: Vec<[f64; 3]> = spacings[lo..(lo + 4).min(n)].to_vec();
         let mut response = first;
         for s in 1..=substeps {
@@ -391,6 +469,26 @@ pub fn strain_path(
     out
 }
 
+/// |Δ³| of the in-layer spacings as functions of the layer spacing over four samples, summed over
+/// the two (infinite for fewer samples or repeated layer spacings: never the better stencil).
+fn third_difference(near: &[[f64; 3]]) -> f64 {
+    if near.len() < 4 || near.windows(2).any(|w| w[0][2] == w[1][2]) {
+        return f64::INFINITY;
+    }
+    let h: Vec<f64> = near.iter().map(|p| p[2]).collect();
+    (0..2)
+        .map(|k| {
+            let mut d: Vec<f64> = near.iter().map(|p| p[k]).collect();
+            for order in 1..4 {
+                d = (0..d.len() - 1)
+                    .map(|j| (d[j + 1] - d[j]) / (h[j + order] - h[j]))
+                    .collect();
+            }
+            d[0].abs()
+        })
+        .sum()
+}
+
 impl PathPoint {
     /// σzz/σxx.
     pub fn ratio(&self) -> f64 {
@@ -420,6 +518,7 @@ mod tests {
             beta: 0.0,
             mass: 1e4 * std::f64::consts::PI * d.powi(3) / 6.0,
             friction: mu,
+            spring: TangentialSpring::Total,
         }
     }
 
@@ -474,6 +573,36 @@ mod tests {
             }
             assert!(last > 0.0 && last < 5e-5, "μ = {mu}: {last}");
         }
+    }
+
+    #[test]
+    fn the_incremental_spring_parts_from_the_total_before_the_peak_and_meets_it_there() {
+        // Before the peak the inter-layer contacts stick while their overlaps grow: the total
+        // spring re-scales its whole displacement by the stiffer kt, the incremental one only the
+        // newest increments, so its stress ratio lags. Axisymmetric, every contact slides at the
+        // peak at μ Fn whatever the spring held: the peaks are one.
+        let path = |spring| {
+            let lattice = Lattice {
+                spring,
+                ..knight(0.6)
+            };
+            stress_path(&lattice, 1e5, Conditions::Axisymmetric, f64::INFINITY, 6e-3, 2e-6).unwrap()
+        };
+        let (total, incremental) = (path(TangentialSpring::Total), path(TangentialSpring::Incremental));
+        let (pt, pi) = (peak(&total).unwrap(), peak(&incremental).unwrap());
+        assert!(
+            (pi.ratio() / pt.ratio() - 1.0).abs() < 1e-9,
+            "{} {}",
+            pi.ratio(),
+            pt.ratio()
+        );
+        let before = total
+            .iter()
+            .zip(&incremental)
+            .take_while(|(t, _)| t.axial_strain < 0.5 * pt.axial_strain)
+            .map(|(t, i)| 1.0 - i.ratio() / t.ratio())
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(before > 1e-2 && before < 0.2, "{before}");
     }
 
     #[test]

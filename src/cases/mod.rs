@@ -132,6 +132,19 @@ pub trait Case: CaseBase + Send + Sync + std::fmt::Debug {
     fn summarize(&self, _label: &str, _series: &Series) -> Params {
         Params::new()
     }
+    /// Takes the tangential spring a graded code declares (`[law]` in its `submission.toml`), so
+    /// that the references integrating the spring through a changing overlap integrate the
+    /// code's. A kind whose references assume the total spring refuses the incremental one.
+    fn declare_spring(&mut self, spring: crate::analytic::affine::TangentialSpring) -> Result<(), String> {
+        match spring {
+            crate::analytic::affine::TangentialSpring::Total => Ok(()),
+            other => Err(format!(
+                "case kind `{}` is judged with the total tangential spring only (its references assume F = −kt(δ) ξ), not the {}",
+                self.common().kind,
+                other.formula()
+            )),
+        }
+    }
     /// Scalars a run finds beyond its series, from another code's runs where it reported none.
     fn derived_scalars(&self, _runs: &[Run]) -> Vec<Scalar> {
         Vec::new()

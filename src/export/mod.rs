@@ -9,6 +9,7 @@ pub mod yade;
 
 use std::path::PathBuf;
 
+use crate::analytic::affine::TangentialSpring;
 use crate::cases::fcc::{Boundary, FccSpec, RunSpec};
 use crate::cases::incline::InclineSpec;
 use crate::cases::CaseFile;
@@ -46,6 +47,25 @@ impl Engine {
     }
 
     /// The code's own name, as reports give it.
+    /// How the engine's Hertz–Mindlin tangential spring carries its force: the exported
+    /// submission declares it, so that the exact FCC reference integrates the engine's own law.
+    pub fn tangential_spring(self) -> (TangentialSpring, &'static str) {
+        match self {
+            Engine::Lammps => (
+                TangentialSpring::Total,
+                "`tangential mindlin` keeps the displacement and multiplies it by the current stiffness",
+            ),
+            Engine::Liggghts => (
+                TangentialSpring::Total,
+                "`tangential history` keeps the displacement and multiplies it by the current stiffness",
+            ),
+            Engine::Yade => (
+                TangentialSpring::Incremental,
+                "Law2_ScGeom_MindlinPhys_Mindlin adds −ks(δ) Δu to the force it keeps (shearElastic)",
+            ),
+        }
+    }
+
     pub fn code_name(self) -> &'static str {
         match self {
             Engine::Lammps => "LAMMPS",
@@ -224,6 +244,9 @@ pub fn submission(
     for (k, v) in settings {
         s.push_str(&format!("{k} = {}\n", quote(v)));
     }
+    let (spring, why) = engine.tangential_spring();
+    let spring = toml::Value::try_from(spring).expect("a string");
+    s.push_str(&format!("\n[law]\n# {why}.\ntangential_spring = {spring}\n"));
     s.push_str(&format!(
         "\n[files]\nformat = {}\n\n[files.runs]\n",
         quote(format)

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::analytic::affine::TangentialSpring;
 use crate::cases::Case;
+use crate::check::Check;
 use crate::outcome::{Column, Outcome, Params, Run, Scalar, Series};
 use read::{Format, Table};
 
@@ -26,6 +28,9 @@ pub struct CodeInfo {
     /// Everything else the submission states (contact model, integrator, Δt, damping, units...).
     #[serde(flatten)]
     pub settings: BTreeMap<String, toml::Value>,
+    /// The law the submission declares (its `[law]` table), carried to what is written of it.
+    #[serde(skip)]
+    pub law: Option<LawInfo>,
 }
 
 impl CodeInfo {
@@ -51,6 +56,13 @@ impl CodeInfo {
                 .into_iter()
                 .map(|(k, v)| vec![k, v, SUBMISSION.to_string()]),
         );
+        if let Some(law) = self.law {
+            rows.push(vec![
+                "tangential spring (the references integrate it)".into(),
+                law.tangential_spring.formula().into(),
+                SUBMISSION.into(),
+            ]);
+        }
         crate::report::Table {
             caption: format!(
                 "Numerics of {}, as its {SUBMISSION} states them (the case file's numerics are demverify's own and did not run here)",
@@ -105,6 +117,11 @@ fn allowed(field: &str) -> Option<String> {
                 .into()
         }
         f if f.starts_with("files.contacts.runs") => "a table of run label = \"dump local file name\"".into(),
+        "law" => "a table: tangential_spring".into(),
+        "law.tangential_spring" => {
+            "\"total\" (F = −kt(δ) ξ, the case's) or \"incremental\" (ΔF = −kt(δ) Δu, as YADE's Mindlin law)"
+                .into()
+        }
         f if f.starts_with("columns") => "a table per series column: source, unit, scale, sign".into(),
         f if f.starts_with("scalars") => "an array of tables with quantity, value, uncertainty".into(),
         _ => return None,
@@ -138,10 +155,21 @@ pub struct ScalarEntry {
     pub uncertainty: Option<f64>,
 }
 
+/// The code's contact law where it may depart from the case's: the references that integrate
+/// it then integrate the code's.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LawInfo {
+    #[serde(default)]
+    pub tangential_spring: TangentialSpring,
+}
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Submission {
     pub code: CodeInfo,
+    /// Absent: the case's law.
+    pub law: Option<LawInfo>,
     #[serde(default)]
     pub files: Files,
     #[serde(default)]
@@ -175,7 +203,7 @@ impl Submission {
     pub fn load(dir: &Path) -> Result<Submission, GradeError> {
         let path = dir.join(SUBMISSION);
         let text = std::fs::read_to_string(&path).map_err(|e| error(&path, e.to_string()))?;
-        let sub: Submission = crate::spec::typed(&path, &text, allowed).map_err(|e| GradeError {
+        let mut sub: Submission = crate::spec::typed(&path, &text, allowed).map_err(|e| GradeError {
             file: path.clone(),
             message: e
                 .to_string()
@@ -252,6 +280,7 @@ impl Submission {
                 ));
             }
         }
+        sub.code.law = sub.law;
         if sub.code.name.trim().is_empty() || sub.code.version.trim().is_empty() {
             return Err(error(
                 &path,
@@ -275,9 +304,29 @@ impl Submission {
 /// Reads a results folder for `case` (`case_file` names the case in errors): every run the case
 /// asks for, each file's columns mapped and converted onto the case's series, what the code did
 /// not write derived where the case can (and named), and the scalars it reported.
+impl Submission {
+    /// The tangential spring the code declares, or the case's.
+    pub fn spring(&self) -> TangentialSpring {
+        self.law.map(|l| l.tangential_spring).unwrap_or_default()
+    }
+}
+
+/// Judges a graded outcome with the case's checks, its references integrating the law the code
+/// declared.
+pub fn judge(case: &dyn Case, sub: &Submission, outcome: &Outcome) -> Result<Vec<Check>, String> {
+    let mut judged = case.clone_box();
+    judged
+        .declare_spring(sub.spring())
+        .map_err(|m| format!("{SUBMISSION}: field `law.tangential_spring`: {m}"))?;
+    judged.judge(outcome)
+}
+
 pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submission, Outcome), GradeError> {
     let sub = Submission::load(dir)?;
     let sub_path = dir.join(SUBMISSION);
+    case.clone_box()
+        .declare_spring(sub.spring())
+        .map_err(|m| error(&sub_path, format!("field `law.tangential_spring`: {m}")))?;
     let expected = case.expected_runs();
     let targets = case.series_columns();
     for name in sub.columns.keys() {
@@ -623,6 +672,7 @@ pub fn own_code(settings: BTreeMap<String, toml::Value>) -> CodeInfo {
         name: "demverify".into(),
         version: format!("{} ({})", env!("CARGO_PKG_VERSION"), env!("DEMVERIFY_COMMIT")),
         settings,
+        law: None,
     }
 }
 
@@ -633,6 +683,8 @@ pub fn submission_text(code: &CodeInfo, scalars: &[Scalar]) -> String {
     #[derive(Serialize)]
     struct Written<'a> {
         code: &'a CodeInfo,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        law: Option<LawInfo>,
         scalars: Vec<WrittenScalar<'a>>,
     }
     #[derive(Serialize)]
@@ -644,6 +696,7 @@ pub fn submission_text(code: &CodeInfo, scalars: &[Scalar]) -> String {
     }
     let written = Written {
         code,
+        law: code.law,
         scalars: scalars
             .iter()
             .map(|s| WrittenScalar {

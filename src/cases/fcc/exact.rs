@@ -20,6 +20,7 @@ pub fn lattice(spec: &FccSpec, mu: f64) -> Lattice {
         },
         mass: spec.mass(),
         friction: mu,
+        spring: spec.tangential_spring,
     }
 }
 
@@ -50,7 +51,11 @@ impl Reference {
     /// The increment holding axial strain `eps` (the last one beyond the path), and how far
     /// along it `eps` lies.
     fn segment(&self, eps: f64) -> (&PathPoint, &PathPoint, f64) {
-        let i = ((eps / self.increment).floor().max(0.0) as usize).min(self.path.len() - 2);
+        let i = self
+            .path
+            .partition_point(|p| p.axial_strain <= eps)
+            .saturating_sub(1)
+            .min(self.path.len() - 2);
         let (a, b) = (&self.path[i], &self.path[i + 1]);
         let f = ((eps - a.axial_strain) / (b.axial_strain - a.axial_strain)).clamp(0.0, 1.0);
         (a, b, f)
@@ -91,27 +96,35 @@ pub fn reference(spec: &FccSpec, run: &RunSpec) -> Option<Result<Reference, Stri
     }
     let seen = run.spec(spec);
     let lattice = lattice(&seen, run.mu);
-    let rate = run.strain_rate(spec);
-    let increment = rate * run.timestep(spec);
+    // The run's own rate and step at its p0 (a confining-stress study's lower p0 strains slower).
+    let rate = run.strain_rate(&seen);
+    let increment = rate * run.timestep(&seen);
     // A little beyond the run's strain: its last sample is at most a step past it.
     let strain = seen.axial_strain * (1.0 + 1e-3) + 2.0 * increment;
     let p0 = seen.confining_stress;
-    let path = |inc: f64, until: f64| {
-        affine::stress_path_until(&lattice, p0, conditions(run), rate, strain, inc, until)
+    // The run's own steps: its loading ramp, then the run's strain per step (the fine path ramps
+    // over the same strain in twice the steps).
+    let ramp = run.ramp_steps(&seen) as usize;
+    let path = |inc: f64, ramp: usize, until: f64| {
+        affine::stress_path_until(&lattice, p0, conditions(run), rate, strain, inc, ramp, until)
     };
     Some((|| {
-        let coarse = path(increment, f64::INFINITY)?;
+        let coarse = path(increment, ramp, f64::INFINITY)?;
         let top = affine::peak(&coarse).expect("a path has its start").axial_strain;
         // The half-step path serves the peak and the step error up to it: a few steps past the
         // coarse peak hold the fine one.
-        let fine = path(0.5 * increment, top + 8.0 * increment)?;
+        let fine = path(0.5 * increment, 2 * ramp, top + 8.0 * increment)?;
         let peak = |p: &[PathPoint]| affine::peak(p).expect("a path has its start").ratio();
-        // fine[2i] is at coarse[i]'s strain.
+        let fine_ref = Reference {
+            increment: 0.5 * increment,
+            path: fine.clone(),
+            step_error: 0.0,
+            continuum_peak: 0.0,
+        };
         let step_error = coarse
             .iter()
-            .zip(fine.iter().step_by(2))
-            .take_while(|(c, _)| c.axial_strain <= top)
-            .map(|(c, f)| 2.0 * (f.ratio() - c.ratio()).abs() / c.ratio())
+            .take_while(|c| c.axial_strain <= top)
+            .map(|c| 2.0 * (fine_ref.ratio_at(c.axial_strain) - c.ratio()).abs() / c.ratio())
             .fold(0.0, f64::max);
         let continuum_peak = 2.0 * peak(&fine) - peak(&coarse);
         Ok(Reference {

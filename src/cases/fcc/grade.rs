@@ -171,7 +171,7 @@ pub fn complete(spec: &FccSpec, label: &str, series: &mut Series) -> Result<Vec<
         let reference = super::exact::reference(spec, &run)
             .expect("a periodic cell has a reference")
             .map_err(|e| format!("the exact reference: {e}"))?;
-        let rate = run.strain_rate(spec);
+        let rate = run.strain_rate(&view);
         let geometry: Vec<([f64; 3], [f64; 3])> =
             strain.iter().map(|&e| reference.geometry_at(e, rate)).collect();
         let why = "not given: the exact affine reference's cell at the sample's axial strain";

@@ -67,6 +67,11 @@ impl Case for FccSpec {
         self.full = options.full;
     }
 
+    fn declare_spring(&mut self, spring: crate::analytic::affine::TangentialSpring) -> Result<(), String> {
+        self.tangential_spring = spring;
+        Ok(())
+    }
+
     fn plan(&self, threads: usize) -> Plan {
         self.work(threads)
     }
@@ -562,6 +567,9 @@ pub struct FccSpec {
     pub notes: std::collections::BTreeMap<String, String>,
     /// Run the study's full sample rather than the reduced one.
     pub full: bool,
+    /// The tangential spring the exact reference integrates: the case's (total), or the one a
+    /// graded code declares.
+    pub tangential_spring: crate::analytic::affine::TangentialSpring,
 }
 
 impl FccSpec {

@@ -298,6 +298,7 @@ impl FccSpec {
             tolerances: FccTolerances::from_file(&v, &raw.tolerances)?,
             notes: raw.notes,
             full: false,
+            tangential_spring: Default::default(),
         };
         for (field, p0) in std::iter::once(("loading.confining_stress".to_string(), spec.confining_stress))
             .chain(

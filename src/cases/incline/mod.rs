@@ -67,6 +67,12 @@ impl Case for InclineSpec {
         &self.common
     }
 
+    /// Either spring: the body starts at its static overlap under a constant normal force and
+    /// keeps it, and where the overlap does not change the two springs carry the same force.
+    fn declare_spring(&mut self, _spring: crate::analytic::affine::TangentialSpring) -> Result<(), String> {
+        Ok(())
+    }
+
     fn plan(&self, _threads: usize) -> Plan {
         self.work()
     }

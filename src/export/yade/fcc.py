@@ -26,7 +26,11 @@ O.engines = [
     # exceeds half the cell, which a 4-layer cell's spheres do with the default margin.
     InsertionSortCollider([Bo1_Sphere_Aabb()], verletDist=0.025 * D),
     InteractionLoop(
-        [Ig2_Sphere_Sphere_ScGeom()],
+        # avoidGranularRatcheting off: on (the default) the shear increment is the centres' relative
+        # displacement times (r1 + r2)/(r1 + r2 - delta), which stiffens every stuck contact by
+        # delta/d (1.3e-4 at p0 = 1e5 here) against the case's law; what it guards against comes
+        # from rotations, which are blocked.
+        [Ig2_Sphere_Sphere_ScGeom(avoidGranularRatcheting=False)],
         # Two spheres of one material: kno = 4/3 E* sqrt(R*), kso sqrt(delta) = 8 G* a, the case's.
         # The betan/betas path is the case's dashpot (0 for an elastic case).
         [Ip2_FrictMat_FrictMat_MindlinPhys(betan=BETAN, betas=BETAN)],
