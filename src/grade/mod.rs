@@ -41,10 +41,18 @@ impl CodeInfo {
     /// The settings as the report states them: key in words, value as written (a number in
     /// significant digits, not tera's fixed-point `0.0000001`).
     pub fn settings_text(&self) -> Vec<(String, String)> {
-        self.settings
+        let mut out: Vec<(String, String)> = self
+            .settings
             .iter()
             .map(|(k, v)| (k.replace('_', " "), setting_text(v)))
-            .collect()
+            .collect();
+        if let Some(law) = self.law {
+            out.push((
+                "tangential spring (the references integrate it)".into(),
+                law.tangential_spring.formula().into(),
+            ));
+        }
+        out
     }
 
     /// The Numerics table of a graded case: the code's own, as its submission states them,
@@ -56,13 +64,6 @@ impl CodeInfo {
                 .into_iter()
                 .map(|(k, v)| vec![k, v, SUBMISSION.to_string()]),
         );
-        if let Some(law) = self.law {
-            rows.push(vec![
-                "tangential spring (the references integrate it)".into(),
-                law.tangential_spring.formula().into(),
-                SUBMISSION.into(),
-            ]);
-        }
         crate::report::Table {
             caption: format!(
                 "Numerics of {}, as its {SUBMISSION} states them (the case file's numerics are demverify's own and did not run here)",
