@@ -606,6 +606,49 @@ mod tests {
     }
 
     #[test]
+    fn a_loading_ramp_moves_only_the_incremental_spring_s_stuck_path() {
+        // Stuck everywhere (early in the path), the total spring's force depends on the ends
+        // alone: ramped or not, the same stress at the same strain. The incremental spring sums
+        // kt(δ) over the steps taken, so the ramp's smaller first steps change its path.
+        let path = |spring, ramp| {
+            let lattice = Lattice {
+                spring,
+                ..knight(0.6)
+            };
+            let conditions = Conditions::Axisymmetric;
+            stress_path_until(
+                &lattice,
+                1e5,
+                conditions,
+                f64::INFINITY,
+                5e-5,
+                1e-7,
+                ramp,
+                f64::INFINITY,
+            )
+            .unwrap()
+        };
+        // The ramped path's ratio at the plain path's last strain (linear between its increments,
+        // which costs 2e-8 here), over the plain one's.
+        let moved = |spring| {
+            let (plain, ramped) = (path(spring, 0), path(spring, 100));
+            let end = plain.last().unwrap();
+            assert_eq!(end.response.sliding, 0);
+            let k = ramped.partition_point(|p| p.axial_strain <= end.axial_strain);
+            let (a, b) = (&ramped[k - 1], &ramped[k]);
+            let f = (end.axial_strain - a.axial_strain) / (b.axial_strain - a.axial_strain);
+            (a.ratio() + (b.ratio() - a.ratio()) * f) / end.ratio() - 1.0
+        };
+        let (total, incremental) = (
+            moved(TangentialSpring::Total),
+            moved(TangentialSpring::Incremental),
+        );
+        assert!(total.abs() < 1e-7, "{total}");
+        // 5e-7 measured.
+        assert!(incremental.abs() > 3e-7, "{incremental}");
+    }
+
+    #[test]
     fn the_path_converges_at_first_order_in_the_increment() {
         // Where the friction turns into a new sliding direction (plane strain), the incremental
         // law lags the continuous one by about half an increment's slip: halving the increment

@@ -46,7 +46,6 @@ impl Engine {
         }
     }
 
-    /// The code's own name, as reports give it.
     /// How the engine's Hertz–Mindlin tangential spring carries its force: the exported
     /// submission declares it, so that the exact FCC reference integrates the engine's own law.
     pub fn tangential_spring(self) -> (TangentialSpring, &'static str) {
@@ -66,6 +65,7 @@ impl Engine {
         }
     }
 
+    /// The code's own name, as reports give it.
     pub fn code_name(self) -> &'static str {
         match self {
             Engine::Lammps => "LAMMPS",

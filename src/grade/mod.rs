@@ -291,6 +291,11 @@ impl Submission {
         Ok(sub)
     }
 
+    /// The tangential spring the code declares, or the case's.
+    pub fn spring(&self) -> TangentialSpring {
+        self.law.map(|l| l.tangential_spring).unwrap_or_default()
+    }
+
     fn file_of(&self, dir: &Path, label: &str) -> PathBuf {
         dir.join(
             self.files
@@ -299,16 +304,6 @@ impl Submission {
                 .cloned()
                 .unwrap_or_else(|| format!("{label}.csv")),
         )
-    }
-}
-
-/// Reads a results folder for `case` (`case_file` names the case in errors): every run the case
-/// asks for, each file's columns mapped and converted onto the case's series, what the code did
-/// not write derived where the case can (and named), and the scalars it reported.
-impl Submission {
-    /// The tangential spring the code declares, or the case's.
-    pub fn spring(&self) -> TangentialSpring {
-        self.law.map(|l| l.tangential_spring).unwrap_or_default()
     }
 }
 
@@ -322,6 +317,9 @@ pub fn judge(case: &dyn Case, sub: &Submission, outcome: &Outcome) -> Result<Vec
     judged.judge(outcome)
 }
 
+/// Reads a results folder for `case` (`case_file` names the case in errors): every run the case
+/// asks for, each file's columns mapped and converted onto the case's series, what the code did
+/// not write derived where the case can (and named), and the scalars it reported.
 pub fn outcome(case: &dyn Case, case_file: &Path, dir: &Path) -> Result<(Submission, Outcome), GradeError> {
     let sub = Submission::load(dir)?;
     let sub_path = dir.join(SUBMISSION);
