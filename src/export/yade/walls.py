@@ -38,7 +38,10 @@ O.engines = [
     # sphere's box must stay under half of the 4-sphere cell.
     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], verletDist=0.025 * D, allowBiggerThanPeriod=True),
     InteractionLoop(
-        [Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
+        # avoidGranularRatcheting off between spheres, as in the periodic scripts: on, it scales
+        # the shear increment by (r1 + r2)/(r1 + r2 - delta), a stuck contact delta/d stiffer than
+        # the case's; with rotations blocked there is no ratchet to avoid.
+        [Ig2_Sphere_Sphere_ScGeom(avoidGranularRatcheting=False), Ig2_Wall_Sphere_ScGeom()],
         # kno = 4/3 E* sqrt(R*), kso sqrt(delta) = 8 G* a between spheres, the case's.
         [Ip2_FrictMat_FrictMat_MindlinPhys(betan=BETAN, betas=BETAN)],
         [Law2_ScGeom_MindlinPhys_Mindlin()]),
