@@ -48,8 +48,8 @@ impl CodeInfo {
             .collect();
         if let Some(law) = self.law {
             out.push((
-                "tangential spring (the references integrate it)".into(),
-                law.tangential_spring.formula().into(),
+                "tangential spring".into(),
+                format!("{} (declared; the references integrate it)", law.tangential_spring.formula()),
             ));
         }
         out
