@@ -49,7 +49,10 @@ impl CodeInfo {
         if let Some(law) = self.law {
             out.push((
                 "tangential spring".into(),
-                format!("{} (declared; the references integrate it)", law.tangential_spring.formula()),
+                format!(
+                    "{} (declared; the references integrate it)",
+                    law.tangential_spring.formula()
+                ),
             ));
         }
         out
