@@ -266,14 +266,19 @@ pub fn stress_path_until(
     let (_, first) = lattice.advance(&start, start.spacing, [0.0; 3]);
     let h0 = start.spacing[2];
     let steps = (strain / increment).ceil() as usize;
-    let strains: Vec<f64> = if ramp == 0 {
-        (1..=steps).map(|i| strain * i as f64 / steps as f64).collect()
+    // Each increment's axial strain at its end, and its strain.
+    let increments: Vec<(f64, f64)> = if ramp == 0 {
+        (1..=steps)
+            .map(|i| (strain * i as f64 / steps as f64, strain / steps as f64))
+            .collect()
     } else {
-        let mut v = Vec::new();
+        let mut v: Vec<(f64, f64)> = Vec::new();
         let mut e = 0.0;
         while e < strain {
-            e += increment * ((v.len() + 1) as f64 / ramp as f64).min(1.0);
-            v.push(e);
+            let step = increment * ((v.len() + 1) as f64 / ramp as f64).min(1.0);
+            let last = e;
+            e += step;
+            v.push((e, e - last));
         }
         v
     };
@@ -288,14 +293,7 @@ pub fn stress_path_until(
     let mut jacobian: Option<[[f64; 2]; 2]> = None;
     // What the spacings resolve of the stress: σ ∝ δ^(3/2), δ = d − l.
     let resolution = 16.0 * f64::EPSILON * lattice.diameter / (lattice.diameter - start.spacing[0]);
-    let mut last = 0.0;
-    for &eps in &strains {
-        let step = if ramp == 0 {
-            strain / steps as f64
-        } else {
-            eps - last
-        };
-        last = eps;
+    for &(eps, step) in &increments {
         let dt = if rate.is_finite() {
             step / rate
         } else {
@@ -416,25 +414,7 @@ pub fn strain_path(
     for i in 1..n {
         let (a, b) = (spacings[i - 1], spacings[i]);
         let (ra, rb) = (rates[i - 1], rates[i]);
-        // Four samples around the interval [i − 1, i], shifted inward at the ends. With the
-        // incremental spring, shifted by one where that stencil's third difference is far the
-        // smaller: a kink in the lateral path (the servo's answer to the onset of sliding) bends
-        // a cubic through it, and that spring's stuck force depends on the path, not only on its
-        // ends. The total spring's stuck force does not, and where its contacts slide the centred
-        // cubic follows the friction's turn better (Barreto's b = 0.1, μ = 0.1 run: 7.5e-5 of p0
-        // with the shifted stencils, beyond its 5.6e-5 bound).
-        let centred = (i as isize - 2).clamp(0, n.saturating_sub(4) as isize) as usize;
-        let shifts = match lattice.spring {
-            TangentialSpring::Total => vec![],
-            TangentialSpring::Incremental => vec![centred.saturating_sub(1), centred + 1],
-        };
-        let lo = shifts
-            .into_iter()
-            .filter(|&lo| lo < i && lo + 3 >= i && lo + 4 <= n && lo != centred)
-            .map(|lo| (third_difference(&spacings[lo..lo + 4]), lo))
-            .filter(|&(d, _)| 4.0 * d < third_difference(&spacings[centred..(centred + 4).min(n)]))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map_or(centred, |(_, lo)| lo);
+        let lo = stencil(spacings, i, lattice.spring);
         let near: Vec<[f64; 3]> = spacings[lo..(lo + 4).min(n)].to_vec();
         let mut response = first;
         for s in 1..=substeps {
@@ -467,6 +447,32 @@ pub fn strain_path(
         out.push(response);
     }
     out
+}
+
+/// The first of the four samples whose cubic interpolates the interval [i − 1, i] of
+/// `strain_path`: centred, shifted inward at the ends. With the incremental spring, the stencil one
+/// sample either way where its third difference is under a quarter of the centred one's: a kink in
+/// the lateral path (the servo's answer to the onset of sliding) bends a cubic through it, and that
+/// spring's stuck force depends on the path, not only on its ends. The total spring's stuck force
+/// does not, and where its contacts slide the centred cubic follows the friction's turn better
+/// (Barreto's b = 0.1, μ = 0.1 run: 7.5e-5 of p0 with the shifted stencils, beyond its 5.6e-5
+/// bound).
+fn stencil(spacings: &[[f64; 3]], i: usize, spring: TangentialSpring) -> usize {
+    let n = spacings.len();
+    let centred = (i as isize - 2).clamp(0, n.saturating_sub(4) as isize) as usize;
+    if spring == TangentialSpring::Total {
+        return centred;
+    }
+    let limit = 0.25 * third_difference(&spacings[centred..(centred + 4).min(n)]);
+    // Stencils holding samples i − 1 and i, within the samples.
+    [centred.checked_sub(1), Some(centred + 1)]
+        .into_iter()
+        .flatten()
+        .filter(|&lo| lo < i && lo + 3 >= i && lo + 4 <= n)
+        .map(|lo| (third_difference(&spacings[lo..lo + 4]), lo))
+        .filter(|&(d, _)| d < limit)
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or(centred, |(_, lo)| lo)
 }
 
 /// |Δ³| of the in-layer spacings as functions of the layer spacing over four samples, summed over

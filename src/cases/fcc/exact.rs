@@ -113,20 +113,20 @@ pub fn reference(spec: &FccSpec, run: &RunSpec) -> Option<Result<Reference, Stri
         let top = affine::peak(&coarse).expect("a path has its start").axial_strain;
         // The half-step path serves the peak and the step error up to it: a few steps past the
         // coarse peak hold the fine one.
-        let fine = path(0.5 * increment, 2 * ramp, top + 8.0 * increment)?;
-        let peak = |p: &[PathPoint]| affine::peak(p).expect("a path has its start").ratio();
-        let fine_ref = Reference {
+        // Its strains are not the coarse path's (the ramps differ): read it between its points.
+        let fine = Reference {
             increment: 0.5 * increment,
-            path: fine.clone(),
+            path: path(0.5 * increment, 2 * ramp, top + 8.0 * increment)?,
             step_error: 0.0,
             continuum_peak: 0.0,
         };
+        let peak = |p: &[PathPoint]| affine::peak(p).expect("a path has its start").ratio();
         let step_error = coarse
             .iter()
             .take_while(|c| c.axial_strain <= top)
-            .map(|c| 2.0 * (fine_ref.ratio_at(c.axial_strain) - c.ratio()).abs() / c.ratio())
+            .map(|c| 2.0 * (fine.ratio_at(c.axial_strain) - c.ratio()).abs() / c.ratio())
             .fold(0.0, f64::max);
-        let continuum_peak = 2.0 * peak(&fine) - peak(&coarse);
+        let continuum_peak = 2.0 * peak(&fine.path) - peak(&coarse);
         Ok(Reference {
             increment,
             path: coarse,
