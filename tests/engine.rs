@@ -329,3 +329,112 @@ fn applied_forces_press_two_spheres_to_the_hertz_overlap() {
     // Equal and opposite: the pair's centre stays put.
     assert!((p.position[0].x + p.position[1].x).abs() < 1e-15);
 }
+
+/// A world of one body takes its steps in a pass of its own; it must give the bits of the passes
+/// every other world takes, whatever the law, walls, rotation, damping or applied force.
+#[test]
+fn one_body_steps_give_the_bits_of_the_general_passes() {
+    let tilt = 20f64.to_radians();
+    let tilted = Vector3::new(9.81 * tilt.sin(), -9.81 * tilt.cos(), 0.0);
+    let ceiling = Wall {
+        point: Vector3::new(0.0, 1.9 * RADIUS, 0.0),
+        normal: -Vector3::y(),
+        velocity: Vector3::new(0.01, -0.02, 0.0),
+    };
+    let m = sphere_mass();
+    let inertia = 0.4 * m * RADIUS * RADIUS;
+    let resting = RADIUS - hertz::static_overlap(m * 9.81, table1_law(0.5, 0.5).e_star, RADIUS);
+    type Setup = fn(&mut World<HertzMindlin>);
+    let hertz_setups: [(&str, f64, Setup); 4] = [
+        ("rolling", 0.5, |_| {}),
+        ("sliding", 0.05, |_| {}),
+        ("blocked, two walls, applied, damped", 0.3, |w| {
+            w.params.rotations_blocked = true;
+            w.params.local_damping = 0.2;
+            w.applied = vec![Vector3::new(0.0, -1e-4, 1e-5)];
+        }),
+        ("other wall friction, free flight first", 0.3, |w| {
+            w.params.wall_friction = Some(0.1);
+            w.particles.position[0].y += 2e-5;
+            w.particles.angular_velocity[0] = Vector3::new(3.0, -40.0, 90.0);
+        }),
+    ];
+    let mut touched_and_slid = (false, false);
+    for (name, friction, setup) in hertz_setups {
+        let mut world = World::new(Dimension::Three, table1_law(0.5, friction), 2e-7);
+        world.params.gravity = tilted;
+        world.walls.push(floor());
+        world
+            .particles
+            .push(Vector3::new(0.0, resting, 0.0), RADIUS, m, inertia);
+        world.particles.velocity[0] = Vector3::new(0.02, 0.0, -0.01);
+        setup(&mut world);
+        if world.params.rotations_blocked {
+            world.walls.push(ceiling);
+        }
+        let slid = assert_same_bits(name, world);
+        touched_and_slid.0 |= slid.0;
+        touched_and_slid.1 |= slid.1;
+    }
+    // A soft undamped disk with local damping, and a body with no wall at all.
+    let disk = LinearSpring {
+        normal_stiffness: 1e5,
+        shear_stiffness: 3e4,
+        damping_ratio: 0.0,
+        friction: 0.2,
+    };
+    let mut world = World::new(Dimension::Two, disk, 1e-6);
+    world.params.gravity = tilted;
+    world.params.local_damping = 0.05;
+    world.walls.push(floor());
+    world.particles.push(
+        Vector3::new(0.0, RADIUS, 0.0),
+        RADIUS,
+        m,
+        0.5 * m * RADIUS * RADIUS,
+    );
+    assert_same_bits("undamped disk", world);
+    let mut world = World::new(Dimension::Three, disk, 1e-6);
+    world.params.gravity = tilted;
+    world.particles.push(Vector3::zeros(), RADIUS, m, inertia);
+    world.particles.angular_velocity[0] = Vector3::new(1.0, 2.0, 3.0);
+    assert_same_bits("no wall", world);
+    assert_eq!(touched_and_slid, (true, true), "the setups touch and slide");
+}
+
+/// Runs `world` both ways (in uneven chunks, and step by step in the general passes) and asserts
+/// the same state to the bit; returns whether a wall touched and whether a contact slid.
+fn assert_same_bits<L: demverify::engine::ContactLaw + Clone>(name: &str, world: World<L>) -> (bool, bool) {
+    let (mut fast, mut general) = (world.clone(), world);
+    let (mut touched, mut slid) = (false, false);
+    for chunk in [1u64, 2, 997, 3, 4000, 1] {
+        fast.steps(chunk);
+        for _ in 0..chunk {
+            general.step_by_passes();
+            touched |= general.wall_contacts.iter().any(|c| c.active);
+            slid |= general.wall_contacts.iter().any(|c| c.force.sliding);
+        }
+        assert_eq!(
+            format!("{:?}", fast.particles),
+            format!("{:?}", general.particles),
+            "{name}"
+        );
+        assert_eq!(
+            format!("{:?}", fast.wall_contacts),
+            format!("{:?}", general.wall_contacts),
+            "{name}"
+        );
+        assert_eq!(
+            format!("{:?}", fast.sums),
+            format!("{:?}", general.sums),
+            "{name}"
+        );
+        assert_eq!((fast.time, fast.steps), (general.time, general.steps), "{name}");
+    }
+    assert_eq!(fast.check_health(), general.check_health(), "{name}");
+    assert!(
+        general.particles.velocity[0].norm() > 0.0,
+        "{name}: the body moves"
+    );
+    (touched, slid)
+}

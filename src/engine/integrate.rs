@@ -94,10 +94,26 @@ fn finish_forces(
     // waits for them.
     let (mut fa, mut ta) = (*f, *t);
     add_cross(i, list, slots.0, slots.1, blocked, &mut fa, &mut ta);
+    damp_and_plane(alpha, planar, &state.velocity, &mut fa, &mut ta);
+    *f = fa;
+    *t = ta;
+    (fa, ta)
+}
+
+/// Local damping of a particle's force (against `velocity`, the velocity at the force time) and
+/// the plane constraint of disks.
+#[inline(always)]
+pub(super) fn damp_and_plane(
+    alpha: f64,
+    planar: bool,
+    velocity: &Vector3<f64>,
+    fa: &mut Vector3<f64>,
+    ta: &mut Vector3<f64>,
+) {
     if alpha > 0.0 {
         for k in 0..3 {
             // sign(v), zero at rest; without a branch, since the signs are random.
-            let v = state.velocity[k];
+            let v = velocity[k];
             let sign = f64::from(u8::from(v > 0.0)) - f64::from(u8::from(v < 0.0));
             fa[k] -= alpha * fa[k].abs() * sign;
         }
@@ -107,9 +123,68 @@ fn finish_forces(
         ta.x = 0.0;
         ta.y = 0.0;
     }
-    *f = fa;
-    *t = ta;
-    (fa, ta)
+}
+
+/// The first pass for a particle whose rotation is blocked: half kick, drift (then the cell's
+/// `wrap`) and the contact state; its force then starts from gravity. Returns the new position.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn drift_blocked(
+    x: &mut Vector3<f64>,
+    v: &mut Vector3<f64>,
+    s: &mut PointState,
+    f: &mut Vector3<f64>,
+    im: f64,
+    h: f64,
+    lead: f64,
+    dt: f64,
+    gravity: Vector3<f64>,
+    wrap: impl FnOnce(&mut Vector3<f64>),
+) {
+    // On copies, as in `finish_forces`.
+    let velocity = *v + *f * (h * im);
+    let mut position = *x + velocity * dt;
+    wrap(&mut position);
+    *v = velocity;
+    *x = position;
+    s.position = position;
+    s.velocity = velocity + *f * (lead * im);
+    *f = gravity * s.mass;
+}
+
+/// What the first pass changes of a turning particle: position, velocity, angular velocity,
+/// rotation, contact state, spin at contact, force, torque.
+pub(super) type Turning<'a> = (
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut PointState,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+    &'a mut Vector3<f64>,
+);
+
+/// The first pass for a turning particle: half kicks, drift (then the cell's `wrap`), rotation
+/// and the contact state.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn drift_turning(
+    (x, v, w, a, s, spin, f, t): Turning,
+    im: f64,
+    ii: f64,
+    h: f64,
+    lead: f64,
+    dt: f64,
+    gravity: Vector3<f64>,
+    wrap: impl FnOnce(&mut Vector3<f64>),
+) {
+    *v += *f * (h * im);
+    *w += *t * (h * ii);
+    *x += *v * dt;
+    *a += *w * dt;
+    wrap(x);
+    begin_contact_state(s, spin, f, t, x, v, w, im, ii, lead, false, gravity);
 }
 
 /// What the first pass takes of a particle whose rotation is blocked.
@@ -227,20 +302,15 @@ impl<L: ContactLaw> World<L> {
             let worst = each_particle!(
                 par,
                 |(_, (x, v, s, f, im, x0)): (usize, TranslationDrift)| {
-                    // On copies, as in `finish_forces`.
-                    let velocity = *v + *f * (h * im);
-                    let mut position = *x + velocity * dt;
-                    if let Some(c) = frame {
-                        position = position.component_mul(&factor);
-                        c.wrap(&mut position);
-                    }
-                    *v = velocity;
-                    *x = position;
-                    s.position = position;
-                    s.velocity = velocity + *f * (lead * im);
-                    *f = gravity * s.mass;
+                    let wrap = |position: &mut Vector3<f64>| {
+                        if let Some(c) = frame {
+                            *position = position.component_mul(&factor);
+                            c.wrap(position);
+                        }
+                    };
+                    drift_blocked(x, v, s, f, *im, h, lead, dt, gravity, wrap);
                     if checked {
-                        NeighborList::moved(&position, x0, &scale, frame)
+                        NeighborList::moved(x, x0, &scale, frame)
                     } else {
                         0.0
                     }
@@ -259,17 +329,13 @@ impl<L: ContactLaw> World<L> {
         let worst = each_particle!(
             par,
             |(_, (x, v, w, a, s, spin, f, t, im, ii, x0)): (usize, ParticleRefs)| {
-                *v += *f * (h * im);
-                if !blocked {
-                    *w += *t * (h * ii);
-                }
-                *x += *v * dt;
-                *a += *w * dt;
-                if let Some(c) = frame {
-                    *x = x.component_mul(&factor);
-                    c.wrap(x);
-                }
-                begin_contact_state(s, spin, f, t, x, v, w, *im, *ii, lead, blocked, gravity);
+                let wrap = |position: &mut Vector3<f64>| {
+                    if let Some(c) = frame {
+                        *position = position.component_mul(&factor);
+                        c.wrap(position);
+                    }
+                };
+                drift_turning((&mut *x, v, w, a, s, spin, f, t), *im, *ii, h, lead, dt, gravity, wrap);
                 if checked {
                     NeighborList::moved(x, x0, &scale, frame)
                 } else {

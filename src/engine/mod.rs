@@ -1,6 +1,7 @@
 //! The DEM engine: particles, walls, contact laws and time integration. It knows nothing of
 //! cases, tolerances or reports.
 
+mod alone;
 pub mod cell;
 pub mod contact;
 pub mod health;

@@ -53,53 +53,114 @@ impl<L: ContactLaw> World<L> {
         let p = &mut self.particles;
         let mut virial = Matrix3::zeros();
         let n_walls = self.walls.len();
+        let on = WallLaw {
+            law: &self.law,
+            friction: self.params.wall_friction,
+            blocked,
+            dt,
+        };
         for i in 0..p.position.len() {
-            let (x, r) = (p.position[i], p.radius[i]);
-            for (w, wall) in self.walls.iter().enumerate() {
-                let slot = &mut self.wall_contacts[i * n_walls + w];
-                let overlap = r - (x - wall.point).dot(&wall.normal);
-                if overlap <= 0.0 {
-                    if slot.active {
-                        *slot = WallContact::default();
-                    }
-                    continue;
-                }
-                let lever = wall.normal * -r;
-                let spin = p.spin_at_contact[i];
-                let geo = ContactGeometry {
-                    overlap,
-                    normal: wall.normal,
-                    rel_velocity: p.at_contact[i].velocity + spin.cross(&lever) - wall.velocity,
-                    eff_radius: r,
-                    eff_mass: p.mass[i],
-                };
-                let force = match self.params.wall_friction {
-                    Some(friction) => resolve(
-                        &WithFriction {
-                            law: &self.law,
-                            friction,
-                        },
-                        &geo,
-                        &mut slot.history,
-                        dt,
-                    ),
-                    None => resolve(&self.law, &geo, &mut slot.history, dt),
-                };
-                slot.active = true;
-                slot.force = force;
-                slot.overlap = overlap;
-                let total = force.total(&wall.normal);
-                p.force[i] += total;
-                if !blocked {
-                    p.torque[i] += lever.cross(&force.tangential);
-                }
-                // The contact point is at -r n from the centre: -f ⊗ (x_c - x) = f ⊗ (r n).
-                virial += total * (wall.normal * r).transpose();
-                if overlap > worst.0 * r {
-                    *worst = (overlap / r, i);
-                }
-            }
+            let body = Body {
+                index: i,
+                position: p.position[i],
+                radius: p.radius[i],
+                velocity: p.at_contact[i].velocity,
+                spin: p.spin_at_contact[i],
+                mass: p.mass[i],
+            };
+            let slots = &mut self.wall_contacts[i * n_walls..(i + 1) * n_walls];
+            let (f, t) = (&mut p.force[i], &mut p.torque[i]);
+            on.touch(&self.walls, slots, &body, f, t, Some(&mut virial), worst);
         }
         self.sums.virial = virial;
     }
+}
+
+/// What a particle's wall contacts need of the world.
+pub(super) struct WallLaw<'a, L> {
+    pub(super) law: &'a L,
+    pub(super) friction: Option<f64>,
+    pub(super) blocked: bool,
+    pub(super) dt: f64,
+}
+
+/// One particle as its wall contacts see it.
+pub(super) struct Body {
+    pub(super) index: usize,
+    pub(super) position: Vector3<f64>,
+    pub(super) radius: f64,
+    /// At the force time (`PointState::velocity`).
+    pub(super) velocity: Vector3<f64>,
+    pub(super) spin: Vector3<f64>,
+    pub(super) mass: f64,
+}
+
+impl<L: ContactLaw> WallLaw<'_, L> {
+    /// One particle's contacts with every wall (`slots` in wall order): their forces and torques
+    /// onto `force` and `torque`, their virial onto `virial` (when asked), the deepest overlap into
+    /// `worst`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn touch(
+        &self,
+        walls: &[Wall],
+        slots: &mut [WallContact],
+        body: &Body,
+        force: &mut Vector3<f64>,
+        torque: &mut Vector3<f64>,
+        mut virial: Option<&mut Matrix3<f64>>,
+        worst: &mut (f64, usize),
+    ) {
+        let (x, r) = (body.position, body.radius);
+        for (wall, slot) in walls.iter().zip(slots) {
+            let overlap = r - (x - wall.point).dot(&wall.normal);
+            if overlap <= 0.0 {
+                if slot.active {
+                    *slot = WallContact::default();
+                }
+                continue;
+            }
+            let lever = wall.normal * -r;
+            let geo = ContactGeometry {
+                overlap,
+                normal: wall.normal,
+                rel_velocity: body.velocity + body.spin.cross(&lever) - wall.velocity,
+                eff_radius: r,
+                eff_mass: body.mass,
+            };
+            let contact = match self.friction {
+                Some(friction) => resolve(
+                    &WithFriction {
+                        law: self.law,
+                        friction,
+                    },
+                    &geo,
+                    &mut slot.history,
+                    self.dt,
+                ),
+                None => resolve(self.law, &geo, &mut slot.history, self.dt),
+            };
+            slot.active = true;
+            slot.force = contact;
+            slot.overlap = overlap;
+            let total = contact.total(&wall.normal);
+            *force += total;
+            if !self.blocked {
+                *torque += lever.cross(&contact.tangential);
+            }
+            if let Some(v) = virial.as_deref_mut() {
+                add_wall_virial(v, &total, wall, r);
+            }
+            if overlap > worst.0 * r {
+                *worst = (overlap / r, body.index);
+            }
+        }
+    }
+}
+
+/// A wall contact's term of the virial: the contact point is at -r n from the centre, so
+/// -f ⊗ (x_c - x) = f ⊗ (r n).
+#[inline(always)]
+pub(super) fn add_wall_virial(virial: &mut Matrix3<f64>, total: &Vector3<f64>, wall: &Wall, r: f64) {
+    *virial += total * (wall.normal * r).transpose();
 }

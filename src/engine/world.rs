@@ -211,6 +211,26 @@ impl<L: ContactLaw> World<L> {
     /// a constant torque). The per-particle work runs in two passes (kick, drift and the contact
     /// state; damping and kick), on all threads for large samples.
     pub fn step(&mut self) {
+        self.steps(1);
+    }
+
+    /// `count` steps (see `step`). A world of one body takes them in one pass that keeps the
+    /// body's state in registers; the same bits as `step_by_passes`.
+    pub fn steps(&mut self, count: u64) {
+        if !self.scratch.forces_ready {
+            self.prepare();
+        }
+        if self.alone() {
+            self.alone_steps(count);
+        } else {
+            for _ in 0..count {
+                self.step_by_passes();
+            }
+        }
+    }
+
+    /// One step in the passes that any world takes (what `step` does for more than one body).
+    pub fn step_by_passes(&mut self) {
         if !self.scratch.forces_ready {
             self.prepare();
         }

@@ -66,9 +66,7 @@ pub fn time_steps(spec: &InclineSpec, friction_deg: f64, steps: u64, repeats: us
                 let mut world = build_world(spec, law);
                 world.prepare();
                 let start = std::time::Instant::now();
-                for _ in 0..self.0 {
-                    world.step();
-                }
+                world.steps(self.0);
                 best = best.min(start.elapsed().as_secs_f64());
                 std::hint::black_box(world.particles.position[0]);
             }
@@ -265,9 +263,7 @@ impl WithLaw for Release<'_> {
         let mut done = 0;
         while done < total {
             let n = chunk.min(total - done);
-            for _ in 0..n {
-                world.step();
-            }
+            world.steps(n);
             done += n;
             world.check_health().map_err(|reason| RunError {
                 case: spec.common.id.clone(),
