@@ -47,8 +47,8 @@ pub const BASE_BYTES: f64 = 16e6;
 pub const BYTES_PER_SAMPLE: f64 = 8.0 + 28.0;
 
 /// One thread's speed on a single body against a wall (steps per second), measured with
-/// `bench incline` (1.5e7 to 2.4e7 on the README's machines), rounded down.
-pub const INCLINE_RATE: f64 = 1.4e7;
+/// `bench incline` (2.8e7 on the EPYC Zen 3 with the one-body pass), rounded down.
+pub const INCLINE_RATE: f64 = 2.4e7;
 
 /// One thread's speed on an FCC lattice of `particles` spheres (particle-steps per second): the
 /// `bench fcc` figures of the README's machines for the pair loop's instruction set (1.25e7 with

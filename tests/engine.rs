@@ -336,47 +336,120 @@ fn applied_forces_press_two_spheres_to_the_hertz_overlap() {
 fn one_body_steps_give_the_bits_of_the_general_passes() {
     let tilt = 20f64.to_radians();
     let tilted = Vector3::new(9.81 * tilt.sin(), -9.81 * tilt.cos(), 0.0);
-    let ceiling = Wall {
-        point: Vector3::new(0.0, 1.9 * RADIUS, 0.0),
-        normal: -Vector3::y(),
-        velocity: Vector3::new(0.01, -0.02, 0.0),
-    };
     let m = sphere_mass();
     let inertia = 0.4 * m * RADIUS * RADIUS;
     let resting = RADIUS - hertz::static_overlap(m * 9.81, table1_law(0.5, 0.5).e_star, RADIUS);
-    type Setup = fn(&mut World<HertzMindlin>);
-    let hertz_setups: [(&str, f64, Setup); 4] = [
-        ("rolling", 0.5, |_| {}),
-        ("sliding", 0.05, |_| {}),
-        ("blocked, two walls, applied, damped", 0.3, |w| {
-            w.params.rotations_blocked = true;
-            w.params.local_damping = 0.2;
-            w.applied = vec![Vector3::new(0.0, -1e-4, 1e-5)];
-        }),
-        ("other wall friction, free flight first", 0.3, |w| {
-            w.params.wall_friction = Some(0.1);
-            w.particles.position[0].y += 2e-5;
-            w.particles.angular_velocity[0] = Vector3::new(3.0, -40.0, 90.0);
-        }),
+    // A ceiling 1e-8 m into the resting sphere, closing slowly.
+    let ceiling = Wall {
+        point: Vector3::new(0.0, resting + RADIUS - 1e-8, 0.0),
+        normal: -Vector3::y(),
+        velocity: Vector3::new(0.01, -0.002, 0.0),
+    };
+    let pressed = vec![Vector3::new(0.0, -1e-4, 1e-5)];
+    struct Setup {
+        name: &'static str,
+        restitution: f64,
+        friction: f64,
+        blocked: bool,
+        ceiling: bool,
+        slides: bool,
+        tune: fn(&mut World<HertzMindlin>),
+    }
+    let setups = [
+        Setup {
+            name: "rolling",
+            restitution: 0.5,
+            friction: 0.5,
+            blocked: false,
+            ceiling: false,
+            slides: false,
+            tune: |_| {},
+        },
+        Setup {
+            name: "sliding",
+            restitution: 0.5,
+            friction: 0.05,
+            blocked: false,
+            ceiling: false,
+            slides: true,
+            tune: |_| {},
+        },
+        Setup {
+            name: "undamped (no prediction)",
+            restitution: 1.0,
+            friction: 0.2,
+            blocked: false,
+            ceiling: false,
+            slides: false,
+            tune: |_| {},
+        },
+        Setup {
+            name: "blocked",
+            restitution: 0.5,
+            friction: 0.3,
+            blocked: true,
+            ceiling: false,
+            slides: false,
+            tune: |_| {},
+        },
+        Setup {
+            name: "blocked, two walls, applied, damped",
+            restitution: 0.5,
+            friction: 0.3,
+            blocked: true,
+            ceiling: true,
+            slides: false,
+            tune: |w| w.params.local_damping = 0.2,
+        },
+        Setup {
+            name: "turning, two walls, applied",
+            restitution: 0.5,
+            friction: 0.3,
+            blocked: false,
+            ceiling: true,
+            slides: false,
+            tune: |_| {},
+        },
+        Setup {
+            name: "wall friction of its own, landing spinning",
+            restitution: 0.5,
+            friction: 0.3,
+            blocked: false,
+            ceiling: false,
+            slides: true,
+            tune: |w| {
+                w.params.wall_friction = Some(0.1);
+                w.particles.position[0].y += 2e-5;
+                w.particles.velocity[0].y = -0.05;
+                w.particles.angular_velocity[0] = Vector3::new(3.0, -40.0, 90.0);
+            },
+        },
     ];
-    let mut touched_and_slid = (false, false);
-    for (name, friction, setup) in hertz_setups {
-        let mut world = World::new(Dimension::Three, table1_law(0.5, friction), 2e-7);
+    for setup in setups {
+        let mut world = World::new(
+            Dimension::Three,
+            table1_law(setup.restitution, setup.friction),
+            2e-7,
+        );
         world.params.gravity = tilted;
+        world.params.rotations_blocked = setup.blocked;
         world.walls.push(floor());
         world
             .particles
             .push(Vector3::new(0.0, resting, 0.0), RADIUS, m, inertia);
         world.particles.velocity[0] = Vector3::new(0.02, 0.0, -0.01);
-        setup(&mut world);
-        if world.params.rotations_blocked {
+        if setup.ceiling {
             world.walls.push(ceiling);
+            world.applied = pressed.clone();
         }
-        let slid = assert_same_bits(name, world);
-        touched_and_slid.0 |= slid.0;
-        touched_and_slid.1 |= slid.1;
+        (setup.tune)(&mut world);
+        let (touched, slid) = assert_same_bits(setup.name, world);
+        assert!(touched, "{}: the body touches", setup.name);
+        if setup.slides {
+            assert!(slid, "{}: the contact slides", setup.name);
+        }
     }
-    // A soft undamped disk with local damping, and a body with no wall at all.
+    // A soft undamped disk with local damping, and bodies with no wall at all.
     let disk = LinearSpring {
         normal_stiffness: 1e5,
         shear_stiffness: 3e4,
@@ -393,13 +466,103 @@ fn one_body_steps_give_the_bits_of_the_general_passes() {
         m,
         0.5 * m * RADIUS * RADIUS,
     );
-    assert_same_bits("undamped disk", world);
-    let mut world = World::new(Dimension::Three, disk, 1e-6);
-    world.params.gravity = tilted;
-    world.particles.push(Vector3::zeros(), RADIUS, m, inertia);
-    world.particles.angular_velocity[0] = Vector3::new(1.0, 2.0, 3.0);
-    assert_same_bits("no wall", world);
-    assert_eq!(touched_and_slid, (true, true), "the setups touch and slide");
+    assert!(assert_same_bits("undamped disk", world).0, "the disk touches");
+    for blocked in [false, true] {
+        let mut world = World::new(Dimension::Three, disk, 1e-6);
+        world.params.gravity = tilted;
+        world.params.rotations_blocked = blocked;
+        world.particles.push(Vector3::zeros(), RADIUS, m, inertia);
+        world.particles.angular_velocity[0] = Vector3::new(1.0, 2.0, 3.0);
+        assert_same_bits("no wall", world);
+    }
+}
+
+/// A one-body world keeps to the general passes' bits when it changes between calls: no steps,
+/// rotations blocked and freed again, a wall removed after `prepare`.
+#[test]
+fn one_body_steps_keep_the_bits_across_changes() {
+    let law = table1_law(0.5, 0.3);
+    let m = sphere_mass();
+    let mut world = World::new(Dimension::Three, law, 2e-7);
+    // Pressed into a corner by gravity, 0.2 nm into each wall (about its static overlaps).
+    world.params.gravity = Vector3::new(-3.0, -9.0, 0.5);
+    world.walls.push(floor());
+    world.walls.push(Wall {
+        point: Vector3::new(-(RADIUS - 2e-10), 0.0, 0.0),
+        normal: Vector3::x(),
+        velocity: Vector3::zeros(),
+    });
+    world.particles.push(
+        Vector3::new(0.0, RADIUS - 2e-10, 0.0),
+        RADIUS,
+        m,
+        0.4 * m * RADIUS * RADIUS,
+    );
+    world.particles.angular_velocity[0] = Vector3::new(0.0, 0.0, 5.0);
+    let (mut fast, mut general) = (world.clone(), world);
+    let same = |fast: &World<HertzMindlin>, general: &World<HertzMindlin>, when: &str| {
+        assert_eq!(
+            format!("{:?}", fast.particles),
+            format!("{:?}", general.particles),
+            "{when}"
+        );
+        assert_eq!(
+            format!("{:?}", fast.wall_contacts),
+            format!("{:?}", general.wall_contacts),
+            "{when}"
+        );
+        assert_eq!(
+            format!("{:?}", fast.sums),
+            format!("{:?}", general.sums),
+            "{when}"
+        );
+        assert_eq!((fast.time, fast.steps), (general.time, general.steps), "{when}");
+    };
+    let run = |fast: &mut World<HertzMindlin>, general: &mut World<HertzMindlin>, n: u64| {
+        fast.steps(n);
+        for _ in 0..n {
+            general.step_by_passes();
+        }
+    };
+    run(&mut fast, &mut general, 300);
+    same(&fast, &general, "turning");
+    assert!(
+        general.wall_contacts.iter().all(|c| c.active),
+        "both walls touch: {:?} {:?}",
+        general.wall_contacts,
+        general.particles.position
+    );
+    for w in [&mut fast, &mut general] {
+        w.params.rotations_blocked = true;
+    }
+    fast.steps(0);
+    same(&fast, &general, "no steps");
+    run(&mut fast, &mut general, 300);
+    same(&fast, &general, "blocked");
+    // Freed and prepared (spin and torque come back), then blocked again at once.
+    for w in [&mut fast, &mut general] {
+        w.params.rotations_blocked = false;
+        w.prepare();
+        w.params.rotations_blocked = true;
+    }
+    run(&mut fast, &mut general, 300);
+    same(&fast, &general, "blocked, freed, prepared and blocked");
+    for w in [&mut fast, &mut general] {
+        w.params.rotations_blocked = false;
+        w.prepare();
+    }
+    run(&mut fast, &mut general, 300);
+    same(&fast, &general, "turning again");
+    for w in [&mut fast, &mut general] {
+        w.params.rotations_blocked = true;
+    }
+    run(&mut fast, &mut general, 300);
+    same(&fast, &general, "blocked after prepare");
+    for w in [&mut fast, &mut general] {
+        w.walls.pop();
+    }
+    run(&mut fast, &mut general, 300);
+    same(&fast, &general, "a wall removed");
 }
 
 /// Runs `world` both ways (in uneven chunks, and step by step in the general passes) and asserts
@@ -430,8 +593,12 @@ fn assert_same_bits<L: demverify::engine::ContactLaw + Clone>(name: &str, world:
             "{name}"
         );
         assert_eq!((fast.time, fast.steps), (general.time, general.steps), "{name}");
+        assert_eq!(
+            format!("{:?}", fast.check_health()),
+            format!("{:?}", general.check_health()),
+            "{name}"
+        );
     }
-    assert_eq!(fast.check_health(), general.check_health(), "{name}");
     assert!(
         general.particles.velocity[0].norm() > 0.0,
         "{name}: the body moves"

@@ -11,10 +11,15 @@ use super::walls::{add_wall_virial, Body, Wall, WallContact, WallLaw};
 use super::world::{Dimension, World};
 
 impl<L: ContactLaw> World<L> {
-    /// Whether the world is one body with nothing else to do: at most two walls, no cell to wrap
-    /// in, nobody timing the phases.
+    /// Whether the world is one body with nothing else to do: at most two walls (each with its
+    /// contact: a wall added or removed since `prepare` is left to the general passes), no cell
+    /// to wrap in, nobody timing the phases.
     pub(super) fn alone(&self) -> bool {
-        self.particles.len() == 1 && self.walls.len() <= 2 && self.cell.is_none() && self.timing.is_none()
+        self.particles.len() == 1
+            && self.walls.len() <= 2
+            && self.wall_contacts.len() == self.walls.len()
+            && self.cell.is_none()
+            && self.timing.is_none()
     }
 
     /// `count` steps of a world that is `alone`, with hardware FMA where the CPU has it (the same

@@ -126,7 +126,7 @@ pub(super) fn damp_and_plane(
 }
 
 /// The first pass for a particle whose rotation is blocked: half kick, drift (then the cell's
-/// `wrap`) and the contact state; its force then starts from gravity. Returns the new position.
+/// `wrap`) and the contact state; its force then starts from gravity.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn drift_blocked(
@@ -409,7 +409,7 @@ impl<L: ContactLaw> World<L> {
     }
 
     /// Forces at the current state: contact state (velocities predicted `h` ahead), walls, pairs,
-    /// damping. `prepare` uses it; `step` does the first part in `first_half`.
+    /// damping. `prepare` uses it; a step does the first part in `first_half` (or `alone`'s loop).
     pub(super) fn compute_forces_from_rest(&mut self, h: f64) {
         let (blocked, gravity) = (self.params.rotations_blocked, self.params.gravity);
         let p = &mut self.particles;

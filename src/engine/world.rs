@@ -203,22 +203,29 @@ impl<L: ContactLaw> World<L> {
             .resize(self.particles.len() * self.walls.len(), WallContact::default());
         self.compute_forces_from_rest(0.0);
         self.scratch.forces_ready = true;
+        // Turning forces may be back: the next blocked step clears them again.
+        self.scratch.turning_cleared = false;
     }
 
     /// One velocity-Verlet step: half kick, drift, forces at the new positions (with the half-step
     /// velocities, as LAMMPS does), half kick. Second order for positions and for the accumulated
     /// rotation, which advances by the half-step angular velocity (the midpoint rule, exact under
     /// a constant torque). The per-particle work runs in two passes (kick, drift and the contact
-    /// state; damping and kick), on all threads for large samples.
+    /// state; damping and kick), on all threads for large samples; a world of one body takes the
+    /// whole step in one pass (see `steps`).
     pub fn step(&mut self) {
         self.steps(1);
     }
 
-    /// `count` steps (see `step`). A world of one body takes them in one pass that keeps the
-    /// body's state in registers; the same bits as `step_by_passes`.
+    /// `count` steps (see `step`). A world of one body with at most two walls, no cell and no
+    /// phase timing takes them in one pass that keeps the body's state in registers (`alone`);
+    /// the same bits as `count` calls of `step_by_passes`.
     pub fn steps(&mut self, count: u64) {
         if !self.scratch.forces_ready {
             self.prepare();
+        }
+        if count == 0 {
+            return;
         }
         if self.alone() {
             self.alone_steps(count);
