@@ -500,24 +500,6 @@ fn one_body_steps_keep_the_bits_across_changes() {
     );
     world.particles.angular_velocity[0] = Vector3::new(0.0, 0.0, 5.0);
     let (mut fast, mut general) = (world.clone(), world);
-    let same = |fast: &World<HertzMindlin>, general: &World<HertzMindlin>, when: &str| {
-        assert_eq!(
-            format!("{:?}", fast.particles),
-            format!("{:?}", general.particles),
-            "{when}"
-        );
-        assert_eq!(
-            format!("{:?}", fast.wall_contacts),
-            format!("{:?}", general.wall_contacts),
-            "{when}"
-        );
-        assert_eq!(
-            format!("{:?}", fast.sums),
-            format!("{:?}", general.sums),
-            "{when}"
-        );
-        assert_eq!((fast.time, fast.steps), (general.time, general.steps), "{when}");
-    };
     let run = |fast: &mut World<HertzMindlin>, general: &mut World<HertzMindlin>, n: u64| {
         fast.steps(n);
         for _ in 0..n {
@@ -525,7 +507,7 @@ fn one_body_steps_keep_the_bits_across_changes() {
         }
     };
     run(&mut fast, &mut general, 300);
-    same(&fast, &general, "turning");
+    assert_same_state(&mut fast, &mut general, "turning");
     assert!(
         general.wall_contacts.iter().all(|c| c.active),
         "both walls touch: {:?} {:?}",
@@ -536,9 +518,9 @@ fn one_body_steps_keep_the_bits_across_changes() {
         w.params.rotations_blocked = true;
     }
     fast.steps(0);
-    same(&fast, &general, "no steps");
+    assert_same_state(&mut fast, &mut general, "no steps");
     run(&mut fast, &mut general, 300);
-    same(&fast, &general, "blocked");
+    assert_same_state(&mut fast, &mut general, "blocked");
     // Freed and prepared (spin and torque come back), then blocked again at once.
     for w in [&mut fast, &mut general] {
         w.params.rotations_blocked = false;
@@ -546,23 +528,23 @@ fn one_body_steps_keep_the_bits_across_changes() {
         w.params.rotations_blocked = true;
     }
     run(&mut fast, &mut general, 300);
-    same(&fast, &general, "blocked, freed, prepared and blocked");
+    assert_same_state(&mut fast, &mut general, "blocked, freed, prepared and blocked");
     for w in [&mut fast, &mut general] {
         w.params.rotations_blocked = false;
         w.prepare();
     }
     run(&mut fast, &mut general, 300);
-    same(&fast, &general, "turning again");
+    assert_same_state(&mut fast, &mut general, "turning again");
     for w in [&mut fast, &mut general] {
         w.params.rotations_blocked = true;
     }
     run(&mut fast, &mut general, 300);
-    same(&fast, &general, "blocked after prepare");
+    assert_same_state(&mut fast, &mut general, "blocked after prepare");
     for w in [&mut fast, &mut general] {
         w.walls.pop();
     }
     run(&mut fast, &mut general, 300);
-    same(&fast, &general, "a wall removed");
+    assert_same_state(&mut fast, &mut general, "a wall removed");
 }
 
 /// Runs `world` both ways (in uneven chunks, and step by step in the general passes) and asserts
@@ -577,31 +559,32 @@ fn assert_same_bits<L: demverify::engine::ContactLaw + Clone>(name: &str, world:
             touched |= general.wall_contacts.iter().any(|c| c.active);
             slid |= general.wall_contacts.iter().any(|c| c.force.sliding);
         }
-        assert_eq!(
-            format!("{:?}", fast.particles),
-            format!("{:?}", general.particles),
-            "{name}"
-        );
-        assert_eq!(
-            format!("{:?}", fast.wall_contacts),
-            format!("{:?}", general.wall_contacts),
-            "{name}"
-        );
-        assert_eq!(
-            format!("{:?}", fast.sums),
-            format!("{:?}", general.sums),
-            "{name}"
-        );
-        assert_eq!((fast.time, fast.steps), (general.time, general.steps), "{name}");
-        assert_eq!(
-            format!("{:?}", fast.check_health()),
-            format!("{:?}", general.check_health()),
-            "{name}"
-        );
+        assert_same_state(&mut fast, &mut general, name);
     }
     assert!(
         general.particles.velocity[0].norm() > 0.0,
         "{name}: the body moves"
     );
     (touched, slid)
+}
+
+/// The same particles, wall contacts, sums, clock and health, to the bit (`Debug` prints each f64
+/// exactly).
+fn assert_same_state<L: demverify::engine::ContactLaw>(
+    fast: &mut World<L>,
+    general: &mut World<L>,
+    when: &str,
+) {
+    let parts = |w: &mut World<L>| {
+        [
+            format!("{:?}", w.particles),
+            format!("{:?}", w.wall_contacts),
+            format!("{:?}", w.sums),
+            format!("{:?}", (w.time, w.steps)),
+            format!("{:?}", w.check_health()),
+        ]
+    };
+    for (a, b) in parts(fast).iter().zip(&parts(general)) {
+        assert_eq!(a, b, "{when}");
+    }
 }
