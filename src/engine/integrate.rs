@@ -126,7 +126,8 @@ pub(super) fn damp_and_plane(
 }
 
 /// The first pass for a particle whose rotation is blocked: half kick, drift (then the cell's
-/// `wrap`) and the contact state; its force then starts from gravity.
+/// `wrap`) and the contact state; its force then starts from gravity. Returns the new position
+/// (a copy: reading it back through `x` right after the store made the pass 10 % slower).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn drift_blocked(
@@ -140,7 +141,7 @@ pub(super) fn drift_blocked(
     dt: f64,
     gravity: Vector3<f64>,
     wrap: impl FnOnce(&mut Vector3<f64>),
-) {
+) -> Vector3<f64> {
     // On copies, as in `finish_forces`.
     let velocity = *v + *f * (h * im);
     let mut position = *x + velocity * dt;
@@ -150,6 +151,7 @@ pub(super) fn drift_blocked(
     s.position = position;
     s.velocity = velocity + *f * (lead * im);
     *f = gravity * s.mass;
+    position
 }
 
 /// What the first pass changes of a turning particle: position, velocity, angular velocity,
@@ -308,9 +310,9 @@ impl<L: ContactLaw> World<L> {
                             c.wrap(position);
                         }
                     };
-                    drift_blocked(x, v, s, f, *im, h, lead, dt, gravity, wrap);
+                    let position = drift_blocked(x, v, s, f, *im, h, lead, dt, gravity, wrap);
                     if checked {
-                        NeighborList::moved(x, x0, &scale, frame)
+                        NeighborList::moved(&position, x0, &scale, frame)
                     } else {
                         0.0
                     }
