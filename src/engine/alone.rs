@@ -62,12 +62,7 @@ impl<L: ContactLaw> World<L> {
         debug_assert!(self.alone() && self.scratch.forces_ready);
         let dt = self.params.dt;
         let h = 0.5 * dt;
-        // As in `first_half`.
-        let lead = if self.law.viscous() || self.params.local_damping > 0.0 {
-            h
-        } else {
-            0.0
-        };
+        let lead = self.lead(h);
         let (gravity, alpha) = (self.params.gravity, self.params.local_damping);
         let planar = self.params.dimension == Dimension::Two;
         let p = &mut self.particles;

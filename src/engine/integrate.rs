@@ -254,16 +254,21 @@ fn begin_contact_state(
 }
 
 impl<L: ContactLaw> World<L> {
+    /// How far ahead the contact loops see the velocities (`h`, half a step, or nothing): see
+    /// `begin_contact_state`.
+    pub(super) fn lead(&self, h: f64) -> f64 {
+        if self.law.viscous() || self.params.local_damping > 0.0 {
+            h
+        } else {
+            0.0
+        }
+    }
+
     /// Half kick, drift (with the cell's affine map and the wrap) and the state the contact loops
     /// read, in one pass: then the forces start from gravity.
     pub(super) fn first_half(&mut self, dt: f64, par: Par) {
         let h = 0.5 * dt;
-        // How far ahead the contact loops see the velocities: see `begin_contact_state`.
-        let lead = if self.law.viscous() || self.params.local_damping > 0.0 {
-            h
-        } else {
-            0.0
-        };
+        let lead = self.lead(h);
         let (blocked, gravity) = (self.params.rotations_blocked, self.params.gravity);
         let mut factor = Vector3::repeat(1.0);
         let mut frame = None;
