@@ -90,8 +90,10 @@ fn the_limit_is_named_when_the_step_is_too_large() {
         &SMALL.replace("timestep = 2e-6", "timestep = 5e-3"),
     );
     let (_, stderr) = run(&file, &dir.path().join("out"));
-    // 2/ω (√(1+ζ²) - ζ) with ω = √(kn/m) = 1096 rad/s, ζ = 0.3.
-    assert!(stderr.contains("stability limit 1.3577e-3 s"), "{stderr}");
+    // The normal mode, 2/ω (√(1+4ζ²) − 2ζ) with ω = √(kn/m) = 1096 rad/s, ζ = 0.3, is faster than
+    // the tangential one, (√(2+4ζ_t²) − 2ζ_t)/ω_t = 1.1924e-3 s (ω_t = √(3 ks/m), ζ_t = √3 ζ).
+    assert!(stderr.contains("stability limit 1.0332e-3 s"), "{stderr}");
+    assert!(stderr.contains("the normal mode"), "{stderr}");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Engine checks against closed forms that do not need a case file.
 
 use demverify::analytic::hertz;
-use demverify::engine::{Dimension, HertzMindlin, LinearSpring, Wall, World};
+use demverify::engine::{ContactLaw, Dimension, HertzMindlin, LinearSpring, Wall, World};
 use nalgebra::Vector3;
 
 const E: f64 = 6e10;
@@ -159,6 +159,78 @@ fn a_step_above_the_limit_is_caught_as_unstable() {
         }
     }
     assert!(caught, "an unstable run went unnoticed");
+}
+
+/// A sphere at rest on a floor, nudged along `push` (normal: y, tangential: x), stepped at
+/// `fraction` of the stated step limit; whether the nudge grew a hundredfold.
+fn nudge_grows(law: LinearSpring, push: Vector3<f64>, fraction: f64) -> (bool, &'static str) {
+    let (m, r, inertia, g) = (1.0, 1.0, 0.4, 9.81);
+    let overlap = m * g / law.normal_stiffness;
+    let limit = demverify::engine::stability::wall_contact_limit(&law, overlap, r, m, inertia, law.viscous());
+    let mut world = World::new(Dimension::Three, law, fraction * limit.dt);
+    world.params.gravity = Vector3::new(0.0, -g, 0.0);
+    world.walls.push(floor());
+    world
+        .particles
+        .push(Vector3::new(0.0, r - overlap, 0.0), r, m, inertia);
+    // A thousandth of the static overlap's velocity scale: the contact stays closed and elastic.
+    let v0 = 1e-3 * overlap * (law.normal_stiffness / m).sqrt();
+    world.particles.velocity[0] = push * v0;
+    // The contact force's departure from m g, against the nudge's scale v0 √(k m). Not the
+    // velocity: an oscillation of the force from step to step leaves velocity Verlet's full-step
+    // velocity unchanged.
+    let stiffness = if push.y != 0.0 {
+        law.normal_stiffness
+    } else {
+        law.shear_stiffness
+    };
+    let scale = v0 * (stiffness * m).sqrt();
+    let mut worst: f64 = 0.0;
+    for _ in 0..400 {
+        for _ in 0..10 {
+            world.step();
+        }
+        let c = &world.wall_contacts[0].force;
+        let departure = (c.total(&Vector3::y()) - Vector3::new(0.0, m * g, 0.0)).dot(&push);
+        if world.check_health().is_err() || !departure.is_finite() {
+            return (true, limit.mode);
+        }
+        worst = worst.max(departure.abs() / scale);
+    }
+    (worst > 100.0, limit.mode)
+}
+
+/// The step limit the incline validates against holds for the engine's scheme, whose viscous
+/// terms see the velocity predicted half a step ahead: stable just below it, unstable just above,
+/// for the normal and the tangential–rotational mode, damped (ζ = 0.37, 1) and undamped.
+#[test]
+fn step_limits_hold_on_the_engine() {
+    for zeta in [0.0, 0.37, 1.0] {
+        // Normal: a soft shear spring leaves the normal mode the faster one.
+        let normal = LinearSpring {
+            normal_stiffness: 1e6,
+            shear_stiffness: 1e3,
+            damping_ratio: zeta,
+            friction: 0.5,
+        };
+        // Tangential: k_t (1/m + r²/I) = 3.5 k_t/m, and no cap in reach.
+        let tangential = LinearSpring {
+            shear_stiffness: 1e6,
+            friction: 1e3,
+            ..normal
+        };
+        assert_eq!(normal.viscous(), zeta > 0.0);
+        for (law, push, mode) in [
+            (normal, Vector3::y(), "normal"),
+            (tangential, Vector3::x(), "tangential-rotational"),
+        ] {
+            let (below, m1) = nudge_grows(law, push, 0.97);
+            let (above, m2) = nudge_grows(law, push, 1.03);
+            assert_eq!((m1, m2), (mode, mode));
+            assert!(!below, "ζ = {zeta}, {mode}: grew at 0.97 of the limit");
+            assert!(above, "ζ = {zeta}, {mode}: did not grow at 1.03 of the limit");
+        }
+    }
 }
 
 /// n³ spheres on a cubic grid of spacing 0.999 d, each moved by up to 1e-4 of it, with random

@@ -2,12 +2,31 @@
 
 use super::contact::ContactLaw;
 
-/// Largest stable step of velocity Verlet on a damped oscillator of stiffness k, mass m and
-/// viscous coefficient c: Δt = 2/ω (√(1+ζ²) - ζ), ω = √(k/m), ζ = c / (2√(k m)).
+/// Largest stable step of the engine's velocity Verlet on a damped oscillator of stiffness k, mass
+/// m and viscous coefficient c, where the position advances by the half-step velocity and the
+/// dashpot sees the velocity predicted half a step ahead with the last force (`World::lead`):
+/// Δt = 2/ω (√(1+4ζ²) − 2ζ), ω = √(k/m), ζ = c / (2√(k m)). The step's amplification matrix on
+/// (x, v, F/m) has the eigenvalue −1 there (det(M + I) = 4 − ω²Δt² − 8ζωΔt); the prediction
+/// counts the damping twice, against 2/ω (√(1+ζ²) − ζ) with the half-step velocity alone (0.72 of
+/// that at ζ = 0.37, 0.57 at ζ = 1).
 pub fn oscillator_limit(stiffness: f64, mass: f64, damping: f64) -> f64 {
     let omega = (stiffness / mass).sqrt();
     let zeta = damping / (2.0 * (stiffness * mass).sqrt());
-    2.0 / omega * ((1.0 + zeta * zeta).sqrt() - zeta)
+    2.0 / omega * ((1.0 + 4.0 * zeta * zeta).sqrt() - 2.0 * zeta)
+}
+
+/// The same for a spring that advances by the velocity the contact loops see times Δt (the
+/// tangential spring). A world that predicts advances it by the predicted velocity: Δt =
+/// (√(2+4ζ²) − 2ζ)/ω (det(M + I) = −2(ω²Δt² + 4ζωΔt − 2)), √2/ω undamped (a world with local
+/// damping predicts with an undamped law). A world that predicts nothing advances it by the
+/// half-step velocity, as a position: 2/ω.
+pub fn spring_limit(stiffness: f64, mass: f64, damping: f64, predicts: bool) -> f64 {
+    if !predicts {
+        return oscillator_limit(stiffness, mass, damping);
+    }
+    let omega = (stiffness / mass).sqrt();
+    let zeta = damping / (2.0 * (stiffness * mass).sqrt());
+    ((2.0 + 4.0 * zeta * zeta).sqrt() - 2.0 * zeta) / omega
 }
 
 /// The limit of one body on a wall and the mode that sets it.
@@ -20,18 +39,25 @@ pub struct StepLimit {
 
 /// Limit for a body of mass m, moment of inertia I and lever arm r on a rigid wall, with the
 /// stiffness taken at `overlap`: the normal mode (k_n, m) and the tangential–rotational mode
-/// (k_t, 1/(1/m + r²/I)), whichever is faster.
+/// (k_t, 1/(1/m + r²/I)), whichever is faster. `predicts`: whether the world predicts the
+/// velocities its contacts see (`World::lead`: a viscous law or local damping).
 pub fn wall_contact_limit<L: ContactLaw>(
     law: &L,
     overlap: f64,
     radius: f64,
     mass: f64,
     inertia: f64,
+    predicts: bool,
 ) -> StepLimit {
     let c = law.coefficients(overlap, radius, mass);
     let rolling_mass = 1.0 / (1.0 / mass + radius * radius / inertia);
     let normal = oscillator_limit(c.normal_stiffness, mass, c.normal_damping);
-    let tangential = oscillator_limit(c.tangential_stiffness, rolling_mass, c.tangential_damping);
+    let tangential = spring_limit(
+        c.tangential_stiffness,
+        rolling_mass,
+        c.tangential_damping,
+        predicts,
+    );
     if normal <= tangential {
         StepLimit {
             dt: normal,
@@ -51,25 +77,55 @@ pub fn wall_contact_limit<L: ContactLaw>(
 mod tests {
     use super::*;
 
-    /// Integrates a linear oscillator just below and just above the limit.
-    fn grows(stiffness: f64, mass: f64, damping: f64, dt: f64) -> bool {
-        let (mut x, mut v) = (1.0f64, 0.0f64);
-        let mut a = -stiffness / mass * x;
+    /// The engine's step on one degree of freedom: half kick, drift, the velocity the contact sees
+    /// (predicted a half kick ahead with the last force, or the half-step one), the force, half
+    /// kick. `spring`: the elongation advances by the seen velocity (a tangential spring) instead
+    /// of being the position.
+    fn grows(stiffness: f64, mass: f64, damping: f64, dt: f64, predicts: bool, spring: bool) -> bool {
+        let h = 0.5 * dt;
+        let (mut x, mut v, mut stretch) = (1.0f64, 0.0f64, 1.0f64);
+        let mut f = -stiffness * x;
         for _ in 0..20_000 {
-            v += 0.5 * dt * a;
+            v += h * f / mass;
             x += dt * v;
-            a = (-stiffness * x - damping * v) / mass;
-            v += 0.5 * dt * a;
+            let seen = if predicts { v + h * f / mass } else { v };
+            stretch = if spring { stretch + dt * seen } else { x };
+            f = -stiffness * stretch - damping * seen;
+            v += h * f / mass;
         }
-        x.is_nan() || x.abs() > 100.0
+        // NaN counts as grown.
+        stretch.is_nan() || stretch.abs() >= 100.0
     }
 
     #[test]
-    fn undamped_limit_is_two_over_omega() {
-        let limit = oscillator_limit(4.0, 1.0, 0.0);
-        assert!((limit - 1.0).abs() < 1e-15);
-        assert!(!grows(4.0, 1.0, 0.0, 0.99 * limit));
-        assert!(grows(4.0, 1.0, 0.0, 1.01 * limit));
+    fn limits_bound_the_engine_step_on_one_degree_of_freedom() {
+        for zeta in [0.0, 0.05, 0.37, 1.0, 3.0] {
+            let (k, m) = (4.0f64, 1.0f64);
+            let c = 2.0 * zeta * (k * m).sqrt();
+            let predicts = zeta > 0.0;
+            let normal = oscillator_limit(k, m, c);
+            assert!(
+                !grows(k, m, c, 0.99 * normal, predicts, false),
+                "ζ = {zeta}: stable below"
+            );
+            assert!(
+                grows(k, m, c, 1.01 * normal, predicts, false),
+                "ζ = {zeta}: unstable above"
+            );
+            for predicts in [predicts, true] {
+                let tangential = spring_limit(k, m, c, predicts);
+                assert!(
+                    !grows(k, m, c, 0.99 * tangential, predicts, true),
+                    "ζ = {zeta}, {predicts}"
+                );
+                assert!(
+                    grows(k, m, c, 1.01 * tangential, predicts, true),
+                    "ζ = {zeta}, {predicts}"
+                );
+            }
+        }
+        assert!((oscillator_limit(4.0, 1.0, 0.0) - 1.0).abs() < 1e-15);
+        assert!((spring_limit(4.0, 1.0, 0.0, true) - 2f64.sqrt() / 2.0).abs() < 1e-15);
     }
 
     #[test]
@@ -81,7 +137,7 @@ mod tests {
             friction: 1e3,
         };
         // k_t (1/m + r²/I) = 3.5 k/m for a sphere: faster than the normal mode.
-        let limit = wall_contact_limit(&law, 1e-6, 1.0, 1.0, 0.4);
+        let limit = wall_contact_limit(&law, 1e-6, 1.0, 1.0, 0.4, false);
         assert_eq!(limit.mode, "tangential-rotational");
         assert!((limit.dt - 2.0 / (3.5e4f64).sqrt()).abs() < 1e-12);
     }

@@ -181,7 +181,7 @@ fn tables(spec: &InclineSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
                 "Δt / Δt_crit",
                 &ratio("timestep_over_limit"),
                 &format!(
-                    "Δt_crit = {} s, 2/ω (√(1+ζ²) − ζ) of the {} mode at twice the static overlap",
+                    "Δt_crit = {} s, of the {} mode at twice the static overlap: 2/ω (√(1+4ζ²) − 2ζ) normal, (√(2+4ζ²) − 2ζ)/ω tangential when damped (the prediction counts damping and tangential spring twice), 2/ω undamped",
                     sig(spec.step_limit.dt, 4),
                     spec.step_limit.mode
                 ),

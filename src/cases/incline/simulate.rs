@@ -84,7 +84,8 @@ impl WithLaw for StepLimitProbe {
         let (mass, inertia) = spec.mass_inertia();
         // Twice the static overlap bounds the peak of a release from touching (1.84 δ0 for Hertz).
         let overlap = 2.0 * law.overlap_for(spec.resting_normal_force(), spec.radius());
-        wall_contact_limit(&law, overlap, spec.radius(), mass, inertia)
+        // The incline has no local damping: the world predicts when the law is viscous.
+        wall_contact_limit(&law, overlap, spec.radius(), mass, inertia, law.viscous())
     }
 }
 

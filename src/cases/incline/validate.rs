@@ -160,7 +160,7 @@ impl InclineSpec {
             return Err(v.err(
                 format!("numerics.{given_as}").as_str(),
                 format!(
-                    "time step {:.4e} s is above the stability limit {:.4e} s of velocity Verlet (2/ω of the {} mode, stiffness at twice the static overlap {:.3e} m)",
+                    "time step {:.4e} s is above the stability limit {:.4e} s of velocity Verlet with the velocities predicted for the damping (the {} mode, stiffness at twice the static overlap {:.3e} m; see the README)",
                     spec.timestep, limit.dt, limit.mode, limit.overlap
                 ),
             ));
