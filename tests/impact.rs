@@ -297,3 +297,28 @@ fn a_heavily_damped_glass_sphere_slides_at_its_friction_cap() {
         assert!(e < 2e-4, "{} {:?}: {e:e}", c.quantity, c.params);
     }
 }
+
+/// Each family alone is a case: `[spinning]` and `[bounce]` were once refused as "no family".
+#[test]
+fn each_family_alone_is_a_case() {
+    for family in [
+        "normal",
+        "restitution",
+        "oblique",
+        "spinning",
+        "bounce",
+        "rolling",
+    ] {
+        let text = only(&text(), &[family]);
+        assert!(
+            text.contains(&format!("[{family}]")),
+            "{family} is not in the shipped case"
+        );
+        parse(&text).unwrap_or_else(|e| panic!("[{family}] alone: {e}"));
+    }
+    let (_, _, checks) = run(&only(&text(), &["spinning"]));
+    assert!(
+        !checks.is_empty() && checks.iter().all(|c| c.passed),
+        "{checks:?}"
+    );
+}

@@ -240,3 +240,29 @@ fn disk_figures_are_per_metre_typeset_and_captioned_from_the_run() {
     // Symbols in captions are typeset, names are not.
     assert!(html.contains("φ<sub>L</sub>"));
 }
+
+/// A control character in a template is a TeX escape lost on its way in ("\v" of \varepsilon
+/// became a vertical tab and the page read "arepsilon"); the case files' notes likewise.
+#[test]
+fn templates_and_case_files_hold_no_control_characters() {
+    fn walk(dir: &Path, found: &mut Vec<String>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(&path, found);
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            for (n, line) in text.lines().enumerate() {
+                if line.chars().any(|c| c.is_control() && c != '\t' && c != '\r') {
+                    found.push(format!("{}:{}", path.display(), n + 1));
+                }
+            }
+        }
+    }
+    let mut found = Vec::new();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    walk(&root.join("templates"), &mut found);
+    walk(&root.join("cases"), &mut found);
+    assert!(found.is_empty(), "control characters at {found:?}");
+}

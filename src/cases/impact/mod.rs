@@ -903,7 +903,12 @@ impl ImpactSpec {
                 ));
             }
         }
-        if raw.normal.is_none() && raw.restitution.is_none() && raw.oblique.is_none() && raw.rolling.is_none()
+        if raw.normal.is_none()
+            && raw.restitution.is_none()
+            && raw.oblique.is_none()
+            && raw.spinning.is_none()
+            && raw.bounce.is_none()
+            && raw.rolling.is_none()
         {
             return Err(v.err(
                 "normal",
