@@ -87,3 +87,45 @@ fn disk_case_passes_and_finds_the_corrected_transition() {
     assert!((found.simulated - 18.435).abs() < 0.05);
     assert!((found.simulated - 14.51).abs() > 3.0);
 }
+
+/// An undamped glass sphere released touching a 60° plane: its normal force rings between 0 and
+/// 2 m g cos β for the whole run, so the sliding torque μ N rings with it. The plateau is the
+/// window's time mean from the angular impulse; the plain mean of the samples, which alias at the
+/// output interval, was 1.3 % low at φ = 10° and 20° (a tolerance of 1e-3).
+#[test]
+fn an_undamped_sphere_s_ringing_torque_is_averaged_over_time() {
+    let text = r#"
+id = "undamped-glass"
+kind = "incline"
+title = "Undamped glass sphere on a 60 degree plane"
+reference = "test"
+
+[particle]
+shape = "sphere"
+diameter = 0.002
+density = 2500.0
+
+[contact]
+model = "hertz-mindlin"
+youngs_modulus = 7e10
+poisson_ratio = 0.25
+restitution = 1.0
+
+[incline]
+angle_deg = 60.0
+friction_deg = [10.0, 20.0]
+duration = 0.05
+
+[numerics]
+rayleigh_fraction = 0.2
+"#;
+    let case = cases::parse(Path::new("undamped-glass.toml"), text).unwrap();
+    let outcome = case.run(&ProgressBar::hidden()).unwrap();
+    let checks = case.judge(&outcome).unwrap();
+    let torques: Vec<&Check> = checks.iter().filter(|c| c.quantity == "torque_plateau").collect();
+    assert_eq!(torques.len(), 2);
+    for c in torques {
+        // Both sliding (φ_L = 26.3°): what is left is the ringing of the window's last periods.
+        assert!(c.passed && c.error() < 1e-4, "{c:?}");
+    }
+}

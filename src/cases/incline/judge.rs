@@ -105,9 +105,10 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 .column(name)
                 .ok_or_else(|| format!("run `{}` has no `{name}` column", run.label))
         };
-        let (time, torque, omega, theta, velocity, slip) = (
+        // The torque samples are drawn, not judged: the plateau comes from the angular impulse.
+        col("torque")?;
+        let (time, omega, theta, velocity, slip) = (
             col("time")?,
-            col("torque")?,
             col("angular_velocity")?,
             col("rotation")?,
             col("velocity")?,
@@ -187,19 +188,22 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             costs.map(|c| c.2),
             tol.velocity_at_end,
         ));
-        let window: Vec<f64> = time
+        // The window's mean torque from the angular impulse, I Δω / Δt: samples of a torque that
+        // rings with an undamped normal contact (μ N in sliding, N swinging between 0 and twice
+        // m g cos β) alias at the output interval, and their plain mean missed the time mean by
+        // 1 % on an undamped glass sphere.
+        let first = time
             .iter()
-            .zip(&torque)
-            .filter(|(t, _)| **t >= spec.plateau_start)
-            .map(|(_, q)| *q)
-            .collect();
-        if window.is_empty() {
-            return Err(format!(
-                "run `{}` has no samples after the plateau start",
-                run.label
-            ));
-        }
-        let plateau = window.iter().sum::<f64>() / window.len() as f64;
+            .position(|t| *t >= spec.plateau_start)
+            .filter(|&i| i < last)
+            .ok_or_else(|| {
+                format!(
+                    "run `{}` has fewer than two samples after the plateau start",
+                    run.label
+                )
+            })?;
+        let inertia = spec.mass_inertia().1;
+        let plateau = inertia * (omega[last] - omega[first]) / (time[last] - time[first]);
         checks.push(Check::compare(
             "torque_plateau",
             &per_thickness(spec.shape, "N m"),

@@ -255,9 +255,10 @@ pub fn basis_kinematics(v: f64) -> String {
 pub fn basis_torque(v: f64) -> String {
     format!(
         "The plateau torque is F r with F = μ m g cos β (sliding) or k/(1+k) m g sin β (rolling); a \
-         lever arm of r - δ/2 instead of r changes it by δ/(2r) ~ 1e-6, a normal force still ringing \
-         after a release from touching averages out over the window. {} flags a wrong friction force, \
-         not a convention.",
+         lever arm of r - δ/2 instead of r changes it by δ/(2r) ~ 1e-6. The plateau is the window's time \
+         mean, I Δω/Δt between its first and last samples (the angular impulse): a normal force still \
+         ringing after a release from touching averages out in it, where the samples of the torque \
+         alias at the output interval. {} flags a wrong friction force, not a convention.",
         tol(v)
     )
 }

@@ -493,7 +493,10 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
                 "velocity_at_end",
                 "the velocity of the centre at the end of the run",
             ),
-            ("torque_plateau", "the mean torque over the plateau window"),
+            (
+                "torque_plateau",
+                "the mean torque over the plateau window, I Δω/Δt",
+            ),
             (
                 "slip_ratio_at_end",
                 "the slip ratio (v − θ̇ r)/v at the end of the run",
