@@ -139,14 +139,17 @@ pub fn row(cells: &[&str]) -> Vec<String> {
     cells.iter().map(|c| c.to_string()).collect()
 }
 
-/// `k = v` for a check's parameters, with the kind's symbols where it gives them.
+/// `k = v` for a check's parameters, with the kind's symbols where it gives them. A time in
+/// seconds (`…_s`) without a symbol repeats what the run's other parameters say (a time step
+/// beside its fraction of the critical one) and is left out; one with a symbol (an impact's speed
+/// in m/s, its spin in rad/s) is what tells the runs apart.
 pub fn params_text(
     params: &BTreeMap<String, Value>,
     symbols: &BTreeMap<&'static str, (&'static str, &'static str)>,
 ) -> String {
     params
         .iter()
-        .filter(|(k, _)| !k.ends_with("_s"))
+        .filter(|(k, _)| !k.ends_with("_s") || symbols.contains_key(k.as_str()))
         .map(|(k, v)| match (symbols.get(k.as_str()), v.as_f64()) {
             (Some((symbol, unit)), Some(x)) => format!("{symbol} = {}{unit}", sig(x, 6)),
             (None, Some(x)) => format!("{k} = {}", sig(x, 6)),
@@ -509,6 +512,22 @@ pub fn mentions(text: &str, value: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An impact's speed (m/s) and spin (rad/s) tell its runs apart: their keys end in `_s` like
+    /// the times left out, and were dropped with them, so four runs read "family = normal, partner
+    /// = wall".
+    #[test]
+    fn run_labels_keep_the_parameters_with_a_symbol() {
+        let symbols = BTreeMap::from([("speed_m_s", ("v", " m/s")), ("spin_rad_s", ("ω₀", " rad/s"))]);
+        let params = BTreeMap::from([
+            ("family".to_string(), serde_json::json!("spinning")),
+            ("speed_m_s".to_string(), serde_json::json!(0.2)),
+            ("spin_rad_s".to_string(), serde_json::json!(-400.0)),
+            ("timestep_s".to_string(), serde_json::json!(1e-7)),
+        ]);
+        let text = params_text(&params, &symbols).replace('\u{a0}', " ");
+        assert_eq!(text, "family = spinning, v = 0.2 m/s, ω₀ = -400 rad/s");
+    }
 
     /// The masthead reads for each state of the build's tree, and a case without result renders.
     #[test]
