@@ -395,3 +395,69 @@ fn a_large_sample_steps_to_the_same_bits_on_any_number_of_threads() {
         }
     }
 }
+
+/// A steel column loaded too fast for the walls' waves to die out leaves its quasi-static part on
+/// the way up, before any contact slides: one failed check that says so, not a 67 % "error" of a
+/// peak judged on the ramp. At a fifth of the rate it slides quasi-statically and is judged.
+#[test]
+fn a_column_loaded_too_fast_is_told_so_not_judged_on_the_way_up() {
+    let text = |rate: f64| {
+        format!(
+            r#"
+id = "steel-column"
+kind = "fcc-triaxial"
+title = "Steel column between walls"
+reference = "test"
+
+[particle]
+diameter = 0.01
+density = 7850.0
+
+[contact]
+model = "hertz-mindlin"
+youngs_modulus = 2.1e11
+poisson_ratio = 0.3
+
+[sample]
+per_layer = 4
+layers = 20
+boundary = "walls-z"
+
+[loading]
+confining_stress = 1e5
+strain_rate = {rate}
+axial_strain = 0.002
+modes = ["axisymmetric"]
+
+[sweep]
+friction = [0.3]
+
+[numerics]
+rayleigh_fraction = 0.2
+local_damping = 0.2
+"#
+        )
+    };
+    let judged = |rate: f64| {
+        let case = cases::parse(Path::new("steel-column.toml"), &text(rate)).unwrap();
+        let outcome = case.run(&ProgressBar::hidden()).unwrap();
+        case.judge(&outcome).unwrap()
+    };
+    let fast = judged(0.05);
+    assert_eq!(fast.len(), 1, "{fast:#?}");
+    assert_eq!(fast[0].quantity, "slides_while_quasi_static");
+    assert!(
+        !fast[0].passed && fast[0].basis.contains("strain_rate"),
+        "{:?}",
+        fast[0]
+    );
+    let slow = judged(0.01);
+    assert!(
+        slow.iter().all(|c| c.quantity != "slides_while_quasi_static"),
+        "{slow:#?}"
+    );
+    assert!(
+        slow.iter().any(|c| c.quantity == "peak_stress_ratio" && c.passed),
+        "{slow:#?}"
+    );
+}

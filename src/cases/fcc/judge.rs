@@ -177,6 +177,32 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             let params = run.params.clone();
             let rel = Tolerance::relative;
             let strain = col("axial_strain")?;
+            // The peak is where the inter-layer contacts slide. A run that left its judged part
+            // (quasi-static, or homogeneous) before any contact slid has no peak in it: the
+            // largest ratio there is one on the way up, and judging it against Thornton would
+            // call a loading too fast for the case an engine error.
+            let judged = homogeneous_until(run, limit).min(sliding.len());
+            if !sliding[..judged].iter().any(|&s| s > 0.0) {
+                if let Some(slid) = sliding.iter().position(|&s| s > 0.0) {
+                    checks.push(Check::compare(
+                        "slides_while_quasi_static",
+                        "1",
+                        params,
+                        0.0,
+                        1.0,
+                        Tolerance::absolute(YES_NO),
+                        format!(
+                            "The peak is the stress ratio at which the inter-layer contacts slide, judged while the \
+                             kinetic energy stays under {limit:e} of the elastic energy. This run passed that at \
+                             ε_zz = {:.3e}, before any contact slid (the first at ε_zz = {:.3e}): it has no peak to \
+                             judge. A lower loading.strain_rate (or more damping) keeps it quasi-static.",
+                            strain[judged.min(strain.len() - 1)],
+                            strain[slid],
+                        ),
+                    ));
+                    return Ok(checks);
+                }
+            }
             let reference = super::exact::reference(spec, &this)
                 .transpose()
                 .map_err(|e| format!("run `{}`: the exact reference: {e}", run.label))?;
