@@ -384,8 +384,8 @@ pub(super) fn peak_vs_b(spec: &FccSpec, outcome: &Outcome) -> Vec<Figure> {
     let main = Figure {
         id: "peak-vs-b".into(),
         title: "True-triaxial peak stress ratio against b = (σ2 − σ3)/(σ1 − σ3)".into(),
-        caption: "Lines: the (a, b) failure modes up to b_max and, beyond it, the plane-strain value (our reading, \
-                  tested here). Markers: simulated peaks. Dashed: the simulated plane-strain peak at the same μ."
+        caption: "Lines: the (a, b) failure modes up to b_max and, beyond it, the plane-strain value (our reading, a \
+                  conjecture drawn, not graded). Markers: simulated peaks. Dashed: the simulated plane-strain peak at the same μ."
             .into(),
         x: Axis::linear("b", "1"),
         y: Axis::linear("peak σ_zz / σ_xx", "1"),
