@@ -346,6 +346,15 @@ fn a_bad_boundary_or_mode_is_refused_with_its_field() {
         err.contains("loading.modes") && err.contains("fcc-small.toml"),
         "{err}"
     );
+    // A b that no mode reads was once run as a plain triaxial test.
+    let err = refused(&SMALL.replace(
+        "modes = [\"axisymmetric\"]",
+        "modes = [\"axisymmetric\"]\nb = [0.5]",
+    ));
+    assert!(
+        err.contains("loading.b") && err.contains("true_triaxial"),
+        "{err}"
+    );
 }
 
 /// Above one block of particles a step runs on a team of threads (and above `PARALLEL_MIN` its

@@ -230,6 +230,11 @@ fn bad_files_name_the_field_and_the_range() {
             "[50, ",
         ),
         (
+            t.replace("contact_steps = 1000", "contact_steps = 1000.5"),
+            "numerics.contact_steps",
+            "whole number",
+        ),
+        (
             t.replace("incidence_deg = [5.0,", "incidence_deg = [95.0,"),
             "oblique.incidence_deg[0]",
             "89",

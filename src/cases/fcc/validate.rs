@@ -171,6 +171,12 @@ impl FccSpec {
         if l.modes.contains(&Mode::TrueTriaxial) && l.b.is_empty() {
             return Err(v.err("loading.b", "true_triaxial needs at least one b"));
         }
+        if !l.modes.contains(&Mode::TrueTriaxial) && !l.b.is_empty() {
+            return Err(v.err(
+                "loading.b",
+                "is read by the \"true_triaxial\" mode only: add it to loading.modes, or leave b out",
+            ));
+        }
         if l.b.len() > crate::cases::common::MAX_LIST {
             return Err(v.err(
                 "loading.b",

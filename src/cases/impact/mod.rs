@@ -921,6 +921,12 @@ impl ImpactSpec {
             .and_then(|n| n.contact_steps)
             .unwrap_or(DEFAULT_CONTACT_STEPS);
         v.bounded("numerics.contact_steps", contact_steps, CONTACT_STEPS)?;
+        if contact_steps.fract() != 0.0 {
+            return Err(v.err(
+                "numerics.contact_steps",
+                format!("{contact_steps} is not a whole number of steps"),
+            ));
+        }
         let tolerances = ImpactTolerances::from_file(&v, &raw.tolerances)?;
         let mut t = tolerances.clone();
         for (field, value) in t.fields_mut() {
