@@ -15,9 +15,13 @@ pub(super) fn schematic(spec: &InclineSpec) -> String {
     let beta = spec.angle();
     let (w, h) = (440.0, 300.0);
     let (x0, y0) = (40.0, 260.0);
-    let run = 340.0;
+    // The plane at its own angle: a shorter run for a steeper one, so that the rise stays within
+    // the drawing (a fixed run capped the slope at 32°, and β = 45° was drawn at 32°). Only
+    // beyond 62° is the slope drawn less steep than it is.
+    let rise = 210.0;
+    let run = (rise / beta.tan().max(1e-9)).clamp(110.0, 340.0);
     let (x1, y1) = (x0 + run, y0);
-    let (x2, y2) = (x0, y0 - run * beta.tan().min(0.62));
+    let (x2, y2) = (x0, y0 - run * beta.tan().min(rise / run));
     // The plane's line is from (x0,y2) to (x1,y1); put the ball midway.
     let (dx, dy) = (x1 - x0, y1 - y2);
     let len = (dx * dx + dy * dy).sqrt();
