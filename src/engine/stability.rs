@@ -2,31 +2,26 @@
 
 use super::contact::ContactLaw;
 
-/// Largest stable step of the engine's velocity Verlet on a damped oscillator of stiffness k, mass
-/// m and viscous coefficient c, where the position advances by the half-step velocity and the
-/// dashpot sees the velocity predicted half a step ahead with the last force (`World::lead`):
-/// Δt = 2/ω (√(1+4ζ²) − 2ζ), ω = √(k/m), ζ = c / (2√(k m)). The step's amplification matrix on
-/// (x, v, F/m) has the eigenvalue −1 there (det(M + I) = 4 − ω²Δt² − 8ζωΔt); the prediction
-/// counts the damping twice, against 2/ω (√(1+ζ²) − ζ) with the half-step velocity alone (0.72 of
-/// that at ζ = 0.37, 0.57 at ζ = 1).
+/// Largest stable step of the engine's velocity Verlet on one mode of stiffness k, mass m and
+/// viscous coefficient c. The position advances by the half-step velocity; the dashpot sees the
+/// velocity predicted half a step ahead with the last force (`World::lead`). The step's
+/// amplification matrix has the eigenvalue −1 where Δt²/4 · k/m + Δt · c/m = 1:
+/// Δt = 2/(γ + √(γ² + k/m)), γ = c/m, which is 2/ω (√(1+4ζ²) − 2ζ) with ω = √(k/m) and
+/// ζ = c/(2√(k m)). The prediction counts the damping twice, against 2/ω (√(1+ζ²) − ζ) with the
+/// half-step velocity alone (0.72 of that at ζ = 0.37, 0.57 at ζ = 1).
 pub fn oscillator_limit(stiffness: f64, mass: f64, damping: f64) -> f64 {
-    let omega = (stiffness / mass).sqrt();
-    let zeta = damping / (2.0 * (stiffness * mass).sqrt());
-    2.0 / omega * ((1.0 + 4.0 * zeta * zeta).sqrt() - 2.0 * zeta)
+    let gamma = damping / mass;
+    2.0 / (gamma + (gamma * gamma + stiffness / mass).sqrt())
 }
 
 /// The same for a spring that advances by the velocity the contact loops see times Δt (the
-/// tangential spring). A world that predicts advances it by the predicted velocity: Δt =
-/// (√(2+4ζ²) − 2ζ)/ω (det(M + I) = −2(ω²Δt² + 4ζωΔt − 2)), √2/ω undamped (a world with local
-/// damping predicts with an undamped law). A world that predicts nothing advances it by the
-/// half-step velocity, as a position: 2/ω.
+/// tangential spring). A world that predicts advances it by the predicted velocity, which counts
+/// its stiffness twice: (√(2+4ζ²) − 2ζ)/ω, √2/ω undamped (a world with local damping predicts
+/// with an undamped law). A world that predicts nothing advances it by the half-step velocity, as
+/// a position: 2/ω.
 pub fn spring_limit(stiffness: f64, mass: f64, damping: f64, predicts: bool) -> f64 {
-    if !predicts {
-        return oscillator_limit(stiffness, mass, damping);
-    }
-    let omega = (stiffness / mass).sqrt();
-    let zeta = damping / (2.0 * (stiffness * mass).sqrt());
-    ((2.0 + 4.0 * zeta * zeta).sqrt() - 2.0 * zeta) / omega
+    let counted = if predicts { 2.0 * stiffness } else { stiffness };
+    oscillator_limit(counted, mass, damping)
 }
 
 /// The limit of one body on a wall and the mode that sets it.
@@ -103,25 +98,21 @@ mod tests {
             let (k, m) = (4.0f64, 1.0f64);
             let c = 2.0 * zeta * (k * m).sqrt();
             let predicts = zeta > 0.0;
-            let normal = oscillator_limit(k, m, c);
-            assert!(
-                !grows(k, m, c, 0.99 * normal, predicts, false),
-                "ζ = {zeta}: stable below"
-            );
-            assert!(
-                grows(k, m, c, 1.01 * normal, predicts, false),
-                "ζ = {zeta}: unstable above"
-            );
+            // Stable just below the limit, unstable just above.
+            let brackets = |limit: f64, predicts: bool, spring: bool| {
+                let what = format!("ζ = {zeta}, predicts {predicts}, spring {spring}");
+                assert!(
+                    !grows(k, m, c, 0.99 * limit, predicts, spring),
+                    "{what}: grew below"
+                );
+                assert!(
+                    grows(k, m, c, 1.01 * limit, predicts, spring),
+                    "{what}: held above"
+                );
+            };
+            brackets(oscillator_limit(k, m, c), predicts, false);
             for predicts in [predicts, true] {
-                let tangential = spring_limit(k, m, c, predicts);
-                assert!(
-                    !grows(k, m, c, 0.99 * tangential, predicts, true),
-                    "ζ = {zeta}, {predicts}"
-                );
-                assert!(
-                    grows(k, m, c, 1.01 * tangential, predicts, true),
-                    "ζ = {zeta}, {predicts}"
-                );
+                brackets(spring_limit(k, m, c, predicts), predicts, true);
             }
         }
         assert!((oscillator_limit(4.0, 1.0, 0.0) - 1.0).abs() < 1e-15);
