@@ -470,3 +470,94 @@ local_damping = 0.2
         "{slow:#?}"
     );
 }
+
+/// Growth of a 1e-12 m/s velocity noise over 6,000 steps of the isotropic 128-sphere lattice at
+/// `fraction` of its own critical step.
+fn noise_growth(spec: &FccSpec, fraction: f64) -> f64 {
+    let dt = fraction * spec.engine_isotropic_critical_step();
+    let mut world = lattice(spec, 0.3, (4, 8), dt);
+    let mut seed = 11u64;
+    let mut rand = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let noise = 1e-12;
+    for v in world.particles.velocity.iter_mut() {
+        *v = Vector3::new(rand(), rand(), rand()) * noise;
+    }
+    world.prepare();
+    world.steps(6000);
+    world
+        .particles
+        .velocity
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max)
+        / noise
+}
+
+/// The lattice's critical step holds on the engine with local damping (which predicts the
+/// velocities the contacts see, so the tangential springs count twice, and adds α of the force in
+/// the mode that flips sign) and with dashpots: stable at 0.97 of it, unstable at 1.03. The step
+/// of the undamped lattice, 2/√(8(k_n + k_t)/m) (`isotropic_critical_step`), is 1.42 times it at α = 0.2.
+#[test]
+fn the_lattice_critical_step_holds_on_the_engine() {
+    let base = small(SMALL);
+    for (alpha, restitution, poisson) in [
+        (0.2, 1.0, 0.2),
+        (0.0, 1.0, 0.2),
+        (0.7, 1.0, 0.45),
+        (0.0, 0.3, 0.2),
+        (0.2, 0.3, 0.2),
+    ] {
+        let mut spec = base.clone();
+        spec.local_damping = alpha;
+        spec.restitution = restitution;
+        spec.poisson_ratio = poisson;
+        let what = format!("α = {alpha}, e = {restitution}, ν = {poisson}");
+        let below = noise_growth(&spec, 0.97);
+        let above = noise_growth(&spec, 1.03);
+        assert!(
+            below < 100.0,
+            "{what}: the noise grew {below:.3e} times at 0.97 of the critical step"
+        );
+        assert!(
+            above > 1e4,
+            "{what}: the noise grew only {above:.3e} times at 1.03 of the critical step"
+        );
+    }
+    let undamped = {
+        let mut s = base.clone();
+        s.local_damping = 0.0;
+        s.engine_isotropic_critical_step()
+    };
+    assert!((undamped / base.isotropic_critical_step() - 1.0).abs() < 1e-9);
+    let ratio = undamped / base.engine_isotropic_critical_step();
+    assert!((ratio - 1.42).abs() < 0.01, "{ratio}");
+}
+
+/// A time step under the undamped lattice's 2/ω_max but above this engine's limit with local
+/// damping is refused, naming the field; without local damping it is accepted.
+#[test]
+fn a_step_above_the_engine_s_lattice_limit_is_refused() {
+    let textbook = small(SMALL).critical_step();
+    let with_step = |damping: f64| {
+        SMALL
+            .replace(
+                "rayleigh_fraction = 0.2",
+                &format!("timestep = {:e}", 0.8 * textbook),
+            )
+            .replace("local_damping = 0.2", &format!("local_damping = {damping}"))
+    };
+    let refused = match cases::parse(Path::new("fcc-small.toml"), &with_step(0.2)) {
+        Ok(_) => panic!("0.8 of 2/ω_max with local damping 0.2 is above the engine's limit"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        refused.contains("numerics.timestep") && refused.contains("this engine's critical step"),
+        "{refused}"
+    );
+    assert!(cases::parse(Path::new("fcc-small.toml"), &with_step(0.0)).is_ok());
+}

@@ -146,39 +146,91 @@ mod tests {
     }
 }
 
-/// Largest squared angular frequency of the linear FCC lattice with rotations blocked (contacts
-/// of normal stiffness kn and tangential kt, particle mass m), by scanning the Brillouin zone:
-/// D(q) = (1/m) Σ_c K_c (1 − cos q·l_c), K_c = kn n⊗n + kt (I − n⊗n), over the 12 neighbours.
-/// The scan is what the critical step 2/√(8(kn + kt)/m) is checked against.
-pub fn fcc_max_frequency_squared(kn: f64, kt: f64, mass: f64, grid: usize) -> f64 {
-    use nalgebra::{Matrix3, Vector3};
-    let mut neighbours = Vec::new();
+/// The twelve neighbour directions of the FCC lattice (unit vectors).
+fn fcc_neighbours() -> [nalgebra::Vector3<f64>; 12] {
+    let mut out = [nalgebra::Vector3::zeros(); 12];
+    let mut k = 0;
     for (a, b) in [(0, 1), (0, 2), (1, 2)] {
         for (sa, sb) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-            let mut v = Vector3::zeros();
-            v[a] = sa;
-            v[b] = sb;
-            neighbours.push(v / 2f64.sqrt());
+            out[k][a] = sa / 2f64.sqrt();
+            out[k][b] = sb / 2f64.sqrt();
+            k += 1;
         }
     }
+    out
+}
+
+/// Largest eigenvalue of the lattice's dynamical matrix at wave vector q (neighbours at unit
+/// distance): Σ_c K_c (1 − cos q·l_c), K_c = kn n⊗n + kt (I − n⊗n).
+fn fcc_top_eigenvalue(kn: f64, kt: f64, q: &nalgebra::Vector3<f64>) -> f64 {
+    use nalgebra::Matrix3;
+    let mut d = Matrix3::zeros();
+    for l in &fcc_neighbours() {
+        let nn = l * l.transpose();
+        d += (nn * kn + (Matrix3::identity() - nn) * kt) * (1.0 - q.dot(l).cos());
+    }
+    d.symmetric_eigenvalues().max()
+}
+
+/// Largest squared angular frequency of the linear FCC lattice with rotations blocked (contacts
+/// of normal stiffness kn and tangential kt, particle mass m), by scanning the Brillouin zone:
+/// D(q) = (1/m) Σ_c K_c (1 − cos q·l_c), over the 12 neighbours. For kt ≤ kn it is
+/// 8(kn + kt)/m, at the X point (a unit test); above, the fastest mode leaves the symmetry points.
+pub fn fcc_max_frequency_squared(kn: f64, kt: f64, mass: f64, grid: usize) -> f64 {
     let mut best = 0.0f64;
     for i in 0..grid {
         for j in 0..grid {
             for k in 0..grid {
                 // Neighbour vectors of unit length; the reciprocal cell repeats every 2π√2 per axis.
-                let q = Vector3::new(i as f64, j as f64, k as f64)
+                let q = nalgebra::Vector3::new(i as f64, j as f64, k as f64)
                     * (2.0 * std::f64::consts::PI * 2f64.sqrt() / grid as f64);
-                let mut d = Matrix3::zeros();
-                for l in &neighbours {
-                    let nn = l * l.transpose();
-                    d += (nn * kn + (Matrix3::identity() - nn) * kt) * (1.0 - q.dot(l).cos());
-                }
-                let top = d.symmetric_eigenvalues().max();
-                best = best.max(top / mass);
+                best = best.max(fcc_top_eigenvalue(kn, kt, &q) / mass);
             }
         }
     }
     best
+}
+
+/// The lattice's largest stiffness eigenvalue max_q λ(Σ_c K_c (1 − cos q·l_c)) (N/m), to about
+/// 1e-9: a grid over the wedge 0 ≤ q_z ≤ q_y ≤ q_x ≤ half the reciprocal period (the cubic
+/// symmetry and q → −q give the rest), then a pattern search from its best point. kt may exceed
+/// kn (a spring counted twice), where the maximum is at no symmetry point.
+pub fn fcc_max_stiffness(kn: f64, kt: f64) -> f64 {
+    use nalgebra::Vector3;
+    const GRID: usize = 24;
+    let half = std::f64::consts::PI * 2f64.sqrt();
+    let step = half / GRID as f64;
+    let mut best = (0.0f64, Vector3::zeros());
+    for i in 0..=GRID {
+        for j in 0..=i {
+            for k in 0..=j {
+                let q = Vector3::new(i as f64, j as f64, k as f64) * step;
+                let top = fcc_top_eigenvalue(kn, kt, &q);
+                if top > best.0 {
+                    best = (top, q);
+                }
+            }
+        }
+    }
+    let (mut top, mut q) = best;
+    let mut h = step;
+    while h > 1e-7 * half {
+        let mut moved = false;
+        for axis in 0..3 {
+            for sign in [1.0, -1.0] {
+                let mut trial = q;
+                trial[axis] += sign * h;
+                let t = fcc_top_eigenvalue(kn, kt, &trial);
+                if t > top {
+                    (top, q, moved) = (t, trial, true);
+                }
+            }
+        }
+        if !moved {
+            h *= 0.5;
+        }
+    }
+    top
 }
 
 #[cfg(test)]
@@ -193,6 +245,31 @@ mod lattice_tests {
                 (scanned / (8.0 * (kn + kt)) - 1.0).abs() < 1e-9,
                 "{kn} {kt}: {scanned}"
             );
+            let searched = fcc_max_stiffness(kn, kt);
+            assert!((searched / scanned - 1.0).abs() < 1e-9, "{kn} {kt}: {searched}");
         }
+    }
+
+    /// A tangential stiffness above the normal one (a spring counted twice) moves the fastest mode
+    /// off the symmetry points: the search finds more than the X point's 4 kn + 12 kt and at least
+    /// what a fine full grid does.
+    #[test]
+    fn the_search_finds_the_fastest_mode_off_the_symmetry_points() {
+        for kt in [1.2, 1.64, 1.778, 2.0] {
+            let searched = fcc_max_stiffness(1.0, kt);
+            let grid = fcc_max_frequency_squared(1.0, kt, 1.0, 40);
+            assert!(
+                searched >= grid * (1.0 - 1e-12),
+                "{kt}: {searched} below the grid's {grid}"
+            );
+            assert!(
+                searched < grid * 1.002,
+                "{kt}: {searched} far above the grid's {grid}"
+            );
+            assert!(searched >= (4.0 + 12.0 * kt) * (1.0 - 1e-12), "{kt}: {searched}");
+        }
+        // kt = 1.778 kn (ν = 0.2 counted twice): 25.42 against the X point's 25.34.
+        let top = fcc_max_stiffness(1.0, 1.778);
+        assert!((top - 25.4211).abs() < 1e-3, "{top}");
     }
 }

@@ -409,6 +409,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     let ramp_steps = run.ramp_steps(spec);
     let mut max_lateral_error = 0.0f64;
     let mut max_dt_ratio = 0.0f64;
+    let limit = spec.lattice_limit();
     world.sums.peak_pair_overlap_ratio = 0.0;
     let mut interval_error = 0.0f64;
     for step in 0..=steps {
@@ -497,14 +498,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         if step % every == 0 {
             // The stiffest contact so far against the lattice's limit, as for the other boundaries.
             let overlap = world.sums.peak_pair_overlap_ratio * spec.radius();
-            let c = crate::engine::ContactLaw::coefficients(
-                &world.law,
-                overlap,
-                spec.diameter / 4.0,
-                spec.mass() / 2.0,
-            );
-            let omega = (8.0 * (c.normal_stiffness + c.tangential_stiffness) / spec.mass()).sqrt();
-            max_dt_ratio = max_dt_ratio.max(dt * omega / 2.0);
+            max_dt_ratio = max_dt_ratio.max(dt / limit.at(overlap));
         }
     }
     let (label, params) = simulate::identity(spec, run);

@@ -56,6 +56,7 @@ pub fn parameters(spec: &FccSpec) -> Params {
         "timestep_over_critical",
         json!(spec.timestep / spec.critical_step()),
     );
+    put("engine_critical_step_s", json!(spec.engine_critical_step()));
     put("local_damping", json!(spec.local_damping));
     put("shear_steps", json!(spec.steps()));
     put("servo", {
@@ -136,9 +137,10 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 ));
                 return Ok(checks);
             }
-            if stopped && this.timestep_fraction.is_some_and(|f| f >= 1.0) {
-                // Between Δt_crit and the isotropic lattice's critical step a caught run is physics,
-                // not a failure (see basis_instability): nothing to judge.
+            if stopped && this.timestep_fraction.is_some() && dt > spec.engine_critical_step() {
+                // Between the critical step of the code that ran (this engine's, with its local
+                // damping, is the lowest) and the isotropic lattice's a caught run is physics, not
+                // a failure (see basis_instability): nothing to judge.
                 return Ok(checks);
             }
             if stopped {

@@ -637,26 +637,80 @@ impl FccSpec {
         hertz::static_overlap(2.0 * 2f64.sqrt() * f, self.law(0.0).e_star, self.radius())
     }
 
-    /// Critical step of the lattice with rotations blocked: 2/ω_max, ω_max² = 8(k_n + k_t)/m, with
-    /// the stiffnesses at three times the isotropic contact force (the axial contacts load up in shear).
+    /// Critical step of the lattice with rotations blocked: 2/ω_max, ω_max² = 8(k_n + k_t)/m (plain
+    /// velocity Verlet, no damping), with the stiffnesses at three times the isotropic contact force
+    /// (the axial contacts load up in shear). The time-step study's fractions, the peers' decks
+    /// (which leave local damping out) and the walls' ramp use it; what this engine's runs may
+    /// take is `engine_critical_step`.
     pub fn critical_step(&self) -> f64 {
-        self.critical_step_at(3.0)
+        self.textbook_step_at(3.0)
     }
 
-    /// The critical step of the isotropic lattice, where every run starts: all twelve contacts at
-    /// f0. A step above it is unstable from the first step, whatever the size (Hertz: ω ∝ f^(1/6),
-    /// so it is 3^(1/6) = 1.20 times `critical_step`); between the two, whether a run goes unstable
-    /// depends on how far its shear stiffens the contacts of the fastest mode.
+    /// The same with all twelve contacts at f0, where every run starts. A step above it is
+    /// unstable from the first step, whatever the size (Hertz: ω ∝ f^(1/6), so it is
+    /// 3^(1/6) = 1.20 times `critical_step`); between the two, whether a run goes unstable depends
+    /// on how far its shear stiffens the contacts of the fastest mode.
     pub fn isotropic_critical_step(&self) -> f64 {
-        self.critical_step_at(1.0)
+        self.textbook_step_at(1.0)
     }
 
-    fn critical_step_at(&self, force_factor: f64) -> f64 {
-        let (f, _) = self.isotropic_contact();
-        let law = self.law(0.0);
-        let delta = hertz::static_overlap(force_factor * f, law.e_star, self.diameter / 4.0);
-        let c = crate::engine::ContactLaw::coefficients(&law, delta, self.diameter / 4.0, self.mass() / 2.0);
+    fn textbook_step_at(&self, force_factor: f64) -> f64 {
+        let c = crate::engine::ContactLaw::coefficients(
+            &self.law(0.0),
+            self.overlap_at(force_factor),
+            self.diameter / 4.0,
+            self.mass() / 2.0,
+        );
         2.0 / (8.0 * (c.normal_stiffness + c.tangential_stiffness) / self.mass()).sqrt()
+    }
+
+    fn overlap_at(&self, force_factor: f64) -> f64 {
+        let (f, _) = self.isotropic_contact();
+        hertz::static_overlap(force_factor * f, self.law(0.0).e_star, self.diameter / 4.0)
+    }
+
+    /// The critical step of this engine's integrator on the lattice, stiffnesses at 3 f0: see
+    /// `LatticeLimit`. The case's own time step must be below it.
+    pub fn engine_critical_step(&self) -> f64 {
+        self.lattice_limit().at(self.overlap_at(3.0))
+    }
+
+    /// The same at f0: above it this engine's run is unstable from its first step.
+    pub fn engine_isotropic_critical_step(&self) -> f64 {
+        self.lattice_limit().at(self.overlap_at(1.0))
+    }
+
+    /// This engine's critical step as a function of the contacts' overlap: Hertz–Mindlin's
+    /// k_t/k_n and c_t/c_n do not depend on it, so the zone is searched once.
+    pub fn lattice_limit(&self) -> LatticeLimit {
+        let law = self.law(0.0);
+        let probe = crate::engine::ContactLaw::coefficients(
+            &law,
+            1e-3 * self.diameter,
+            self.diameter / 4.0,
+            self.mass() / 2.0,
+        );
+        let viscous = crate::engine::ContactLaw::viscous(&law);
+        let counted = if viscous || self.local_damping > 0.0 {
+            2.0
+        } else {
+            1.0
+        };
+        LatticeLimit {
+            law,
+            radius: self.diameter / 4.0,
+            mass: self.mass(),
+            stiffness: thornton::fcc_max_stiffness(
+                1.0,
+                counted * probe.tangential_stiffness / probe.normal_stiffness,
+            ),
+            damping: if viscous {
+                thornton::fcc_max_stiffness(1.0, probe.tangential_damping / probe.normal_damping)
+            } else {
+                0.0
+            },
+            amplified: 1.0 + self.local_damping,
+        }
     }
 
     /// The case at another confining stress. The strain to the peak scales with the overlap,
@@ -859,5 +913,36 @@ impl FccSpec {
             .copied()
             .max_by_key(|&size| self.spheres(size))
             .unwrap_or(self.reduced)
+    }
+}
+
+/// The step at which this engine's velocity Verlet gains a lattice mode that flips sign every
+/// step: the largest Δt with (1 + α) (Δt²/4 λ_K + Δt λ_C) ≤ m, λ_K and λ_C the lattice's largest
+/// stiffness and damping eigenvalues over the Brillouin zone (`thornton::fcc_max_stiffness`). A
+/// world with local damping or a viscous law predicts the velocity its contacts see and its
+/// tangential springs advance by it, which counts k_t twice (`engine::stability::spring_limit`);
+/// Cundall's damping adds α of the force in that mode. Undamped and without local damping it is
+/// `FccSpec::critical_step`'s 2/ω_max; with local damping 0.2 and ν = 0.2, 0.70 of it. With
+/// dashpots λ_C is taken in its own fastest mode (a lower bound). Tests bracket it on the
+/// engine's lattice (tests/fcc.rs).
+#[derive(Clone, Copy, Debug)]
+pub struct LatticeLimit {
+    law: HertzMindlin,
+    radius: f64,
+    mass: f64,
+    stiffness: f64,
+    damping: f64,
+    amplified: f64,
+}
+
+impl LatticeLimit {
+    /// The critical step with every contact at `overlap`.
+    pub fn at(&self, overlap: f64) -> f64 {
+        let c = crate::engine::ContactLaw::coefficients(&self.law, overlap, self.radius, self.mass / 2.0);
+        crate::engine::stability::oscillator_limit(
+            self.amplified * self.stiffness * c.normal_stiffness,
+            self.mass,
+            self.amplified * self.damping * c.normal_damping,
+        )
     }
 }

@@ -162,7 +162,12 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
                 &sig(f("timestep_over_critical"), 3),
                 &format!("Δt_crit = 2/ω_max = {} s, ω_max² = 8(k_n + k_t)/m, rotations blocked, stiffness at 3 f_0", sig(f("critical_step_s"), 4)),
             ]),
-            row(&["Largest Δt ω/2 in shear", &sig(outcome.runs.iter().filter_map(|r| r.summary.get("max_timestep_over_critical").and_then(Value::as_f64)).fold(0.0, f64::max), 3), "at the stiffest contact of any run"]),
+            row(&[
+                "Δt / this engine's critical step",
+                &sig(spec.timestep / f("engine_critical_step_s"), 3),
+                &format!("{} s: local damping and dashpots make the engine predict the velocity its contacts see, which counts k_t twice, and Cundall's damping adds α of the force in the mode that flips sign each step", sig(f("engine_critical_step_s"), 4)),
+            ]),
+            row(&["Largest Δt / this engine's critical step in shear", &sig(outcome.runs.iter().filter_map(|r| r.summary.get("max_timestep_over_critical").and_then(Value::as_f64)).fold(0.0, f64::max), 3), "at the stiffest contact of any run"]),
             row(&[
                 "Inertial number I = ε̇ d √(ρ/p0)",
                 &sci(f("inertial_number")),

@@ -358,6 +358,7 @@ pub fn simulate_timed(
     let mut max_servo_error = 0.0f64;
     let mut interval_servo_error = 0.0f64;
     let mut max_dt_ratio = 0.0f64;
+    let limit = spec.lattice_limit();
     let ramp_steps = run.ramp_steps(spec);
     if phases {
         world.timing = Some(PhaseTimes::default());
@@ -400,6 +401,17 @@ pub fn simulate_timed(
                 wall_szz = inner.wall_stress;
             }
             let contacts = contact_summary(&world, &rate);
+            // Above the critical step a mode that flips sign every step grows until contacts
+            // open, and may then saturate with nothing non-finite: the lattice's motion off its
+            // homogeneous solution, with the step over the limit at the stiffest contact, is that.
+            let over = dt / limit.at(world.sums.peak_pair_overlap_ratio * 0.5 * spec.diameter);
+            if over > 1.0 && kinetic > kinetic_limit(spec) * contacts.elastic {
+                return Err(fail(format!(
+                    "unstable at axial strain {strain:.3e}: the time step is {over:.3} of the lattice's critical step at its stiffest contact and the lattice has left its homogeneous motion (kinetic energy {:.2e} of the elastic, above {:.0e})",
+                    kinetic / contacts.elastic,
+                    kinetic_limit(spec)
+                )));
+            }
             let theta = thornton::interlayer_angle(ax, ay, h);
             let (corrected, inter_layer_yy) =
                 thornton::sliding_ratios(mu, [ax, ay, h], [rate.x, rate.y, rate.z]);
@@ -494,15 +506,8 @@ pub fn simulate_timed(
         // Largest contact stiffness seen against the lattice's limit.
         if step % every == 0 {
             // Equal spheres: the largest overlap is the running ratio times the radius.
-            let kn = world.sums.peak_pair_overlap_ratio * 0.5 * spec.diameter;
-            let c = crate::engine::ContactLaw::coefficients(
-                &world.law,
-                kn,
-                spec.diameter / 4.0,
-                spec.mass() / 2.0,
-            );
-            let omega = (8.0 * (c.normal_stiffness + c.tangential_stiffness) / spec.mass()).sqrt();
-            max_dt_ratio = max_dt_ratio.max(dt * omega / 2.0);
+            let overlap = world.sums.peak_pair_overlap_ratio * 0.5 * spec.diameter;
+            max_dt_ratio = max_dt_ratio.max(dt / limit.at(overlap));
         }
     }
     let shear = Shear {

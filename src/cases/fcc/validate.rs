@@ -335,14 +335,17 @@ impl FccSpec {
         let limit = v.derived(
             "particle.diameter, particle.density, contact, loading.confining_stress",
             "the lattice's critical time step",
-            spec.critical_step(),
+            spec.engine_critical_step(),
         )?;
         if spec.timestep > limit {
             return Err(v.err(
                 dt_field,
                 format!(
-                    "time step {:.4e} s is above the critical step {:.4e} s of the lattice (2/ω_max, ω_max² = 8(k_n + k_t)/m with rotations blocked, stiffness at 3× the isotropic contact force)",
-                    spec.timestep, limit
+                    "time step {:.4e} s is above this engine's critical step {:.4e} s of the lattice (rotations blocked, stiffness at 3× the isotropic contact force; local damping {} and the contact's damping lower it from the undamped 2/ω_max = {:.4e} s: see the README)",
+                    spec.timestep,
+                    limit,
+                    spec.local_damping,
+                    spec.critical_step()
                 ),
             ));
         }
