@@ -561,3 +561,31 @@ fn a_step_above_the_engine_s_lattice_limit_is_refused() {
     );
     assert!(cases::parse(Path::new("fcc-small.toml"), &with_step(0.0)).is_ok());
 }
+
+/// A run too short for its peak holds a ratio on the rise: it is one failed `peak_reached`
+/// check, not a peak judged against Thornton with the reference's departure at that strain
+/// admitted (which passed a ratio of 1.53 against 3.71 with a tolerance of 59 %).
+#[test]
+fn a_run_that_ends_before_its_peak_is_told_so() {
+    let judged = |strain: &str| {
+        let text = SMALL
+            .replace("axial_strain = 0.002", &format!("axial_strain = {strain}"))
+            .replace("friction = [0.2, 0.4]", "friction = [0.3]");
+        let case = cases::parse(Path::new("fcc-small.toml"), &text).unwrap();
+        let outcome = case.run(&ProgressBar::hidden()).unwrap();
+        case.judge(&outcome).unwrap()
+    };
+    let short = judged("1e-4");
+    assert_eq!(short.len(), 1, "{short:#?}");
+    assert!(
+        short[0].quantity == "peak_reached" && !short[0].passed && short[0].basis.contains("axial_strain"),
+        "{:?}",
+        short[0]
+    );
+    let long = judged("0.002");
+    assert!(long.iter().all(|c| c.quantity != "peak_reached"), "{long:#?}");
+    assert!(
+        long.iter().any(|c| c.quantity == "peak_stress_ratio" && c.passed),
+        "{long:#?}"
+    );
+}

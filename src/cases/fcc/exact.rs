@@ -83,6 +83,18 @@ impl Reference {
         self.segment(eps).1.response.misalignment
     }
 
+    /// Axial strain at which the ideal test first reaches its peak σzz/σxx (within 1e-6 of it:
+    /// past the kink where the inter-layer contacts slide the ratio holds to round-off), or
+    /// infinity when the path is still rising at its end (a run too short for its peak).
+    pub fn peak_strain(&self) -> f64 {
+        let ratio = |p: &PathPoint| p.response.stress[2] / p.response.stress[0];
+        let top = self.path.iter().map(ratio).fold(f64::NEG_INFINITY, f64::max);
+        match self.path.iter().position(|p| ratio(p) >= top * (1.0 - 1e-6)) {
+            Some(i) if i + 2 < self.path.len() => self.path[i].axial_strain,
+            _ => f64::INFINITY,
+        }
+    }
+
     pub fn ratio_at(&self, eps: f64) -> f64 {
         let s = self.stress_at(eps);
         s[2] / s[0]

@@ -208,6 +208,44 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             let reference = super::exact::reference(spec, &this)
                 .transpose()
                 .map_err(|e| format!("run `{}`: the exact reference: {e}", run.label))?;
+            // A judged part that ends before the lattice's own peak (a run too short, or one that
+            // left the homogeneous solution on the way up) holds a ratio on the rise: against
+            // Thornton, and with the reference's departure at that strain admitted, it would pass
+            // as a peak.
+            if let Some(r) = &reference {
+                let (end, reached) = (strain[judged.max(1) - 1], r.peak_strain());
+                if end < reached {
+                    checks.push(Check::compare(
+                        "peak_reached",
+                        "1",
+                        params,
+                        0.0,
+                        1.0,
+                        Tolerance::absolute(YES_NO),
+                        format!(
+                            "The exact reference of this test (the lattice under the run's loading) reaches its peak \
+                             σzz/σxx {}; {}: there is no peak to judge.",
+                            if reached.is_finite() {
+                                format!("at ε_zz = {reached:.3e}")
+                            } else {
+                                "beyond the run's axial strain".to_string()
+                            },
+                            if judged < strain.len() {
+                                format!(
+                                    "the run left its homogeneous motion (kinetic energy above {limit:e} of the \
+                                     elastic energy) at ε_zz = {end:.3e}, before it"
+                                )
+                            } else {
+                                format!(
+                                    "the run ends at ε_zz = {end:.3e}, before it (a larger loading.axial_strain \
+                                     reaches it)"
+                                )
+                            }
+                        ),
+                    ));
+                    return Ok(checks);
+                }
+            }
             // What the deformed-cell mechanism leaves out (the friction turning into a new sliding
             // direction, plane strain and true triaxial), measured on the exact reference at the
             // sample: the checks against that mechanism, and against Thornton, admit it besides
