@@ -589,3 +589,24 @@ fn a_run_that_ends_before_its_peak_is_told_so() {
         "{long:#?}"
     );
 }
+
+/// Dashpots (restitution 0.5): the servo is told of the stress they add at a strain rate, so the
+/// cell settles and the peak agrees with Thornton's mechanism and the exact reference (the servo
+/// lost the cell in consolidation at restitution 0.9 before).
+#[test]
+fn a_lattice_with_dashpots_is_held_by_its_servo() {
+    let text = SMALL
+        .replace("poisson_ratio = 0.20", "poisson_ratio = 0.20\nrestitution = 0.5")
+        .replace("friction = [0.2, 0.4]", "friction = [0.3]");
+    let case = cases::parse(Path::new("fcc-small.toml"), &text).unwrap();
+    let outcome = case.run(&ProgressBar::hidden()).unwrap();
+    let checks = case.judge(&outcome).unwrap();
+    assert!(checks.iter().all(|c| c.passed), "{checks:#?}");
+    for q in [
+        "peak_stress_ratio",
+        "peak_stress_ratio_exact",
+        "servo_stress_error",
+    ] {
+        assert!(checks.iter().any(|c| c.quantity == q), "{q}: {checks:#?}");
+    }
+}

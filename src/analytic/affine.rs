@@ -294,10 +294,14 @@ pub fn stress_path_until(
     // What the spacings resolve of the stress: σ ∝ δ^(3/2), δ = d − l.
     let resolution = 16.0 * f64::EPSILON * lattice.diameter / (lattice.diameter - start.spacing[0]);
     for &(eps, step) in &increments {
-        let dt = if rate.is_finite() {
-            step / rate
-        } else {
+        // The run's time step: through its ramp the rate rises, not the step (the rates reach
+        // only the viscous terms).
+        let dt = if !rate.is_finite() {
             f64::INFINITY
+        } else if ramp > 0 {
+            increment / rate
+        } else {
+            step / rate
         };
         let h = h0 * (1.0 - eps);
         let residual = |x: [f64; 2]| -> ([f64; 2], State, Response) {
@@ -368,7 +372,12 @@ pub fn stress_path_until(
         let Some((size, next, response)) = best else {
             unreachable!("one iteration at least")
         };
-        if size > resolution.max(1e-9) {
+        // The dashpots make the stress follow the spacings through the rate as well: what the
+        // spacings resolve is then what the Jacobian says (the elastic estimate above, without).
+        let resolved = jacobian.map_or(0.0, |j| {
+            16.0 * f64::EPSILON * lattice.diameter * j.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()))
+        });
+        if size > resolution.max(resolved).max(1e-9) {
             return Err(format!(
                 "the stress conditions cannot be met at ε = {eps:e} (residual {size:.1e} of p0)"
             ));

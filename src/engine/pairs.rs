@@ -20,8 +20,8 @@ use super::particles::{PairOut, PointState};
 pub const W: usize = 8;
 
 /// What one chunk of pairs adds up: virial (its off-diagonal terms only with diagnostics), affine
-/// stiffness, worst overlap (ratio, particle).
-pub type ChunkSums = (Matrix3<f64>, Matrix3<f64>, (f64, usize));
+/// stiffness and damping, worst overlap (ratio, particle).
+pub type ChunkSums = (Matrix3<f64>, [Matrix3<f64>; 2], (f64, usize));
 
 /// The periodic frame as the pair loop reads it: a non-periodic axis (or no cell) has infinite
 /// length and no strain rate, so the minimum-image test never fires on it.
@@ -140,6 +140,8 @@ chunk_for!(chunk_avx2, "avx2,fma", Scalar);
 struct Sums {
     virial: [[f64; W]; 9],
     stiffness: [[f64; W]; 6],
+    /// The same sum with the viscous coefficients (only for a viscous law).
+    damping: [[f64; W]; 6],
     /// The worst overlap of each lane and the smaller radius of its pair.
     worst: [f64; W],
     worst_radius: [f64; W],
@@ -165,6 +167,7 @@ where
     let mut sums = Sums {
         virial: [[0.0; W]; 9],
         stiffness: [[0.0; W]; 6],
+        damping: [[0.0; W]; 6],
         worst: [0.0; W],
         worst_radius: [1.0; W],
         worst_pair: [0; W],
@@ -182,6 +185,8 @@ where
     }
     let mut virial = Matrix3::zeros();
     let mut stiffness = Matrix3::zeros();
+    let mut damping = Matrix3::zeros();
+    let viscous = inputs.law.viscous();
     let mut worst = (0.0f64, 0usize);
     const SYMMETRIC: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
     for l in 0..W {
@@ -193,6 +198,9 @@ where
         if STIFF {
             for (s, &(a, b)) in SYMMETRIC.iter().enumerate() {
                 stiffness[(a, b)] += sums.stiffness[s][l];
+                if viscous {
+                    damping[(a, b)] += sums.damping[s][l];
+                }
             }
         }
         let ratio = sums.worst[l] / sums.worst_radius[l];
@@ -203,9 +211,10 @@ where
     if STIFF {
         for &(a, b) in &SYMMETRIC[3..] {
             stiffness[(b, a)] = stiffness[(a, b)];
+            damping[(b, a)] = damping[(a, b)];
         }
     }
-    (virial, stiffness, worst)
+    (virial, [stiffness, damping], worst)
 }
 
 /// Pairs `start..start + count` (count ≤ W). Lanes past `count` repeat the last pair and are
@@ -331,14 +340,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             } else {
                 (0.0, 0.0)
             };
-            let cross = kn - kt;
-            let s = &mut sums.stiffness;
-            s[0][l] += mad(cross * n2[0], n2[0], n2[0] * (kt * dist[l]));
-            s[1][l] += mad(cross * n2[1], n2[1], n2[1] * (kt * dist[l]));
-            s[2][l] += mad(cross * n2[2], n2[2], n2[2] * (kt * dist[l]));
-            s[3][l] = mad(cross * n2[0], n2[1], s[3][l]);
-            s[4][l] = mad(cross * n2[0], n2[2], s[4][l]);
-            s[5][l] = mad(cross * n2[1], n2[2], s[5][l]);
+            affine_sum(&mut sums.stiffness, l, &n2, dist[l], kn, kt);
         }
         // δ/r > δw/rw compared without dividing (the divider is the bottleneck).
         let overlap = if touching[l] { geo.overlap[l] } else { 0.0 };
@@ -347,6 +349,23 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         sums.worst[l] = if worse { overlap } else { sums.worst[l] };
         sums.worst_radius[l] = if worse { radius } else { sums.worst_radius[l] };
         sums.worst_pair[l] = if worse { start + l } else { sums.worst_pair[l] };
+    }
+    if STIFF && inputs.law.viscous() {
+        // The dashpots' stress at a strain rate has the springs' form. Their coefficients again,
+        // in a loop of their own at the servo's steps: carried out of the contact loop, or
+        // branched on inside the loop above, they slowed every step by 4-8 %.
+        for l in 0..W {
+            let n2 = [0, 1, 2].map(|c| geo.normal[c][l] * geo.normal[c][l] * dist[l]);
+            let c = inputs
+                .law
+                .coefficients(geo.overlap[l], geo.eff_radius[l], geo.eff_mass[l]);
+            let (cn, ct) = if touching[l] {
+                (c.normal_damping, c.tangential_damping)
+            } else {
+                (0.0, 0.0)
+            };
+            affine_sum(&mut sums.damping, l, &n2, dist[l], cn, ct);
+        }
     }
     // Pairs apart forget their history.
     loader.store_history(&h, &touching, &mut history[start..start + count]);
@@ -380,6 +399,19 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             }),
         );
     }
+}
+
+/// One contact's −l² ((k_n − k_t) n_a² n_b² + k_t δ_ab n_a²) onto lane `l` of the six symmetric
+/// sums, from l n_a² per component.
+#[inline(always)]
+fn affine_sum(s: &mut [[f64; W]; 6], l: usize, n2: &[f64; 3], dist: f64, kn: f64, kt: f64) {
+    let cross = kn - kt;
+    s[0][l] += mad(cross * n2[0], n2[0], n2[0] * (kt * dist));
+    s[1][l] += mad(cross * n2[1], n2[1], n2[1] * (kt * dist));
+    s[2][l] += mad(cross * n2[2], n2[2], n2[2] * (kt * dist));
+    s[3][l] = mad(cross * n2[0], n2[1], s[3][l]);
+    s[4][l] = mad(cross * n2[0], n2[2], s[4][l]);
+    s[5][l] = mad(cross * n2[1], n2[2], s[5][l]);
 }
 
 /// How a block's lanes are filled from the particle records and the pair histories, and how the
@@ -701,7 +733,12 @@ mod tests {
     }
 
     fn bits(sums: &ChunkSums, history: &[Vector3<f64>], emitted: &Emitted) -> Vec<u64> {
-        let mut all: Vec<f64> = sums.0.iter().chain(sums.1.iter()).copied().collect();
+        let mut all: Vec<f64> = sums
+            .0
+            .iter()
+            .chain(sums.1.iter().flat_map(|m| m.iter()))
+            .copied()
+            .collect();
         all.push(sums.2 .0);
         all.push(sums.2 .1 as f64);
         all.extend(history.iter().flat_map(|h| h.iter().copied()));

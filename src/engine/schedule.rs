@@ -120,16 +120,18 @@ impl<L: ContactLaw> World<L> {
         };
         if self.requests.stiffness {
             self.sums.stiffness = Matrix3::zeros();
+            self.sums.damping = Matrix3::zeros();
         }
         if !self.requests.diagnostics {
             for (a, b) in [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)] {
                 self.sums.virial[(a, b)] = f64::NAN;
             }
         }
-        for (virial, stiffness, w) in sums {
+        for (virial, [stiffness, damping], w) in sums {
             self.sums.virial += virial;
             if self.requests.stiffness {
                 self.sums.stiffness += stiffness;
+                self.sums.damping += damping;
             }
             if w.0 > worst.0 {
                 *worst = w;

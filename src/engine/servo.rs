@@ -12,7 +12,11 @@ use nalgebra::{Matrix3, Vector3};
 /// removes most of what error is left each step; the integral (0.3 by default) takes out what the tangent
 /// misses. C is the sticking stiffness even for sliding contacts, an upper bound of the true
 /// tangent, so the step never overshoots; the price is a transient error when the contacts start
-/// to slide, proportional to the strain increment per step.
+/// to slide, proportional to the strain increment per step. Dashpots add a stress D ε̇ that follows
+/// the rate within the step: with the cell's affine damping D (`damping`) the step solves
+/// (C + D/Δt) Δε = g_p e + g_i Σ e + D Δε_last/Δt, whose last term is the dashpots' stress of the
+/// last step. Left out, a servo of gain 0.9 goes unstable once D/Δt exceeds 0.6 C (a lattice of
+/// restitution 0.9 at a fifth of the Rayleigh step lost its cell in consolidation).
 #[derive(Clone, Debug)]
 pub struct StressServo {
     /// Fraction of the stress error removed per step, g_p.
@@ -20,6 +24,10 @@ pub struct StressServo {
     /// Gain on the summed error, g_i.
     pub integral_gain: f64,
     integral: Vector3<f64>,
+    /// The cell's affine damping (Pa s), what the caller last set: zero without dashpots.
+    pub damping: Matrix3<f64>,
+    /// The strain increment of the last step.
+    last: Vector3<f64>,
 }
 
 impl Default for StressServo {
@@ -28,6 +36,8 @@ impl Default for StressServo {
             proportional: 0.9,
             integral_gain: 0.3,
             integral: Vector3::zeros(),
+            damping: Matrix3::zeros(),
+            last: Vector3::zeros(),
         }
     }
 }
@@ -49,6 +59,8 @@ impl StressServo {
     ) -> Vector3<f64> {
         let mut a = Matrix3::<f64>::zeros();
         let mut rhs = Vector3::zeros();
+        let viscous = self.damping != Matrix3::zeros();
+        let held = self.damping * self.last / dt;
         for i in 0..3 {
             match target[i] {
                 Some(t) => {
@@ -56,8 +68,14 @@ impl StressServo {
                     self.integral[i] += self.integral_gain * e;
                     for j in 0..3 {
                         a[(i, j)] = stiffness[(i, j)];
+                        if viscous {
+                            a[(i, j)] += self.damping[(i, j)] / dt;
+                        }
                     }
                     rhs[i] = self.proportional * e + self.integral[i];
+                    if viscous {
+                        rhs[i] += held[i];
+                    }
                 }
                 None => {
                     a[(i, i)] = 1.0;
@@ -78,8 +96,14 @@ impl StressServo {
             rhs[1] = 0.0;
         }
         match a.lu().solve(&rhs) {
-            Some(step) if step.iter().all(|v| v.is_finite()) => step / dt,
-            _ => fixed,
+            Some(step) if step.iter().all(|v| v.is_finite()) => {
+                self.last = step;
+                step / dt
+            }
+            _ => {
+                self.last = fixed * dt;
+                fixed
+            }
         }
     }
 }
@@ -106,6 +130,46 @@ mod tests {
             *sigma -= c * (last * dt);
         }
         last
+    }
+
+    /// A cell with dashpots: the elastic stress falls by C Δε, and the stress read is that plus
+    /// the dashpots' −D Δε/Δt of the step's rate. Returns the largest |σ/target − 1| over the
+    /// last 20 steps.
+    fn drive_viscous(told: bool, d_over_c_dt: f64) -> f64 {
+        let (dt, target) = (1e-3, 1e5);
+        let c = coupled();
+        let d = c * (d_over_c_dt * dt);
+        let mut servo = StressServo::default();
+        if told {
+            servo.damping = d;
+        }
+        let mut elastic = Vector3::new(0.5e5, 2e5, 1e5);
+        let mut sigma = elastic;
+        let mut worst = 0.0f64;
+        for step in 0..200 {
+            let rates = servo.rates(
+                &Matrix3::from_diagonal(&sigma),
+                &c,
+                [Some(target); 3],
+                Vector3::zeros(),
+                false,
+                dt,
+            );
+            elastic -= c * (rates * dt);
+            sigma = elastic - d * rates;
+            if step >= 180 {
+                worst = worst.max(sigma.iter().map(|s| (s / target - 1.0).abs()).fold(0.0, f64::max));
+            }
+        }
+        worst
+    }
+
+    /// Dashpots of D/Δt = 2 C: a servo told of them settles as without, one that is not diverges.
+    #[test]
+    fn a_servo_told_of_the_dashpots_settles() {
+        assert!(drive_viscous(true, 2.0) < 1e-9, "{}", drive_viscous(true, 2.0));
+        assert!(drive_viscous(false, 2.0) > 1.0, "{}", drive_viscous(false, 2.0));
+        assert!(drive_viscous(false, 0.3) < 1e-9, "{}", drive_viscous(false, 0.3));
     }
 
     fn coupled() -> Matrix3<f64> {

@@ -64,6 +64,10 @@ pub struct ContactSums {
     /// What a stress servo needs to turn a stress error into a strain. Computed only with
     /// `Requests::stiffness` (it costs a quarter of the pair loop).
     pub stiffness: Matrix3<f64>,
+    /// The same sum with the contacts' viscous coefficients (N m s): the change of V σ_ii per unit
+    /// strain rate along j from the dashpots, which follows the rate within the step. Zero for an
+    /// undamped law; computed with `stiffness`.
+    pub damping: Matrix3<f64>,
     /// The largest pair overlap over the smaller radius at any force evaluation since it was last
     /// set to zero (the engine never resets it): a running maximum read without a pass over the
     /// pairs.
@@ -189,6 +193,7 @@ impl<L: ContactLaw> World<L> {
             sums: ContactSums {
                 virial: Matrix3::zeros(),
                 stiffness: Matrix3::zeros(),
+                damping: Matrix3::zeros(),
                 peak_pair_overlap_ratio: 0.0,
             },
             scratch: Scratch::default(),

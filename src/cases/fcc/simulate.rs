@@ -305,6 +305,7 @@ pub fn simulate_timed(
     while settled < SETTLED_STEPS {
         let sigma = world.stress(volume(&world));
         let stiffness = world.sums.stiffness / volume(&world);
+        servo.damping = world.sums.damping / volume(&world);
         let worst = (0..controlled)
             .map(|a| (sigma[(a, a)] / p0 - 1.0).abs())
             .fold(0.0, f64::max);
@@ -370,6 +371,7 @@ pub fn simulate_timed(
         let v = volume(&world);
         let sigma = world.stress(v);
         let stiffness = world.sums.stiffness / v;
+        servo.damping = world.sums.damping / v;
         let (mut sxx, mut syy, mut szz) = (sigma[(0, 0)], sigma[(1, 1)], sigma[(2, 2)]);
         if !(sxx.is_finite() && szz.is_finite()) || sxx <= 0.0 {
             return Err(fail(format!(
