@@ -107,6 +107,19 @@ pub fn peak_sample(run: &Run, limit: f64) -> Option<(usize, f64)> {
         .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
+/// A yes/no check the run fails: what it lacks, and why, in `basis`.
+fn failed(quantity: &str, params: crate::outcome::Params, basis: String) -> Check {
+    Check::compare(
+        quantity,
+        "1",
+        params,
+        0.0,
+        1.0,
+        Tolerance::absolute(YES_NO),
+        basis,
+    )
+}
+
 /// Judges the runs against Thornton.
 pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
     let tol = &spec.tolerances;
@@ -145,13 +158,9 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             }
             if stopped {
                 // Below the critical step a study run must finish: one that stopped fails here.
-                checks.push(Check::compare(
+                checks.push(failed(
                     "run_completed",
-                    "1",
                     run.params.clone(),
-                    0.0,
-                    1.0,
-                    Tolerance::absolute(YES_NO),
                     basis_stopped(),
                 ));
                 return Ok(checks);
@@ -186,13 +195,9 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             let judged = homogeneous_until(run, limit).min(sliding.len());
             if !sliding[..judged].iter().any(|&s| s > 0.0) {
                 if let Some(slid) = sliding.iter().position(|&s| s > 0.0) {
-                    checks.push(Check::compare(
+                    checks.push(failed(
                         "slides_while_quasi_static",
-                        "1",
                         params,
-                        0.0,
-                        1.0,
-                        Tolerance::absolute(YES_NO),
                         format!(
                             "The peak is the stress ratio at which the inter-layer contacts slide, judged while the \
                              kinetic energy stays under {limit:e} of the elastic energy. This run passed that at \
@@ -215,13 +220,9 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             if let Some(r) = &reference {
                 let (end, reached) = (strain[judged.max(1) - 1], r.peak_strain());
                 if end < reached {
-                    checks.push(Check::compare(
+                    checks.push(failed(
                         "peak_reached",
-                        "1",
                         params,
-                        0.0,
-                        1.0,
-                        Tolerance::absolute(YES_NO),
                         format!(
                             "The exact reference of this test (the lattice under the run's loading) reaches its peak \
                              σzz/σxx {}; {}: there is no peak to judge.",
