@@ -165,7 +165,11 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
             row(&[
                 "Δt / this engine's critical step",
                 &sig(spec.timestep / f("engine_critical_step_s"), 3),
-                &format!("{} s: local damping and dashpots make the engine predict the velocity its contacts see, which counts k_t twice, and Cundall's damping adds α of the force in the mode that flips sign each step", sig(f("engine_critical_step_s"), 4)),
+                &if spec.local_damping > 0.0 || spec.restitution < 1.0 {
+                    format!("{} s: local damping and dashpots make the engine predict the velocity its contacts see, which counts k_t twice, and Cundall's damping adds α of the force in the mode that flips sign each step", sig(f("engine_critical_step_s"), 4))
+                } else {
+                    format!("{} s: without local damping or dashpots, Δt_crit", sig(f("engine_critical_step_s"), 4))
+                },
             ]),
             row(&["Largest Δt / this engine's critical step in shear", &sig(outcome.runs.iter().filter_map(|r| r.summary.get("max_timestep_over_critical").and_then(Value::as_f64)).fold(0.0, f64::max), 3), "at the stiffest contact of any run"]),
             row(&[
