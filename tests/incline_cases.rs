@@ -129,3 +129,30 @@ rayleigh_fraction = 0.2
         assert!(c.passed && c.error() < 1e-4, "{c:?}");
     }
 }
+
+/// At β = 0.1° the sphere's transition is at 0.0286°: the default 0.05° tolerance could not
+/// fail, so it is refused with its field and bound; a tolerance under half the angle is taken, and
+/// the search brackets to 0.4 of it.
+#[test]
+fn a_transition_tolerance_wider_than_half_the_transition_is_refused() {
+    let shipped = std::fs::read_to_string("cases/incline-sphere-artigaut2019.toml").unwrap();
+    let flat = shipped.replace("angle_deg = 45.0", "angle_deg = 0.1").replace(
+        "friction_deg = [5.0, 10.0, 15.0, 17.0, 20.0, 25.0, 30.0]",
+        "friction_deg = [0.01, 0.05]",
+    );
+    assert!(flat.contains("angle_deg = 0.1") && flat.contains("[0.01, 0.05]"));
+    let refused = match cases::parse(Path::new("flat.toml"), &flat) {
+        Ok(_) => panic!("a 0.05° tolerance on a 0.0286° transition was accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        refused.contains("tolerances.transition_friction_deg") && refused.contains("0.0142857"),
+        "{refused}"
+    );
+    let tight = format!(
+        "{flat}\n[tolerances]\ntransition_friction_deg = {{ value = 0.01, reason = \"β = 0.1°\" }}\n"
+    );
+    let case = cases::parse(Path::new("flat.toml"), &tight).unwrap();
+    let spec = case.as_any().downcast_ref::<InclineSpec>().unwrap();
+    assert!((spec.transition_resolution() - 0.004).abs() < 1e-15);
+}

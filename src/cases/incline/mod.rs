@@ -262,12 +262,17 @@ pub fn basis_torque(v: f64) -> String {
         tol(v)
     )
 }
+/// The search's bracket width for a transition tolerance `v` (deg).
+pub fn transition_resolution(v: f64) -> f64 {
+    TRANSITION_RESOLUTION_DEG.min(0.4 * v)
+}
+
 pub fn basis_transition(v: f64) -> String {
     format!(
         "Bisection brackets the angle to ±{}°; with the slip ratio threshold the classification moves \
          it by under 0.005°. {}° leaves room for a code's start-up transient near the transition, where \
          the rolling friction need approaches μ m g cos β.",
-        sig(TRANSITION_RESOLUTION_DEG / 2.0, 2),
+        sig(transition_resolution(v) / 2.0, 2),
         tol(v)
     )
 }
@@ -433,6 +438,12 @@ impl InclineSpec {
         0.5 * self.diameter
     }
 
+    /// Bracket width at which the transition search stops: 0.02°, or 0.4 of a tighter tolerance
+    /// (so the search resolves what the check asks).
+    pub fn transition_resolution(&self) -> f64 {
+        transition_resolution(self.tolerances.transition_friction_deg)
+    }
+
     pub fn angle(&self) -> f64 {
         self.angle_deg.to_radians()
     }
@@ -461,13 +472,13 @@ impl InclineSpec {
     }
 
     /// Work and memory of the sweep and of the transition search at its longest (a bracket as wide
-    /// as β, split in three per round with two runs until it is 0.02° wide).
+    /// as β, split in three per round with two runs until it is `transition_resolution` wide).
     pub fn work(&self) -> Plan {
         let steps = self.steps() as f64;
         let runs = self.friction_deg.len();
         // The search cuts its bracket to a third per round while it is wider than the resolution;
         // at a bracket of exactly 3^k resolutions rounding can ask for one more round.
-        let rounds = ((self.angle_deg / TRANSITION_RESOLUTION_DEG).log(3.0) + 1e-6)
+        let rounds = ((self.angle_deg / self.transition_resolution()).log(3.0) + 1e-6)
             .ceil()
             .max(0.0);
         let rows = (self.steps() / self.steps_per_sample() + 2) as f64;

@@ -375,12 +375,13 @@ fn end_regime(spec: &InclineSpec, sim: &Simulated) -> (Regime, f64, f64) {
     (regime, sticking, ratio)
 }
 
-/// Bracket width at which the bisection stops: ±0.01°.
+/// Bracket width at which the bisection stops, ±0.01°, unless the tolerance asks for less
+/// (`InclineSpec::transition_resolution`).
 pub const TRANSITION_RESOLUTION_DEG: f64 = 0.02;
 
 /// Finds the sliding–rolling transition from simulations alone: starts from the sweep's largest
 /// sliding and smallest rolling angle (or from 0° and β), then splits the bracket in three with two
-/// runs in parallel per round until it is under 0.02° wide. Found only when runs of both regimes
+/// runs in parallel per round until it is under `transition_resolution` wide (0.02°). Found only when runs of both regimes
 /// bound it: a bracket that still ends at 0° or β is "no transition within" it, never a value.
 fn find_transition(
     spec: &InclineSpec,
@@ -404,7 +405,7 @@ fn find_transition(
     }
     let mut evaluations = Vec::new();
     let consistent = lo < hi;
-    while consistent && hi - lo > TRANSITION_RESOLUTION_DEG {
+    while consistent && hi - lo > spec.transition_resolution() {
         let third = (hi - lo) / 3.0;
         let probes = [lo + third, hi - third];
         let found: Vec<Simulated> = probes

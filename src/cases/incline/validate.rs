@@ -174,6 +174,21 @@ impl InclineSpec {
         )?;
         spec.check_analytic(&v)?;
         spec.check_resolved(&v)?;
+        // A tolerance as wide as half the transition angle passes a code that never rolls (or
+        // always does) near it: the check could not fail.
+        let transition = limiting_friction_angle(spec.shape, spec.angle()).to_degrees();
+        if spec.tolerances.transition_friction_deg >= 0.5 * transition {
+            return Err(v.err(
+                "tolerances.transition_friction_deg",
+                format!(
+                    "{}° is not below half the transition angle, {}° at β = {}°: the check could not fail; allowed (0, {}°) (the search then brackets to 0.4 of it)",
+                    crate::spec::short(spec.tolerances.transition_friction_deg),
+                    crate::spec::short(transition),
+                    crate::spec::short(spec.angle_deg),
+                    crate::spec::short(0.5 * transition)
+                ),
+            ));
+        }
         if let (Some(_), Some((tolerance, _, _))) = (
             spec.tolerances.reasons.get("compliant"),
             spec.undamped_tolerance(),
