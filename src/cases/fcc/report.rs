@@ -171,7 +171,19 @@ fn tables(spec: &FccSpec, outcome: &Outcome) -> BTreeMap<String, Table> {
                     format!("{} s: without local damping or dashpots, Δt_crit", sig(f("engine_critical_step_s"), 4))
                 },
             ]),
-            row(&["Largest Δt / this engine's critical step in shear", &sig(outcome.runs.iter().filter_map(|r| r.summary.get("max_timestep_over_critical").and_then(Value::as_f64)).fold(0.0, f64::max), 3), "at the stiffest contact of any run"]),
+            row(&[
+                "Largest Δt / this engine's critical step in shear",
+                &sig(
+                    outcome
+                        .runs
+                        .iter()
+                        .filter(|r| spec.run_of(&r.label).is_some_and(|run| run.timestep_fraction.is_none()))
+                        .filter_map(|r| r.summary.get("max_timestep_over_critical").and_then(Value::as_f64))
+                        .fold(0.0, f64::max),
+                    3,
+                ),
+                "at the stiffest contact of any run at the case's step (the time-step study's have their figure)",
+            ]),
             row(&[
                 "Inertial number I = ε̇ d √(ρ/p0)",
                 &sci(f("inertial_number")),
