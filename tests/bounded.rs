@@ -195,3 +195,34 @@ fn a_bad_bounded_block_is_refused_with_its_field() {
     let err = refused(text.replace("modes = [\"axisymmetric\"]", "modes = [\"plane_strain\"]"));
     assert!(err.contains("loading.modes") && err.contains("bounded"), "{err}");
 }
+
+/// Above this engine's step limit at the block's stiffest contact a mode that flips sign every
+/// step grows until contacts open and then saturates: at 0.9 of the textbook critical step the
+/// block left its quasi-static motion (kinetic energy 1.4e-5 of the elastic, its ratio 1.96
+/// against 2.56) with nothing non-finite. Such a run is caught, not judged; at 0.8 the step is
+/// over the limit too but the block stays quasi-static and its peak is Thornton's.
+#[test]
+fn a_block_that_leaves_its_quasi_static_motion_above_the_step_limit_is_caught() {
+    let spec = spec();
+    let run = |fraction: f64| RunSpec {
+        mu: 0.1228,
+        mode: Mode::Axisymmetric,
+        b: None,
+        size: (7, 8),
+        timestep_fraction: Some(fraction),
+        confining_stress: None,
+    };
+    let err = bounded::simulate(&spec, &run(0.9), &ProgressBar::hidden()).unwrap_err();
+    assert!(
+        err.context.contains("unstable") && err.context.contains("quasi-static"),
+        "{}",
+        err.context
+    );
+    let out = bounded::simulate(&spec, &run(0.8), &ProgressBar::hidden()).unwrap();
+    let over = out.summary["max_timestep_over_critical"].as_f64().unwrap();
+    assert!(over > 1.0, "the 0.8 run must reach above the limit: {over}");
+    let ratio = out.series.column("stress_ratio").unwrap();
+    let peak = ratio.iter().copied().fold(0.0, f64::max);
+    let rigid = thornton::axisymmetric_ratio(0.1228);
+    assert!((peak / rigid - 1.0).abs() < 2e-3, "{peak} against {rigid}");
+}

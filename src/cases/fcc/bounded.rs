@@ -439,6 +439,20 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                 |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2),
             );
             let strain = 1.0 - (world.walls[1].point.z - world.walls[0].point.z) / gap0;
+            // As in the cell: above the step limit at its stiffest contact a mode that flips sign
+            // every step grows until contacts open and then saturates, nothing non-finite; the
+            // block's motion off its linear velocity field with the step over the limit is that.
+            let over = dt / limit.at(world.sums.peak_pair_overlap_ratio * spec.radius());
+            if over > 1.0 && reading.fluctuation_energy > kinetic_limit(spec) * contacts.2 {
+                return Err(stop(
+                    format!(
+                        "unstable at axial strain {strain:.3e}: the time step is {over:.3} of the lattice's critical step at its stiffest contact and the block has left its quasi-static motion (kinetic energy about its linear velocity field {:.2e} of the elastic, above {:.0e})",
+                        reading.fluctuation_energy / contacts.2,
+                        kinetic_limit(spec)
+                    ),
+                    None,
+                ));
+            }
             let mut row = super::simulate::leading_columns(
                 strain,
                 [sxx, syy, szz],
