@@ -62,6 +62,16 @@ fn the_shipped_case_passes_every_family() {
     assert_eq!(q["spin"], (15, 15));
     let spec = case.as_any().downcast_ref::<ImpactSpec>().unwrap();
     assert_eq!(spec.runs().len(), 47);
+    // The rows each run keeps are the rows the plan (the output bound) counts: a rolling sphere,
+    // always touching, once kept every step, 500 times its plan.
+    for (kind, run) in spec.runs().iter().zip(&outcome.runs) {
+        let (rows, planned) = (run.series.rows.len() as f64, spec.setup(kind).planned_rows());
+        assert!(
+            rows <= 1.05 * planned && rows >= 0.5 * planned,
+            "{}: {rows} rows against {planned} planned",
+            run.label
+        );
+    }
     // Every check states the tolerance it applied.
     for c in &checks {
         let shown = demverify::report::format::tol(c.tolerance);

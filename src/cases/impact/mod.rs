@@ -58,11 +58,7 @@ impl Case for ImpactSpec {
     fn plan(&self, _threads: usize) -> Plan {
         let runs = self.runs();
         let steps: Vec<f64> = runs.iter().map(|r| self.setup(r).planned_steps()).collect();
-        let rows: f64 = runs
-            .iter()
-            .zip(&steps)
-            .map(|(r, s)| s / self.setup(r).output_every as f64 + 2.0)
-            .sum();
+        let rows: f64 = runs.iter().map(|r| self.setup(r).planned_rows()).sum();
         let samples = rows * columns().len() as f64;
         Plan {
             particle_steps: steps.iter().sum::<f64>(),

@@ -35,11 +35,18 @@ pub struct Setup {
     pub end_time: f64,
     /// The field a too-fast impact is refused under.
     pub speed_field: &'static str,
+    /// Rows kept beside the planned samples: a bounce keeps every step of its contacts.
+    pub contact_rows: f64,
 }
 
 impl Setup {
     pub fn planned_steps(&self) -> f64 {
         self.end_time / self.dt
+    }
+
+    /// The rows of the run's series: its samples, the first and last, and its contacts' steps.
+    pub fn planned_rows(&self) -> f64 {
+        self.planned_steps() / self.output_every as f64 + 2.0 + self.contact_rows
     }
 }
 
@@ -145,6 +152,8 @@ impl ImpactSpec {
                     output_every: ((end_time / dt / BOUNCE_SAMPLES) as u64).max(1),
                     end_time,
                     speed_field: "bounce.height",
+                    // A contact of one half period, a step either side, before each apex.
+                    contact_rows: apexes.len() as f64 * (steps + 2.0),
                 }
             }
             RunKind::Rolling { speed, gravity, .. } => {
@@ -159,6 +168,7 @@ impl ImpactSpec {
                     output_every: ((end_time / dt / ROLLING_SAMPLES) as u64).max(1),
                     end_time,
                     speed_field: "rolling.speeds",
+                    contact_rows: 0.0,
                 }
             }
             _ => {
@@ -203,6 +213,8 @@ impl ImpactSpec {
                         RunKind::Spinning { .. } => "spinning.speed",
                         _ => "oblique.speed",
                     },
+                    // Every step is kept.
+                    contact_rows: 0.0,
                 }
             }
         }
@@ -357,6 +369,7 @@ fn simulate<L: ContactLaw>(
     let steps = setup.planned_steps().ceil() as u64;
     let mut budget = crate::plan::Budget::new(progress, steps);
     let impact = !matches!(run, RunKind::Rolling { .. } | RunKind::Bounce { .. });
+    let bounce = matches!(run, RunKind::Bounce { .. });
     let mut ended_at: Option<f64> = None;
     let mut touched = false;
     let mut was_touching = false;
@@ -371,8 +384,10 @@ fn simulate<L: ContactLaw>(
         if impact && touching {
             ended_at = None;
         }
-        // Impacts keep every step; a bounce every step of its contacts and one either side.
-        if step % setup.output_every == 0 || impact || touching || was_touching {
+        // Impacts keep every step; a bounce every step of its contacts and one either side; a
+        // rolling sphere, always touching, its planned samples.
+        let contact_edge = bounce && (touching || was_touching);
+        if step % setup.output_every == 0 || impact || contact_edge {
             series.rows.push(row);
         }
         was_touching = touching;
