@@ -258,6 +258,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     let mut h = loader.history(&history[start..start + count]);
     let mut touching = [false; W];
     let mut dist = [0.0; W];
+    let mut inv_len = [0.0; W];
     let mut geo = Lanes::<W> {
         overlap: [0.0; W],
         normal: [[0.0; W]; 3],
@@ -291,6 +292,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         let mass_sum = mi[l] + mj[l];
         let inv_sums = 1.0 / (reach * mass_sum);
         let inv_dist = dist[l] * (1.0 / d2);
+        inv_len[l] = inv_dist;
         for c in 0..3 {
             geo.normal[c][l] = branch[c][l] * inv_dist;
             geo.rel_velocity[c][l] = mad(frame.rate[c], branch[c][l], rel[c][l]);
@@ -311,6 +313,8 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         }
     }
     let f = resolve_lanes(inputs.law, &geo, &mut h, inputs.dt);
+    // A frictionless contact never holds a tangential spring: none in the tangent either.
+    let frictional = if inputs.law.friction() > 0.0 { 1.0 } else { 0.0 };
     let mut total = [[0.0; W]; 3];
     for c in 0..3 {
         for l in 0..W {
@@ -335,8 +339,12 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
                 geo.normal[1][l] * geo.normal[1][l] * dist[l],
                 geo.normal[2][l] * geo.normal[2][l] * dist[l],
             ];
+            // The normal force turning and stretching with the contact: f_n/l on the cross term.
             let (kn, kt) = if touching[l] {
-                (f.normal_stiffness[l], f.tangential_stiffness[l])
+                (
+                    f.normal_stiffness[l] + f.normal[l] * inv_len[l],
+                    f.tangential_stiffness[l] * frictional,
+                )
             } else {
                 (0.0, 0.0)
             };

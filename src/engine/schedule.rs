@@ -127,7 +127,9 @@ impl<L: ContactLaw> World<L> {
                 self.sums.virial[(a, b)] = f64::NAN;
             }
         }
+        let mut pair_virial = Matrix3::zeros();
         for (virial, [stiffness, damping], w) in sums {
+            pair_virial += virial;
             self.sums.virial += virial;
             if self.requests.stiffness {
                 self.sums.stiffness += stiffness;
@@ -137,6 +139,17 @@ impl<L: ContactLaw> World<L> {
                 *worst = w;
             }
             self.sums.peak_pair_overlap_ratio = self.sums.peak_pair_overlap_ratio.max(w.0);
+        }
+        if self.requests.stiffness {
+            // The stress carried along by the strain: V σ_aa (1 − 2 δ_ab), what the contacts'
+            // stretch, the normals' turn and the volume's change add to d(V σ_aa)/dε_b beside the
+            // f_n/l the pair loop put on the cross term.
+            for a in 0..3 {
+                for b in 0..3 {
+                    let carried = if a == b { -1.0 } else { 1.0 };
+                    self.sums.stiffness[(a, b)] += carried * pair_virial[(a, a)];
+                }
+            }
         }
         lap(&mut self.timing, start, |t| &mut t.pairs);
     }

@@ -4,13 +4,14 @@
 use nalgebra::{Matrix3, Vector3};
 
 /// The stress servo: a Newton step on the cell's strain. With C the cell's affine tangent
-/// stiffness (from the contacts, sliding ones without their tangential spring), the strain
+/// stiffness (the contacts' springs and the stress the strain carries along), the strain
 /// increments Δε of the controlled axes solve C_cc Δε_c = g_p e_c + g_i Σ e_c − C_cf Δε_f, where e is
 /// the stress error (σ − target, compression positive) and Δε_f the prescribed increments of the
 /// other axes (the axial loading, a fixed plane-strain axis). The lattice's stress follows the cell
 /// within the step, so the feed-forward term removes the lag of a steady loading and g_p (0.9 by default)
 /// removes most of what error is left each step; the integral (0.3 by default) takes out what the tangent
-/// misses. C is the sticking stiffness even for sliding contacts, an upper bound of the true
+/// misses. C takes the sticking spring even for sliding contacts (not for frictionless ones, which
+/// never hold one), an upper bound of the true
 /// tangent, so the step never overshoots; the price is a transient error when the contacts start
 /// to slide, proportional to the strain increment per step. Dashpots add a stress D ε̇ that follows
 /// the rate within the step: with the cell's affine damping D (`damping`) the step solves

@@ -58,9 +58,12 @@ pub struct ContactSums {
     /// `Requests::diagnostics` (a servo needs the diagonal, which is a third of the work); at others
     /// those entries are NaN, so a reader cannot take them for a value.
     pub virial: Matrix3<f64>,
-    /// Affine tangent stiffness of the pair contacts times the volume (N m): the change of V σ_ii
-    /// per unit (extension) strain along j is −Σ l² ((k_n − k_t) n_i² n_j² + k_t δ_ij n_i²), the
-    /// elastic (sticking) value even for sliding contacts, an upper bound on the true tangent.
+    /// Affine tangent stiffness of the pair contacts times the volume (N m): V times the fall of
+    /// σ_ii per unit (extension) strain along j, Σ l² ((k_n + f_n/l − k_t) n_i² n_j² + k_t δ_ij n_i²)
+    /// plus V σ_ii (1 − 2δ_ij). The springs take the elastic (sticking) k_t even for sliding contacts,
+    /// an upper bound on the true tangent, and none for a frictionless law; the f_n/l and σ terms
+    /// are the stress the strain carries along (the forces stretching and turning with their
+    /// contacts, the volume's change).
     /// What a stress servo needs to turn a stress error into a strain. Computed only with
     /// `Requests::stiffness` (it costs a quarter of the pair loop).
     pub stiffness: Matrix3<f64>,
