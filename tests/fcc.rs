@@ -610,3 +610,73 @@ fn a_lattice_with_dashpots_is_held_by_its_servo() {
         assert!(checks.iter().any(|c| c.quantity == q), "{q}: {checks:#?}");
     }
 }
+
+/// The servo's tangent against the lattice itself: a central difference of the stress over one
+/// step of a small affine strain, for the frictionless lattice (no tangential springs, so the
+/// tangent is exact). The stress the strain carries along (V σ (1 − 2δ), f_n/l on the cross term)
+/// is about σ/C = 1e-3 of it: the material stiffness alone misses by that much, where the whole
+/// tangent agrees to the difference's own error.
+#[test]
+fn the_servo_tangent_is_the_lattice_s_own() {
+    let spec = small(SMALL);
+    let mut world = lattice(&spec, 0.0, (4, 4), spec.timestep);
+    world.requests.stiffness = true;
+    world.prepare();
+    let dt = spec.timestep;
+    let volume = world.cell.as_ref().unwrap().volume();
+    let tangent = world.sums.stiffness / volume;
+    let sigma = world.stress(volume);
+    for mode in [Vector3::new(1.0, -1.0, 0.0), Vector3::new(1.0, 0.3, -0.7)] {
+        let e = 1e-9;
+        let strained = |sign: f64| {
+            let mut w = world.clone();
+            w.cell.as_mut().unwrap().strain_rate = mode * (sign * e / dt);
+            w.step();
+            let v = w.cell.as_ref().unwrap().volume();
+            w.stress(v)
+        };
+        let (plus, minus) = (strained(1.0), strained(-1.0));
+        let predicted = -(tangent * mode) * e;
+        for a in 0..3 {
+            let measured = 0.5 * (plus[(a, a)] - minus[(a, a)]);
+            // The difference's own error, and the sum's round-off (1e-13 of σ).
+            let allowed = 1e-6 * predicted[a].abs() + 1e-13 * sigma[(a, a)];
+            assert!(
+                (measured - predicted[a]).abs() < allowed,
+                "mode {mode:?}, σ_{a}{a}: measured {measured:e} against the tangent's {:e}",
+                predicted[a]
+            );
+        }
+    }
+}
+
+/// Barreto's lattice without friction, true triaxial. At b = 0 the in-layer contacts open at the
+/// peak and leave the cell a mechanism in εx − εy whose only stiffness is the stress the strain
+/// carries (−2σ: an unstable equilibrium the servo holds by its Newton step); with the sticking
+/// k_t of a contact that has none in its tangent the servo lagged (errors 5.6e-3 at b = 0 and 7e-3
+/// at b = 0.1, against 5e-4). Past the peak the frictionless lattice leaves its homogeneous
+/// motion; at b = 0 the servo then loses the cell, and the run ends there with what was judged.
+#[test]
+fn a_frictionless_lattice_is_held_in_true_triaxial() {
+    let text = std::fs::read_to_string("cases/fcc-truetriaxial-barreto2009.toml")
+        .unwrap()
+        .replace("friction = [0.1, 0.3]", "friction = [0.0]")
+        .replace(
+            "modes = [\"plane_strain\", \"true_triaxial\"]",
+            "modes = [\"true_triaxial\"]",
+        )
+        .replace("b = [0.0, 0.1, 0.2, 0.3, 0.5, 0.75]", "b = [0.0, 0.1]");
+    let case = cases::parse(Path::new("barreto-frictionless.toml"), &text).unwrap();
+    let outcome = case.run(&ProgressBar::hidden()).unwrap();
+    let checks = case.judge(&outcome).unwrap();
+    let failed = common::failures(&checks);
+    assert!(failed.is_empty(), "{failed:#?}");
+    for c in checks.iter().filter(|c| c.quantity == "servo_stress_error") {
+        assert!(c.simulated < 1e-4, "{:?}: servo error {}", c.params, c.simulated);
+    }
+    let exact = checks
+        .iter()
+        .filter(|c| c.quantity == "peak_stress_ratio_exact")
+        .count();
+    assert_eq!(exact, 2, "both runs are judged against the exact reference");
+}

@@ -437,7 +437,10 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 ));
                 return Ok(checks);
             }
-            let worst = servo.iter().map(|e| e.abs()).fold(0.0, f64::max);
+            // While the lattice is homogeneous: a mode that grows after it (a frictionless
+            // lattice's, past its peak) moves the stress faster than any servo of the cell.
+            let held = homogeneous_until(run, limit).max(1).min(servo.len());
+            let worst = servo[..held].iter().map(|e| e.abs()).fold(0.0, f64::max);
             checks.push(Check::compare(
                 "servo_stress_error",
                 "1",

@@ -367,7 +367,7 @@ pub fn basis_servo(v: f64, peak_rigid: f64) -> String {
     format!(
         "The seed asks for σxx held at p0. A σxx off by e moves σzz/σxx by at most 2e (the lattice's \
          cross stiffness is below its direct one): {} at the {} allowed here, {} the {} the rigid \
-         peak allows a code.",
+         peak allows a code. Judged while the lattice stays homogeneous, as the peak is.",
         tol(effect),
         tol(v),
         if effect <= peak_rigid { "within" } else { "beyond" },

@@ -434,8 +434,13 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
                     .column("axial_strain")
                     .map(|e| e[end])
                     .unwrap_or(f64::NAN);
+                let ended = r
+                    .summary
+                    .get("ended_early")
+                    .and_then(Value::as_str)
+                    .map_or(String::new(), |why| format!(" ({why}, where the run ends)"));
                 format!(
-                    "{} ({}) at ε_zz = {}",
+                    "{} ({}) at ε_zz = {}{ended}",
                     label(r),
                     mode(r).replace('_', " "),
                     sci(strain)
@@ -499,6 +504,7 @@ pub fn present(spec: &FccSpec, outcome: &Outcome, checks: &[Check]) -> Presentat
         "n_runs": outcome.runs.len(),
         "findings": findings,
         "bifurcated": bifurcated,
+        "kinetic_limit": sci(kinetic_limit(spec)),
         "bases": bases,
         "notes": spec.notes.iter().map(|(k, v)| json!({"key": k, "text": v})).collect::<Vec<_>>(),
         "reduced": !spec.full,

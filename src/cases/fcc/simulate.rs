@@ -361,6 +361,9 @@ pub fn simulate_timed(
     let mut max_dt_ratio = 0.0f64;
     let limit = spec.lattice_limit();
     let ramp_steps = run.ramp_steps(spec);
+    // Where the lattice first left its homogeneous motion, and why the run ended before its end.
+    let mut departed: Option<f64> = None;
+    let mut ended: Option<String> = None;
     if phases {
         world.timing = Some(PhaseTimes::default());
     }
@@ -403,6 +406,9 @@ pub fn simulate_timed(
                 wall_szz = inner.wall_stress;
             }
             let contacts = contact_summary(&world, &rate);
+            if departed.is_none() && kinetic > kinetic_limit(spec) * contacts.elastic {
+                departed = Some(strain);
+            }
             // Above the critical step a mode that flips sign every step grows until contacts
             // open, and may then saturate with nothing non-finite: the lattice's motion off its
             // homogeneous solution, with the step over the limit at the stiffest contact, is that.
@@ -501,6 +507,15 @@ pub fn simulate_timed(
                 .map_err(|e| unstable(format!("unstable at step {step} of the shear"), e))?;
         }
         if let Some(lengths) = cell_lost(&world, &initial_lengths) {
+            // A lattice that has left its homogeneous motion (a frictionless one past its peak,
+            // whose cell is a mechanism in the lateral axes' antisymmetric mode) has nothing more
+            // to judge: the run ends there and what was judged stands.
+            if let Some(at) = departed {
+                ended = Some(format!(
+                    "the servo lost the cell at step {step} of {steps}, after the lattice left its homogeneous motion at axial strain {at:.3e}"
+                ));
+                break;
+            }
             return Err(fail(format!(
                 "the servo lost control of the cell at step {step} (lengths {lengths:?} m)"
             )));
@@ -530,6 +545,9 @@ pub fn simulate_timed(
     summary.insert("neighbor_builds".into(), json!(world.neighbors.builds));
     summary.insert("kinetic_limit".into(), json!(kinetic_limit(spec)));
     summary.insert("ramp_steps".into(), json!(ramp_steps));
+    if let Some(reason) = ended {
+        summary.insert("ended_early".into(), json!(reason));
+    }
     if let Some(mismatch) = super::judge::wall_stress_mismatch(spec, run, &series) {
         summary.insert("max_wall_stress_mismatch".into(), json!(mismatch));
     }
