@@ -226,3 +226,37 @@ fn a_block_that_leaves_its_quasi_static_motion_above_the_step_limit_is_caught() 
     let rigid = thornton::axisymmetric_ratio(0.1228);
     assert!((peak / rigid - 1.0).abs() < 2e-3, "{peak} against {rigid}");
 }
+
+/// A soft block (E = 1e9 Pa, ν = 0.49) whose isotropic state is already past this engine's step
+/// limit at 1.1 of the critical step (1.23 of it at its stiffest contact): settling from rest, its
+/// round-off grew from 1e-26 to 1e-8 of the elastic energy and saturated in a block 4.5e-3 off p0,
+/// which was then sheared and judged. It is caught while settling; at 0.9 (1.2 of the limit in
+/// shear) it settles, and its peak is that of the run at half the step.
+#[test]
+fn a_block_that_goes_unstable_while_settling_is_caught() {
+    let text = std::fs::read_to_string(CASE)
+        .unwrap()
+        .replace("shear_modulus = 77.82e9 # Pa", "youngs_modulus = 1e9")
+        .replace("poisson_ratio = 0.285", "poisson_ratio = 0.49")
+        .replace("timestep = 1e-5         # s", "rayleigh_fraction = 0.3")
+        .replace("axial_strain = 5e-4", "axial_strain = 5e-3");
+    let case = cases::parse(Path::new("soft-block.toml"), &text).unwrap();
+    let spec = case.as_any().downcast_ref::<FccSpec>().unwrap().clone();
+    let run = |fraction: f64| RunSpec {
+        mu: 0.05,
+        mode: Mode::Axisymmetric,
+        b: None,
+        size: (7, 8),
+        timestep_fraction: Some(fraction),
+        confining_stress: None,
+    };
+    let err = bounded::simulate(&spec, &run(1.1), &ProgressBar::hidden()).unwrap_err();
+    assert!(err.context.contains("unstable while settling"), "{}", err.context);
+    let peak = |fraction: f64| {
+        let out = bounded::simulate(&spec, &run(fraction), &ProgressBar::hidden()).unwrap();
+        let ratio = out.series.column("stress_ratio").unwrap();
+        ratio.iter().copied().fold(0.0, f64::max)
+    };
+    let (slow, fast) = (peak(0.5), peak(0.9));
+    assert!((fast / slow - 1.0).abs() < 1e-4, "{fast} against {slow}");
+}

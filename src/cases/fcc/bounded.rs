@@ -360,6 +360,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         )
     };
 
+    let limit = spec.lattice_limit();
     // (i) Settling: the walls stay put, the faces carry p0; the edges, which the shares do not
     // balance exactly, move until the block is at rest.
     let mut settled = 0;
@@ -374,8 +375,23 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         world.applied = applied.clone();
         consolidation_steps += 1;
         let reading = read(&world, &block, INNER_INSET);
-        let quiet = reading.fluctuation_energy < 1e-3 * QUASI_STATIC * elastic(&world);
+        let quiet_level = 1e-3 * QUASI_STATIC * elastic(&world);
+        let quiet = reading.fluctuation_energy < quiet_level;
         settled = if quiet { settled + 1 } else { 0 };
+        // Settling from rest moves the edges by round-off (1e-25 of the elastic energy); a step
+        // above the limit at the stiffest contact grows that mode until contacts open, and it
+        // saturates above the quiet level in a block no longer at p0.
+        let over = dt / limit.at(world.sums.peak_pair_overlap_ratio * spec.radius());
+        if over > 1.0 && !quiet {
+            return Err(stop(
+                format!(
+                    "unstable while settling (step {consolidation_steps}): the time step is {over:.3} of the lattice's critical step at its stiffest contact and the block's motion grew to {:.2e} of its elastic energy, above the {:.0e} it settles to",
+                    reading.fluctuation_energy / elastic(&world),
+                    1e-3 * QUASI_STATIC
+                ),
+                None,
+            ));
+        }
         if consolidation_steps.is_multiple_of(10) {
             world.check_health().map_err(|e| {
                 stop(
@@ -409,7 +425,6 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     let ramp_steps = run.ramp_steps(spec);
     let mut max_lateral_error = 0.0f64;
     let mut max_dt_ratio = 0.0f64;
-    let limit = spec.lattice_limit();
     world.sums.peak_pair_overlap_ratio = 0.0;
     let mut interval_error = 0.0f64;
     for step in 0..=steps {
