@@ -260,3 +260,25 @@ fn a_block_that_goes_unstable_while_settling_is_caught() {
     let (slow, fast) = (peak(0.5), peak(0.9));
     assert!((fast / slow - 1.0).abs() < 1e-4, "{fast} against {slow}");
 }
+
+/// Between walls there is no exact reference to say where the peak lies: a block of μ = 0.6
+/// (Thornton's 8.0, reached by 5e-4) loaded to 5e-5 ends on the rise with a few contacts sliding.
+/// That is a run too short, one failed `peak_reached`, not a peak far off Thornton.
+#[test]
+fn a_block_that_ends_on_its_way_up_is_told_so() {
+    let text = std::fs::read_to_string(CASE)
+        .unwrap()
+        .replace("friction = [0.1228]", "friction = [0.6]")
+        .replace(
+            "reduced_sizes = [[7, 8], [9, 10], [11, 10]]",
+            "reduced_sizes = [[7, 8]]",
+        )
+        .replace("confining_study = [3e4, 3e5]", "confining_study = []")
+        .replace("axial_strain = 5e-4", "axial_strain = 5e-5");
+    let case = cases::parse(Path::new("rising.toml"), &text).unwrap();
+    let outcome = case.run(&ProgressBar::hidden()).unwrap();
+    let checks = case.judge(&outcome).unwrap();
+    let quantities: Vec<&str> = checks.iter().map(|c| c.quantity.as_str()).collect();
+    assert_eq!(quantities, ["peak_reached"], "{checks:#?}");
+    assert!(!checks[0].passed && checks[0].basis.contains("still rising"));
+}

@@ -246,6 +246,32 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     ));
                     return Ok(checks);
                 }
+            } else if peak + 1 >= judged.max(1) {
+                // Between walls there is no reference: the run itself tells a peak from the rise.
+                // At the peak the inter-layer contacts slide (all but round-off of them in every
+                // shipped run); a ratio still at its largest at the end, with most contacts stuck,
+                // is on its way up.
+                let most = sliding[..judged.max(1)].iter().copied().fold(0.0, f64::max);
+                if most < 0.5 {
+                    let end = strain[judged.max(1) - 1];
+                    checks.push(failed(
+                        "peak_reached",
+                        params,
+                        format!(
+                            "The peak is the stress ratio at which the inter-layer contacts slide. This run's ratio \
+                             is still rising at ε_zz = {end:.3e}, {}, with at most {:.0} % of its contacts sliding: \
+                             there is no peak to judge{}.",
+                            if judged < strain.len() {
+                                format!("where it left its quasi-static motion (kinetic energy above {limit:e} of the elastic energy)")
+                            } else {
+                                "where it ends".to_string()
+                            },
+                            100.0 * most,
+                            if judged < strain.len() { "" } else { " (a larger loading.axial_strain reaches it)" }
+                        ),
+                    ));
+                    return Ok(checks);
+                }
             }
             // What the deformed-cell mechanism leaves out (the friction turning into a new sliding
             // direction, plane strain and true triaxial), measured on the exact reference at the
