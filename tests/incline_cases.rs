@@ -53,7 +53,7 @@ fn from_the_static_overlap_sliding_lags_by_the_friction_rise_and_the_closed_form
         )
         .replace(
             "friction_deg = [5.0, 10.0, 15.0, 17.0, 20.0, 25.0, 30.0]",
-            "friction_deg = [5.0, 10.0, 25.0]",
+            "friction_deg = [0.0, 5.0, 10.0, 25.0]",
         );
     let spec = cases::parse(Path::new("static.toml"), &text).unwrap();
     let outcome = spec.run(&ProgressBar::hidden()).unwrap();
@@ -61,7 +61,14 @@ fn from_the_static_overlap_sliding_lags_by_the_friction_rise_and_the_closed_form
     assert!(failures(&checks).is_empty(), "{:#?}", failures(&checks));
     for c in &checks {
         match c.quantity.as_str() {
-            "rotation_at_end" if friction(c) < 15.0 => assert!(c.error() > 1e-6 && c.error() < 2e-5, "{c:?}"),
+            "rotation_at_end" if friction(c) > 0.0 && friction(c) < 15.0 => {
+                assert!(c.error() > 1e-6 && c.error() < 2e-5, "{c:?}")
+            }
+            // Frictionless: no torque, so exactly no turn (the closed form once left round-off
+            // there, 1.8e-23 rad, and failed an exact zero by 100 %).
+            "rotation_at_end_compliant" | "angular_velocity_at_end_compliant" if friction(c) == 0.0 => {
+                assert!(c.analytic == 0.0 && c.simulated == 0.0, "{c:?}")
+            }
             "rotation_at_end_compliant" => assert!(c.error() < 1e-7, "{c:?}"),
             _ => {}
         }
@@ -71,7 +78,7 @@ fn from_the_static_overlap_sliding_lags_by_the_friction_rise_and_the_closed_form
             .iter()
             .filter(|c| c.quantity == "rotation_at_end_compliant")
             .count(),
-        3
+        4
     );
 }
 

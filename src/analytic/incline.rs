@@ -211,6 +211,12 @@ impl CompliantRelease {
             critical,
         };
         let cap = rigid.normal_force() * rigid.friction_angle.tan();
+        if cap == 0.0 {
+            // Frictionless: capped from the start, no friction ever (exact zeros, not the
+            // round-off of a spring stopped at its first step).
+            release.cap_time = Some(0.0);
+            return Some(release);
+        }
         let rate = roots.iter().map(|r| r.norm()).fold(0.0, f64::max);
         let decay = roots.iter().map(|r| -r.re).fold(f64::INFINITY, f64::min);
         let step = 0.01 / rate;
@@ -281,8 +287,12 @@ impl CompliantRelease {
         };
         match self.cap_time {
             Some(tc) if t > tc => {
-                let (i1, i2) = self.impulses(tc);
-                let (theta_c, omega_c, v_c) = kinematics(i1, i2, tc);
+                let (theta_c, omega_c, v_c) = if tc == 0.0 {
+                    (0.0, 0.0, 0.0)
+                } else {
+                    let (i1, i2) = self.impulses(tc);
+                    kinematics(i1, i2, tc)
+                };
                 let cap = r.normal_force() * r.friction_angle.tan();
                 let dt = t - tc;
                 let alpha = cap * lever / inertia;
