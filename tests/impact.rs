@@ -337,3 +337,29 @@ fn each_family_alone_is_a_case() {
         "{checks:?}"
     );
 }
+
+/// A damped contact ends when its force vanishes, before its overlap does: at the overlap where the
+/// dashpot's pull equals the spring's push. At 100 steps per contact that gap (2ζ/ω for the linear
+/// law at e = 0.98) is under a step, and taking the overlap's zero for the end made the linear
+/// contact 4.1e-3 long (tolerance 1e-3) and a damped Hertz–Mindlin one 1.3e-3.
+#[test]
+fn a_damped_contact_ends_where_its_force_vanishes() {
+    let text = text().replace("contact_steps = 1000", "contact_steps = 100");
+    let (_, _, checks) = run(&text);
+    let durations: Vec<&Check> = checks
+        .iter()
+        .filter(|c| c.quantity == "contact_duration")
+        .collect();
+    assert!(durations.len() >= 12, "{}", durations.len());
+    for c in &durations {
+        assert!(c.passed, "{:?}: {} vs {}", c.params, c.simulated, c.analytic);
+    }
+    let linear = durations
+        .iter()
+        .find(|c| {
+            c.params.get("law").is_some_and(|l| l == "linear")
+                && c.params.get("nominal_restitution").is_some_and(|e| e == 0.98)
+        })
+        .expect("the linear law at 0.98");
+    assert!(linear.error() < 1e-4, "{linear:?}");
+}

@@ -91,6 +91,13 @@ fn refined_peak(t: &[f64], y: &[f64], i: usize) -> f64 {
 /// positive and ends where it returns to zero, or, where the force vanishes first (a dashpot whose
 /// force is clamped at zero), where the force extrapolated from its last two positive samples does.
 pub fn measure(series: &Series) -> Result<Measured, String> {
+    measure_clamped(series, &|_| 0.0)
+}
+
+/// `measure` for a damped contact, whose force vanishes before its overlap does: `level(v)` is
+/// the overlap at which the dashpot's pull at the separation speed v equals the spring's push (the
+/// contact's end, when its force would turn tensile), zero for an elastic contact.
+pub fn measure_clamped(series: &Series, level: &dyn Fn(f64) -> f64) -> Result<Measured, String> {
     let c = columns_of(series)?;
     let first = c
         .force
@@ -110,8 +117,12 @@ pub fn measure(series: &Series) -> Result<Measured, String> {
     } else {
         c.t[first]
     };
-    let end = if c.overlap[last + 1] <= 0.0 && c.overlap[last] > c.overlap[last + 1] {
-        crossing(last, last + 1, &c.overlap)
+    // The overlap's crossing of where the force vanishes: the overlap is smooth through it, where
+    // the force of an elastic contact, ∝ δ^(3/2), is not.
+    let end_level = level(c.vz[last + 1].abs());
+    let above: Vec<f64> = c.overlap.iter().map(|d| d - end_level).collect();
+    let end = if above[last + 1] <= 0.0 && above[last] > above[last + 1] {
+        crossing(last, last + 1, &above)
     } else if last > first && c.force[last - 1] > c.force[last] {
         crossing(last - 1, last, &c.force).clamp(c.t[last], c.t[last + 1])
     } else {
@@ -404,7 +415,7 @@ pub fn judge(spec: &ImpactSpec, outcome: &Outcome) -> Result<Vec<Check>, String>
             ));
             continue;
         }
-        let m = measure(&run.series).map_err(|e| at(run, e))?;
+        let m = measure_clamped(&run.series, &|v| spec.end_overlap(&kind, v)).map_err(|e| at(run, e))?;
         let restitution_rule = why("restitution", t.restitution, &|v| basis_restitution(v, steps));
         let jump = dashpot_jump(spec, &kind);
         let check = compare(

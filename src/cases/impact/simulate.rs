@@ -221,6 +221,42 @@ impl ImpactSpec {
     }
 }
 
+impl ImpactSpec {
+    /// The overlap at which a run's contact, separating at speed `v`, has no force left: where the
+    /// spring's push equals the dashpot's pull (zero without dashpots). The force is clamped there.
+    pub fn end_overlap(&self, run: &RunKind, v: f64) -> f64 {
+        match self.law(run) {
+            Law::Hertz(law) => clamp_overlap(&law, self.radius(), self.mass(), v),
+            Law::Linear(law) => clamp_overlap(&law, self.radius(), self.mass(), v),
+        }
+    }
+}
+
+/// The overlap δ* > 0 with F_el(δ*) = γ_n(δ*) v: the spring grows faster with δ than the dashpot,
+/// so there is one; bisection in log δ between where the dashpot wins and where the spring does.
+fn clamp_overlap<L: ContactLaw>(law: &L, radius: f64, mass: f64, v: f64) -> f64 {
+    if !law.viscous() || v <= 0.0 {
+        return 0.0;
+    }
+    let pushes = |d: f64| {
+        let c = law.coefficients(d, radius, mass);
+        c.normal_force > c.normal_damping * v
+    };
+    let (mut lo, mut hi) = (1e-30 * radius, radius);
+    if pushes(lo) || !pushes(hi) {
+        return 0.0;
+    }
+    for _ in 0..200 {
+        let mid = (lo * hi).sqrt();
+        if pushes(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
 /// The law of one run, whatever its type.
 #[derive(Clone, Copy, Debug)]
 pub enum Law {
