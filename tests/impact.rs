@@ -344,7 +344,9 @@ fn each_family_alone_is_a_case() {
 /// contact 4.1e-3 long (tolerance 1e-3) and a damped Hertz–Mindlin one 1.3e-3.
 #[test]
 fn a_damped_contact_ends_where_its_force_vanishes() {
-    let text = text().replace("contact_steps = 1000", "contact_steps = 100");
+    // Without [rolling]: a rolling sphere at 100 steps per contact is refused (below).
+    let families = ["normal", "restitution", "oblique", "spinning", "bounce"];
+    let text = only(&text(), &families).replace("contact_steps = 1000", "contact_steps = 100");
     let (_, _, checks) = run(&text);
     let durations: Vec<&Check> = checks
         .iter()
@@ -362,4 +364,25 @@ fn a_damped_contact_ends_where_its_force_vanishes() {
         })
         .expect("the linear law at 0.98");
     assert!(linear.error() < 1e-4, "{linear:?}");
+}
+
+/// A rolling run takes a tenth of `contact_steps` per normal period at rest: at 50 to 125 steps per
+/// contact its step was above the tangential–rotational limit at the resting overlap (128), and the
+/// runs went erratic (at 90 the slip never reached zero; 100 passed, 110 failed by 1.9 tolerances,
+/// 125 passed at 0.63 of it). Such a file is refused before it runs; at 130 the run is clean.
+#[test]
+fn a_rolling_run_above_its_step_limit_is_refused() {
+    let rolling = only(&text(), &["rolling"]);
+    let err = parse(&rolling.replace("contact_steps = 1000", "contact_steps = 100")).unwrap_err();
+    assert!(
+        err.contains("numerics.contact_steps")
+            && err.contains("≥ 128")
+            && err.contains("tangential-rotational"),
+        "{err}"
+    );
+    let (_, _, checks) = run(&rolling.replace("contact_steps = 1000", "contact_steps = 130"));
+    assert!(!checks.is_empty());
+    for c in &checks {
+        assert!(c.passed && c.error() < 1e-6, "{c:?}");
+    }
 }

@@ -971,6 +971,22 @@ impl ImpactSpec {
                     ),
                 ));
             }
+            if let Some(limit) = spec.rolling_step_limit(&run) {
+                if !(s.dt < limit.dt) {
+                    let needed = (spec.contact_steps * s.dt / limit.dt).ceil();
+                    return Err(v.err(
+                        "numerics.contact_steps",
+                        format!(
+                            "{}: a rolling run takes {} of them per normal period at rest, a step of {} s, above its {} limit {} s at the resting overlap (allowed ≥ {needed}, or leave out [rolling])",
+                            run.label(),
+                            ROLLING_STEP_FRACTION,
+                            crate::spec::short(s.dt),
+                            limit.mode,
+                            crate::spec::short(limit.dt),
+                        ),
+                    ));
+                }
+            }
             if s.planned_steps() > crate::cases::common::MAX_STEPS {
                 return Err(v.err(
                     "numerics.contact_steps",

@@ -222,6 +222,24 @@ impl ImpactSpec {
 }
 
 impl ImpactSpec {
+    /// The largest stable step of a rolling run, at its resting overlap: the sphere lies on the
+    /// wall, and its normal and tangential–rotational modes take a tenth of an impact's steps.
+    pub fn rolling_step_limit(&self, run: &RunKind) -> Option<crate::engine::stability::StepLimit> {
+        let RunKind::Rolling { gravity, .. } = *run else {
+            return None;
+        };
+        let overlap = self.resting_overlap(gravity);
+        let (r, m, i) = (self.radius(), self.mass(), self.inertia());
+        Some(match self.law(run) {
+            Law::Hertz(law) => {
+                crate::engine::stability::wall_contact_limit(&law, overlap, r, m, i, law.viscous())
+            }
+            Law::Linear(law) => {
+                crate::engine::stability::wall_contact_limit(&law, overlap, r, m, i, law.viscous())
+            }
+        })
+    }
+
     /// The overlap at which a run's contact, separating at speed `v`, has no force left: where the
     /// spring's push equals the dashpot's pull (zero without dashpots). The force is clamped there.
     pub fn end_overlap(&self, run: &RunKind, v: f64) -> f64 {
