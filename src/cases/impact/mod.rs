@@ -972,7 +972,7 @@ impl ImpactSpec {
                 ));
             }
             if let Some(limit) = spec.rolling_step_limit(&run) {
-                if !(s.dt < limit.dt) {
+                if s.dt >= limit.dt || limit.dt.is_nan() {
                     let needed = (spec.contact_steps * s.dt / limit.dt).ceil();
                     return Err(v.err(
                         "numerics.contact_steps",
