@@ -282,3 +282,46 @@ fn a_block_that_ends_on_its_way_up_is_told_so() {
     assert_eq!(quantities, ["peak_reached"], "{checks:#?}");
     assert!(!checks[0].passed && checks[0].basis.contains("still rising"));
 }
+
+/// A frictionless block between walls, its faces carrying p0 as dead loads, collapses on its way
+/// up (the cell's εx − εy mode has the stress's −2σ for its only stiffness): a sphere then moved
+/// 5 % of its radius in a step, and the whole case, its μ = 0.6 run too, was an error with no
+/// checks. The collapse comes after the block left its quasi-static motion: the run ends there,
+/// and its judged part, still rising, is one failed `peak_reached`; the other run stands.
+#[test]
+fn a_frictionless_block_that_collapses_ends_its_run_and_not_the_case() {
+    let text = std::fs::read_to_string(CASE)
+        .unwrap()
+        .replace("shear_modulus = 77.82e9 # Pa", "youngs_modulus = 1e9")
+        .replace("poisson_ratio = 0.285", "poisson_ratio = 0.49")
+        .replace("timestep = 1e-5         # s", "rayleigh_fraction = 0.3")
+        .replace("axial_strain = 5e-4", "axial_strain = 5e-3")
+        .replace("friction = [0.1228]", "friction = [0.0, 0.1228]")
+        .replace(
+            "reduced_sizes = [[7, 8], [9, 10], [11, 10]]",
+            "reduced_sizes = [[7, 8]]",
+        )
+        .replace("confining_study = [3e4, 3e5]", "confining_study = []");
+    let case = cases::parse(Path::new("frictionless-block.toml"), &text).unwrap();
+    let outcome = case.run(&ProgressBar::hidden()).unwrap();
+    let frictionless = &outcome.runs[0];
+    let ended = frictionless.summary["ended_early"].as_str().unwrap();
+    assert!(
+        ended.contains("after the block left its quasi-static motion"),
+        "{ended}"
+    );
+    let checks = case.judge(&outcome).unwrap();
+    let of = |mu: f64| -> Vec<&str> {
+        checks
+            .iter()
+            .filter(|c| c.params["mu"] == mu)
+            .map(|c| c.quantity.as_str())
+            .collect()
+    };
+    assert_eq!(of(0.0), ["peak_reached"]);
+    assert!(
+        of(0.1228).contains(&"peak_stress_ratio_corrected"),
+        "{:?}",
+        of(0.1228)
+    );
+}

@@ -427,6 +427,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     let mut max_dt_ratio = 0.0f64;
     world.sums.peak_pair_overlap_ratio = 0.0;
     let mut interval_error = 0.0f64;
+    // Where the block first left its quasi-static motion, and why the run ended before its end.
+    let mut departed: Option<f64> = None;
+    let mut ended: Option<String> = None;
     for step in 0..=steps {
         if step % every == 0 || step == steps {
             let reading = read(&world, &block, INNER_INSET);
@@ -468,6 +471,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                     None,
                 ));
             }
+            if departed.is_none() && reading.fluctuation_energy > kinetic_limit(spec) * contacts.2 {
+                departed = Some(strain);
+            }
             let mut row = super::simulate::leading_columns(
                 strain,
                 [sxx, syy, szz],
@@ -496,9 +502,18 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
             row.push(reading.whole_szz);
             row.push(reading.whole_szz / reading.whole_sxx);
             series.rows.push(row);
-            world
-                .check_health()
-                .map_err(|e| stop(format!("unstable at axial strain {strain:.3e}"), Some(e)))?;
+            if let Err(e) = world.check_health() {
+                // A block that has left its quasi-static motion (a frictionless one collapsing past
+                // its peak) has nothing more to judge: the run ends with what was judged.
+                let Some(at) = departed else {
+                    return Err(stop(format!("unstable at axial strain {strain:.3e}"), Some(e)));
+                };
+                series.rows.pop();
+                ended = Some(format!(
+                    "{e} at axial strain {strain:.3e}, after the block left its quasi-static motion at {at:.3e}"
+                ));
+                break;
+            }
             budget.add(every.saturating_mul(particles));
         }
         if step == steps {
@@ -520,9 +535,15 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         world.requests.diagnostics = sample_next;
         world.step();
         if step.is_multiple_of(10) {
-            world
-                .check_health()
-                .map_err(|e| stop(format!("unstable at step {step} of the shear"), Some(e)))?;
+            if let Err(e) = world.check_health() {
+                let Some(at) = departed else {
+                    return Err(stop(format!("unstable at step {step} of the shear"), Some(e)));
+                };
+                ended = Some(format!(
+                    "{e} at step {step} of {steps}, after the block left its quasi-static motion at axial strain {at:.3e}"
+                ));
+                break;
+            }
         }
         if step % every == 0 {
             // The stiffest contact so far against the lattice's limit, as for the other boundaries.
@@ -541,6 +562,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     summary.insert("kinetic_limit".into(), json!(kinetic_limit(spec)));
     summary.insert("ramp_steps".into(), json!(ramp_steps));
     summary.insert("inner_inset".into(), json!(INNER_INSET));
+    if let Some(reason) = ended {
+        summary.insert("ended_early".into(), json!(reason));
+    }
     Ok(Run {
         label,
         params,

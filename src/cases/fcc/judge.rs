@@ -251,8 +251,11 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 // At the peak the inter-layer contacts slide (all but round-off of them in every
                 // shipped run); a ratio still at its largest at the end, with most contacts stuck,
                 // is on its way up.
+                // A judged part that ends at its largest ratio because the run left its
+                // quasi-static motion (a frictionless block collapsing, every contact sliding from
+                // the start) has no peak in it either.
                 let most = sliding[..judged.max(1)].iter().copied().fold(0.0, f64::max);
-                if most < 0.5 {
+                if most < 0.5 || judged < strain.len() {
                     let end = strain[judged.max(1) - 1];
                     checks.push(failed(
                         "peak_reached",
