@@ -204,14 +204,7 @@ fn a_bad_bounded_block_is_refused_with_its_field() {
 #[test]
 fn a_block_that_leaves_its_quasi_static_motion_above_the_step_limit_is_caught() {
     let spec = spec();
-    let run = |fraction: f64| RunSpec {
-        mu: 0.1228,
-        mode: Mode::Axisymmetric,
-        b: None,
-        size: (7, 8),
-        timestep_fraction: Some(fraction),
-        confining_stress: None,
-    };
+    let run = |fraction: f64| study_run(0.1228, fraction);
     let err = bounded::simulate(&spec, &run(0.9), &ProgressBar::hidden()).unwrap_err();
     assert!(
         err.context.contains("unstable") && err.context.contains("quasi-static"),
@@ -227,6 +220,33 @@ fn a_block_that_leaves_its_quasi_static_motion_above_the_step_limit_is_caught() 
     assert!((peak / rigid - 1.0).abs() < 2e-3, "{peak} against {rigid}");
 }
 
+/// The smallest block's axisymmetric run at `fraction` of the critical step.
+fn study_run(mu: f64, fraction: f64) -> RunSpec {
+    RunSpec {
+        mu,
+        mode: Mode::Axisymmetric,
+        b: None,
+        size: (7, 8),
+        timestep_fraction: Some(fraction),
+        confining_stress: None,
+    }
+}
+
+/// O'Donovan's block in a soft material (E = 1e9 Pa, ν = 0.49) at 0.3 of its Rayleigh step, loaded
+/// to 5e-3: its overlaps are 25 times steel's.
+fn soft_block() -> String {
+    std::fs::read_to_string(CASE)
+        .unwrap()
+        .replace("shear_modulus = 77.82e9 # Pa", "youngs_modulus = 1e9")
+        .replace("poisson_ratio = 0.285", "poisson_ratio = 0.49")
+        .replace("timestep = 1e-5         # s", "rayleigh_fraction = 0.3")
+        .replace("axial_strain = 5e-4", "axial_strain = 5e-3")
+}
+
+/// The shipped file's size and confining studies, which the one-run tests leave out.
+const SIZE_STUDY: &str = "reduced_sizes = [[7, 8], [9, 10], [11, 10]]";
+const CONFINING_STUDY: &str = "confining_study = [3e4, 3e5]";
+
 /// A soft block (E = 1e9 Pa, ν = 0.49) whose isotropic state is already past this engine's step
 /// limit at 1.1 of the critical step (1.23 of it at its stiffest contact): settling from rest, its
 /// round-off grew from 1e-26 to 1e-8 of the elastic energy and saturated in a block 4.5e-3 off p0,
@@ -234,22 +254,10 @@ fn a_block_that_leaves_its_quasi_static_motion_above_the_step_limit_is_caught() 
 /// shear) it settles, and its peak is that of the run at half the step.
 #[test]
 fn a_block_that_goes_unstable_while_settling_is_caught() {
-    let text = std::fs::read_to_string(CASE)
-        .unwrap()
-        .replace("shear_modulus = 77.82e9 # Pa", "youngs_modulus = 1e9")
-        .replace("poisson_ratio = 0.285", "poisson_ratio = 0.49")
-        .replace("timestep = 1e-5         # s", "rayleigh_fraction = 0.3")
-        .replace("axial_strain = 5e-4", "axial_strain = 5e-3");
+    let text = soft_block();
     let case = cases::parse(Path::new("soft-block.toml"), &text).unwrap();
     let spec = case.as_any().downcast_ref::<FccSpec>().unwrap().clone();
-    let run = |fraction: f64| RunSpec {
-        mu: 0.05,
-        mode: Mode::Axisymmetric,
-        b: None,
-        size: (7, 8),
-        timestep_fraction: Some(fraction),
-        confining_stress: None,
-    };
+    let run = |fraction: f64| study_run(0.05, fraction);
     let err = bounded::simulate(&spec, &run(1.1), &ProgressBar::hidden()).unwrap_err();
     assert!(err.context.contains("unstable while settling"), "{}", err.context);
     let peak = |fraction: f64| {
@@ -269,11 +277,8 @@ fn a_block_that_ends_on_its_way_up_is_told_so() {
     let text = std::fs::read_to_string(CASE)
         .unwrap()
         .replace("friction = [0.1228]", "friction = [0.6]")
-        .replace(
-            "reduced_sizes = [[7, 8], [9, 10], [11, 10]]",
-            "reduced_sizes = [[7, 8]]",
-        )
-        .replace("confining_study = [3e4, 3e5]", "confining_study = []")
+        .replace(SIZE_STUDY, "reduced_sizes = [[7, 8]]")
+        .replace(CONFINING_STUDY, "confining_study = []")
         .replace("axial_strain = 5e-4", "axial_strain = 5e-5");
     let case = cases::parse(Path::new("rising.toml"), &text).unwrap();
     let outcome = case.run(&ProgressBar::hidden()).unwrap();
@@ -290,18 +295,10 @@ fn a_block_that_ends_on_its_way_up_is_told_so() {
 /// and its judged part, still rising, is one failed `peak_reached`; the other run stands.
 #[test]
 fn a_frictionless_block_that_collapses_ends_its_run_and_not_the_case() {
-    let text = std::fs::read_to_string(CASE)
-        .unwrap()
-        .replace("shear_modulus = 77.82e9 # Pa", "youngs_modulus = 1e9")
-        .replace("poisson_ratio = 0.285", "poisson_ratio = 0.49")
-        .replace("timestep = 1e-5         # s", "rayleigh_fraction = 0.3")
-        .replace("axial_strain = 5e-4", "axial_strain = 5e-3")
+    let text = soft_block()
         .replace("friction = [0.1228]", "friction = [0.0, 0.1228]")
-        .replace(
-            "reduced_sizes = [[7, 8], [9, 10], [11, 10]]",
-            "reduced_sizes = [[7, 8]]",
-        )
-        .replace("confining_study = [3e4, 3e5]", "confining_study = []");
+        .replace(SIZE_STUDY, "reduced_sizes = [[7, 8]]")
+        .replace(CONFINING_STUDY, "confining_study = []");
     let case = cases::parse(Path::new("frictionless-block.toml"), &text).unwrap();
     let outcome = case.run(&ProgressBar::hidden()).unwrap();
     let frictionless = &outcome.runs[0];
