@@ -142,7 +142,7 @@ impl<L: ContactLaw> World<L> {
         }
         if self.requests.stiffness {
             // The stress carried along by the strain: V σ_aa (1 − 2 δ_ab), what the contacts'
-            // stretch, the normals' turn and the volume's change add to d(V σ_aa)/dε_b beside the
+            // stretch, the normals' turn and the volume's change add to V dσ_aa/dε_b beside the
             // f_n/l the pair loop put on the cross term.
             for a in 0..3 {
                 for b in 0..3 {
