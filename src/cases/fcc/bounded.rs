@@ -361,6 +361,16 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
     };
 
     let limit = spec.lattice_limit();
+    // The step over the lattice's limit at its stiffest contact so far.
+    let over_limit = |w: &World<HertzMindlin>| dt / limit.at(w.sums.peak_pair_overlap_ratio * spec.radius());
+    // A health failure after the block left its quasi-static motion (at `departed`) ends the run
+    // with what was judged; before it, it stops the run.
+    let end_or_stop = |e: crate::engine::Instability, departed: Option<f64>, place: String| match departed {
+        Some(at) => Ok(format!(
+            "{e} {place}, after the block left its quasi-static motion at axial strain {at:.3e}"
+        )),
+        None => Err(stop(format!("unstable {place}"), Some(e))),
+    };
     // (i) Settling: the walls stay put, the faces carry p0; the edges, which the shares do not
     // balance exactly, move until the block is at rest.
     let mut settled = 0;
@@ -375,18 +385,18 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         world.applied = applied.clone();
         consolidation_steps += 1;
         let reading = read(&world, &block, INNER_INSET);
-        let quiet_level = 1e-3 * QUASI_STATIC * elastic(&world);
-        let quiet = reading.fluctuation_energy < quiet_level;
+        let settled_elastic = elastic(&world);
+        let quiet = reading.fluctuation_energy < 1e-3 * QUASI_STATIC * settled_elastic;
         settled = if quiet { settled + 1 } else { 0 };
         // Settling from rest moves the edges by round-off (1e-25 of the elastic energy); a step
         // above the limit at the stiffest contact grows that mode until contacts open, and it
         // saturates above the quiet level in a block no longer at p0.
-        let over = dt / limit.at(world.sums.peak_pair_overlap_ratio * spec.radius());
+        let over = over_limit(&world);
         if over > 1.0 && !quiet {
             return Err(stop(
                 format!(
                     "unstable while settling (step {consolidation_steps}): the time step is {over:.3} of the lattice's critical step at its stiffest contact and the block's motion grew to {:.2e} of its elastic energy, above the {:.0e} it settles to",
-                    reading.fluctuation_energy / elastic(&world),
+                    reading.fluctuation_energy / settled_elastic,
                     1e-3 * QUASI_STATIC
                 ),
                 None,
@@ -460,8 +470,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
             // As in the cell: above the step limit at its stiffest contact a mode that flips sign
             // every step grows until contacts open and then saturates, nothing non-finite; the
             // block's motion off its linear velocity field with the step over the limit is that.
-            let over = dt / limit.at(world.sums.peak_pair_overlap_ratio * spec.radius());
-            if over > 1.0 && reading.fluctuation_energy > kinetic_limit(spec) * contacts.2 {
+            let over = over_limit(&world);
+            let moving = reading.fluctuation_energy > kinetic_limit(spec) * contacts.2;
+            if over > 1.0 && moving {
                 return Err(stop(
                     format!(
                         "unstable at axial strain {strain:.3e}: the time step is {over:.3} of the lattice's critical step at its stiffest contact and the block has left its quasi-static motion (kinetic energy about its linear velocity field {:.2e} of the elastic, above {:.0e})",
@@ -471,7 +482,7 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
                     None,
                 ));
             }
-            if departed.is_none() && reading.fluctuation_energy > kinetic_limit(spec) * contacts.2 {
+            if departed.is_none() && moving {
                 departed = Some(strain);
             }
             let mut row = super::simulate::leading_columns(
@@ -504,14 +515,9 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
             series.rows.push(row);
             if let Err(e) = world.check_health() {
                 // A block that has left its quasi-static motion (a frictionless one collapsing past
-                // its peak) has nothing more to judge: the run ends with what was judged.
-                let Some(at) = departed else {
-                    return Err(stop(format!("unstable at axial strain {strain:.3e}"), Some(e)));
-                };
+                // its peak) has nothing more to judge.
+                ended = Some(end_or_stop(e, departed, format!("at axial strain {strain:.3e}"))?);
                 series.rows.pop();
-                ended = Some(format!(
-                    "{e} at axial strain {strain:.3e}, after the block left its quasi-static motion at {at:.3e}"
-                ));
                 break;
             }
             budget.add(every.saturating_mul(particles));
@@ -536,19 +542,17 @@ pub fn simulate(spec: &FccSpec, run: &RunSpec, progress: &ProgressBar) -> Result
         world.step();
         if step.is_multiple_of(10) {
             if let Err(e) = world.check_health() {
-                let Some(at) = departed else {
-                    return Err(stop(format!("unstable at step {step} of the shear"), Some(e)));
-                };
-                ended = Some(format!(
-                    "{e} at step {step} of {steps}, after the block left its quasi-static motion at axial strain {at:.3e}"
-                ));
+                ended = Some(end_or_stop(
+                    e,
+                    departed,
+                    format!("at step {step} of {steps} of the shear"),
+                )?);
                 break;
             }
         }
         if step % every == 0 {
             // The stiffest contact so far against the lattice's limit, as for the other boundaries.
-            let overlap = world.sums.peak_pair_overlap_ratio * spec.radius();
-            max_dt_ratio = max_dt_ratio.max(dt / limit.at(overlap));
+            max_dt_ratio = max_dt_ratio.max(over_limit(&world));
         }
     }
     let (label, params) = simulate::identity(spec, run);

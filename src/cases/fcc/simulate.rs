@@ -406,14 +406,15 @@ pub fn simulate_timed(
                 wall_szz = inner.wall_stress;
             }
             let contacts = contact_summary(&world, &rate);
-            if departed.is_none() && kinetic > kinetic_limit(spec) * contacts.elastic {
+            let moving = kinetic > kinetic_limit(spec) * contacts.elastic;
+            if departed.is_none() && moving {
                 departed = Some(strain);
             }
             // Above the critical step a mode that flips sign every step grows until contacts
             // open, and may then saturate with nothing non-finite: the lattice's motion off its
             // homogeneous solution, with the step over the limit at the stiffest contact, is that.
             let over = dt / limit.at(world.sums.peak_pair_overlap_ratio * 0.5 * spec.diameter);
-            if over > 1.0 && kinetic > kinetic_limit(spec) * contacts.elastic {
+            if over > 1.0 && moving {
                 return Err(fail(format!(
                     "unstable at axial strain {strain:.3e}: the time step is {over:.3} of the lattice's critical step at its stiffest contact and the lattice has left its homogeneous motion (kinetic energy {:.2e} of the elastic, above {:.0e})",
                     kinetic / contacts.elastic,
