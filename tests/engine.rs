@@ -166,7 +166,7 @@ fn a_step_above_the_limit_is_caught_as_unstable() {
 fn nudge_grows(law: LinearSpring, push: Vector3<f64>, fraction: f64) -> (bool, &'static str) {
     let (m, r, inertia, g) = (1.0, 1.0, 0.4, 9.81);
     let overlap = m * g / law.normal_stiffness;
-    let limit = demverify::engine::stability::wall_contact_limit(&law, overlap, r, m, inertia, law.viscous());
+    let limit = demverify::engine::stability::wall_contact_limit(&law, overlap, r, m, inertia);
     let mut world = World::new(Dimension::Three, law, fraction * limit.dt);
     world.params.gravity = Vector3::new(0.0, -g, 0.0);
     world.walls.push(floor());
@@ -310,6 +310,7 @@ fn pair_loop_matches_one_contact_at_a_time() {
                 overlap: 2.0 * RADIUS - dist,
                 normal,
                 rel_velocity: rel,
+                drift_velocity: rel,
                 eff_radius: RADIUS / 2.0,
                 eff_mass: m / 2.0,
             };

@@ -366,21 +366,23 @@ fn a_damped_contact_ends_where_its_force_vanishes() {
     assert!(linear.error() < 1e-4, "{linear:?}");
 }
 
-/// A rolling run takes a tenth of `contact_steps` per normal period at rest: at 50 to 125 steps per
-/// contact its step was above the tangential–rotational limit at the resting overlap (128), and the
-/// runs went erratic (at 90 the slip never reached zero; 100 passed, 110 failed by 1.9 tolerances,
-/// 125 passed at 0.63 of it). Such a file is refused before it runs; at 130 the run is clean.
+/// A rolling run takes a tenth of `contact_steps` per normal period at rest: below 109 steps per
+/// contact its step is above the tangential–rotational limit at the resting overlap, and such a
+/// file is refused before it runs; at 110 the run is clean. (With the spring advanced by the
+/// predicted velocity the limit sat at 128, and near it the runs went erratic: at 90 the slip
+/// never reached zero, 110 failed by 1.9 tolerances, 125 passed at 0.63 of it; the half-step
+/// velocity leaves 110 at 4e-9 of it.)
 #[test]
 fn a_rolling_run_above_its_step_limit_is_refused() {
     let rolling = only(&text(), &["rolling"]);
     let err = parse(&rolling.replace("contact_steps = 1000", "contact_steps = 100")).unwrap_err();
     assert!(
         err.contains("numerics.contact_steps")
-            && err.contains("≥ 128")
+            && err.contains("≥ 109")
             && err.contains("tangential-rotational"),
         "{err}"
     );
-    let (_, _, checks) = run(&rolling.replace("contact_steps = 1000", "contact_steps = 130"));
+    let (_, _, checks) = run(&rolling.replace("contact_steps = 1000", "contact_steps = 110"));
     assert!(!checks.is_empty());
     for c in &checks {
         assert!(c.passed && c.error() < 1e-6, "{c:?}");

@@ -108,6 +108,8 @@ impl<L: ContactLaw> World<L> {
                     radius,
                     velocity: s.velocity,
                     spin,
+                    drift_velocity: v,
+                    drift_spin: if BLOCKED { Vector3::zeros() } else { w },
                     mass,
                 };
                 // The virial is the last step's only: it is summed from the slots below.

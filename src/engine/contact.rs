@@ -11,8 +11,12 @@ pub struct ContactGeometry {
     pub overlap: f64,
     /// Unit normal pointing from the other body into this one.
     pub normal: Vector3<f64>,
-    /// Velocity of this body's contact point relative to the other body's (m/s).
+    /// Velocity of this body's contact point relative to the other body's (m/s), at the force
+    /// time (what the dashpots see).
     pub rel_velocity: Vector3<f64>,
+    /// The same relative velocity over the step, the half-step one the bodies drift with: the
+    /// tangential spring advances by it (m/s).
+    pub drift_velocity: Vector3<f64>,
     /// R* (m), wall: the particle radius.
     pub eff_radius: f64,
     /// m* (kg), wall: the particle mass.
@@ -209,7 +213,11 @@ pub struct LaneForces<const W: usize> {
 
 /// Forces of one contact. `history` is the accumulated tangential displacement ξ: it is first
 /// turned into the current tangent plane (keeping its length, so a rotating contact keeps its
-/// spring), then advanced by the tangential relative velocity times `dt`. The tangential force is
+/// spring), then advanced by the tangential part of `drift_velocity` times `dt`, the midpoint
+/// rule: the displacement the bodies made over the step. (Advanced by the velocity at the force
+/// time, which a damped world predicts half a step ahead, the spring runs ahead by v_t Δt/2: a
+/// first-order lead of every damped friction force's rise, 0.34 Δt in ω on a soft sphere.) The
+/// tangential force is
 /// -kt ξ - γt vt, capped at μ Fn; when capped, ξ is set back to the displacement that the capped
 /// force implies, so the spring holds exactly the sliding force when the slip reverses.
 #[inline(always)]
@@ -226,8 +234,13 @@ pub fn resolve<L: ContactLaw>(
         eff_radius: [geo.eff_radius],
         eff_mass: [geo.eff_mass],
     };
+    let drift = [
+        [geo.drift_velocity.x],
+        [geo.drift_velocity.y],
+        [geo.drift_velocity.z],
+    ];
     let mut h = [[history.x], [history.y], [history.z]];
-    let f = resolve_lanes(law, &lanes, &mut h, dt);
+    let f = resolve_lanes_drifting(law, &lanes, Some(&drift), &mut h, dt);
     *history = Vector3::new(h[0][0], h[1][0], h[2][0]);
     ContactForce {
         normal: f.normal[0],
@@ -238,10 +251,11 @@ pub fn resolve<L: ContactLaw>(
     }
 }
 
-/// `resolve` for `W` contacts at once. Written without branches (both sides of each choice are
-/// computed and one is kept), so the lane loops become vector instructions; the two exceptions
-/// are decided once per call: undamped laws skip the viscous terms, and the Coulomb cap's root
-/// and divisions run only when some lane slides.
+/// `resolve` for `W` contacts at once, their springs advanced by `rel_velocity` (the pair loop:
+/// see `particles::PointState` for what that costs a damped contact). Written without branches
+/// (both sides of each choice are computed and one is kept), so the lane loops become vector
+/// instructions; the two exceptions are decided once per call: undamped laws skip the viscous
+/// terms, and the Coulomb cap's root and divisions run only when some lane slides.
 #[inline(always)]
 pub fn resolve_lanes<L: ContactLaw, const W: usize>(
     law: &L,
@@ -249,10 +263,22 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
     history: &mut [[f64; W]; 3],
     dt: f64,
 ) -> LaneForces<W> {
+    resolve_lanes_drifting(law, geo, None, history, dt)
+}
+
+/// `resolve_lanes` with the springs advanced by `drift` where given (`resolve`).
+#[inline(always)]
+fn resolve_lanes_drifting<L: ContactLaw, const W: usize>(
+    law: &L,
+    geo: &Lanes<W>,
+    drift: Option<&[[f64; W]; 3]>,
+    history: &mut [[f64; W]; 3],
+    dt: f64,
+) -> LaneForces<W> {
     if law.viscous() {
-        resolve_lanes_as::<L, W, true>(law, geo, history, dt)
+        resolve_lanes_as::<L, W, true>(law, geo, drift, history, dt)
     } else {
-        resolve_lanes_as::<L, W, false>(law, geo, history, dt)
+        resolve_lanes_as::<L, W, false>(law, geo, drift, history, dt)
     }
 }
 
@@ -262,6 +288,7 @@ pub fn resolve_lanes<L: ContactLaw, const W: usize>(
 fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
     law: &L,
     geo: &Lanes<W>,
+    drift: Option<&[[f64; W]; 3]>,
     history: &mut [[f64; W]; 3],
     dt: f64,
 ) -> LaneForces<W> {
@@ -289,6 +316,8 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
         damping_t[l] = if VISCOUS { c.tangential_damping } else { 0.0 };
     }
     let mut vt = [[0.0; W]; 3];
+    // The tangential velocity the spring advances by.
+    let mut moved = [[0.0; W]; 3];
     let mut projected = [[0.0; W]; 3];
     let mut factor = [0.0; W];
     for l in 0..W {
@@ -300,6 +329,19 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
         for k in 0..3 {
             vt[k][l] = mad(-n[k][l], vn[l], v[k][l]);
             projected[k][l] = mad(-n[k][l], off_plane, h[k]);
+        }
+        match drift {
+            Some(d) => {
+                let dn = mad(d[0][l], n[0][l], mad(d[1][l], n[1][l], d[2][l] * n[2][l]));
+                for k in 0..3 {
+                    moved[k][l] = mad(-n[k][l], dn, d[k][l]);
+                }
+            }
+            None => {
+                for k in 0..3 {
+                    moved[k][l] = vt[k][l];
+                }
+            }
         }
         // Keep the length: factor |ξ|/|ξ − (ξ·n)n| = 1/√(1 − u), u = (ξ·n)²/|ξ|². For the tiny
         // turns of a contact in one step, 1 + u/2 + 3u²/8 is that to 3e-16 (NaN marks the lanes
@@ -340,7 +382,7 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
     for l in 0..W {
         let kt = out.tangential_stiffness[l];
         for k in 0..3 {
-            spring[k][l] = mad(projected[k][l], factor[l], vt[k][l] * dt);
+            spring[k][l] = mad(projected[k][l], factor[l], moved[k][l] * dt);
             trial[k][l] = if VISCOUS {
                 -mad(spring[k][l], kt, vt[k][l] * damping_t[l])
             } else {
@@ -393,6 +435,7 @@ mod tests {
             overlap: 1e-9,
             normal: Vector3::z(),
             rel_velocity,
+            drift_velocity: rel_velocity,
             eff_radius: 5e-4,
             eff_mass: 1e-6,
         }

@@ -63,7 +63,12 @@ impl Particles {
     }
 }
 
-/// A particle as the contact loops see it: one cache line.
+/// A particle as the contact loops see it: one cache line. The velocity is the one at the force
+/// time, which the pair loop's tangential springs also advance by: with the prediction a damped
+/// world makes (`World::lead`) that runs a spring ahead by v_t Δt/2, first order. The walls'
+/// contacts advance by the half-step velocity instead (`walls::Body`); the pairs would need a
+/// second velocity here, a second cache line, and their cases are quasi-static, where the two
+/// velocities differ by the particles' accelerations times Δt/2, next to nothing.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct PointState {

@@ -14,11 +14,11 @@ pub fn oscillator_limit(stiffness: f64, mass: f64, damping: f64) -> f64 {
     2.0 / (gamma + (gamma * gamma + stiffness / mass).sqrt())
 }
 
-/// The same for a spring that advances by the velocity the contact loops see times Δt (the
+/// The same for a spring that advances by the velocity the pair loop sees times Δt (a pair's
 /// tangential spring). A world that predicts advances it by the predicted velocity, which counts
 /// its stiffness twice: (√(2+4ζ²) − 2ζ)/ω, √2/ω undamped (a world with local damping predicts
 /// with an undamped law). A world that predicts nothing advances it by the half-step velocity, as
-/// a position: 2/ω.
+/// a position: 2/ω, as a wall contact's spring always does.
 pub fn spring_limit(stiffness: f64, mass: f64, damping: f64, predicts: bool) -> f64 {
     let counted = if predicts { 2.0 * stiffness } else { stiffness };
     oscillator_limit(counted, mass, damping)
@@ -34,25 +34,20 @@ pub struct StepLimit {
 
 /// Limit for a body of mass m, moment of inertia I and lever arm r on a rigid wall, with the
 /// stiffness taken at `overlap`: the normal mode (k_n, m) and the tangential–rotational mode
-/// (k_t, 1/(1/m + r²/I)), whichever is faster. `predicts`: whether the world predicts the
-/// velocities its contacts see (`World::lead`: a viscous law or local damping).
+/// (k_t, 1/(1/m + r²/I)), whichever is faster. A wall contact's spring advances by the half-step
+/// velocity (`ContactGeometry::drift_velocity`), as a position, so both modes have the
+/// oscillator's limit.
 pub fn wall_contact_limit<L: ContactLaw>(
     law: &L,
     overlap: f64,
     radius: f64,
     mass: f64,
     inertia: f64,
-    predicts: bool,
 ) -> StepLimit {
     let c = law.coefficients(overlap, radius, mass);
     let rolling_mass = 1.0 / (1.0 / mass + radius * radius / inertia);
     let normal = oscillator_limit(c.normal_stiffness, mass, c.normal_damping);
-    let tangential = spring_limit(
-        c.tangential_stiffness,
-        rolling_mass,
-        c.tangential_damping,
-        predicts,
-    );
+    let tangential = oscillator_limit(c.tangential_stiffness, rolling_mass, c.tangential_damping);
     if normal <= tangential {
         StepLimit {
             dt: normal,
@@ -128,7 +123,7 @@ mod tests {
             friction: 1e3,
         };
         // k_t (1/m + r²/I) = 3.5 k/m for a sphere: faster than the normal mode.
-        let limit = wall_contact_limit(&law, 1e-6, 1.0, 1.0, 0.4, false);
+        let limit = wall_contact_limit(&law, 1e-6, 1.0, 1.0, 0.4);
         assert_eq!(limit.mode, "tangential-rotational");
         assert!((limit.dt - 2.0 / (3.5e4f64).sqrt()).abs() < 1e-12);
     }

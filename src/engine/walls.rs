@@ -66,6 +66,12 @@ impl<L: ContactLaw> World<L> {
                 radius: p.radius[i],
                 velocity: p.at_contact[i].velocity,
                 spin: p.spin_at_contact[i],
+                drift_velocity: p.velocity[i],
+                drift_spin: if blocked {
+                    Vector3::zeros()
+                } else {
+                    p.angular_velocity[i]
+                },
                 mass: p.mass[i],
             };
             let slots = &mut self.wall_contacts[i * n_walls..(i + 1) * n_walls];
@@ -92,6 +98,10 @@ pub(super) struct Body {
     /// At the force time (`PointState::velocity`).
     pub(super) velocity: Vector3<f64>,
     pub(super) spin: Vector3<f64>,
+    /// Over the step, the half-step velocities it drifted with: its contacts' springs advance by
+    /// these.
+    pub(super) drift_velocity: Vector3<f64>,
+    pub(super) drift_spin: Vector3<f64>,
     pub(super) mass: f64,
 }
 
@@ -125,6 +135,7 @@ impl<L: ContactLaw> WallLaw<'_, L> {
                 overlap,
                 normal: wall.normal,
                 rel_velocity: body.velocity + body.spin.cross(&lever) - wall.velocity,
+                drift_velocity: body.drift_velocity + body.drift_spin.cross(&lever) - wall.velocity,
                 eff_radius: r,
                 eff_mass: body.mass,
             };

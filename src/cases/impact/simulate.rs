@@ -231,12 +231,8 @@ impl ImpactSpec {
         let overlap = self.resting_overlap(gravity);
         let (r, m, i) = (self.radius(), self.mass(), self.inertia());
         Some(match self.law(run) {
-            Law::Hertz(law) => {
-                crate::engine::stability::wall_contact_limit(&law, overlap, r, m, i, law.viscous())
-            }
-            Law::Linear(law) => {
-                crate::engine::stability::wall_contact_limit(&law, overlap, r, m, i, law.viscous())
-            }
+            Law::Hertz(law) => crate::engine::stability::wall_contact_limit(&law, overlap, r, m, i),
+            Law::Linear(law) => crate::engine::stability::wall_contact_limit(&law, overlap, r, m, i),
         })
     }
 

@@ -85,7 +85,7 @@ impl WithLaw for StepLimitProbe {
         // Twice the static overlap bounds the peak of a release from touching (1.84 δ0 for Hertz).
         let overlap = 2.0 * law.overlap_for(spec.resting_normal_force(), spec.radius());
         // The incline has no local damping: the world predicts when the law is viscous.
-        wall_contact_limit(&law, overlap, spec.radius(), mass, inertia, law.viscous())
+        wall_contact_limit(&law, overlap, spec.radius(), mass, inertia)
     }
 }
 
