@@ -159,7 +159,7 @@ fn every_rule_states_the_value_it_is_given() {
         ("torque", incline::basis_torque(v)),
         ("transition", incline::basis_transition(v)),
         ("slip", incline::basis_slip(v)),
-        ("compliant", incline::basis_compliant(v)),
+        ("compliant", incline::basis_compliant(v, 0.0)),
         ("rigid", fcc::basis_rigid(v)),
         ("rigid_walls", fcc::basis_rigid_walls(v)),
         ("corrected", fcc::basis_corrected(v, 5e-4)),

@@ -163,3 +163,100 @@ fn a_transition_tolerance_wider_than_half_the_transition_is_refused() {
     let spec = case.as_any().downcast_ref::<InclineSpec>().unwrap();
     assert!((spec.transition_resolution() - 0.004).abs() < 1e-15);
 }
+
+/// A soft rubber sphere (E = 1 MPa, e = 0.9, 50 mm) on a 20° plane, at `rayleigh_fraction` of
+/// the Rayleigh step: its tangential spring needs milliseconds to rise, a step is a sixth of its
+/// period at 0.1.
+fn rubber(initial_state: &str, friction_deg: &str, rayleigh_fraction: f64) -> Vec<Check> {
+    let text = format!(
+        r#"
+id = "rubber"
+kind = "incline"
+title = "Soft rubber sphere on a 20 degree plane"
+reference = "test"
+
+[particle]
+shape = "sphere"
+diameter = 0.05
+density = 1100.0
+
+[contact]
+model = "hertz-mindlin"
+youngs_modulus = 1e6
+poisson_ratio = 0.45
+restitution = 0.9
+
+[incline]
+angle_deg = 20.0
+friction_deg = {friction_deg}
+duration = 0.5
+initial_state = "{initial_state}"
+
+[numerics]
+rayleigh_fraction = {rayleigh_fraction}
+"#
+    );
+    let spec = cases::parse(Path::new("rubber.toml"), &text).unwrap();
+    let outcome = spec.run(&ProgressBar::hidden()).unwrap();
+    spec.judge(&outcome).unwrap()
+}
+
+fn compliant_rotation(checks: &[Check], phi: f64) -> &Check {
+    checks
+        .iter()
+        .find(|c| c.quantity == "rotation_at_end_compliant" && friction(c) == phi)
+        .expect("a compliant rotation check")
+}
+
+/// The wall contact's spring advances by the half-step velocity, the bodies' own drift: the soft
+/// sphere meets its compliant start-up at second order. Advanced by the velocity predicted for
+/// the dashpots, it ran ahead by v_t Δt/2 and θ converged at first order: 6.3e-4 and 6.9e-4 at
+/// 2° and 5° at 0.1 of the Rayleigh step, halving with the step.
+#[test]
+fn a_soft_damped_sphere_meets_its_compliant_start_up_at_second_order() {
+    let coarse = rubber("static-overlap", "[2.0, 5.0, 1e-3]", 0.1);
+    let fine = rubber("static-overlap", "[5.0]", 0.05);
+    for c in coarse
+        .iter()
+        .chain(&fine)
+        .filter(|c| c.quantity.ends_with("_compliant"))
+    {
+        assert!(c.passed, "{c:#?}");
+    }
+    // The first-order spring's errors would fail: by 1.9 tolerances at 2° (where the estimate of
+    // the kink at the cap is 20 times the error) and by 4 at 5°.
+    for (phi, first_order, margin) in [(2.0, 6.3e-4, 1.5), (5.0, 6.9e-4, 3.0)] {
+        let c = compliant_rotation(&coarse, phi);
+        assert!(c.error() < 2e-5, "{c:?}");
+        assert!(first_order > margin * c.tolerance, "{c:?}");
+    }
+    let (a, b) = (compliant_rotation(&coarse, 5.0), compliant_rotation(&fine, 5.0));
+    assert!(
+        a.error() / b.error() > 1.4 && b.tolerance < 0.3 * a.tolerance,
+        "{a:?} {b:?}"
+    );
+    // A cap reached within the first step misses the first half kick's friction impulse, Δt/(2t)
+    // of ω: stated, not an estimate of the kink that blows up for a tiny cap.
+    let tiny = coarse
+        .iter()
+        .find(|c| c.quantity == "angular_velocity_at_end_compliant" && friction(c) == 1e-3)
+        .unwrap();
+    let half_kick = 0.5 * 0.1 * 4.669430367144766e-3 / 0.5;
+    assert!((tiny.error() / half_kick - 1.0).abs() < 0.05, "{tiny:?}");
+    // The same impulse is 2Δt/(2t) of θ, the largest of the three, allowed four times.
+    assert!(tiny.tolerance < 10.0 * half_kick, "{tiny:?}");
+}
+
+/// Released touching, the lightly damped soft contact rings for the whole run (its normal
+/// momentum decays over 0.15 s). The plateau is I times the least-squares slope of ω over the
+/// window; the difference quotient I Δω/Δt took the normal momentum held at the window's ends
+/// whole and read the sliding torque 0.9 % low (tolerance 1e-3), at 2° and 5° alike.
+#[test]
+fn a_ringing_soft_contact_s_torque_is_the_slope_of_its_spin() {
+    let checks = rubber("touching", "[2.0, 5.0, 30.0]", 0.1);
+    let plateaus: Vec<&Check> = checks.iter().filter(|c| c.quantity == "torque_plateau").collect();
+    assert_eq!(plateaus.len(), 3);
+    for c in plateaus {
+        assert!(c.passed && c.error() < 5e-4, "{c:?}");
+    }
+}

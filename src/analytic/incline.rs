@@ -313,6 +313,41 @@ impl CompliantRelease {
     pub fn lag(&self, t: f64) -> f64 {
         t - self.state(t).1 / self.rigid.angular_acceleration()
     }
+
+    /// What velocity Verlet leaves of θ, ω and v at time t, the largest of the three relative
+    /// errors (an estimate of the error's order, not a bound), from its two sources:
+    /// - the rise: the spring's fastest rate |λ| is shifted by (|λ| Δt)²/24, and the lag with it,
+    ///   which moves θ by 2 δlag/t and ω by δlag/t;
+    /// - in sliding, the kink where the friction meets its cap: a step straddling it resolves the
+    ///   friction impulse to within Ḟ Δt²/8 (Ḟ the stuck friction's rate there), which moves ω by
+    ///   that impulse's r/I, θ by it times (t − t_c), and v by it over m. A cap reached within the
+    ///   first step misses at most the first half kick's μN Δt/2 (the contact is unloaded at
+    ///   t = 0): first order, exactly Δt/(2t) of ω for a tiny cap.
+    pub fn integrator_error(&self, dt: f64, t: f64) -> f64 {
+        let r = &self.rigid;
+        let (theta, omega, v) = self.state(t);
+        if theta == 0.0 && omega == 0.0 {
+            // Frictionless: exact zeros and a body that slides freely.
+            return 0.0;
+        }
+        let rate = self.roots.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        let shift = self.lag(t).abs() * (rate * dt).powi(2) / 24.0;
+        let mut worst = (2.0 * shift / t).max(shift / t);
+        if let Some(tc) = self.cap_time.filter(|&tc| tc > 0.0 && tc < t) {
+            let (xi_dot, friction) = (self.spring(tc).1, self.stuck_friction(tc));
+            // Ḟ = k ξ̇ + γ ξ̈, with m_r ξ̈ = m_r g sin β − F.
+            let rise = self.contact.stiffness * xi_dot
+                + self.contact.damping * (r.drive() - friction / r.rolling_mass());
+            let cap = r.normal_force() * r.friction_angle.tan();
+            let impulse = (rise.abs() * dt * dt / 8.0).min(cap * 0.5 * dt);
+            let turn = r.radius / r.inertia() * impulse;
+            worst = worst
+                .max(turn / omega.abs())
+                .max(turn * (t - tc) / theta.abs())
+                .max(impulse / r.mass / v.abs());
+        }
+        worst
+    }
 }
 
 /// A release, just touching, on undamped linear springs (normal k_n, tangential k_t): the body

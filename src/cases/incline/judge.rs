@@ -105,7 +105,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 .column(name)
                 .ok_or_else(|| format!("run `{}` has no `{name}` column", run.label))
         };
-        // The torque samples are drawn, not judged: the plateau comes from the angular impulse.
+        // The torque samples are drawn, not judged: the plateau comes from the slope of ω.
         col("torque")?;
         let (time, omega, theta, velocity, slip) = (
             col("time")?,
@@ -188,10 +188,12 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             costs.map(|c| c.2),
             tol.velocity_at_end,
         ));
-        // The window's mean torque from the angular impulse, I Δω / Δt: samples of a torque that
-        // rings with an undamped normal contact (μ N in sliding, N swinging between 0 and twice
-        // m g cos β) alias at the output interval, and their plain mean missed the time mean by
-        // 1 % on an undamped glass sphere.
+        // The window's torque as I times the slope of the least-squares line through ω: the
+        // samples of a torque that rings with an undamped normal contact alias at the output
+        // interval (their plain mean missed by 1 % on an undamped glass sphere), and a difference
+        // quotient I Δω/Δt takes whole the normal momentum the ringing contact holds at the
+        // window's two ends (μ r m Δv_n/Δt in sliding: 0.9 % on a soft, lightly damped sphere
+        // released touching), where the slope averages it over the window.
         let first = time
             .iter()
             .position(|t| *t >= spec.plateau_start)
@@ -203,7 +205,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 )
             })?;
         let inertia = spec.mass_inertia().1;
-        let plateau = inertia * (omega[last] - omega[first]) / (time[last] - time[first]);
+        let plateau = inertia * least_squares_slope(&time[first..], &omega[first..]);
         checks.push(Check::compare(
             "torque_plateau",
             &per_thickness(spec.shape, "N m"),
@@ -258,8 +260,9 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             }
         } else if let Some(model) = spec.compliant_release(phi) {
             let (theta_c, omega_c, v_c) = model.state(t_end);
-            let tol_c = rel(tol.compliant);
-            let basis_c = tol.stated("compliant", tol.compliant, basis_compliant);
+            let integrator = COMPLIANT_SAFETY * model.integrator_error(spec.timestep, t_end);
+            let tol_c = rel(tol.compliant + integrator);
+            let basis_c = tol.stated("compliant", tol.compliant, |v| basis_compliant(v, integrator));
             let mut p = friction_params(phi);
             p.insert("startup_lag_s".into(), json!(model.lag(t_end)));
             checks.push(Check::compare(
@@ -312,4 +315,18 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
         });
     }
     Ok(checks)
+}
+
+/// The slope of the least-squares line through (t, y), from the centred sums (at least two
+/// distinct times).
+fn least_squares_slope(t: &[f64], y: &[f64]) -> f64 {
+    let n = t.len() as f64;
+    let (t_mean, y_mean) = (t.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let (mut ty, mut tt) = (0.0, 0.0);
+    for (&ti, &yi) in t.iter().zip(y) {
+        let dt = ti - t_mean;
+        ty += dt * (yi - y_mean);
+        tt += dt * dt;
+    }
+    ty / tt
 }

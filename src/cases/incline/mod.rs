@@ -30,7 +30,7 @@ use crate::engine::stability::{wall_contact_limit, StepLimit};
 use crate::engine::{ContactLaw, Dimension, HertzMindlin, LinearSpring, Wall, World};
 use crate::outcome::{Column, Outcome, Params, Run, Scalar, Series};
 use crate::plan::{self, Plan};
-use crate::report::format::{sig, tol};
+use crate::report::format::{sci, sig, tol};
 use crate::report::Presentation;
 use crate::spec::{Bound, Common, SpecError, Validator};
 
@@ -255,10 +255,11 @@ pub fn basis_kinematics(v: f64) -> String {
 pub fn basis_torque(v: f64) -> String {
     format!(
         "The plateau torque is F r with F = μ m g cos β (sliding) or k/(1+k) m g sin β (rolling); a \
-         lever arm of r - δ/2 instead of r changes it by δ/(2r) ~ 1e-6. The plateau is the window's time \
-         mean, I Δω/Δt between its first and last samples (the angular impulse): a normal force still \
-         ringing after a release from touching averages out in it, where the samples of the torque \
-         alias at the output interval. {} flags a wrong friction force, not a convention.",
+         lever arm of r - δ/2 instead of r changes it by δ/(2r) ~ 1e-6. The plateau is I times the \
+         slope of the least-squares line through θ̇ over the window: a normal force still ringing \
+         after a release from touching averages out of it, where the samples of the torque alias at \
+         the output interval and a difference quotient I Δθ̇/Δt keeps the normal momentum held at \
+         the window's ends. {} flags a wrong friction force, not a convention.",
         tol(v)
     )
 }
@@ -284,16 +285,28 @@ pub fn basis_slip(v: f64) -> String {
         tol(v)
     )
 }
-/// What the compliant start-up comparison leaves to the integrator (measured at Δt ≤ 0.2 Δt_R).
-pub const COMPLIANT_INTEGRATOR_ERROR: f64 = 1e-7;
-pub fn basis_compliant(v: f64) -> String {
+/// The compliant checks admit four times the integrator's estimated error (`CompliantRelease::
+/// integrator_error`): the estimate gives its order, not a bound, and the errors measured over a
+/// soft rubber sphere (2° and 5° on 20°) and a stiffer one (30°, 57° and 58° on 80°, ζ_t = 0.37
+/// near φ_L), each at four time steps, reach 2.6 times it. A spring advanced by the predicted
+/// velocity (first order) misses by 4-8 times this tolerance.
+pub const COMPLIANT_SAFETY: f64 = 4.0;
+
+/// Why the `*_compliant` checks of a damped contact have their tolerance: the field `v` (round-off
+/// and the closed form's own error) plus `integrator`, the run's estimated integrator error times
+/// `COMPLIANT_SAFETY`.
+pub fn basis_compliant(v: f64, integrator: f64) -> String {
     format!(
         "Against the rigid-body motion after the compliant start-up (the friction of the case's own \
          tangential spring and dashpot rising from zero, solved in closed form): what is left is the \
-         integrator's error, O(Δt²) in the rise, under {} at Δt ≤ 0.2 Δt_R; {} leaves a factor {}.",
-        tol(COMPLIANT_INTEGRATOR_ERROR),
+         integrator's error, O(Δt²): the rise's rate |λ| shifted by (|λ| Δt)²/24, which moves the lag \
+         with it, and in sliding the kink where the friction meets its cap, whose impulse a step \
+         resolves to Ḟ Δt²/8 (at most μN Δt/2, the first half kick's, for a cap reached within the \
+         first step). Estimated at {} of θ, θ̇ or v for this run and allowed four times (measured up \
+         to 2.6 times), on top of {} for round-off: {} in all.",
+        sci(integrator / COMPLIANT_SAFETY),
         tol(v),
-        sig(v / COMPLIANT_INTEGRATOR_ERROR, 2)
+        tol(v + integrator)
     )
 }
 

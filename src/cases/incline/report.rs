@@ -495,7 +495,7 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
             ),
             (
                 "torque_plateau",
-                "the mean torque over the plateau window, I Δω/Δt",
+                "the torque over the plateau window, I times the least-squares slope of θ̇",
             ),
             (
                 "slip_ratio_at_end",
