@@ -209,7 +209,7 @@ fn compliant_rotation(checks: &[Check], phi: f64) -> &Check {
 }
 
 /// The wall contact's spring advances by the half-step velocity, the bodies' own drift: the soft
-/// sphere meets its compliant start-up at second order. Advanced by the velocity predicted for
+/// sphere meets its compliant start-up at second order, and the rigid checks admit that start-up. Advanced by the velocity predicted for
 /// the dashpots, it ran ahead by v_t Δt/2 and θ converged at first order: 6.3e-4 and 6.9e-4 at
 /// 2° and 5° at 0.1 of the Rayleigh step, halving with the step.
 #[test]
@@ -229,6 +229,21 @@ fn a_soft_damped_sphere_meets_its_compliant_start_up_at_second_order() {
         let c = compliant_rotation(&coarse, phi);
         assert!(c.error() < 2e-5, "{c:?}");
         assert!(first_order > margin * c.tolerance, "{c:?}");
+    }
+    // Against the rigid body a correct code lags by its start-up, about 2 lag/t_end of θ (5.4e-3
+    // and 9.6e-3 here, which failed a tolerance of 1e-3): the closed form's departure is admitted
+    // on top of the field, and nothing more.
+    for c in coarse
+        .iter()
+        .filter(|c| c.quantity == "rotation_at_end" && friction(c) > 0.01)
+    {
+        let lag = compliant_rotation(&coarse, friction(c)).params["startup_lag_s"]
+            .as_f64()
+            .unwrap();
+        assert!(c.passed, "{c:?}");
+        let admitted = c.tolerance - 1e-3;
+        assert!((admitted / (2.0 * lag / 0.5) - 1.0).abs() < 0.05, "{c:?}");
+        assert!(c.error() > 0.9 * admitted, "{c:?}");
     }
     let (a, b) = (compliant_rotation(&coarse, 5.0), compliant_rotation(&fine, 5.0));
     assert!(

@@ -145,49 +145,57 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             Some(d) => check.with_detail(d),
             None => check,
         };
-        checks.push(with(
-            Check::compare(
+        // Released at the static overlap, a correct code carries its compliant start-up's lag,
+        // which the closed form gives: the rigid checks admit that departure on top of their
+        // field (the `*_compliant` checks hold the run to the start-up itself).
+        let compliant = spec.compliant_release(phi).map(|m| m.state(t_end));
+        let departure = |simulated: f64, rigid: f64| {
+            if rigid == 0.0 {
+                0.0
+            } else {
+                (simulated / rigid - 1.0).abs()
+            }
+        };
+        let kinematics = [
+            (
                 "rotation_at_end",
                 "rad",
-                params.clone(),
                 theta[last],
                 a.rotation(t_end),
-                rel(tol.rotation_at_end),
-                tol.stated("rotation_at_end", tol.rotation_at_end, basis_kinematics),
+                tol.rotation_at_end,
             ),
-            costs.map(|c| c.0),
-            tol.rotation_at_end,
-        ));
-        checks.push(with(
-            Check::compare(
+            (
                 "angular_velocity_at_end",
                 "rad/s",
-                params.clone(),
                 omega[last],
                 a.angular_velocity(t_end),
-                rel(tol.angular_velocity_at_end),
-                tol.stated(
-                    "angular_velocity_at_end",
-                    tol.angular_velocity_at_end,
-                    basis_kinematics,
-                ),
+                tol.angular_velocity_at_end,
             ),
-            costs.map(|c| c.1),
-            tol.angular_velocity_at_end,
-        ));
-        checks.push(with(
-            Check::compare(
+            (
                 "velocity_at_end",
                 "m/s",
-                params.clone(),
                 velocity[last],
                 a.velocity(t_end),
-                rel(tol.velocity_at_end),
-                tol.stated("velocity_at_end", tol.velocity_at_end, basis_kinematics),
+                tol.velocity_at_end,
             ),
-            costs.map(|c| c.2),
-            tol.velocity_at_end,
-        ));
+        ];
+        for (k, (quantity, unit, simulated, rigid, field)) in kinematics.into_iter().enumerate() {
+            let lag = compliant.map_or(0.0, |(th, om, v)| departure([th, om, v][k], rigid));
+            let mut basis = tol.stated(quantity, field, basis_kinematics);
+            if compliant.is_some() {
+                basis.push_str(&lag_admitted(lag, field + lag));
+            }
+            let check = Check::compare(
+                quantity,
+                unit,
+                params.clone(),
+                simulated,
+                rigid,
+                rel(field + lag),
+                basis,
+            );
+            checks.push(with(check, costs.map(|c| [c.0, c.1, c.2][k]), field));
+        }
         // The window's torque as I times the slope of the least-squares line through ω: the
         // samples of a torque that rings with an undamped normal contact alias at the output
         // interval (their plain mean missed by 1 % on an undamped glass sphere), and a difference
@@ -217,14 +225,21 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
         ));
         let (_, ratio) = classify(velocity[last], slip[last], tol.regime_threshold);
         let analytic_ratio = a.slip_velocity(t_end) / a.velocity(t_end);
+        let lag = compliant.map_or(0.0, |(_, om, v)| {
+            ((v - om * spec.radius()) / v - analytic_ratio).abs()
+        });
+        let mut basis = tol.stated("slip_ratio", tol.slip_ratio, basis_slip);
+        if compliant.is_some() {
+            basis.push_str(&lag_admitted(lag, tol.slip_ratio + lag));
+        }
         checks.push(Check::compare(
             "slip_ratio_at_end",
             "1",
             params,
             ratio,
             analytic_ratio,
-            Tolerance::absolute(tol.slip_ratio),
-            tol.stated("slip_ratio", tol.slip_ratio, basis_slip),
+            Tolerance::absolute(tol.slip_ratio + lag),
+            basis,
         ));
         if let (Some(motion), Some((tolerance, normal, slip))) =
             (spec.undamped_motion(phi), spec.undamped_tolerance())
@@ -329,4 +344,14 @@ fn least_squares_slope(t: &[f64], y: &[f64]) -> f64 {
         tt += dt * dt;
     }
     ty / tt
+}
+
+/// What a rigid check of a release at the static overlap adds for the start-up's lag.
+fn lag_admitted(lag: f64, total: f64) -> String {
+    format!(
+        " Released at the static overlap, a correct code also carries its compliant start-up's lag: \
+         the closed form puts this value {} from the rigid body, admitted on top: {} in all.",
+        sci(lag),
+        tol(total)
+    )
 }
