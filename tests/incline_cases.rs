@@ -168,6 +168,15 @@ fn a_transition_tolerance_wider_than_half_the_transition_is_refused() {
 /// the Rayleigh step: its tangential spring needs milliseconds to rise, a step is a sixth of its
 /// period at 0.1.
 fn rubber(initial_state: &str, friction_deg: &str, rayleigh_fraction: f64) -> Vec<Check> {
+    rubber_with(initial_state, friction_deg, rayleigh_fraction, 0.9)
+}
+
+fn rubber_with(
+    initial_state: &str,
+    friction_deg: &str,
+    rayleigh_fraction: f64,
+    restitution: f64,
+) -> Vec<Check> {
     let text = format!(
         r#"
 id = "rubber"
@@ -184,7 +193,7 @@ density = 1100.0
 model = "hertz-mindlin"
 youngs_modulus = 1e6
 poisson_ratio = 0.45
-restitution = 0.9
+restitution = {restitution}
 
 [incline]
 angle_deg = 20.0
@@ -273,5 +282,42 @@ fn a_ringing_soft_contact_s_torque_is_the_slope_of_its_spin() {
     assert_eq!(plateaus.len(), 3);
     for c in plateaus {
         assert!(c.passed && c.error() < 5e-4, "{c:?}");
+    }
+}
+
+fn note(c: &Check) -> Option<&str> {
+    c.detail.as_ref()?.get("note")?.as_str()
+}
+
+/// Released touching, a soft contact rings as it settles, and where that fails a rigid check the
+/// check says why. Rolling at 10° (φ_L = 5.94°), the lightly damped rubber's normal force dips
+/// under the rolling need (0.59 of m g cos β) until about 0.13 s, and the contact slips: θ is
+/// 3.6e-3 short. Undamped, the sliding body's normal momentum never settles, and ∫N dt misses it
+/// by up to m V/(N t) of ω, and the friction lags its rising cap at first: ω is 1.8e-3 off at 2°,
+/// estimated at up to 1.5e-2 (an upper estimate). Checks that pass carry no note.
+#[test]
+fn a_ringing_release_says_why_its_rigid_checks_fail() {
+    let damped = rubber("touching", "[10.0]", 0.1);
+    let rotation = damped.iter().find(|c| c.quantity == "rotation_at_end").unwrap();
+    assert!(!rotation.passed, "{rotation:?}");
+    let text = note(rotation).expect("a note");
+    assert!(
+        text.contains("0.59 of m g cos β") && text.contains("until about 0.13 s"),
+        "{text}"
+    );
+    let undamped = rubber_with("touching", "[2.0]", 0.1, 1.0);
+    let spin = undamped
+        .iter()
+        .find(|c| c.quantity == "angular_velocity_at_end")
+        .unwrap();
+    assert!(!spin.passed, "{spin:?}");
+    assert!(note(spin).unwrap().contains("never decays"), "{spin:?}");
+    let estimate = spin.detail.as_ref().unwrap()["elastic_cost"].as_f64().unwrap();
+    assert!(
+        estimate > spin.error() && estimate < 10.0 * spin.error(),
+        "{estimate} {spin:?}"
+    );
+    for c in damped.iter().chain(&undamped).filter(|c| c.passed) {
+        assert!(note(c).is_none(), "{c:?}");
     }
 }

@@ -398,6 +398,78 @@ impl UndampedRelease {
     }
 }
 
+/// A release just touching on a contact whose normal force rings while it settles (a damped law,
+/// or an undamped Hertz–Mindlin one; the undamped linear spring has its exact motion, above): the
+/// body drops onto the plane and its normal momentum swings with amplitude m V, where
+/// V² = 2 N δ_s p/((p + 1) m) for a force ∝ δ^p (the drop's work less the spring's energy at the
+/// static overlap δ_s), and decays as e^{−σt}, σ = c_n/(2m) at δ_s. What that costs the rigid
+/// body at t, estimated before any run (the undamped spring's estimates, with the amplitude
+/// decaying):
+/// - sliding: ∫N dt misses the normal momentum, m V e^{−σt}/(N t) of ω, 2 m δ_s e^{−σt}/(N t²)
+///   of θ and μ V e^{−σt}/v of v; and the friction lags its rising cap until
+///   t* = μ k_n V/(k_t ṡ), t*/t of each;
+/// - rolling: the contact slips while N dips under the rolling friction's need F/μ, until the
+///   trough of the envelope, N (1 − e^{−σt}), clears it: t_s = ln(1/(1 − F/(μN)))/σ, for ever
+///   undamped. What θ loses meanwhile is kept (no estimate).
+#[derive(Clone, Copy, Debug)]
+pub struct RingingRelease {
+    pub rigid: Incline,
+    /// δ_s (m).
+    pub overlap: f64,
+    /// k_n = dF_n/dδ at δ_s (N/m).
+    pub stiffness: f64,
+    /// σ (1/s).
+    pub decay: f64,
+    /// k_t at δ_s (N/m).
+    pub tangential_stiffness: f64,
+}
+
+impl RingingRelease {
+    /// V (m/s), with p = k_n δ_s / N.
+    pub fn velocity_amplitude(&self) -> f64 {
+        let r = &self.rigid;
+        let exponent = self.stiffness * self.overlap / r.normal_force();
+        (2.0 * r.normal_force() * self.overlap * exponent / ((exponent + 1.0) * r.mass)).sqrt()
+    }
+
+    /// t* (sliding).
+    pub fn catch_up_time(&self) -> f64 {
+        let r = &self.rigid;
+        let slip_rate = r.acceleration() - r.angular_acceleration() * r.radius;
+        let mu = r.friction_angle.tan();
+        mu * self.stiffness * self.velocity_amplitude() / (self.tangential_stiffness * slip_rate.abs())
+    }
+
+    /// Upper estimate of the relative departure at t, for (θ, ω, v), of a sliding release;
+    /// `None` rolling.
+    pub fn elastic_cost(&self, t: f64) -> Option<(f64, f64, f64)> {
+        let r = &self.rigid;
+        if r.regime() == Regime::Rolling {
+            return None;
+        }
+        let envelope = (-self.decay * t).exp();
+        let (n, m) = (r.normal_force(), r.mass);
+        let lag = self.catch_up_time().min(t) / t;
+        let mu = r.friction_angle.tan();
+        let v_amp = self.velocity_amplitude() * envelope;
+        Some((
+            2.0 * m * self.overlap * envelope / (n * t * t) + lag,
+            m * v_amp / (n * t) + lag,
+            (mu * v_amp + mu * r.gravity * r.angle.cos() * lag * t) / r.velocity(t).abs(),
+        ))
+    }
+
+    /// t_s (rolling; infinite without damping).
+    pub fn slip_time(&self) -> Option<f64> {
+        let r = &self.rigid;
+        if r.regime() != Regime::Rolling {
+            return None;
+        }
+        let need = r.torque() / r.radius / (r.friction_angle.tan() * r.normal_force());
+        Some((1.0 / (1.0 - need)).ln() / self.decay)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

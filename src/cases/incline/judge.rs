@@ -140,10 +140,62 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             };
             Some(json!({"elastic_cost": cost, "note": note}))
         };
+        // The same for a release from touching whose normal force rings as it settles (damped,
+        // or undamped Hertz–Mindlin), said only where a check failed: the estimates are upper
+        // ones (the shipped disk's rigid checks pass at 1.7e-6 where the catch-up alone gives
+        // 1.2e-2).
+        let ringing = spec.ringing_release(phi);
+        let ringing_costs = ringing.and_then(|m| m.elastic_cost(t_end));
+        // Rolling has no estimate of the cost: its slip is said where the contact slipped past
+        // `beyond` (s).
+        let ringing_note = |k: Option<usize>, tolerance: f64, failed: bool, beyond: f64| -> Option<Value> {
+            let model = ringing.as_ref()?;
+            let advice = "release at the static overlap (its start-up is then in closed form) or damp the contact more";
+            match (
+                k.and_then(|k| ringing_costs.map(|c| [c.0, c.1, c.2][k])),
+                model.slip_time(),
+            ) {
+                (Some(c), _) if failed && c > tolerance => Some(json!({"elastic_cost": c, "note": format!(
+                    "ringing contact: released touching, the body's normal momentum swings by ±{} kg m/s and {}, and the friction lags its rising cap for the first {} s, which leaves up to {} of the rigid body here (estimated from the case); {advice}",
+                    sig(model.rigid.mass * model.velocity_amplitude(), 2),
+                    if model.decay > 0.0 {
+                        format!("decays over {} s", sig(1.0 / model.decay, 2))
+                    } else {
+                        "never decays (an undamped contact)".into()
+                    },
+                    sig(model.catch_up_time().min(t_end), 2),
+                    sci(c)
+                )})),
+                (None, Some(slip)) if failed && slip > beyond => {
+                    let need = model.rigid.torque()
+                        / model.rigid.radius
+                        / (model.rigid.friction_angle.tan() * model.rigid.normal_force());
+                    let until = if slip < t_end {
+                        format!(
+                            "until about {} s of the {} s run (estimated from the case)",
+                            sig(slip, 2),
+                            sig(t_end, 3)
+                        )
+                    } else {
+                        "for the whole run (estimated from the case)".into()
+                    };
+                    Some(json!({"slip_time_s": slip, "note": format!(
+                        "ringing contact: released touching, the normal force dips under the rolling friction's need, {} of m g cos β, {until}, and the contact slips while it does: what the body lost then stays lost, so rigid rolling is out of reach; {advice}",
+                        sig(need, 3)
+                    )}))
+                }
+                _ => None,
+            }
+        };
         let costs = undamped.and_then(|m| m.elastic_cost(t_end));
-        let with = |check: Check, cost: Option<f64>, tolerance: f64| match elastic(cost, tolerance) {
-            Some(d) => check.with_detail(d),
-            None => check,
+        let with = |check: Check, cost: Option<f64>, tolerance: f64, k: Option<usize>| {
+            let failed = !check.passed;
+            // A slip of a tolerance's share of the run (or into the plateau window).
+            let beyond = spec.plateau_start.min(tolerance * t_end);
+            match elastic(cost, tolerance).or_else(|| ringing_note(k, tolerance, failed, beyond)) {
+                Some(d) => check.with_detail(d),
+                None => check,
+            }
         };
         // Released at the static overlap, a correct code carries its compliant start-up's lag,
         // which the closed form gives: the rigid checks admit that departure on top of their
@@ -194,7 +246,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                 rel(field + lag),
                 basis,
             );
-            checks.push(with(check, costs.map(|c| [c.0, c.1, c.2][k]), field));
+            checks.push(with(check, costs.map(|c| [c.0, c.1, c.2][k]), field, Some(k)));
         }
         // The window's torque as I times the slope of the least-squares line through ω: the
         // samples of a torque that rings with an undamped normal contact alias at the output
@@ -214,7 +266,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             })?;
         let inertia = spec.mass_inertia().1;
         let plateau = inertia * least_squares_slope(&time[first..], &omega[first..]);
-        checks.push(Check::compare(
+        let check = Check::compare(
             "torque_plateau",
             &per_thickness(spec.shape, "N m"),
             params.clone(),
@@ -222,7 +274,12 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             a.torque(),
             rel(tol.torque_plateau),
             tol.stated("torque_plateau", tol.torque_plateau, basis_torque),
-        ));
+        );
+        // A rolling body still slipping in the window: the ringing's note, where it applies.
+        checks.push(match ringing_note(None, 0.0, !check.passed, spec.plateau_start) {
+            Some(d) => check.with_detail(d),
+            None => check,
+        });
         let (_, ratio) = classify(velocity[last], slip[last], tol.regime_threshold);
         let analytic_ratio = a.slip_velocity(t_end) / a.velocity(t_end);
         let lag = compliant.map_or(0.0, |(_, om, v)| {
@@ -232,7 +289,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
         if compliant.is_some() {
             basis.push_str(&lag_admitted(lag, tol.slip_ratio + lag));
         }
-        checks.push(Check::compare(
+        let check = Check::compare(
             "slip_ratio_at_end",
             "1",
             params,
@@ -240,7 +297,12 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             analytic_ratio,
             Tolerance::absolute(tol.slip_ratio + lag),
             basis,
-        ));
+        );
+        let beyond = spec.plateau_start.min(tol.slip_ratio * t_end);
+        checks.push(match ringing_note(None, 0.0, !check.passed, beyond) {
+            Some(d) => check.with_detail(d),
+            None => check,
+        });
         if let (Some(motion), Some((tolerance, normal, slip))) =
             (spec.undamped_motion(phi), spec.undamped_tolerance())
         {

@@ -19,8 +19,8 @@ use serde_json::{json, Value};
 
 use crate::analytic::hertz;
 use crate::analytic::incline::{
-    limiting_friction_angle, seed_eq_2_1_disk_limit, CompliantRelease, Incline, Regime, Shape,
-    TangentialContact, UndampedRelease,
+    limiting_friction_angle, seed_eq_2_1_disk_limit, CompliantRelease, Incline, Regime, RingingRelease,
+    Shape, TangentialContact, UndampedRelease,
 };
 use crate::analytic::undamped::UndampedMotion;
 use crate::cases::common::{ContactSpec, GivenTolerance, RawContact, RunError, Tolerances};
@@ -539,6 +539,24 @@ impl InclineSpec {
             }
             _ => None,
         }
+    }
+
+    /// The ringing of a release from touching whose normal force settles, or an undamped
+    /// Hertz–Mindlin one (see [`RingingRelease`]); `None` for a release at the static overlap and
+    /// for undamped linear springs, which have their exact motion.
+    pub fn ringing_release(&self, friction_deg: f64) -> Option<RingingRelease> {
+        if self.initial_state != InitialState::Touching || self.undamped_release(friction_deg).is_some() {
+            return None;
+        }
+        let (overlap, c) = with_law(self, friction_deg, RestingContact);
+        Some(RingingRelease {
+            rigid: self.analytic(friction_deg),
+            overlap,
+            stiffness: c.normal_stiffness,
+            // |c_n|: an undamped law's coefficient is −0, and σ = −0 made t_s −∞.
+            decay: c.normal_damping.abs() / (2.0 * self.mass_inertia().0),
+            tangential_stiffness: c.tangential_stiffness,
+        })
     }
 
     /// The exact motion of an undamped release from touching (see [`UndampedRelease`]).

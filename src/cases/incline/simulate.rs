@@ -104,6 +104,18 @@ impl WithLaw for TangentialProbe {
     }
 }
 
+/// The contact at the static overlap: that overlap and the law's coefficients there.
+pub(super) struct RestingContact;
+
+impl WithLaw for RestingContact {
+    type Output = (f64, crate::engine::contact::ContactCoefficients);
+    fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> Self::Output {
+        let (mass, _) = spec.mass_inertia();
+        let overlap = law.overlap_for(spec.resting_normal_force(), spec.radius());
+        (overlap, law.coefficients(overlap, spec.radius(), mass))
+    }
+}
+
 pub(super) struct InitialOverlap;
 
 impl WithLaw for InitialOverlap {
