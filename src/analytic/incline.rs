@@ -459,14 +459,18 @@ impl RingingRelease {
         ))
     }
 
+    /// The rolling friction's need over the cap, F/(μN) (below 1 when rolling).
+    pub fn rolling_need(&self) -> f64 {
+        let r = &self.rigid;
+        r.torque() / r.radius / (r.friction_angle.tan() * r.normal_force())
+    }
+
     /// t_s (rolling; infinite without damping).
     pub fn slip_time(&self) -> Option<f64> {
-        let r = &self.rigid;
-        if r.regime() != Regime::Rolling {
+        if self.rigid.regime() != Regime::Rolling {
             return None;
         }
-        let need = r.torque() / r.radius / (r.friction_angle.tan() * r.normal_force());
-        Some((1.0 / (1.0 - need)).ln() / self.decay)
+        Some((1.0 / (1.0 - self.rolling_need())).ln() / self.decay)
     }
 }
 

@@ -167,9 +167,6 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                     sci(c)
                 )})),
                 (None, Some(slip)) if failed && slip > beyond => {
-                    let need = model.rigid.torque()
-                        / model.rigid.radius
-                        / (model.rigid.friction_angle.tan() * model.rigid.normal_force());
                     let until = if slip < t_end {
                         format!(
                             "until about {} s of the {} s run (estimated from the case)",
@@ -181,7 +178,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
                     };
                     Some(json!({"slip_time_s": slip, "note": format!(
                         "ringing contact: released touching, the normal force dips under the rolling friction's need, {} of m g cos β, {until}, and the contact slips while it does: what the body lost then stays lost, so rigid rolling is out of reach; {advice}",
-                        sig(need, 3)
+                        sig(model.rolling_need(), 3)
                     )}))
                 }
                 _ => None,
@@ -192,10 +189,10 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             let failed = !check.passed;
             // A slip of a tolerance's share of the run (or into the plateau window).
             let beyond = spec.plateau_start.min(tolerance * t_end);
-            match elastic(cost, tolerance).or_else(|| ringing_note(k, tolerance, failed, beyond)) {
-                Some(d) => check.with_detail(d),
-                None => check,
-            }
+            noted(
+                check,
+                elastic(cost, tolerance).or_else(|| ringing_note(k, tolerance, failed, beyond)),
+            )
         };
         // Released at the static overlap, a correct code carries its compliant start-up's lag,
         // which the closed form gives: the rigid checks admit that departure on top of their
@@ -276,10 +273,8 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             tol.stated("torque_plateau", tol.torque_plateau, basis_torque),
         );
         // A rolling body still slipping in the window: the ringing's note, where it applies.
-        checks.push(match ringing_note(None, 0.0, !check.passed, spec.plateau_start) {
-            Some(d) => check.with_detail(d),
-            None => check,
-        });
+        let failed = !check.passed;
+        checks.push(noted(check, ringing_note(None, 0.0, failed, spec.plateau_start)));
         let (_, ratio) = classify(velocity[last], slip[last], tol.regime_threshold);
         let analytic_ratio = a.slip_velocity(t_end) / a.velocity(t_end);
         let lag = compliant.map_or(0.0, |(_, om, v)| {
@@ -299,10 +294,8 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
             basis,
         );
         let beyond = spec.plateau_start.min(tol.slip_ratio * t_end);
-        checks.push(match ringing_note(None, 0.0, !check.passed, beyond) {
-            Some(d) => check.with_detail(d),
-            None => check,
-        });
+        let failed = !check.passed;
+        checks.push(noted(check, ringing_note(None, 0.0, failed, beyond)));
         if let (Some(motion), Some((tolerance, normal, slip))) =
             (spec.undamped_motion(phi), spec.undamped_tolerance())
         {
@@ -416,4 +409,12 @@ fn lag_admitted(lag: f64, total: f64) -> String {
         sci(lag),
         tol(total)
     )
+}
+
+/// The check with `detail`, where there is one.
+fn noted(check: Check, detail: Option<Value>) -> Check {
+    match detail {
+        Some(d) => check.with_detail(d),
+        None => check,
+    }
 }
