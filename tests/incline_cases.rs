@@ -321,3 +321,23 @@ fn a_ringing_release_says_why_its_rigid_checks_fail() {
         assert!(note(c).is_none(), "{c:?}");
     }
 }
+
+/// An undamped tangential spring (e = 1) released at the static overlap: its roots' real part is
+/// −0, and −40/0 = −∞ once skipped the search for the cap, so the sliding runs had no compliant
+/// solution and a rolling run whose ring overshoots the cap kept one that does not apply. The
+/// sliding runs (2°, 5°) and the rolling run that stays stuck (30°) meet their solution; the one
+/// whose ring reaches the cap (10°: twice the rolling need is 1.18 of μN) has none.
+#[test]
+fn an_undamped_spring_released_at_the_static_overlap_has_its_start_up() {
+    let checks = rubber_with("static-overlap", "[2.0, 5.0, 10.0, 30.0]", 0.1, 1.0);
+    for phi in [2.0, 5.0, 10.0, 30.0] {
+        let compliant: Vec<&Check> = checks
+            .iter()
+            .filter(|c| c.quantity.ends_with("_compliant") && friction(c) == phi)
+            .collect();
+        assert_eq!(compliant.len(), if phi == 10.0 { 0 } else { 3 }, "{phi}");
+        for c in compliant {
+            assert!(c.passed, "{c:?}");
+        }
+    }
+}

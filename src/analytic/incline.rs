@@ -218,9 +218,17 @@ impl CompliantRelease {
             return Some(release);
         }
         let rate = roots.iter().map(|r| r.norm()).fold(0.0, f64::max);
-        let decay = roots.iter().map(|r| -r.re).fold(f64::INFINITY, f64::min);
+        // |Re λ|: an undamped spring's roots have Re λ = −0, whose −40/0 = −∞ skipped the
+        // search (a sliding case lost its solution, a rolling one kept one that slips).
+        let decay = roots.iter().map(|r| r.re.abs()).fold(f64::INFINITY, f64::min);
         let step = 0.01 / rate;
-        let settle = 40.0 / decay;
+        // An underdamped friction peaks at its first overshoot, within one period of the
+        // ringing: a cap it ever meets it meets by then (undamped, it rings for ever).
+        let settle = if roots[0].im != 0.0 {
+            std::f64::consts::TAU / roots[0].im.abs()
+        } else {
+            40.0 / decay
+        };
         let mut t = 0.0;
         while t < settle {
             let next = t + step;
@@ -333,6 +341,17 @@ impl CompliantRelease {
         let rate = self.roots.iter().map(|l| l.norm()).fold(0.0, f64::max);
         let shift = self.lag(t).abs() * (rate * dt).powi(2) / 24.0;
         let mut worst = (2.0 * shift / t).max(shift / t);
+        if self.cap_time.is_none() && self.roots[0].im != 0.0 {
+            // Stuck and still ringing: the ring's phase drifts by Ω t (Ω Δt)²/24, on an ω
+            // swing of r/I m_r ξ_ss Ω e^{−σt} (θ's of r/I m_r ξ_ss e^{−σt}).
+            let (omega_d, sigma) = (self.roots[0].im.abs(), self.roots[0].re.abs());
+            let xi_ss = r.drive() * r.rolling_mass() / self.contact.stiffness;
+            let swing = r.radius / r.inertia() * r.rolling_mass() * xi_ss * (-sigma * t).exp();
+            let drift = omega_d * t * (omega_d * dt).powi(2) / 24.0;
+            worst = worst
+                .max(swing * omega_d * drift / omega.abs())
+                .max(swing * drift / theta.abs());
+        }
         if let Some(tc) = self.cap_time.filter(|&tc| tc > 0.0 && tc < t) {
             let (xi_dot, friction) = (self.spring(tc).1, self.stuck_friction(tc));
             // Ḟ = k ξ̇ + γ ξ̈, with m_r ξ̈ = m_r g sin β − F.
