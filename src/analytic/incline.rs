@@ -390,30 +390,29 @@ pub struct UndampedRelease {
 }
 
 impl UndampedRelease {
+    /// The same release as a ringing one that never decays (p = 1, δ_s = g cos β/ω_n²): its
+    /// estimates are the ones below.
+    pub fn ringing(&self) -> RingingRelease {
+        let r = &self.rigid;
+        let stiffness = r.mass * self.normal_frequency * self.normal_frequency;
+        RingingRelease {
+            rigid: *r,
+            overlap: r.normal_force() / stiffness,
+            stiffness,
+            decay: 0.0,
+            tangential_stiffness: self.tangential_stiffness,
+        }
+    }
+
     /// t*: until then the friction lags its rising cap (sliding; infinite without slip).
     pub fn catch_up_time(&self) -> f64 {
-        let r = &self.rigid;
-        let slip_rate = r.acceleration() - r.angular_acceleration() * r.radius;
-        let mu = r.friction_angle.tan();
-        mu * r.normal_force() * self.normal_frequency / (self.tangential_stiffness * slip_rate.abs())
+        self.ringing().catch_up_time()
     }
 
     /// Upper estimate of the relative departure from the rigid body at t, for (θ, ω, v), of a
     /// sliding release; `None` rolling.
     pub fn elastic_cost(&self, t: f64) -> Option<(f64, f64, f64)> {
-        let r = &self.rigid;
-        if r.regime() == Regime::Rolling {
-            return None;
-        }
-        let wt = self.normal_frequency * t;
-        let lag = self.catch_up_time().min(t) / t;
-        let mu = r.friction_angle.tan();
-        let drop = mu * r.gravity * r.angle.cos();
-        Some((
-            2.0 / (wt * wt) + lag,
-            1.0 / wt + lag,
-            (drop / self.normal_frequency + drop * lag * t) / r.velocity(t).abs(),
-        ))
+        self.ringing().elastic_cost(t)
     }
 }
 
