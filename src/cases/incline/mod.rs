@@ -190,7 +190,7 @@ pub struct InclineTolerances {
     pub angular_velocity_at_end: f64,
     /// Relative, on v(t_end).
     pub velocity_at_end: f64,
-    /// Relative, on the mean torque over the plateau window.
+    /// Relative, on the torque over the plateau window (I times the slope of ω).
     pub torque_plateau: f64,
     /// Absolute (deg), on the transition angle found by bisection.
     pub transition_friction_deg: f64,

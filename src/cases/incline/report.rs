@@ -329,10 +329,29 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
                         super::InitialState::Touching => {
                             let period = super::with_law(spec, spec.friction_deg[0], super::NormalPeriod);
                             let ratio = period / spec.output_interval;
+                            // The impulse is M g cos β t once the normal momentum has settled: said
+                            // where it has (its swing under 1e-3 of itself at the end), and otherwise
+                            // how long it takes.
+                            let phi = spec.friction_deg[0];
+                            let ringing = spec
+                                .ringing_release(phi)
+                                .or_else(|| spec.undamped_release(phi).map(|u| u.ringing()));
+                            let settles = match ringing {
+                                Some(r) if r.decay * spec.duration < 1e-3f64.ln().abs() => {
+                                    if r.decay > 0.0 {
+                                        format!(
+                                            "its normal momentum still swings at the end (it decays over {} s), so its impulse is M g cos β t only to within that momentum.",
+                                            sig(1.0 / r.decay, 2)
+                                        )
+                                    } else {
+                                        "its normal momentum swings for the whole run (an undamped contact), so its impulse is M g cos β t only to within that momentum.".to_string()
+                                    }
+                                }
+                                _ => "its impulse then equals M g cos β t, since the normal momentum returns to zero.".to_string(),
+                            };
                             format!(
                                 "Released just touching, the normal force builds up over the contact's normal period, \
-                                 {} s, {} the output interval ({} s); its impulse then equals M g cos β t, \
-                                 since the normal momentum returns to zero.",
+                                 {} s, {} the output interval ({} s); {settles}",
                                 sig(period, 2),
                                 if ratio < 0.8 {
                                     "shorter than"
@@ -495,7 +514,7 @@ pub fn present(spec: &InclineSpec, outcome: &Outcome, checks: &[Check]) -> Prese
             ),
             (
                 "torque_plateau",
-                "the torque over the plateau window, I times the least-squares slope of θ̇",
+                "the torque over the plateau window (I times the least-squares slope of θ̇)",
             ),
             (
                 "slip_ratio_at_end",
