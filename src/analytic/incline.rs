@@ -99,10 +99,15 @@ impl Incline {
     }
 
     /// Friction force (N), acting up the slope: eq. (2.3) when sliding, m g sin β k/(1+k) when rolling.
+    /// The Coulomb cap μ N (N).
+    pub fn coulomb_cap(&self) -> f64 {
+        self.normal_force() * self.friction_angle.tan()
+    }
+
     pub fn friction_force(&self) -> f64 {
         let k = self.shape.inertia_factor();
         match self.regime() {
-            Regime::Sliding => self.normal_force() * self.friction_angle.tan(),
+            Regime::Sliding => self.coulomb_cap(),
             Regime::Rolling => self.mass * self.gravity * self.angle.sin() * k / (1.0 + k),
         }
     }
@@ -210,7 +215,7 @@ impl CompliantRelease {
             amplitudes,
             critical,
         };
-        let cap = rigid.normal_force() * rigid.friction_angle.tan();
+        let cap = rigid.coulomb_cap();
         if cap == 0.0 {
             // Frictionless: capped from the start, no friction ever (exact zeros, not the
             // round-off of a spring stopped at its first step).
@@ -301,7 +306,7 @@ impl CompliantRelease {
                     let (i1, i2) = self.impulses(tc);
                     kinematics(i1, i2, tc)
                 };
-                let cap = r.normal_force() * r.friction_angle.tan();
+                let cap = r.coulomb_cap();
                 let dt = t - tc;
                 let alpha = cap * lever / inertia;
                 (
@@ -340,7 +345,8 @@ impl CompliantRelease {
         }
         let rate = self.roots.iter().map(|l| l.norm()).fold(0.0, f64::max);
         let shift = self.lag(t).abs() * (rate * dt).powi(2) / 24.0;
-        let mut worst = (2.0 * shift / t).max(shift / t);
+        // θ's 2 δlag/t, twice ω's.
+        let mut worst = 2.0 * shift / t;
         if self.cap_time.is_none() && self.roots[0].im != 0.0 {
             // Stuck and still ringing: the ring's phase drifts by Ω t (Ω Δt)²/24, on an ω
             // swing of r/I m_r ξ_ss Ω e^{−σt} (θ's of r/I m_r ξ_ss e^{−σt}).
@@ -357,8 +363,7 @@ impl CompliantRelease {
             // Ḟ = k ξ̇ + γ ξ̈, with m_r ξ̈ = m_r g sin β − F.
             let rise = self.contact.stiffness * xi_dot
                 + self.contact.damping * (r.drive() - friction / r.rolling_mass());
-            let cap = r.normal_force() * r.friction_angle.tan();
-            let impulse = (rise.abs() * dt * dt / 8.0).min(cap * 0.5 * dt);
+            let impulse = (rise.abs() * dt * dt / 8.0).min(r.coulomb_cap() * 0.5 * dt);
             let turn = r.radius / r.inertia() * impulse;
             worst = worst
                 .max(turn / omega.abs())
@@ -480,7 +485,7 @@ impl RingingRelease {
     /// The rolling friction's need over the cap, F/(μN) (below 1 when rolling).
     pub fn rolling_need(&self) -> f64 {
         let r = &self.rigid;
-        r.torque() / r.radius / (r.friction_angle.tan() * r.normal_force())
+        r.torque() / r.radius / r.coulomb_cap()
     }
 
     /// t_s (rolling; infinite without damping).

@@ -94,9 +94,7 @@ pub(super) struct TangentialProbe;
 impl WithLaw for TangentialProbe {
     type Output = TangentialContact;
     fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> TangentialContact {
-        let (mass, _) = spec.mass_inertia();
-        let overlap = law.overlap_for(spec.resting_normal_force(), spec.radius());
-        let c = law.coefficients(overlap, spec.radius(), mass);
+        let (_, c) = RestingContact.call(spec, law);
         TangentialContact {
             stiffness: c.tangential_stiffness,
             damping: c.tangential_damping,
@@ -135,10 +133,8 @@ pub(super) struct NormalPeriod;
 impl WithLaw for NormalPeriod {
     type Output = f64;
     fn call<L: ContactLaw + InverseNormal + Copy>(self, spec: &InclineSpec, law: L) -> f64 {
-        let (mass, _) = spec.mass_inertia();
-        let overlap = law.overlap_for(spec.resting_normal_force(), spec.radius());
-        let stiffness = law.coefficients(overlap, spec.radius(), mass).normal_stiffness;
-        std::f64::consts::TAU * (mass / stiffness).sqrt()
+        let (_, c) = RestingContact.call(spec, law);
+        std::f64::consts::TAU * (spec.mass_inertia().0 / c.normal_stiffness).sqrt()
     }
 }
 
