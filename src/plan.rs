@@ -47,7 +47,8 @@ pub const BASE_BYTES: f64 = 16e6;
 pub const BYTES_PER_SAMPLE: f64 = 8.0 + 28.0;
 
 /// One thread's speed on a single body against a wall (steps per second), measured with
-/// `bench incline` (2.8e7 on the EPYC Zen 3 with the one-body pass), rounded down.
+/// `bench incline` (3.2e7 on the EPYC Zen 3 with the axis walls, 2.8e7 before), rounded down to
+/// cover slower machines.
 pub const INCLINE_RATE: f64 = 2.4e7;
 
 /// One thread's speed on an FCC lattice of `particles` spheres (particle-steps per second): the

@@ -5,9 +5,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::contact::ContactLaw;
+use super::contact::{ContactLaw, KnownViscous};
 use super::integrate::{damp_and_plane, drift_blocked, drift_turning};
-use super::walls::{add_wall_virial, Body, Wall, WallContact, WallLaw};
+use super::walls::{add_wall_virial, Body, Wall, WallContact, WallLaw, ANY_NORMAL};
 use super::world::{Dimension, World};
 
 impl<L: ContactLaw> World<L> {
@@ -46,19 +46,56 @@ impl<L: ContactLaw> World<L> {
     /// loop's body holds only the step.
     #[inline(always)]
     fn alone_steps_plain(&mut self, count: u64) {
+        // The incline's plane is y = 0 and the impact's wall z = 0: those two get loops of their
+        // own, other walls (and two walls, which no case gives one body) the general one.
+        // Whether the law is viscous is a constant of each loop.
+        let axis = Wall::common_axis(&self.walls);
+        let up = |k: usize| self.walls.iter().all(|w| w.normal[k] == 1.0);
+        let viscous = self.law.viscous();
         match (self.walls.len(), self.params.rotations_blocked) {
-            (0, false) => self.alone_loop::<0, false>(count),
-            (0, true) => self.alone_loop::<0, true>(count),
-            (1, false) => self.alone_loop::<1, false>(count),
-            (1, true) => self.alone_loop::<1, true>(count),
-            (2, false) => self.alone_loop::<2, false>(count),
-            (2, true) => self.alone_loop::<2, true>(count),
+            (0, false) => self.alone_loop_of::<0, false>(viscous, count),
+            (0, true) => self.alone_loop_of::<0, true>(viscous, count),
+            (1, blocked) if axis == 1 && up(1) => match (blocked, viscous) {
+                (false, false) => self.alone_loop::<1, false, 1, 1, false>(count),
+                (false, true) => self.alone_loop::<1, false, 1, 1, true>(count),
+                (true, false) => self.alone_loop::<1, true, 1, 1, false>(count),
+                (true, true) => self.alone_loop::<1, true, 1, 1, true>(count),
+            },
+            (1, blocked) if axis == 2 && up(2) => match (blocked, viscous) {
+                (false, false) => self.alone_loop::<1, false, 2, 1, false>(count),
+                (false, true) => self.alone_loop::<1, false, 2, 1, true>(count),
+                (true, false) => self.alone_loop::<1, true, 2, 1, false>(count),
+                (true, true) => self.alone_loop::<1, true, 2, 1, true>(count),
+            },
+            (1, false) => self.alone_loop_of::<1, false>(viscous, count),
+            (1, true) => self.alone_loop_of::<1, true>(viscous, count),
+            (2, false) => self.alone_loop_of::<2, false>(viscous, count),
+            (2, true) => self.alone_loop_of::<2, true>(viscous, count),
             _ => unreachable!("`alone` admits at most two walls"),
         }
     }
 
+    /// The loop for no wall or walls of any normal.
     #[inline(always)]
-    fn alone_loop<const WALLS: usize, const BLOCKED: bool>(&mut self, count: u64) {
+    fn alone_loop_of<const WALLS: usize, const BLOCKED: bool>(&mut self, viscous: bool, count: u64) {
+        if viscous {
+            self.alone_loop::<WALLS, BLOCKED, ANY_NORMAL, 0, true>(count)
+        } else {
+            self.alone_loop::<WALLS, BLOCKED, ANY_NORMAL, 0, false>(count)
+        }
+    }
+
+    #[inline(always)]
+    fn alone_loop<
+        const WALLS: usize,
+        const BLOCKED: bool,
+        const AXIS: usize,
+        const SIGN: i8,
+        const VISCOUS: bool,
+    >(
+        &mut self,
+        count: u64,
+    ) {
         debug_assert!(self.alone() && self.scratch.forces_ready);
         let dt = self.params.dt;
         let h = 0.5 * dt;
@@ -76,8 +113,9 @@ impl<L: ContactLaw> World<L> {
             [a] => Some(*a),
             _ => panic!("one applied force per particle"),
         };
+        let law = KnownViscous::<L, VISCOUS>::new(&self.law);
         let on = WallLaw {
-            law: &self.law,
+            law: &law,
             friction: self.params.wall_friction,
             blocked: BLOCKED,
             dt,
@@ -113,7 +151,7 @@ impl<L: ContactLaw> World<L> {
                     mass,
                 };
                 // The virial is the last step's only: it is summed from the slots below.
-                on.touch(&walls, &mut slots, &body, &mut f, &mut t, None, &mut worst);
+                on.touch::<AXIS, SIGN>(&walls, &mut slots, &body, &mut f, &mut t, None, &mut worst);
             }
             // `second_half`: no pairs to add.
             if BLOCKED {

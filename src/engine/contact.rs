@@ -151,6 +151,33 @@ impl<L: ContactLaw> ContactLaw for WithFriction<'_, L> {
     }
 }
 
+/// A law whose `viscous` is known when compiled (`V`, which must be what the law says): a loop of
+/// many steps of one law then tests it nowhere.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct KnownViscous<'a, L, const V: bool>(&'a L);
+
+impl<'a, L: ContactLaw, const V: bool> KnownViscous<'a, L, V> {
+    pub(super) fn new(law: &'a L) -> Self {
+        assert_eq!(law.viscous(), V, "a law told it is viscous only when it is");
+        KnownViscous(law)
+    }
+}
+
+impl<L: ContactLaw, const V: bool> ContactLaw for KnownViscous<'_, L, V> {
+    #[inline(always)]
+    fn coefficients(&self, overlap: f64, eff_radius: f64, eff_mass: f64) -> ContactCoefficients {
+        self.0.coefficients(overlap, eff_radius, eff_mass)
+    }
+
+    fn friction(&self) -> f64 {
+        self.0.friction()
+    }
+
+    fn viscous(&self) -> bool {
+        V
+    }
+}
+
 /// Linear springs (Ke & Bray 1995): Fn = kn δ, tangential spring ks, optional viscous damping
 /// at a fraction ζ of the critical value 2√(k m*).
 #[derive(Clone, Copy, Debug)]
@@ -248,6 +275,74 @@ pub fn resolve<L: ContactLaw>(
         sliding: f.sliding[0],
         normal_stiffness: f.normal_stiffness[0],
         tangential_stiffness: f.tangential_stiffness[0],
+    }
+}
+
+/// `resolve` for a contact whose normal is ±e_`K` (every wall of the cases is such a plane): the
+/// products with the normal's zero components left out. Such a normal never turns, so the history
+/// stays in the tangent plane (its `K` component is 0) and needs no turning: the turning factor of
+/// `resolve` is exactly 1 there. The same numbers as `resolve`, up to the signs of zeros (a test
+/// compares the two).
+#[inline(always)]
+pub fn resolve_axis<L: ContactLaw, const K: usize>(
+    law: &L,
+    geo: &ContactGeometry,
+    history: &mut Vector3<f64>,
+    dt: f64,
+) -> ContactForce {
+    debug_assert!(
+        history[K] == 0.0,
+        "a history off the tangent plane of an axis wall"
+    );
+    // The tangential axes, and the same axes in increasing order: the sums of squares of
+    // `resolve` add the components from the last one.
+    let (a, b) = ((K + 1) % 3, (K + 2) % 3);
+    let (lo, hi) = (a.min(b), a.max(b));
+    let sign = geo.normal[K];
+    let (v, d) = (&geo.rel_velocity, &geo.drift_velocity);
+    let c = law.coefficients(geo.overlap, geo.eff_radius, geo.eff_mass);
+    let viscous = law.viscous();
+    let normal = if viscous {
+        mad(-c.normal_damping, sign * v[K], c.normal_force).max(0.0)
+    } else {
+        c.normal_force.max(0.0)
+    };
+    let kt = c.tangential_stiffness;
+    let mut spring = Vector3::zeros();
+    let mut trial = Vector3::zeros();
+    trial[K] = -0.0;
+    for j in [a, b] {
+        spring[j] = history[j] + d[j] * dt;
+        trial[j] = if viscous {
+            -mad(spring[j], kt, v[j] * c.tangential_damping)
+        } else {
+            -(spring[j] * kt)
+        };
+    }
+    let limit = law.friction() * normal;
+    let m2 = mad(trial[lo], trial[lo], trial[hi] * trial[hi]);
+    let sliding = m2 > limit * limit;
+    if sliding {
+        // As `resolve`: the spring alone holds the capped force.
+        let scale = limit / m2.sqrt();
+        let inv_kt = if viscous && kt > 0.0 { 1.0 / kt } else { 0.0 };
+        for j in [a, b] {
+            let capped = trial[j] * scale;
+            spring[j] = if viscous {
+                -capped * inv_kt
+            } else {
+                spring[j] * scale
+            };
+            trial[j] = capped;
+        }
+    }
+    *history = spring;
+    ContactForce {
+        normal,
+        tangential: trial,
+        sliding,
+        normal_stiffness: c.normal_stiffness,
+        tangential_stiffness: kt,
     }
 }
 

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::contact::{resolve, ContactForce, ContactGeometry, ContactLaw, WithFriction};
+use super::contact::{resolve, resolve_axis, ContactForce, ContactGeometry, ContactLaw, WithFriction};
 use super::world::World;
 
 /// An infinite plane; particles stay on the side its normal points to.
@@ -49,6 +49,17 @@ impl<L: ContactLaw> World<L> {
     /// The wall contacts' forces and their virial.
     #[inline(always)]
     fn wall_forces(&mut self, dt: f64, worst: &mut (f64, usize)) {
+        match Wall::common_axis(&self.walls) {
+            0 => self.wall_forces_along::<0>(dt, worst),
+            1 => self.wall_forces_along::<1>(dt, worst),
+            2 => self.wall_forces_along::<2>(dt, worst),
+            _ => self.wall_forces_along::<ANY_NORMAL>(dt, worst),
+        }
+    }
+
+    /// `wall_forces` for walls of `common_axis` `K`.
+    #[inline(always)]
+    fn wall_forces_along<const K: usize>(&mut self, dt: f64, worst: &mut (f64, usize)) {
         let blocked = self.params.rotations_blocked;
         let p = &mut self.particles;
         let mut virial = Matrix3::zeros();
@@ -76,7 +87,7 @@ impl<L: ContactLaw> World<L> {
             };
             let slots = &mut self.wall_contacts[i * n_walls..(i + 1) * n_walls];
             let (f, t) = (&mut p.force[i], &mut p.torque[i]);
-            on.touch(&self.walls, slots, &body, f, t, Some(&mut virial), worst);
+            on.touch::<K, 0>(&self.walls, slots, &body, f, t, Some(&mut virial), worst);
         }
         self.sums.virial = virial;
     }
@@ -105,13 +116,45 @@ pub(super) struct Body {
     pub(super) mass: f64,
 }
 
+/// `s x` for a normal component s = ±1, exact either way: a `SIGN` known (1 or -1) needs no
+/// product.
+#[inline(always)]
+fn along<const SIGN: i8>(s: f64, x: f64) -> f64 {
+    match SIGN {
+        1 => x,
+        -1 => -x,
+        _ => s * x,
+    }
+}
+
+/// The `K` of `WallLaw::touch` for walls of any normal.
+pub(super) const ANY_NORMAL: usize = 3;
+
+impl Wall {
+    /// `k` when the normal is ±e_k exactly.
+    pub(super) fn axis(&self) -> Option<usize> {
+        let n = &self.normal;
+        (0..3).find(|&k| n[k].abs() == 1.0 && n[(k + 1) % 3] == 0.0 && n[(k + 2) % 3] == 0.0)
+    }
+
+    /// The `K` of `WallLaw::touch` for these walls: their common axis, or `ANY_NORMAL`.
+    pub(super) fn common_axis(walls: &[Wall]) -> usize {
+        match walls.first().and_then(Wall::axis) {
+            Some(k) if walls.iter().all(|w| w.axis() == Some(k)) => k,
+            _ => ANY_NORMAL,
+        }
+    }
+}
+
 impl<L: ContactLaw> WallLaw<'_, L> {
     /// One particle's contacts with every wall (`slots` in wall order): their forces and torques
     /// onto `force` and `torque`, their virial onto `virial` (when asked), the deepest overlap into
-    /// `worst`.
+    /// `worst`. `K` is the walls' `common_axis`: with an axis, the products with the normal's zero
+    /// components are left out (`resolve_axis`), the same numbers up to the signs of zeros.
+    /// `SIGN` is the walls' normal component along it when known (1 or -1), 0 when read from each.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(super) fn touch(
+    pub(super) fn touch<const K: usize, const SIGN: i8>(
         &self,
         walls: &[Wall],
         slots: &mut [WallContact],
@@ -123,7 +166,12 @@ impl<L: ContactLaw> WallLaw<'_, L> {
     ) {
         let (x, r) = (body.position, body.radius);
         for (wall, slot) in walls.iter().zip(slots) {
-            let overlap = r - (x - wall.point).dot(&wall.normal);
+            debug_assert!(K == ANY_NORMAL || wall.axis() == Some(K));
+            let overlap = if K < 3 {
+                r - along::<SIGN>(wall.normal[K], x[K] - wall.point[K])
+            } else {
+                r - (x - wall.point).dot(&wall.normal)
+            };
             if overlap <= 0.0 {
                 if slot.active {
                     *slot = WallContact::default();
@@ -131,33 +179,73 @@ impl<L: ContactLaw> WallLaw<'_, L> {
                 continue;
             }
             let lever = wall.normal * -r;
+            let (rel_velocity, drift_velocity) = if K < 3 {
+                // spin × lever for a lever along e_K: the terms with its zero components dropped.
+                let (a, b) = ((K + 1) % 3, (K + 2) % 3);
+                let l = lever[K];
+                let at = |v: &Vector3<f64>, spin: &Vector3<f64>| {
+                    let mut u = *v - wall.velocity;
+                    u[a] = v[a] + spin[b] * l - wall.velocity[a];
+                    u[b] = v[b] + -(spin[a] * l) - wall.velocity[b];
+                    u
+                };
+                (
+                    at(&body.velocity, &body.spin),
+                    at(&body.drift_velocity, &body.drift_spin),
+                )
+            } else {
+                (
+                    body.velocity + body.spin.cross(&lever) - wall.velocity,
+                    body.drift_velocity + body.drift_spin.cross(&lever) - wall.velocity,
+                )
+            };
             let geo = ContactGeometry {
                 overlap,
                 normal: wall.normal,
-                rel_velocity: body.velocity + body.spin.cross(&lever) - wall.velocity,
-                drift_velocity: body.drift_velocity + body.drift_spin.cross(&lever) - wall.velocity,
+                rel_velocity,
+                drift_velocity,
                 eff_radius: r,
                 eff_mass: body.mass,
             };
+            let history = &mut slot.history;
             let contact = match self.friction {
-                Some(friction) => resolve(
-                    &WithFriction {
+                Some(friction) => {
+                    let law = WithFriction {
                         law: self.law,
                         friction,
-                    },
-                    &geo,
-                    &mut slot.history,
-                    self.dt,
-                ),
-                None => resolve(self.law, &geo, &mut slot.history, self.dt),
+                    };
+                    if K < 3 {
+                        resolve_axis::<_, K>(&law, &geo, history, self.dt)
+                    } else {
+                        resolve(&law, &geo, history, self.dt)
+                    }
+                }
+                None if K < 3 => resolve_axis::<_, K>(self.law, &geo, history, self.dt),
+                None => resolve(self.law, &geo, history, self.dt),
             };
             slot.active = true;
             slot.force = contact;
             slot.overlap = overlap;
-            let total = contact.total(&wall.normal);
+            let total = if K < 3 {
+                let mut total = contact.tangential;
+                total[K] = along::<SIGN>(wall.normal[K], contact.normal);
+                total
+            } else {
+                contact.total(&wall.normal)
+            };
             *force += total;
             if !self.blocked {
-                *torque += lever.cross(&contact.tangential);
+                *torque += if K < 3 {
+                    // lever × t for a lever along e_K.
+                    let (a, b) = ((K + 1) % 3, (K + 2) % 3);
+                    let (l, t) = (lever[K], &contact.tangential);
+                    let mut turn = Vector3::zeros();
+                    turn[b] = l * t[a];
+                    turn[a] = -(l * t[b]);
+                    turn
+                } else {
+                    lever.cross(&contact.tangential)
+                };
             }
             if let Some(v) = virial.as_deref_mut() {
                 add_wall_virial(v, &total, wall, r);
@@ -174,4 +262,110 @@ impl<L: ContactLaw> WallLaw<'_, L> {
 #[inline(always)]
 pub(super) fn add_wall_virial(virial: &mut Matrix3<f64>, total: &Vector3<f64>, wall: &Wall, r: f64) {
     *virial += total * (wall.normal * r).transpose();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::HertzMindlin;
+
+    /// Uniform in [lo, hi) from a 64-bit LCG.
+    fn uniform(seed: &mut u64, lo: f64, hi: f64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((*seed >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    fn random_vector(seed: &mut u64, scale: f64) -> Vector3<f64> {
+        Vector3::from_fn(|_, _| uniform(seed, -scale, scale))
+    }
+
+    /// A wall contact, force, torque, virial and deepest overlap.
+    type State = (
+        WallContact,
+        Vector3<f64>,
+        Vector3<f64>,
+        Matrix3<f64>,
+        (f64, usize),
+    );
+
+    /// Runs a body against one wall of normal ±e_k for many steps through `touch::<K>` and through
+    /// the general `touch`, and returns the state of both as printed (`Debug` prints each f64 to
+    /// the bit, signs of zeros included).
+    fn both_ways<const K: usize>(sign: f64, law: &HertzMindlin, friction: Option<f64>) -> [String; 2] {
+        let mut normal = Vector3::zeros();
+        normal[K] = sign;
+        let mut seed = 7 + K as u64;
+        let wall = Wall {
+            point: random_vector(&mut seed, 1e-3),
+            normal,
+            velocity: random_vector(&mut seed, 0.05),
+        };
+        let on = WallLaw {
+            law,
+            friction,
+            blocked: false,
+            dt: 1e-7,
+        };
+        let (r, mass) = (1e-3, 1e-5);
+        let mut states: [State; 2] = Default::default();
+        let (mut touched, mut slid) = (0, 0);
+        for step in 0..4000 {
+            // An overlap from a tenth of a micrometre apart to 2 µm in; slip speeds that make some
+            // steps slide.
+            let overlap = uniform(&mut seed, -1e-7, 2e-6);
+            let position = wall.point + wall.normal * (r - overlap) + {
+                let mut along = random_vector(&mut seed, 1e-3);
+                along[K] = 0.0;
+                along
+            };
+            let slip = if step % 3 == 0 { 5.0 } else { 0.01 };
+            let body = Body {
+                index: 0,
+                position,
+                radius: r,
+                velocity: random_vector(&mut seed, slip),
+                spin: random_vector(&mut seed, slip / r),
+                drift_velocity: random_vector(&mut seed, slip),
+                drift_spin: random_vector(&mut seed, slip / r),
+                mass,
+            };
+            for (way, state) in states.iter_mut().enumerate() {
+                let (slot, force, torque, virial, worst) = state;
+                let slots = std::slice::from_mut(slot);
+                let virial = Some(virial);
+                if way == 0 {
+                    on.touch::<K, 0>(&[wall], slots, &body, force, torque, virial, worst);
+                } else {
+                    on.touch::<ANY_NORMAL, 0>(&[wall], slots, &body, force, torque, virial, worst);
+                }
+            }
+            touched += usize::from(states[0].0.active);
+            slid += usize::from(states[0].0.force.sliding);
+        }
+        assert!(touched > 2000 && slid > 100 && slid < touched, "{touched} {slid}");
+        states.map(|s| format!("{s:?}"))
+    }
+
+    #[test]
+    fn an_axis_wall_gives_the_bits_of_the_general_contact() {
+        for law in [
+            HertzMindlin::new(3e10, 1.2e10, -0.6, 0.4),
+            HertzMindlin::new(3e10, 1.2e10, 0.0, 0.4),
+        ] {
+            for friction in [None, Some(0.1)] {
+                for sign in [1.0, -1.0] {
+                    let cases = [
+                        both_ways::<0>(sign, &law, friction),
+                        both_ways::<1>(sign, &law, friction),
+                        both_ways::<2>(sign, &law, friction),
+                    ];
+                    for (k, [axis, general]) in cases.iter().enumerate() {
+                        assert_eq!(axis, general, "axis {k}, sign {sign}, {law:?}, {friction:?}");
+                    }
+                }
+            }
+        }
+    }
 }
