@@ -53,13 +53,34 @@ pub fn syntax_field(text: &str, e: &toml::de::Error) -> String {
         .rev()
         .map(str::trim)
         .find(|l| l.starts_with('[') && l.contains(']'))
-        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+        .map(table_name);
     match (table, line_key(text, e)) {
         (Some(t), Some(k)) => format!("{}.{}", clip(&t), k),
         (None, Some(k)) => k,
         (Some(t), None) => clip(&t),
         (None, None) => "toml".into(),
     }
+}
+
+/// The name in a `[table]` or `[[array]]` header line, without a comment after it.
+fn table_name(header: &str) -> String {
+    let inside = header.trim_start_matches('[');
+    inside.split(']').next().unwrap_or_default().trim().to_string()
+}
+
+/// The name on a file's top-level `kind = "..."` line, read without the TOML parser (for files it
+/// refuses).
+pub fn kind_line(text: &str) -> Option<String> {
+    text.lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with('['))
+        .filter_map(|l| l.split_once('='))
+        .find(|(key, _)| key.trim() == "kind")
+        .and_then(|(_, value)| {
+            let value = value.trim();
+            let quote = value.chars().next().filter(|c| *c == '"' || *c == '\'')?;
+            value[1..].split(quote).next().map(str::to_string)
+        })
 }
 
 /// The key of the `key = value` line an error points at.

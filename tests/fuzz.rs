@@ -315,3 +315,50 @@ fn mutated_case_files_are_refused_or_bounded() {
         assert_eq!(std::fs::read(out.join("results.json")).unwrap(), before);
     }
 }
+
+/// A number too large for TOML's integers is refused by the TOML parser, before the file's kind
+/// reads it: the message still names the field and what it allows.
+#[test]
+fn an_integer_too_large_for_toml_names_what_the_field_allows() {
+    let dir = tempfile::tempdir().unwrap();
+    for file in std::fs::read_dir("cases").unwrap().map(|e| e.unwrap().path()) {
+        if file.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&file).unwrap();
+        // The first `key = <float>` of a table.
+        let mut table = String::new();
+        let (line, key) = text
+            .lines()
+            .enumerate()
+            .find_map(|(i, l)| {
+                if let Some(header) = l.strip_prefix('[') {
+                    table = header.split(']').next().unwrap().trim().to_string();
+                }
+                let (key, value) = l.split_once(" = ")?;
+                let number = value.split('#').next()?.trim();
+                (!table.is_empty() && number.contains('.') && number.parse::<f64>().is_ok())
+                    .then(|| (i, format!("{table}.{}", key.trim())))
+            })
+            .unwrap_or_else(|| panic!("{}: no number in a table", file.display()));
+        let mutant: Vec<String> = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| {
+                if i == line {
+                    format!("{} = 99999999999999999999999", l.split_once(" = ").unwrap().0)
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect();
+        let path = dir.path().join(file.file_name().unwrap());
+        std::fs::write(&path, mutant.join("\n")).unwrap();
+        let Err(e) = cases::load(&path) else {
+            panic!("{}: accepted", path.display())
+        };
+        let message = e.to_string();
+        assert_eq!(e.field, key, "{message}");
+        assert!(message.contains("(allowed: "), "{message}");
+    }
+}

@@ -72,6 +72,11 @@ pub trait CaseKind: Send + Sync {
     fn name(&self) -> &'static str;
     /// Reads and validates the text of a case file of this kind (`path` names it in errors).
     fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError>;
+    /// What a dotted field of this kind allows, for errors found before `parse` (a file that is
+    /// not valid TOML, such as a number too large for its type).
+    fn allowed(&self, _field: &str) -> Option<String> {
+        None
+    }
 }
 
 /// What every case type has without writing it: a boxed copy and its concrete type.
@@ -202,7 +207,10 @@ impl Registry {
     pub fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError> {
         let value: toml::Table = toml::from_str(text).map_err(|e| {
             let field = crate::spec::syntax_field(text, &e);
-            crate::spec::toml_error(path, text, &e, &field, None)
+            let allowed = crate::spec::kind_line(text)
+                .and_then(|name| self.find(&name))
+                .and_then(|kind| kind.allowed(&field));
+            crate::spec::toml_error(path, text, &e, &field, allowed)
         })?;
         let kind = match value.get("kind") {
             Some(toml::Value::String(k)) => k.clone(),

@@ -52,6 +52,10 @@ impl CaseKind for Kind {
         "fcc-triaxial"
     }
 
+    fn allowed(&self, field: &str) -> Option<String> {
+        allowed(field)
+    }
+
     fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError> {
         let raw: RawFccSpec = crate::spec::typed(path, text, allowed)?;
         Ok(Box::new(FccSpec::from_raw(path, raw)?))

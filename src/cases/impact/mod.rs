@@ -44,6 +44,10 @@ impl CaseKind for Kind {
         "impact"
     }
 
+    fn allowed(&self, field: &str) -> Option<String> {
+        allowed(field)
+    }
+
     fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError> {
         let raw: RawImpactSpec = crate::spec::typed(path, text, allowed)?;
         Ok(Box::new(ImpactSpec::from_raw(path, raw)?))

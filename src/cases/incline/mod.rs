@@ -56,6 +56,10 @@ impl CaseKind for Kind {
         "incline"
     }
 
+    fn allowed(&self, field: &str) -> Option<String> {
+        allowed(field)
+    }
+
     fn parse(&self, path: &Path, text: &str) -> Result<Box<dyn Case>, SpecError> {
         let raw: RawInclineSpec = crate::spec::typed(path, text, allowed)?;
         Ok(Box::new(InclineSpec::from_raw(path, raw)?))
