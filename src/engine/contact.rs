@@ -278,6 +278,21 @@ pub fn resolve<L: ContactLaw>(
     }
 }
 
+/// `resolve_axis` for a normal along axis `K` < 3, `resolve` for any other (`K` = 3).
+#[inline(always)]
+pub fn resolve_along<L: ContactLaw, const K: usize>(
+    law: &L,
+    geo: &ContactGeometry,
+    history: &mut Vector3<f64>,
+    dt: f64,
+) -> ContactForce {
+    if K < 3 {
+        resolve_axis::<L, K>(law, geo, history, dt)
+    } else {
+        resolve(law, geo, history, dt)
+    }
+}
+
 /// `resolve` for a contact whose normal is ±e_`K` (every wall of the cases is such a plane): the
 /// products with the normal's zero components left out. Such a normal never turns, so the history
 /// stays in the tangent plane (its `K` component is 0) and needs no turning: the turning factor of

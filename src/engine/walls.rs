@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::contact::{resolve, resolve_axis, ContactForce, ContactGeometry, ContactLaw, WithFriction};
+use super::contact::{resolve_along, ContactForce, ContactGeometry, ContactLaw, WithFriction};
 use super::world::World;
 
 /// An infinite plane; particles stay on the side its normal points to.
@@ -214,14 +214,9 @@ impl<L: ContactLaw> WallLaw<'_, L> {
                         law: self.law,
                         friction,
                     };
-                    if K < 3 {
-                        resolve_axis::<_, K>(&law, &geo, history, self.dt)
-                    } else {
-                        resolve(&law, &geo, history, self.dt)
-                    }
+                    resolve_along::<_, K>(&law, &geo, history, self.dt)
                 }
-                None if K < 3 => resolve_axis::<_, K>(self.law, &geo, history, self.dt),
-                None => resolve(self.law, &geo, history, self.dt),
+                None => resolve_along::<_, K>(self.law, &geo, history, self.dt),
             };
             slot.active = true;
             slot.force = contact;
