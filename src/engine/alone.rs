@@ -42,8 +42,8 @@ impl<L: ContactLaw> World<L> {
         self.alone_steps_plain(count)
     }
 
-    /// One loop per wall count and rotation: what is fixed for the run is decided here, so the
-    /// loop's body holds only the step.
+    /// One loop per wall count, rotation, wall axis and viscosity: what is fixed for the run is
+    /// decided here, so the loop's body holds only the step.
     #[inline(always)]
     fn alone_steps_plain(&mut self, count: u64) {
         // The incline's plane is y = 0 and the impact's wall z = 0: those two get loops of their

@@ -278,6 +278,12 @@ pub fn resolve<L: ContactLaw>(
     }
 }
 
+/// The two axes after `k` in cyclic order: e_a × e_b = e_k.
+#[inline(always)]
+pub(super) const fn tangent_axes(k: usize) -> (usize, usize) {
+    ((k + 1) % 3, (k + 2) % 3)
+}
+
 /// `resolve_axis` for a normal along axis `K` < 3, `resolve` for any other (`K` = 3).
 #[inline(always)]
 pub fn resolve_along<L: ContactLaw, const K: usize>(
@@ -311,7 +317,7 @@ pub fn resolve_axis<L: ContactLaw, const K: usize>(
     );
     // The tangential axes, and the same axes in increasing order: the sums of squares of
     // `resolve` add the components from the last one.
-    let (a, b) = ((K + 1) % 3, (K + 2) % 3);
+    let (a, b) = tangent_axes(K);
     let (lo, hi) = (a.min(b), a.max(b));
     let sign = geo.normal[K];
     let (v, d) = (&geo.rel_velocity, &geo.drift_velocity);

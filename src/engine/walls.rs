@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::contact::{resolve_along, ContactForce, ContactGeometry, ContactLaw, WithFriction};
+use super::contact::{resolve_along, tangent_axes, ContactForce, ContactGeometry, ContactLaw, WithFriction};
 use super::world::World;
 
 /// An infinite plane; particles stay on the side its normal points to.
@@ -134,7 +134,10 @@ impl Wall {
     /// `k` when the normal is ±e_k exactly.
     pub(super) fn axis(&self) -> Option<usize> {
         let n = &self.normal;
-        (0..3).find(|&k| n[k].abs() == 1.0 && n[(k + 1) % 3] == 0.0 && n[(k + 2) % 3] == 0.0)
+        (0..3).find(|&k| {
+            let (a, b) = tangent_axes(k);
+            n[k].abs() == 1.0 && n[a] == 0.0 && n[b] == 0.0
+        })
     }
 
     /// The `K` of `WallLaw::touch` for these walls: their common axis, or `ANY_NORMAL`.
@@ -181,7 +184,7 @@ impl<L: ContactLaw> WallLaw<'_, L> {
             let lever = wall.normal * -r;
             let (rel_velocity, drift_velocity) = if K < 3 {
                 // spin × lever for a lever along e_K: the terms with its zero components dropped.
-                let (a, b) = ((K + 1) % 3, (K + 2) % 3);
+                let (a, b) = tangent_axes(K);
                 let l = lever[K];
                 let at = |v: &Vector3<f64>, spin: &Vector3<f64>| {
                     let mut u = *v - wall.velocity;
@@ -232,7 +235,7 @@ impl<L: ContactLaw> WallLaw<'_, L> {
             if !self.blocked {
                 *torque += if K < 3 {
                     // lever × t for a lever along e_K.
-                    let (a, b) = ((K + 1) % 3, (K + 2) % 3);
+                    let (a, b) = tangent_axes(K);
                     let (l, t) = (lever[K], &contact.tangential);
                     let mut turn = Vector3::zeros();
                     turn[b] = l * t[a];
