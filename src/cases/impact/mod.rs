@@ -981,8 +981,9 @@ impl ImpactSpec {
                     return Err(v.err(
                         "numerics.contact_steps",
                         format!(
-                            "{}: a rolling run takes {} of them per normal period at rest, a step of {} s, above its {} limit {} s at the resting overlap (allowed ≥ {needed}, or leave out [rolling])",
+                            "{}: a rolling run steps its normal period at rest {} times ({} × contact_steps), a step of {} s, above its {} limit {} s at the resting overlap (allowed ≥ {needed}, or leave out [rolling])",
                             run.label(),
+                            crate::spec::short(spec.contact_steps * ROLLING_STEP_FRACTION),
                             ROLLING_STEP_FRACTION,
                             crate::spec::short(s.dt),
                             limit.mode,
