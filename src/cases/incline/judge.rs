@@ -1,7 +1,7 @@
 //! Judging an incline outcome against the rigid-body solution, from its series and scalars alone.
 
 use super::*;
-use crate::report::format::{sci, sig};
+use crate::report::format::{percent, sci, sig};
 
 /// The parameters and numerics the report states, with units in the names' documentation.
 pub fn parameters(spec: &InclineSpec) -> Params {
@@ -365,12 +365,13 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
         }
     }
     if let Some(found) = outcome.scalar("transition_friction_deg") {
+        let limit = limiting_friction_angle(spec.shape, spec.angle()).to_degrees();
         let check = Check::compare(
             "transition_friction_deg",
             "deg",
             Params::new(),
             found.value,
-            limiting_friction_angle(spec.shape, spec.angle()).to_degrees(),
+            limit,
             Tolerance::absolute(tol.transition_friction_deg),
             tol.stated(
                 "transition_friction_deg",
@@ -381,6 +382,7 @@ pub fn judge(spec: &InclineSpec, outcome: &Outcome) -> Result<Vec<Check>, String
         // A search that never saw both regimes has no value to compare: it says so and fails.
         checks.push(match found.detail.get("finding") {
             Some(finding) => check.with_detail(json!({"finding": finding})),
+            None if !check.passed => noted(check, late_sticking_note(&found.detail, limit)),
             None => check,
         });
     }
@@ -411,10 +413,54 @@ fn lag_admitted(lag: f64, total: f64) -> String {
     )
 }
 
+/// Why a search can find the transition above φ_L: runs between the two that slid to the end with
+/// almost no slip left. A release's start-up slip is used up at a rate ∝ μN − F_need, which
+/// vanishes at φ_L, so a run of finite length sticks only some way above it. `None` when no run
+/// above φ_L slid.
+fn late_sticking_note(detail: &Value, limit: f64) -> Option<Value> {
+    let evaluations = detail.get("evaluations")?.as_array()?;
+    let slid_above = evaluations.iter().filter_map(|e| {
+        let phi = e.get("friction_deg")?.as_f64()?;
+        let ratio = e.get("slip_ratio")?.as_f64()?;
+        (e.get("regime")?.as_str()? == "sliding" && phi > limit).then_some((phi, ratio))
+    });
+    let (phi, ratio) = slid_above.min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+    Some(json!({"note": format!(
+        "runs above φ_L = {}° slid to the end (no sticking sample in the last {} of the run), at \
+         {}° with a slip ratio of {} there: the release's start-up slip is used up at a rate \
+         ∝ μN − F_need, which vanishes at φ_L, so a run of this length sticks only some way above \
+         it, and the rigid φ_L is the limit of a long run",
+        sig(limit, 5),
+        percent(REGIME_WINDOW),
+        sig(phi, 5),
+        sci(ratio)
+    )}))
+}
+
 /// The check with `detail`, where there is one.
 fn noted(check: Check, detail: Option<Value>) -> Check {
     match detail {
         Some(d) => check.with_detail(d),
         None => check,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_late_transition_is_noted_with_the_run_that_slid_closest_to_rolling() {
+        let detail = json!({"evaluations": [
+            {"friction_deg": 15.0, "regime": "sliding", "slip_ratio": 0.2},
+            {"friction_deg": 16.1, "regime": "sliding", "slip_ratio": 0.009},
+            {"friction_deg": 16.2, "regime": "sliding", "slip_ratio": -2e-5},
+            {"friction_deg": 16.3, "regime": "rolling", "slip_ratio": 1e-6},
+        ]});
+        let note = late_sticking_note(&detail, 15.945).expect("runs above φ_L slid");
+        let text = note["note"].as_str().unwrap();
+        assert!(text.contains("at 16.2° with a slip ratio of -2e-5"), "{text}");
+        // Nothing slid above φ_L: the search's miss has another cause, and no note claims this one.
+        assert!(late_sticking_note(&detail, 16.25).is_none());
     }
 }
