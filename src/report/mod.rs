@@ -175,9 +175,9 @@ pub fn verdict(check: &Check, meaning: &str) -> String {
             .and_then(|d| d.get(key))
             .and_then(|n| n.as_str())
     };
-    let measure = match check.tolerance_kind {
-        crate::check::ToleranceKind::Relative => "relative error",
-        crate::check::ToleranceKind::Absolute => "error",
+    let (article, measure) = match check.tolerance_kind {
+        crate::check::ToleranceKind::Relative => ("a", "relative error"),
+        crate::check::ToleranceKind::Absolute => ("an", "absolute error"),
     };
     let ratio = check.error() / check.tolerance;
     if check.passed {
@@ -197,7 +197,7 @@ pub fn verdict(check: &Check, meaning: &str) -> String {
         format!("Fails: {meaning} came out non-finite.")
     } else {
         format!(
-            "Fails: {meaning} is off by a {measure} of {}, {}× the tolerance {}; {}.",
+            "Fails: {meaning} is off by {article} {measure} of {}, {}× the tolerance {}; {}.",
             sci(check.error()),
             sig(ratio, 3),
             sci(check.tolerance),
