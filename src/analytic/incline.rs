@@ -98,12 +98,12 @@ impl Incline {
         self.mass * self.gravity * self.angle.cos()
     }
 
-    /// Friction force (N), acting up the slope: eq. (2.3) when sliding, m g sin β k/(1+k) when rolling.
     /// The Coulomb cap μ N (N).
     pub fn coulomb_cap(&self) -> f64 {
         self.normal_force() * self.friction_angle.tan()
     }
 
+    /// Friction force (N), acting up the slope: eq. (2.3) when sliding, m g sin β k/(1+k) when rolling.
     pub fn friction_force(&self) -> f64 {
         let k = self.shape.inertia_factor();
         match self.regime() {
