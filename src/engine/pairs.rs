@@ -1,8 +1,8 @@
 //! The pair loop: the forces of every listed pair, `W` pairs at a time. Each step of the contact
 //! computation is a loop over the lanes without branches, which the compiler turns into vector
 //! instructions; on x86-64 the loop is compiled again for AVX2 and for AVX-512 and the widest the
-//! CPU has is picked at run time (on Zen 4 the AVX-512 build is twice the AVX2 one: eight lanes in one register). The AVX-512
-//! build fills its lanes with whole-record loads and an in-register transpose. Lanes never mix, the
+//! CPU has is picked at run time (on Zen 4 the AVX-512 build is twice the AVX2 one: eight lanes in
+//! one register). Both fill their lanes with whole-record loads and in-register transposes. Lanes never mix, the
 //! products that are summed are fused multiply-adds written out (`mad`, rounded once everywhere) and
 //! the compiler never contracts or reorders anything else, so every version gives the same bits,
 //! and so does the one-contact `resolve` the walls use (a test compares the builds bit for bit).
@@ -134,7 +134,7 @@ macro_rules! chunk_for {
 
 // SAFETY: the function the token goes to only runs on a CPU with AVX-512F.
 chunk_for!(chunk_avx512, "avx512f", unsafe { Avx512::new() });
-chunk_for!(chunk_avx2, "avx2,fma", Scalar);
+chunk_for!(chunk_avx2, "avx2,fma", unsafe { Avx2::new() });
 
 /// Lane-wise sums of a chunk, reduced lane by lane at its end.
 struct Sums {
@@ -535,6 +535,160 @@ impl Loader for Avx512 {
         let mask = kept.iter().rev().fold(0u8, |m, &k| (m << 1) | u8::from(k));
         // SAFETY: as above.
         unsafe { avx512::interleave3(lanes, mask, history.as_mut_ptr().cast()) };
+    }
+}
+
+/// Lanes filled as `Avx512` fills them, in four-lane groups: two 32-byte loads per record and
+/// 4 × 4 transposes, instead of 64 scalar loads and inserts per side. The histories stay scalar.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub struct Avx2(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2 {
+    /// # Safety
+    /// Only on a CPU with AVX2.
+    unsafe fn new() -> Avx2 {
+        Avx2(())
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Loader for Avx2 {
+    #[inline(always)]
+    unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
+        let mut out = [[[0.0; W]; 8]; 2];
+        for side in 0..2 {
+            // SAFETY: the caller keeps the indices in bounds.
+            let records: [&PointState; W] =
+                std::array::from_fn(|l| unsafe { states.get_unchecked(index[l][side]) });
+            // SAFETY: an `Avx2` exists only on a CPU with AVX2; the records are whole
+            // `PointState`s of eight f64.
+            unsafe { avx2::transpose(&records, &mut out[side]) };
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn history(self, history: &[Vector3<f64>]) -> [[f64; W]; 3] {
+        if history.len() < W {
+            return Scalar.history(history);
+        }
+        let mut out = [[0.0; W]; 3];
+        // SAFETY: as above; `history` holds at least W three-component vectors.
+        unsafe { avx2::deinterleave3(history.as_ptr().cast(), &mut out) };
+        out
+    }
+
+    #[inline(always)]
+    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[bool; W], history: &mut [Vector3<f64>]) {
+        if history.len() < W {
+            return Scalar.store_history(lanes, kept, history);
+        }
+        // SAFETY: as above.
+        unsafe { avx2::interleave3(lanes, kept, history.as_mut_ptr().cast()) };
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{PointState, W};
+    use std::arch::x86_64::*;
+
+    /// `out[f][l]` = field f of record l.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub unsafe fn transpose(records: &[&PointState; W], out: &mut [[f64; W]; 8]) {
+        for group in 0..W / 4 {
+            for half in 0..2 {
+                let r: [__m256d; 4] = std::array::from_fn(|l| unsafe {
+                    _mm256_loadu_pd(
+                        (records[4 * group + l] as *const PointState)
+                            .cast::<f64>()
+                            .add(4 * half),
+                    )
+                });
+                let t = [
+                    _mm256_unpacklo_pd(r[0], r[1]),
+                    _mm256_unpackhi_pd(r[0], r[1]),
+                    _mm256_unpacklo_pd(r[2], r[3]),
+                    _mm256_unpackhi_pd(r[2], r[3]),
+                ];
+                let field = [
+                    _mm256_permute2f128_pd::<0x20>(t[0], t[2]),
+                    _mm256_permute2f128_pd::<0x20>(t[1], t[3]),
+                    _mm256_permute2f128_pd::<0x31>(t[0], t[2]),
+                    _mm256_permute2f128_pd::<0x31>(t[1], t[3]),
+                ];
+                for f in 0..4 {
+                    unsafe {
+                        _mm256_storeu_pd(out[4 * half + f][4 * group..].as_mut_ptr(), opaque(field[f]))
+                    };
+                }
+            }
+        }
+    }
+
+    /// Eight packed 3-vectors (24 values from `from`) into three lane arrays, four at a time:
+    /// a = x0 y0 z0 x1, b = y1 z1 x2 y2, c = z2 x3 y3 z3.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub unsafe fn deinterleave3(from: *const f64, out: &mut [[f64; W]; 3]) {
+        for group in 0..W / 4 {
+            let at = unsafe { from.add(12 * group) };
+            let (a, b, c) = unsafe {
+                (
+                    _mm256_loadu_pd(at),
+                    _mm256_loadu_pd(at.add(4)),
+                    _mm256_loadu_pd(at.add(8)),
+                )
+            };
+            // x0 y0 | y3 z3 and z0 x1 | z2 x3.
+            let outer = _mm256_permute2f128_pd::<0x30>(a, c);
+            let inner = _mm256_permute2f128_pd::<0x21>(a, c);
+            let x = _mm256_blend_pd::<0b0100>(_mm256_blend_pd::<0b1010>(outer, inner), b);
+            let y = _mm256_permute_pd::<0b0101>(_mm256_blend_pd::<0b1001>(outer, b));
+            let z = _mm256_blend_pd::<0b1000>(_mm256_blend_pd::<0b0010>(inner, b), outer);
+            for (k, v) in [x, y, z].into_iter().enumerate() {
+                unsafe { _mm256_storeu_pd(out[k][4 * group..].as_mut_ptr(), opaque(v)) };
+            }
+        }
+    }
+
+    /// The reverse of `deinterleave3`, with zeros in the lanes not `kept`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub unsafe fn interleave3(lanes: &[[f64; W]; 3], kept: &[bool; W], to: *mut f64) {
+        for group in 0..W / 4 {
+            let k = |l: usize| -i64::from(kept[4 * group + l]);
+            let mask = _mm256_castsi256_pd(_mm256_set_epi64x(k(3), k(2), k(1), k(0)));
+            let [x, y, z] = [0, 1, 2]
+                .map(|c| _mm256_and_pd(mask, unsafe { _mm256_loadu_pd(lanes[c][4 * group..].as_ptr()) }));
+            // y1 y0 | y3 y2
+            let swapped = _mm256_permute_pd::<0b0101>(y);
+            let outer = _mm256_blend_pd::<0b1000>(_mm256_blend_pd::<0b0110>(x, swapped), z);
+            let inner = _mm256_blend_pd::<0b1010>(z, x);
+            let b = _mm256_blend_pd::<0b0100>(_mm256_blend_pd::<0b0010>(swapped, z), x);
+            let a = _mm256_permute2f128_pd::<0x20>(outer, inner);
+            let c = _mm256_permute2f128_pd::<0x31>(inner, outer);
+            let at = unsafe { to.add(12 * group) };
+            unsafe {
+                _mm256_storeu_pd(at, a);
+                _mm256_storeu_pd(at.add(4), b);
+                _mm256_storeu_pd(at.add(8), c);
+            }
+        }
+    }
+
+    /// The value, unseen by the optimiser (see `avx512::opaque`).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn opaque(mut v: __m256d) -> __m256d {
+        // SAFETY: an empty instruction sequence; the register comes back unchanged.
+        unsafe {
+            std::arch::asm!("/* {0} */", inout(ymm_reg) v, options(pure, nomem, nostack, preserves_flags))
+        };
+        v
     }
 }
 
