@@ -14,13 +14,15 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::cell::Cell;
 use super::contact::{mad, resolve_lanes, ContactLaw, Lanes};
+use super::health::MAX_OVERLAP_RATIO;
 use super::particles::{PairOut, PointState};
 
 /// Pairs per block.
 pub const W: usize = 8;
 
 /// What one chunk of pairs adds up: virial (its off-diagonal terms only with diagnostics), affine
-/// stiffness and damping, worst overlap (ratio, particle).
+/// stiffness and damping, worst overlap (ratio to the smaller radius, and a particle of that
+/// pair: see `Inputs::common_radius` for when it is named).
 pub type ChunkSums = (Matrix3<f64>, [Matrix3<f64>; 2], (f64, usize));
 
 /// The periodic frame as the pair loop reads it: a non-periodic axis (or no cell) has infinite
@@ -58,6 +60,12 @@ pub struct Inputs<'a, L> {
     pub frame: Frame,
     pub states: &'a [PointState],
     pub spins: &'a [Vector3<f64>],
+    /// The radius of every particle when they all have one: the worst overlap ratio is then the
+    /// deepest overlap over it, a running maximum per lane (a tenth of the pair loop's time
+    /// went to comparing ratios and keeping each lane's pair). The pair is named again only
+    /// for a chunk past `MAX_OVERLAP_RATIO` (the one reader of the particle, `check_health`);
+    /// other chunks give their first particle.
+    pub common_radius: Option<f64>,
     pub dt: f64,
 }
 
@@ -148,6 +156,8 @@ struct Sums {
     /// The pair (index in the chunk) of each lane's worst overlap: a lane counter, where the
     /// particle index would be a gather.
     worst_pair: [usize; W],
+    /// Each lane's deepest overlap, with a common radius (instead of the three above).
+    deepest: [f64; W],
 }
 
 #[inline(always)]
@@ -171,6 +181,7 @@ where
         worst: [0.0; W],
         worst_radius: [1.0; W],
         worst_pair: [0; W],
+        deepest: [0.0; W],
     };
     // One bounds check for the chunk: the loaders then read the records unchecked.
     let highest = pairs.iter().fold(0u32, |m, &[i, j]| m.max(i).max(j));
@@ -203,10 +214,25 @@ where
                 }
             }
         }
-        let ratio = sums.worst[l] / sums.worst_radius[l];
-        if ratio > worst.0 {
-            worst = (ratio, pairs[sums.worst_pair[l]][0] as usize);
+        if inputs.common_radius.is_none() {
+            let ratio = sums.worst[l] / sums.worst_radius[l];
+            if ratio > worst.0 {
+                worst = (ratio, pairs[sums.worst_pair[l]][0] as usize);
+            }
         }
+    }
+    if let Some(radius) = inputs.common_radius {
+        let deepest = sums
+            .deepest
+            .iter()
+            .fold(0.0f64, |m, &d| if d > m { d } else { m });
+        let ratio = deepest / radius;
+        let particle = if ratio > MAX_OVERLAP_RATIO {
+            deepest_pair(inputs, pairs, deepest)
+        } else {
+            pairs.first().map_or(0, |p| p[0] as usize)
+        };
+        worst = (ratio, particle);
     }
     if STIFF {
         for &(a, b) in &SYMMETRIC[3..] {
@@ -301,6 +327,35 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         geo.eff_radius[l] = ri[l] * rj[l] * (mass_sum * inv_sums);
         geo.eff_mass[l] = mi[l] * mj[l] * (reach * inv_sums);
     }
+    // The worst overlap before the contact law, so that no geometry stays live across it (a
+    // common radius's running maximum placed after it ran 10 % slower, from spills). Each lane
+    // array is stored whole: a lane kept in place compiles to a masked store, slow on AMD.
+    if inputs.common_radius.is_some() {
+        let mut deepest = [0.0; W];
+        for l in 0..W {
+            let overlap = if touching[l] { geo.overlap[l] } else { 0.0 };
+            deepest[l] = if overlap > sums.deepest[l] {
+                overlap
+            } else {
+                sums.deepest[l]
+            };
+        }
+        sums.deepest = deepest;
+    } else {
+        // δ/r > δw/rw compared without dividing (the divider is the bottleneck).
+        let (mut worst, mut worst_radius, mut worst_pair) = ([0.0; W], [0.0; W], [0usize; W]);
+        for l in 0..W {
+            let overlap = if touching[l] { geo.overlap[l] } else { 0.0 };
+            let radius = ri[l].min(rj[l]);
+            let worse = overlap * sums.worst_radius[l] > sums.worst[l] * radius;
+            worst[l] = if worse { overlap } else { sums.worst[l] };
+            worst_radius[l] = if worse { radius } else { sums.worst_radius[l] };
+            worst_pair[l] = if worse { start + l } else { sums.worst_pair[l] };
+        }
+        sums.worst = worst;
+        sums.worst_radius = worst_radius;
+        sums.worst_pair = worst_pair;
+    }
     if !BLOCKED {
         for (l, &[i, j]) in index.iter().enumerate() {
             let n = [geo.normal[0][l], geo.normal[1][l], geo.normal[2][l]];
@@ -350,13 +405,6 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             };
             affine_sum(&mut sums.stiffness, l, &n2, dist[l], kn, kt);
         }
-        // δ/r > δw/rw compared without dividing (the divider is the bottleneck).
-        let overlap = if touching[l] { geo.overlap[l] } else { 0.0 };
-        let radius = ri[l].min(rj[l]);
-        let worse = overlap * sums.worst_radius[l] > sums.worst[l] * radius;
-        sums.worst[l] = if worse { overlap } else { sums.worst[l] };
-        sums.worst_radius[l] = if worse { radius } else { sums.worst_radius[l] };
-        sums.worst_pair[l] = if worse { start + l } else { sums.worst_pair[l] };
     }
     if STIFF && inputs.law.viscous() {
         // The dashpots' stress at a strain rate has the springs' form. Their coefficients again,
@@ -420,6 +468,37 @@ fn affine_sum(s: &mut [[f64; W]; 6], l: usize, n2: &[f64; 3], dist: f64, kn: f64
     s[3][l] = mad(cross * n2[0], n2[1], s[3][l]);
     s[4][l] = mad(cross * n2[0], n2[2], s[4][l]);
     s[5][l] = mad(cross * n2[1], n2[2], s[5][l]);
+}
+
+/// The first particle of the chunk's first pair whose overlap is `deepest`, computed as `block`
+/// computes it (the same operations, so the same bits).
+#[cold]
+fn deepest_pair<L>(inputs: &Inputs<L>, pairs: &[[u32; 2]], deepest: f64) -> usize {
+    let frame = &inputs.frame;
+    for &[i, j] in pairs {
+        let (a, b) = (&inputs.states[i as usize], &inputs.states[j as usize]);
+        let mut branch = [0.0; 3];
+        for c in 0..3 {
+            let d = a.position[c] - b.position[c];
+            branch[c] = if d > frame.half[c] {
+                d - frame.length[c]
+            } else if d < -frame.half[c] {
+                d + frame.length[c]
+            } else {
+                d
+            };
+        }
+        let reach = a.radius + b.radius;
+        let d2 = mad(
+            branch[0],
+            branch[0],
+            mad(branch[1], branch[1], branch[2] * branch[2]),
+        );
+        if d2 < reach * reach && reach - d2.sqrt() == deepest {
+            return i as usize;
+        }
+    }
+    pairs.first().map_or(0, |p| p[0] as usize)
 }
 
 /// How a block's lanes are filled from the particle records and the pair histories, and how the
@@ -823,6 +902,11 @@ mod tests {
     type Cloud = (Vec<PointState>, Vec<[u32; 2]>, Vec<Vector3<f64>>, Cell);
 
     fn cloud() -> Cloud {
+        cloud_of(None)
+    }
+
+    /// The cloud, with one radius for every sphere when given.
+    fn cloud_of(radius: Option<f64>) -> Cloud {
         let mut seed = 0x2545_f491_4f6c_dd1du64;
         let mut next = move || {
             seed ^= seed << 13;
@@ -835,7 +919,7 @@ mod tests {
         let states: Vec<PointState> = (0..300)
             .map(|_| PointState {
                 position: Vector3::new(6.0 * next(), 5.0 * next(), 7.0 * next()),
-                radius: 0.45 + 0.15 * next(),
+                radius: radius.unwrap_or(0.45 + 0.15 * next()),
                 velocity: Vector3::new(next() - 0.5, next() - 0.5, next() - 0.5),
                 mass: 1.0 + next(),
             })
@@ -874,6 +958,7 @@ mod tests {
             frame: Frame::new(Some(&cell)),
             states: &states,
             spins: &spins,
+            common_radius: None,
             dt: 1e-2,
         };
         let mut out = vec![PairOut::default(); pairs.len()];
@@ -909,6 +994,66 @@ mod tests {
             all.extend(c.iter().flatten());
         }
         all.iter().map(|v| v.to_bits()).collect()
+    }
+
+    /// With one radius for all, the worst overlap is kept as a running deepest overlap: the same
+    /// ratio, to the bit, and past the health limit the same particle, as the general comparison;
+    /// below the limit nothing is named, and nothing else changes.
+    #[test]
+    fn a_common_radius_gives_the_worst_overlap_of_the_general_path() {
+        let radius = 0.5;
+        let (states, pairs, history, cell) = cloud_of(Some(radius));
+        let spins: Vec<Vector3<f64>> = states.iter().map(|s| s.velocity * 0.3).collect();
+        let law = HertzMindlin::new(3e4, 1.2e4, -0.3, 0.4);
+        let go = |common_radius: Option<f64>, pairs: &[[u32; 2]]| {
+            let inputs = Inputs {
+                law: &law,
+                frame: Frame::new(Some(&cell)),
+                states: &states,
+                spins: &spins,
+                common_radius,
+                dt: 1e-2,
+            };
+            let mut history = history[..pairs.len()].to_vec();
+            let mut out = vec![PairOut::default(); pairs.len()];
+            let mut emitted = Vec::new();
+            let sums = run_chunk::<_, _, false, true, true>(
+                &inputs,
+                pairs,
+                &mut history,
+                &mut out,
+                emit_into(&mut emitted),
+            );
+            (sums, history, emitted)
+        };
+        let (general, common) = (go(None, &pairs), go(Some(radius), &pairs));
+        let ratio = general.0 .2 .0;
+        assert!(
+            ratio > MAX_OVERLAP_RATIO,
+            "the cloud's worst overlap ratio is {ratio}"
+        );
+        assert_eq!(
+            common.0 .2, general.0 .2,
+            "past the limit: the same ratio and particle"
+        );
+        let mut named = general.0;
+        named.2 = common.0 .2;
+        assert!(bits(&named, &general.1, &general.2) == bits(&common.0, &common.1, &common.2));
+        // Only pairs short of the limit: the same ratio; the particle is not sought.
+        let shallow: Vec<[u32; 2]> = pairs
+            .iter()
+            .zip(&general.2)
+            .filter(|(&[i, j], _)| {
+                let d = cell
+                    .branch(&states[i as usize].position, &states[j as usize].position)
+                    .norm();
+                2.0 * radius - d < 0.5 * MAX_OVERLAP_RATIO * radius
+            })
+            .map(|(p, _)| *p)
+            .collect();
+        let (general, common) = (go(None, &shallow), go(Some(radius), &shallow));
+        assert!(general.0 .2 .0 > 0.0 && general.0 .2 .0 < MAX_OVERLAP_RATIO);
+        assert_eq!(common.0 .2 .0.to_bits(), general.0 .2 .0.to_bits());
     }
 
     /// The lane loaders and the per-instruction-set builds only move data and round every

@@ -27,6 +27,8 @@ pub struct Particles {
     pub inv_inertia: Vec<f64>,
     /// The largest radius, kept as particles are added (the list's reach needs it every step).
     pub max_radius: f64,
+    /// The smallest radius, kept likewise (equal to the largest in a sample of one size).
+    pub min_radius: f64,
 }
 
 impl Particles {
@@ -36,6 +38,11 @@ impl Particles {
 
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
+    }
+
+    /// The radius of every particle, when they all have the same.
+    pub fn common_radius(&self) -> Option<f64> {
+        (!self.is_empty() && self.min_radius == self.max_radius).then_some(self.max_radius)
     }
 
     /// Adds a particle at rest; `inertia` is the (isotropic) moment of inertia.
@@ -55,6 +62,11 @@ impl Particles {
         self.spin_at_contact.push(Vector3::zeros());
         self.radius.push(radius);
         self.max_radius = self.max_radius.max(radius);
+        self.min_radius = if self.len() == 1 {
+            radius
+        } else {
+            self.min_radius.min(radius)
+        };
         self.mass.push(mass);
         self.inertia.push(inertia);
         self.inv_mass.push(1.0 / mass);

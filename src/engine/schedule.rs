@@ -169,6 +169,7 @@ impl<L: ContactLaw> World<L> {
             frame: Frame::new(self.cell.as_ref()),
             states: &p.at_contact,
             spins: &p.spin_at_contact,
+            common_radius: p.common_radius(),
             dt,
         };
         let list = &mut self.neighbors;
