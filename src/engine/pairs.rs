@@ -282,7 +282,9 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     }
     let (ri, rj, mi, mj) = (a[3], b[3], a[7], b[7]);
     let mut h = loader.history(&history[start..start + count]);
-    let mut touching = [false; W];
+    // All ones where the pair touches: a select by a mask of the lanes' own width (bools, a byte
+    // each, were packed and unpacked at every use).
+    let mut touching = [0u64; W];
     let mut dist = [0.0; W];
     let mut inv_len = [0.0; W];
     let mut geo = Lanes::<W> {
@@ -310,7 +312,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             branch[0][l],
             mad(branch[1][l], branch[1][l], branch[2][l] * branch[2][l]),
         );
-        touching[l] = d2 < reach * reach && l < count;
+        touching[l] = 0u64.wrapping_sub(u64::from(d2 < reach * reach && l < count));
         dist[l] = d2.sqrt();
         // 1/|l| as |l| / l², so the division runs beside the root instead of after it (the
         // normal heads the contact's longest chain of dependent operations); R* = ri rj / (ri + rj)
@@ -333,7 +335,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     if inputs.common_radius.is_some() {
         let mut deepest = [0.0; W];
         for l in 0..W {
-            let overlap = if touching[l] { geo.overlap[l] } else { 0.0 };
+            let overlap = masked(geo.overlap[l], touching[l]);
             deepest[l] = if overlap > sums.deepest[l] {
                 overlap
             } else {
@@ -345,7 +347,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         // δ/r > δw/rw compared without dividing (the divider is the bottleneck).
         let (mut worst, mut worst_radius, mut worst_pair) = ([0.0; W], [0.0; W], [0usize; W]);
         for l in 0..W {
-            let overlap = if touching[l] { geo.overlap[l] } else { 0.0 };
+            let overlap = masked(geo.overlap[l], touching[l]);
             let radius = ri[l].min(rj[l]);
             let worse = overlap * sums.worst_radius[l] > sums.worst[l] * radius;
             worst[l] = if worse { overlap } else { sums.worst[l] };
@@ -373,9 +375,10 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     let mut total = [[0.0; W]; 3];
     for c in 0..3 {
         for l in 0..W {
-            if touching[l] {
-                total[c][l] = mad(geo.normal[c][l], f.normal[l], f.tangential[c][l]);
-            }
+            total[c][l] = masked(
+                mad(geo.normal[c][l], f.normal[l], f.tangential[c][l]),
+                touching[l],
+            );
         }
     }
     for l in 0..W {
@@ -395,14 +398,10 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
                 geo.normal[2][l] * geo.normal[2][l] * dist[l],
             ];
             // The normal force turning and stretching with the contact: f_n/l on the cross term.
-            let (kn, kt) = if touching[l] {
-                (
-                    f.normal_stiffness[l] + f.normal[l] * inv_len[l],
-                    f.tangential_stiffness[l] * frictional,
-                )
-            } else {
-                (0.0, 0.0)
-            };
+            let (kn, kt) = (
+                masked(f.normal_stiffness[l] + f.normal[l] * inv_len[l], touching[l]),
+                masked(f.tangential_stiffness[l] * frictional, touching[l]),
+            );
             affine_sum(&mut sums.stiffness, l, &n2, dist[l], kn, kt);
         }
     }
@@ -415,11 +414,10 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             let c = inputs
                 .law
                 .coefficients(geo.overlap[l], geo.eff_radius[l], geo.eff_mass[l]);
-            let (cn, ct) = if touching[l] {
-                (c.normal_damping, c.tangential_damping)
-            } else {
-                (0.0, 0.0)
-            };
+            let (cn, ct) = (
+                masked(c.normal_damping, touching[l]),
+                masked(c.tangential_damping, touching[l]),
+            );
             affine_sum(&mut sums.damping, l, &n2, dist[l], cn, ct);
         }
     }
@@ -427,16 +425,17 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     loader.store_history(&h, &touching, &mut history[start..start + count]);
     for l in 0..count {
         let k = start + l;
+        let touches = touching[l] != 0;
         if DIAG {
             out[k] = PairOut {
-                touching: touching[l],
-                overlap: if touching[l] { geo.overlap[l] } else { 0.0 },
+                touching: touches,
+                overlap: masked(geo.overlap[l], touching[l]),
                 force: Vector3::new(total[0][l], total[1][l], total[2][l]),
-                normal_force: if touching[l] { f.normal[l] } else { 0.0 },
-                sliding: touching[l] && f.sliding[l],
+                normal_force: masked(f.normal[l], touching[l]),
+                sliding: touches && f.sliding[l],
             };
         }
-        if !touching[l] {
+        if !touches {
             emit(k, None);
             continue;
         }
@@ -455,6 +454,12 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             }),
         );
     }
+}
+
+/// `x` where `mask` is all ones, +0 where it is zero.
+#[inline(always)]
+fn masked(x: f64, mask: u64) -> f64 {
+    f64::from_bits(x.to_bits() & mask)
 }
 
 /// One contact's −l² ((k_n − k_t) n_a² n_b² + k_t δ_ab n_a²) onto lane `l` of the six symmetric
@@ -512,9 +517,10 @@ pub trait Loader: Copy {
     unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2];
     /// The histories of up to `W` pairs, component by component; lanes past them repeat the last.
     fn history(self, history: &[Vector3<f64>]) -> [[f64; W]; 3];
-    /// Stores the lanes' histories, zero for the lanes not `kept`. The choice is made here, on
-    /// values in registers: a masked store into the lanes, then a whole load, cannot forward.
-    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[bool; W], history: &mut [Vector3<f64>]);
+    /// Stores the lanes' histories, zero for the lanes whose `kept` mask is not all ones. The
+    /// choice is made here, on values in registers: a masked store into the lanes, then a whole
+    /// load, cannot forward.
+    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[u64; W], history: &mut [Vector3<f64>]);
 }
 
 /// Lanes filled one value at a time.
@@ -556,10 +562,14 @@ impl Loader for Scalar {
     }
 
     #[inline(always)]
-    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[bool; W], history: &mut [Vector3<f64>]) {
+    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[u64; W], history: &mut [Vector3<f64>]) {
         for (l, h) in history.iter_mut().enumerate() {
-            let v = Vector3::new(lanes[0][l], lanes[1][l], lanes[2][l]);
-            *h = if kept[l] { v } else { Vector3::zeros() };
+            let m = kept[l];
+            *h = Vector3::new(
+                masked(lanes[0][l], m),
+                masked(lanes[1][l], m),
+                masked(lanes[2][l], m),
+            );
         }
     }
 }
@@ -607,11 +617,11 @@ impl Loader for Avx512 {
     }
 
     #[inline(always)]
-    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[bool; W], history: &mut [Vector3<f64>]) {
+    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[u64; W], history: &mut [Vector3<f64>]) {
         if history.len() < W {
             return Scalar.store_history(lanes, kept, history);
         }
-        let mask = kept.iter().rev().fold(0u8, |m, &k| (m << 1) | u8::from(k));
+        let mask = kept.iter().rev().fold(0u8, |m, &k| (m << 1) | u8::from(k != 0));
         // SAFETY: as above.
         unsafe { avx512::interleave3(lanes, mask, history.as_mut_ptr().cast()) };
     }
@@ -660,7 +670,7 @@ impl Loader for Avx2 {
     }
 
     #[inline(always)]
-    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[bool; W], history: &mut [Vector3<f64>]) {
+    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[u64; W], history: &mut [Vector3<f64>]) {
         if history.len() < W {
             return Scalar.store_history(lanes, kept, history);
         }
@@ -737,10 +747,9 @@ mod avx2 {
     /// The reverse of `deinterleave3`, with zeros in the lanes not `kept`.
     #[target_feature(enable = "avx2")]
     #[inline]
-    pub unsafe fn interleave3(lanes: &[[f64; W]; 3], kept: &[bool; W], to: *mut f64) {
+    pub unsafe fn interleave3(lanes: &[[f64; W]; 3], kept: &[u64; W], to: *mut f64) {
         for group in 0..W / 4 {
-            let k = |l: usize| -i64::from(kept[4 * group + l]);
-            let mask = _mm256_castsi256_pd(_mm256_set_epi64x(k(3), k(2), k(1), k(0)));
+            let mask = unsafe { _mm256_loadu_pd(kept[4 * group..].as_ptr().cast()) };
             let [x, y, z] = [0, 1, 2]
                 .map(|c| _mm256_and_pd(mask, unsafe { _mm256_loadu_pd(lanes[c][4 * group..].as_ptr()) }));
             // y1 y0 | y3 y2
