@@ -66,7 +66,18 @@ pub struct Inputs<'a, L> {
     /// for a chunk past `MAX_OVERLAP_RATIO` (the one reader of the particle, `check_health`);
     /// other chunks give their first particle.
     pub common_radius: Option<f64>,
+    /// R* and m* of every pair (`effective`) when all particles have one radius and one mass:
+    /// the same bits as each pair's own, without its division.
+    pub common_effective: Option<(f64, f64)>,
     pub dt: f64,
+}
+
+/// R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj), from one division.
+#[inline(always)]
+pub fn effective(ri: f64, rj: f64, mi: f64, mj: f64) -> (f64, f64) {
+    let (reach, mass_sum) = (ri + rj, mi + mj);
+    let inv_sums = 1.0 / (reach * mass_sum);
+    (ri * rj * (mass_sum * inv_sums), mi * mj * (reach * inv_sums))
 }
 
 /// What one touching pair gives its particles: the force on i (j gets the opposite) and the
@@ -315,10 +326,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         touching[l] = 0u64.wrapping_sub(u64::from(d2 < reach * reach && l < count));
         dist[l] = d2.sqrt();
         // 1/|l| as |l| / l², so the division runs beside the root instead of after it (the
-        // normal heads the contact's longest chain of dependent operations); R* = ri rj / (ri + rj)
-        // and m* = mi mj / (mi + mj) from one division that waits on nothing.
-        let mass_sum = mi[l] + mj[l];
-        let inv_sums = 1.0 / (reach * mass_sum);
+        // normal heads the contact's longest chain of dependent operations).
         let inv_dist = dist[l] * (1.0 / d2);
         inv_len[l] = inv_dist;
         for c in 0..3 {
@@ -326,8 +334,17 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             geo.rel_velocity[c][l] = mad(frame.rate[c], branch[c][l], rel[c][l]);
         }
         geo.overlap[l] = reach - dist[l];
-        geo.eff_radius[l] = ri[l] * rj[l] * (mass_sum * inv_sums);
-        geo.eff_mass[l] = mi[l] * mj[l] * (reach * inv_sums);
+    }
+    match inputs.common_effective {
+        Some((r, m)) => {
+            geo.eff_radius = [r; W];
+            geo.eff_mass = [m; W];
+        }
+        None => {
+            for l in 0..W {
+                (geo.eff_radius[l], geo.eff_mass[l]) = effective(ri[l], rj[l], mi[l], mj[l]);
+            }
+        }
     }
     // The worst overlap before the contact law, so that no geometry stays live across it (a
     // common radius's running maximum placed after it ran 10 % slower, from spills). Each lane
@@ -914,8 +931,8 @@ mod tests {
         cloud_of(None)
     }
 
-    /// The cloud, with one radius for every sphere when given.
-    fn cloud_of(radius: Option<f64>) -> Cloud {
+    /// The cloud, with one radius and one mass for every sphere when given.
+    fn cloud_of(size: Option<(f64, f64)>) -> Cloud {
         let mut seed = 0x2545_f491_4f6c_dd1du64;
         let mut next = move || {
             seed ^= seed << 13;
@@ -928,9 +945,9 @@ mod tests {
         let states: Vec<PointState> = (0..300)
             .map(|_| PointState {
                 position: Vector3::new(6.0 * next(), 5.0 * next(), 7.0 * next()),
-                radius: radius.unwrap_or(0.45 + 0.15 * next()),
+                radius: size.map_or(0.45 + 0.15 * next(), |s| s.0),
                 velocity: Vector3::new(next() - 0.5, next() - 0.5, next() - 0.5),
-                mass: 1.0 + next(),
+                mass: size.map_or(1.0 + next(), |s| s.1),
             })
             .collect();
         let mut pairs = Vec::new();
@@ -968,6 +985,7 @@ mod tests {
             states: &states,
             spins: &spins,
             common_radius: None,
+            common_effective: None,
             dt: 1e-2,
         };
         let mut out = vec![PairOut::default(); pairs.len()];
@@ -1005,13 +1023,14 @@ mod tests {
         all.iter().map(|v| v.to_bits()).collect()
     }
 
-    /// With one radius for all, the worst overlap is kept as a running deepest overlap: the same
-    /// ratio, to the bit, and past the health limit the same particle, as the general comparison;
-    /// below the limit nothing is named, and nothing else changes.
+    /// With one radius and one mass for all, the worst overlap is kept as a running deepest
+    /// overlap and R*, m* are taken once: the same ratio, to the bit, and past the health limit
+    /// the same particle, as the general path; below the limit nothing is named, and every
+    /// force, sum and history has the general path's bits.
     #[test]
-    fn a_common_radius_gives_the_worst_overlap_of_the_general_path() {
-        let radius = 0.5;
-        let (states, pairs, history, cell) = cloud_of(Some(radius));
+    fn a_common_size_gives_the_bits_of_the_general_path() {
+        let (radius, mass) = (0.5, 1.3);
+        let (states, pairs, history, cell) = cloud_of(Some((radius, mass)));
         let spins: Vec<Vector3<f64>> = states.iter().map(|s| s.velocity * 0.3).collect();
         let law = HertzMindlin::new(3e4, 1.2e4, -0.3, 0.4);
         let go = |common_radius: Option<f64>, pairs: &[[u32; 2]]| {
@@ -1021,6 +1040,7 @@ mod tests {
                 states: &states,
                 spins: &spins,
                 common_radius,
+                common_effective: common_radius.map(|r| effective(r, r, mass, mass)),
                 dt: 1e-2,
             };
             let mut history = history[..pairs.len()].to_vec();

@@ -29,6 +29,8 @@ pub struct Particles {
     pub max_radius: f64,
     /// The smallest radius, kept likewise (equal to the largest in a sample of one size).
     pub min_radius: f64,
+    /// Whether every particle has the first one's mass.
+    pub one_mass: bool,
 }
 
 impl Particles {
@@ -43,6 +45,13 @@ impl Particles {
     /// The radius of every particle, when they all have the same.
     pub fn common_radius(&self) -> Option<f64> {
         (!self.is_empty() && self.min_radius == self.max_radius).then_some(self.max_radius)
+    }
+
+    /// The radius and mass of every particle, when they all have the same.
+    pub fn common_size(&self) -> Option<(f64, f64)> {
+        self.common_radius()
+            .filter(|_| self.one_mass)
+            .map(|r| (r, self.mass[0]))
     }
 
     /// Adds a particle at rest; `inertia` is the (isotropic) moment of inertia.
@@ -68,6 +77,7 @@ impl Particles {
             self.min_radius.min(radius)
         };
         self.mass.push(mass);
+        self.one_mass = self.mass.len() == 1 || (self.one_mass && mass == self.mass[0]);
         self.inertia.push(inertia);
         self.inv_mass.push(1.0 / mass);
         self.inv_inertia.push(1.0 / inertia);

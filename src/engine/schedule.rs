@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::contact::ContactLaw;
 use super::neighbors::NeighborList;
-use super::pairs::{run_chunk, ChunkSums, Frame, Inputs};
+use super::pairs::{effective, run_chunk, ChunkSums, Frame, Inputs};
 use super::particles::PairOut;
 use super::team::{Handoff, Par, Slots};
 use super::world::{clock, lap, World};
@@ -170,6 +170,7 @@ impl<L: ContactLaw> World<L> {
             states: &p.at_contact,
             spins: &p.spin_at_contact,
             common_radius: p.common_radius(),
+            common_effective: p.common_size().map(|(r, m)| effective(r, r, m, m)),
             dt,
         };
         let list = &mut self.neighbors;
