@@ -606,46 +606,8 @@ impl Avx512 {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-impl Loader for Avx512 {
-    #[inline(always)]
-    unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
-        let mut out = [[[0.0; W]; 8]; 2];
-        for side in 0..2 {
-            // SAFETY: the caller keeps the indices in bounds.
-            let records: [&PointState; W] =
-                std::array::from_fn(|l| unsafe { states.get_unchecked(index[l][side]) });
-            // SAFETY: an `Avx512` exists only on a CPU with AVX-512F; the records are whole
-            // `PointState`s of eight f64.
-            unsafe { avx512::transpose(&records, &mut out[side]) };
-        }
-        out
-    }
-
-    #[inline(always)]
-    fn history(self, history: &[Vector3<f64>]) -> [[f64; W]; 3] {
-        if history.len() < W {
-            return Scalar.history(history);
-        }
-        let mut out = [[0.0; W]; 3];
-        // SAFETY: as above; `history` holds at least W three-component vectors.
-        unsafe { avx512::deinterleave3(history.as_ptr().cast(), &mut out) };
-        out
-    }
-
-    #[inline(always)]
-    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[u64; W], history: &mut [Vector3<f64>]) {
-        if history.len() < W {
-            return Scalar.store_history(lanes, kept, history);
-        }
-        let mask = kept.iter().rev().fold(0u8, |m, &k| (m << 1) | u8::from(k != 0));
-        // SAFETY: as above.
-        unsafe { avx512::interleave3(lanes, mask, history.as_mut_ptr().cast()) };
-    }
-}
-
 /// Lanes filled as `Avx512` fills them, in four-lane groups: two 32-byte loads per record and
-/// 4 × 4 transposes, instead of 64 scalar loads and inserts per side. The histories stay scalar.
+/// 4 × 4 transposes, instead of 64 scalar loads and inserts per side, and the histories likewise.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 pub struct Avx2(());
@@ -659,42 +621,52 @@ impl Avx2 {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-impl Loader for Avx2 {
-    #[inline(always)]
-    unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
-        let mut out = [[[0.0; W]; 8]; 2];
-        for side in 0..2 {
-            // SAFETY: the caller keeps the indices in bounds.
-            let records: [&PointState; W] =
-                std::array::from_fn(|l| unsafe { states.get_unchecked(index[l][side]) });
-            // SAFETY: an `Avx2` exists only on a CPU with AVX2; the records are whole
-            // `PointState`s of eight f64.
-            unsafe { avx2::transpose(&records, &mut out[side]) };
-        }
-        out
-    }
+/// The `Loader` of a vector build: the records through `$module::transpose`, the histories of
+/// whole blocks through `$module::deinterleave3` and `$module::interleave3` (partial blocks as
+/// `Scalar` does).
+macro_rules! vector_loader {
+    ($loader:ident, $module:ident) => {
+        #[cfg(target_arch = "x86_64")]
+        impl Loader for $loader {
+            #[inline(always)]
+            unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
+                let mut out = [[[0.0; W]; 8]; 2];
+                for side in 0..2 {
+                    // SAFETY: the caller keeps the indices in bounds.
+                    let records: [&PointState; W] =
+                        std::array::from_fn(|l| unsafe { states.get_unchecked(index[l][side]) });
+                    // SAFETY: the loader exists only on a CPU with its instruction set; the
+                    // records are whole `PointState`s of eight f64.
+                    unsafe { $module::transpose(&records, &mut out[side]) };
+                }
+                out
+            }
 
-    #[inline(always)]
-    fn history(self, history: &[Vector3<f64>]) -> [[f64; W]; 3] {
-        if history.len() < W {
-            return Scalar.history(history);
-        }
-        let mut out = [[0.0; W]; 3];
-        // SAFETY: as above; `history` holds at least W three-component vectors.
-        unsafe { avx2::deinterleave3(history.as_ptr().cast(), &mut out) };
-        out
-    }
+            #[inline(always)]
+            fn history(self, history: &[Vector3<f64>]) -> [[f64; W]; 3] {
+                if history.len() < W {
+                    return Scalar.history(history);
+                }
+                let mut out = [[0.0; W]; 3];
+                // SAFETY: as above; `history` holds at least W three-component vectors.
+                unsafe { $module::deinterleave3(history.as_ptr().cast(), &mut out) };
+                out
+            }
 
-    #[inline(always)]
-    fn store_history(self, lanes: &[[f64; W]; 3], kept: &[u64; W], history: &mut [Vector3<f64>]) {
-        if history.len() < W {
-            return Scalar.store_history(lanes, kept, history);
+            #[inline(always)]
+            fn store_history(self, lanes: &[[f64; W]; 3], kept: &[u64; W], history: &mut [Vector3<f64>]) {
+                if history.len() < W {
+                    return Scalar.store_history(lanes, kept, history);
+                }
+                // SAFETY: as above.
+                unsafe { $module::interleave3(lanes, kept, history.as_mut_ptr().cast()) };
+            }
         }
-        // SAFETY: as above.
-        unsafe { avx2::interleave3(lanes, kept, history.as_mut_ptr().cast()) };
-    }
+    };
 }
+
+vector_loader!(Avx512, avx512);
+vector_loader!(Avx2, avx2);
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
@@ -894,10 +866,11 @@ mod avx512 {
         }
     }
 
-    /// The reverse of `deinterleave3`, with zeros in the lanes not `kept` (bit l for lane l).
+    /// The reverse of `deinterleave3`, with zeros in the lanes whose `kept` mask is zero.
     #[target_feature(enable = "avx512f")]
     #[inline]
-    pub unsafe fn interleave3(lanes: &[[f64; W]; 3], kept: u8, to: *mut f64) {
+    pub unsafe fn interleave3(lanes: &[[f64; W]; 3], kept: &[u64; W], to: *mut f64) {
+        let kept = kept.iter().rev().fold(0u8, |m, &k| (m << 1) | u8::from(k != 0));
         let c: [__m512d; 3] =
             std::array::from_fn(|k| _mm512_maskz_mov_pd(kept, unsafe { _mm512_loadu_pd(lanes[k].as_ptr()) }));
         // Value 8 g + e of the output is component (8 g + e) mod 3 of lane (8 g + e) / 3.
