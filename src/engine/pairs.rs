@@ -35,6 +35,19 @@ pub struct Frame {
 }
 
 impl Frame {
+    /// The minimum image of `d` along axis `c` (positions are wrapped into the cell, so one shift
+    /// suffices).
+    #[inline(always)]
+    fn nearest(&self, d: f64, c: usize) -> f64 {
+        if d > self.half[c] {
+            d - self.length[c]
+        } else if d < -self.half[c] {
+            d + self.length[c]
+        } else {
+            d
+        }
+    }
+
     pub fn new(cell: Option<&Cell>) -> Frame {
         let mut f = Frame {
             length: [f64::INFINITY; 3],
@@ -306,16 +319,8 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         eff_mass: [0.0; W],
     };
     for l in 0..W {
-        // Minimum image (positions are wrapped into the cell, so one shift suffices).
         for c in 0..3 {
-            let d = branch[c][l];
-            branch[c][l] = if d > frame.half[c] {
-                d - frame.length[c]
-            } else if d < -frame.half[c] {
-                d + frame.length[c]
-            } else {
-                d
-            };
+            branch[c][l] = frame.nearest(branch[c][l], c);
         }
         let reach = ri[l] + rj[l];
         let d2 = mad(
@@ -499,17 +504,7 @@ fn deepest_pair<L>(inputs: &Inputs<L>, pairs: &[[u32; 2]], deepest: f64) -> usiz
     let frame = &inputs.frame;
     for &[i, j] in pairs {
         let (a, b) = (&inputs.states[i as usize], &inputs.states[j as usize]);
-        let mut branch = [0.0; 3];
-        for c in 0..3 {
-            let d = a.position[c] - b.position[c];
-            branch[c] = if d > frame.half[c] {
-                d - frame.length[c]
-            } else if d < -frame.half[c] {
-                d + frame.length[c]
-            } else {
-                d
-            };
-        }
+        let branch: [f64; 3] = std::array::from_fn(|c| frame.nearest(a.position[c] - b.position[c], c));
         let reach = a.radius + b.radius;
         let d2 = mad(
             branch[0],

@@ -27,10 +27,12 @@ pub struct Particles {
     pub inv_inertia: Vec<f64>,
     /// The largest radius, kept as particles are added (the list's reach needs it every step).
     pub max_radius: f64,
-    /// The smallest radius, kept likewise (equal to the largest in a sample of one size).
-    pub min_radius: f64,
+    /// The smallest radius, kept likewise (equal to the largest in a sample of one size). With
+    /// `one_mass`, private: `common_size` answers for them, and radii and masses are never changed
+    /// after `push`, which the pair loop's one-size path relies on.
+    min_radius: f64,
     /// Whether every particle has the first one's mass.
-    pub one_mass: bool,
+    one_mass: bool,
 }
 
 impl Particles {
