@@ -704,6 +704,23 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                         "other": wall - p.total(),
                         "rebuilds": p.rebuilds,
                     })),
+                    // Per pass of the step (first half; forces: walls, list check and pairs; second
+                    // half), seconds of the fastest repeat: the leader waiting at the passes' ends
+                    // for a helper's last piece, and the time in pieces of the leader and the
+                    // helpers. Equal shares and little waiting: the passes split; unequal shares: one
+                    // thread ran slower than the other.
+                    "threads_s": phases.filter(|_| pool.current_num_threads() > 1).map(|p| {
+                        let pass = |s: &crate::engine::Sharing| json!({
+                            "waited": s.waited,
+                            "leader": s.leader,
+                            "helpers": s.helpers,
+                        });
+                        json!({
+                            "first_half": pass(&p.sharing[0]),
+                            "forces": pass(&p.sharing[1]),
+                            "second_half": pass(&p.sharing[2]),
+                        })
+                    }),
                     // How often a thread ran out of work and slept, per step of the whole run
                     // (consolidation and shear): each is a wake-up the next parallel pass waits for.
                     "thread_sleeps_per_step": sleeps,

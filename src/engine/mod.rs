@@ -21,5 +21,6 @@ pub use contact::{ContactLaw, HertzMindlin, LinearSpring};
 pub use health::{Instability, MAX_OVERLAP_RATIO};
 pub use particles::{PairOut, Particles, PointState};
 pub use servo::StressServo;
+pub use team::Sharing;
 pub use walls::{Wall, WallContact};
 pub use world::{ContactSums, Dimension, Params, PhaseTimes, Requests, World};

@@ -7,8 +7,9 @@
 //! running beside this one), and each piece's result goes to its own slot, so the sums are the same
 //! on any number of threads.
 
-use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering::SeqCst};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering::Relaxed, Ordering::SeqCst};
 use std::sync::{Mutex, OnceLock};
+use std::time::Instant;
 
 use rayon::prelude::*;
 
@@ -30,6 +31,14 @@ impl Par<'_> {
             Par::Serial => (0..n).for_each(piece),
             Par::Rayon => (0..n).into_par_iter().with_max_len(1).for_each(piece),
             Par::Team(team) => team.for_each(n, piece),
+        }
+    }
+
+    /// How the team's passes so far were shared (zeros off a team).
+    pub(super) fn sharing(self) -> Sharing {
+        match self {
+            Par::Team(team) => team.sharing(),
+            _ => Sharing::default(),
         }
     }
 
@@ -99,6 +108,43 @@ fn ends(word: u64) -> (u64, u64) {
     ((word >> END_BITS) & END, word & END)
 }
 
+/// How the pieces of a team's passes were shared, in seconds summed over its passes: what tells a
+/// pass that does not split (the leader waiting on a helper's last piece) from a thread that runs
+/// slower than the other (the helpers' share of the work).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sharing {
+    /// The leader's time waiting at the ends of passes for pieces still running on helpers.
+    pub waited: f64,
+    /// Time in pieces run by the leader.
+    pub leader: f64,
+    /// Time in pieces run by the helpers (all of them).
+    pub helpers: f64,
+}
+
+impl std::ops::Sub for Sharing {
+    type Output = Sharing;
+    fn sub(self, before: Sharing) -> Sharing {
+        Sharing {
+            waited: self.waited - before.waited,
+            leader: self.leader - before.leader,
+            helpers: self.helpers - before.helpers,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Sharing {
+    fn add_assign(&mut self, other: Sharing) {
+        self.waited += other.waited;
+        self.leader += other.leader;
+        self.helpers += other.helpers;
+    }
+}
+
+/// Nanoseconds since `start`, for the counters of a timed team.
+fn nanos(start: Instant) -> u64 {
+    u64::try_from(start.elapsed().as_nanos()).unwrap_or(u64::MAX)
+}
+
 /// Sets the team's `finished` flag when dropped.
 struct Finished<'a>(&'a AtomicBool);
 
@@ -125,12 +171,17 @@ pub(super) struct Team {
     /// A piece that panicked: the pass still counts it done (no one waits for it forever) and the
     /// leader raises the panic once the pass is over.
     panic: Mutex<Option<Box<dyn std::any::Any + Send>>>,
+    /// Whether the pieces and waits are timed (into the nanosecond counters below, see `Sharing`).
+    timed: bool,
+    waited: AtomicU64,
+    led: AtomicU64,
+    helped: AtomicU64,
 }
 
 impl Team {
     /// Runs `body` with a team of this thread and up to `rayon::current_num_threads() − 1`
-    /// helpers; the helpers leave when it returns.
-    pub(super) fn with<R: Send>(body: impl FnOnce(&Team) -> R + Send) -> R {
+    /// helpers; the helpers leave when it returns. A `timed` team keeps its `sharing`.
+    pub(super) fn with<R: Send>(timed: bool, body: impl FnOnce(&Team) -> R + Send) -> R {
         let team = Team {
             word: AtomicU64::new(0),
             job: AtomicPtr::new(std::ptr::null_mut()),
@@ -138,6 +189,10 @@ impl Team {
             done: AtomicUsize::new(0),
             finished: AtomicBool::new(false),
             panic: Mutex::new(None),
+            timed,
+            waited: AtomicU64::new(0),
+            led: AtomicU64::new(0),
+            helped: AtomicU64::new(0),
         };
         let helpers = rayon::current_num_threads().saturating_sub(1);
         rayon::scope(|s| {
@@ -150,9 +205,23 @@ impl Team {
         })
     }
 
+    /// How the passes so far were shared (zeros unless `timed`); complete between passes.
+    pub(super) fn sharing(&self) -> Sharing {
+        let seconds = |n: &AtomicU64| n.load(SeqCst) as f64 * 1e-9;
+        Sharing {
+            waited: seconds(&self.waited),
+            leader: seconds(&self.led),
+            helpers: seconds(&self.helped),
+        }
+    }
+
     fn for_each(&self, pieces: usize, piece: &(dyn Fn(usize) + Sync)) {
         if pieces <= 1 {
+            let start = self.timed.then(Instant::now);
             (0..pieces).for_each(piece);
+            if let Some(start) = start {
+                self.led.fetch_add(nanos(start), Relaxed);
+            }
             return;
         }
         assert!((pieces as u64) < END, "a pass of {pieces} pieces");
@@ -165,6 +234,7 @@ impl Team {
         self.job.store(erased, SeqCst);
         self.word.store(word(generation, 0, pieces as u64), SeqCst);
         self.work(generation, &job, true);
+        let idle = self.timed.then(Instant::now);
         while self.done.load(SeqCst) < pieces {
             std::hint::spin_loop();
         }
@@ -172,6 +242,9 @@ impl Team {
         self.job.store(std::ptr::null_mut(), SeqCst);
         while self.active.load(SeqCst) > 0 {
             std::hint::spin_loop();
+        }
+        if let Some(idle) = idle {
+            self.waited.fetch_add(nanos(idle), Relaxed);
         }
         let panic = self.panic.lock().unwrap_or_else(|e| e.into_inner()).take();
         if let Some(payload) = panic {
@@ -194,12 +267,18 @@ impl Team {
             };
             match self.word.compare_exchange_weak(now, next, SeqCst, SeqCst) {
                 Ok(_) => {
+                    let start = self.timed.then(Instant::now);
                     let run = std::panic::AssertUnwindSafe(|| (job.piece)(claimed as usize));
                     if let Err(payload) = std::panic::catch_unwind(run) {
                         self.panic
                             .lock()
                             .unwrap_or_else(|e| e.into_inner())
                             .get_or_insert(payload);
+                    }
+                    if let Some(start) = start {
+                        // Counted before the piece is: the leader reads them once all are done.
+                        let by = if front { &self.led } else { &self.helped };
+                        by.fetch_add(nanos(start), Relaxed);
                     }
                     self.done.fetch_add(1, SeqCst);
                     now = self.word.load(SeqCst);
@@ -246,7 +325,7 @@ mod tests {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
         let counts: Vec<AtomicU32> = (0..257).map(|_| AtomicU32::new(0)).collect();
         pool.install(|| {
-            Team::with(|team| {
+            Team::with(false, |team| {
                 for pass in 0..2000 {
                     let n = 1 + pass % 257;
                     Par::Team(team).for_each(n, &|k| {
@@ -267,7 +346,7 @@ mod tests {
         for bad in [0, 63] {
             let caught = pool.install(|| {
                 std::panic::catch_unwind(|| {
-                    Team::with(|team| {
+                    Team::with(false, |team| {
                         Par::Team(team).for_each(64, &|k| assert!(k != bad, "piece {k}"));
                     })
                 })
@@ -279,6 +358,33 @@ mod tests {
     }
 
     #[test]
+    fn a_timed_team_accounts_for_the_time_of_its_pieces() {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let nap = std::time::Duration::from_millis(2);
+        for timed in [true, false] {
+            let start = Instant::now();
+            let sharing = pool.install(|| {
+                Team::with(timed, |team| {
+                    Par::Team(team).for_each(24, &|_| std::thread::sleep(nap));
+                    Par::Team(team).for_each(1, &|_| std::thread::sleep(nap));
+                    team.sharing()
+                })
+            });
+            let wall = start.elapsed().as_secs_f64();
+            if !timed {
+                assert_eq!(sharing, Sharing::default());
+                continue;
+            }
+            // Every piece's nap is counted once, on the thread that ran it; none beyond the wall
+            // time of the two threads.
+            let pieces = sharing.leader + sharing.helpers;
+            assert!(pieces >= 25.0 * nap.as_secs_f64(), "{sharing:?}");
+            assert!(pieces + sharing.waited <= 2.0 * wall, "{sharing:?} in {wall} s");
+            assert!(sharing.waited >= 0.0 && sharing.leader > 0.0, "{sharing:?}");
+        }
+    }
+
+    #[test]
     fn a_team_whose_helpers_are_busy_elsewhere_still_finishes() {
         // Both workers of the pool are taken by steps of their own: neither helps the other.
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
@@ -286,7 +392,7 @@ mod tests {
             (0..2u64)
                 .into_par_iter()
                 .map(|r| {
-                    Team::with(|team| {
+                    Team::with(false, |team| {
                         let slots = Slots::new(64);
                         Par::Team(team).for_each(64, &|k| slots.set(k, k as u64 * (r + 1)));
                         slots.into_ordered().sum()

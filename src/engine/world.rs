@@ -11,7 +11,7 @@ use super::contact::ContactLaw;
 use super::integrate::PARALLEL_MIN;
 use super::neighbors::{NeighborList, ONE_BLOCK};
 use super::particles::{PairOut, Particles};
-use super::team::{Par, Team};
+use super::team::{Par, Sharing, Team};
 use super::walls::{Wall, WallContact};
 
 /// Spheres move in 3D; disks move in the xy plane and turn about z only.
@@ -121,6 +121,9 @@ pub struct PhaseTimes {
     pub second_half: f64,
     /// Rebuilds of the neighbour list within `neighbors`.
     pub rebuilds: u64,
+    /// How the passes of `first_half`, of the forces (`walls`, `neighbors` and `pairs`) and of
+    /// `second_half` were shared between the threads (zeros on one thread).
+    pub sharing: [Sharing; 3],
 }
 
 impl PhaseTimes {
@@ -251,7 +254,8 @@ impl<L: ContactLaw> World<L> {
         }
         // One block of particles has nothing to share out.
         if self.particles.len() > ONE_BLOCK && rayon::current_num_threads() > 1 {
-            Team::with(|team| self.advance(Par::Team(team)));
+            let timed = self.timing.is_some();
+            Team::with(timed, |team| self.advance(Par::Team(team)));
         } else {
             self.advance(Par::Serial);
         }
@@ -260,14 +264,27 @@ impl<L: ContactLaw> World<L> {
     fn advance(&mut self, par: Par) {
         let dt = self.params.dt;
         let start = clock(&self.timing);
+        let shared = par.sharing();
         self.first_half(dt, par);
         lap(&mut self.timing, start, |t| &mut t.first_half);
+        let shared = self.add_sharing(0, par, shared);
         self.compute_forces(dt, par);
+        let shared = self.add_sharing(1, par, shared);
         let start = clock(&self.timing);
         self.second_half(dt, par);
         lap(&mut self.timing, start, |t| &mut t.second_half);
+        self.add_sharing(2, par, shared);
         self.steps += 1;
         self.time = self.steps as f64 * dt;
+    }
+
+    /// Adds the sharing since `before` to phase `k` when timing; returns the sharing now.
+    fn add_sharing(&mut self, k: usize, par: Par, before: Sharing) -> Sharing {
+        let now = par.sharing();
+        if let Some(t) = self.timing.as_mut() {
+            t.sharing[k] += now - before;
+        }
+        now
     }
 
     /// Advances until `time` is reached (to within half a step).
