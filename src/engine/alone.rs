@@ -50,22 +50,22 @@ impl<L: ContactLaw> World<L> {
         // own, other walls (and two walls, which no case gives one body) the general one.
         // Whether the law is viscous is a constant of each loop.
         let axis = Wall::common_axis(&self.walls);
-        let up = |k: usize| self.walls.iter().all(|w| w.normal[k] == 1.0);
+        let up = |k: usize| self.walls.iter().all(|w| w.normal[k] == 1.0 && w.point[k] == 0.0);
         let viscous = self.law.viscous();
         match (self.walls.len(), self.params.rotations_blocked) {
             (0, false) => self.alone_loop_of::<0, false>(viscous, count),
             (0, true) => self.alone_loop_of::<0, true>(viscous, count),
             (1, blocked) if axis == 1 && up(1) => match (blocked, viscous) {
-                (false, false) => self.alone_loop::<1, false, 1, 1, false>(count),
-                (false, true) => self.alone_loop::<1, false, 1, 1, true>(count),
-                (true, false) => self.alone_loop::<1, true, 1, 1, false>(count),
-                (true, true) => self.alone_loop::<1, true, 1, 1, true>(count),
+                (false, false) => self.alone_loop::<1, false, 1, 1, true, false>(count),
+                (false, true) => self.alone_loop::<1, false, 1, 1, true, true>(count),
+                (true, false) => self.alone_loop::<1, true, 1, 1, true, false>(count),
+                (true, true) => self.alone_loop::<1, true, 1, 1, true, true>(count),
             },
             (1, blocked) if axis == 2 && up(2) => match (blocked, viscous) {
-                (false, false) => self.alone_loop::<1, false, 2, 1, false>(count),
-                (false, true) => self.alone_loop::<1, false, 2, 1, true>(count),
-                (true, false) => self.alone_loop::<1, true, 2, 1, false>(count),
-                (true, true) => self.alone_loop::<1, true, 2, 1, true>(count),
+                (false, false) => self.alone_loop::<1, false, 2, 1, true, false>(count),
+                (false, true) => self.alone_loop::<1, false, 2, 1, true, true>(count),
+                (true, false) => self.alone_loop::<1, true, 2, 1, true, false>(count),
+                (true, true) => self.alone_loop::<1, true, 2, 1, true, true>(count),
             },
             (1, false) => self.alone_loop_of::<1, false>(viscous, count),
             (1, true) => self.alone_loop_of::<1, true>(viscous, count),
@@ -79,9 +79,9 @@ impl<L: ContactLaw> World<L> {
     #[inline(always)]
     fn alone_loop_of<const WALLS: usize, const BLOCKED: bool>(&mut self, viscous: bool, count: u64) {
         if viscous {
-            self.alone_loop::<WALLS, BLOCKED, ANY_NORMAL, 0, true>(count)
+            self.alone_loop::<WALLS, BLOCKED, ANY_NORMAL, 0, false, true>(count)
         } else {
-            self.alone_loop::<WALLS, BLOCKED, ANY_NORMAL, 0, false>(count)
+            self.alone_loop::<WALLS, BLOCKED, ANY_NORMAL, 0, false, false>(count)
         }
     }
 
@@ -91,6 +91,7 @@ impl<L: ContactLaw> World<L> {
         const BLOCKED: bool,
         const AXIS: usize,
         const SIGN: i8,
+        const AT_ZERO: bool,
         const VISCOUS: bool,
     >(
         &mut self,
@@ -151,7 +152,7 @@ impl<L: ContactLaw> World<L> {
                     mass,
                 };
                 // The virial is the last step's only: it is summed from the slots below.
-                on.touch::<AXIS, SIGN>(&walls, &mut slots, &body, &mut f, &mut t, None, &mut worst);
+                on.touch::<AXIS, SIGN, AT_ZERO>(&walls, &mut slots, &body, &mut f, &mut t, None, &mut worst);
             }
             // `second_half`: no pairs to add.
             if BLOCKED {

@@ -87,7 +87,7 @@ impl<L: ContactLaw> World<L> {
             };
             let slots = &mut self.wall_contacts[i * n_walls..(i + 1) * n_walls];
             let (f, t) = (&mut p.force[i], &mut p.torque[i]);
-            on.touch::<K, 0>(&self.walls, slots, &body, f, t, Some(&mut virial), worst);
+            on.touch::<K, 0, false>(&self.walls, slots, &body, f, t, Some(&mut virial), worst);
         }
         self.sums.virial = virial;
     }
@@ -155,9 +155,11 @@ impl<L: ContactLaw> WallLaw<'_, L> {
     /// `worst`. `K` is the walls' `common_axis`: with an axis, the products with the normal's zero
     /// components are left out (`resolve_axis`), the same numbers up to the signs of zeros.
     /// `SIGN` is the walls' normal component along it when known (1 or -1), 0 when read from each.
+    /// `AT_ZERO`: the walls pass through 0 along `K` (their `point[K]` is 0), so the distance is
+    /// `x[K]` itself (the same number as `x[K] - 0`, one subtraction off the step's chain).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(super) fn touch<const K: usize, const SIGN: i8>(
+    pub(super) fn touch<const K: usize, const SIGN: i8, const AT_ZERO: bool>(
         &self,
         walls: &[Wall],
         slots: &mut [WallContact],
@@ -171,7 +173,9 @@ impl<L: ContactLaw> WallLaw<'_, L> {
         for (wall, slot) in walls.iter().zip(slots) {
             debug_assert!(K == ANY_NORMAL || wall.axis() == Some(K));
             let overlap = if K < 3 {
-                r - along::<SIGN>(wall.normal[K], x[K] - wall.point[K])
+                debug_assert!(!AT_ZERO || wall.point[K] == 0.0);
+                let distance = if AT_ZERO { x[K] } else { x[K] - wall.point[K] };
+                r - along::<SIGN>(wall.normal[K], distance)
             } else {
                 r - (x - wall.point).dot(&wall.normal)
             };
@@ -334,9 +338,9 @@ mod tests {
                 let slots = std::slice::from_mut(slot);
                 let virial = Some(virial);
                 if way == 0 {
-                    on.touch::<K, 0>(&[wall], slots, &body, force, torque, virial, worst);
+                    on.touch::<K, 0, false>(&[wall], slots, &body, force, torque, virial, worst);
                 } else {
-                    on.touch::<ANY_NORMAL, 0>(&[wall], slots, &body, force, torque, virial, worst);
+                    on.touch::<ANY_NORMAL, 0, false>(&[wall], slots, &body, force, torque, virial, worst);
                 }
             }
             touched += usize::from(states[0].0.active);
