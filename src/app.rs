@@ -704,8 +704,8 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                         "other": wall - p.total(),
                         "rebuilds": p.rebuilds,
                     })),
-                    // Per pass of the step (first half; forces: walls, list check and pairs; second
-                    // half), seconds of the fastest repeat: the leader waiting at the passes' ends
+                    // Per pass of the step (first half; forces: the list's check and the pairs,
+                    // the walls and rebuilds being the leader's outside any piece; second half), seconds of the fastest repeat: the leader waiting at the passes' ends
                     // for a helper's last piece, and the time in pieces of the leader and the
                     // helpers. Equal shares and little waiting: the passes split; unequal shares: one
                     // thread ran slower than the other.

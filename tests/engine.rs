@@ -540,6 +540,31 @@ fn one_body_steps_give_the_bits_of_the_general_passes() {
         0.5 * m * RADIUS * RADIUS,
     );
     assert!(assert_same_bits("undamped disk", world).0, "the disk touches");
+    // A floor off the origin (its own loops, which subtract the plane's point), along y and z.
+    for k in [1, 2] {
+        let mut world = World::new(Dimension::Three, table1_law(0.051, 0.364), 2e-7);
+        let offset = -1.25e-3;
+        let mut g = tilted;
+        g.swap_rows(1, k);
+        world.params.gravity = g;
+        let mut normal = Vector3::zeros();
+        normal[k] = 1.0;
+        let mut point = Vector3::zeros();
+        point[k] = offset;
+        world.walls.push(Wall {
+            point,
+            normal,
+            velocity: Vector3::zeros(),
+        });
+        let mut at = Vector3::zeros();
+        at[k] = offset + resting;
+        world.particles.push(at, RADIUS, m, inertia);
+        world.particles.velocity[0] = Vector3::new(0.02, 0.0, -0.01);
+        assert!(
+            assert_same_bits("floor off the origin", world).0,
+            "the body touches"
+        );
+    }
     for blocked in [false, true] {
         let mut world = World::new(Dimension::Three, disk, 1e-6);
         world.params.gravity = tilted;

@@ -46,32 +46,42 @@ impl<L: ContactLaw> World<L> {
     /// decided here, so the loop's body holds only the step.
     #[inline(always)]
     fn alone_steps_plain(&mut self, count: u64) {
-        // The incline's plane is y = 0 and the impact's wall z = 0: those two get loops of their
-        // own, other walls (and two walls, which no case gives one body) the general one.
-        // Whether the law is viscous is a constant of each loop.
+        // A plane of normal +e_y or +e_z (the incline's y = 0, the impact's z = 0) gets loops of
+        // its own, through the origin or not; other walls (and two walls, which no case gives one
+        // body) the general one. Whether the law is viscous is a constant of each loop.
         let axis = Wall::common_axis(&self.walls);
-        let up = |k: usize| self.walls.iter().all(|w| w.normal[k] == 1.0 && w.point[k] == 0.0);
+        let up = |k: usize| self.walls.iter().all(|w| w.normal[k] == 1.0);
+        let at_zero = |k: usize| self.walls.iter().all(|w| w.point[k] == 0.0);
         let viscous = self.law.viscous();
         match (self.walls.len(), self.params.rotations_blocked) {
             (0, false) => self.alone_loop_of::<0, false>(viscous, count),
             (0, true) => self.alone_loop_of::<0, true>(viscous, count),
-            (1, blocked) if axis == 1 && up(1) => match (blocked, viscous) {
-                (false, false) => self.alone_loop::<1, false, 1, 1, true, false>(count),
-                (false, true) => self.alone_loop::<1, false, 1, 1, true, true>(count),
-                (true, false) => self.alone_loop::<1, true, 1, 1, true, false>(count),
-                (true, true) => self.alone_loop::<1, true, 1, 1, true, true>(count),
-            },
-            (1, blocked) if axis == 2 && up(2) => match (blocked, viscous) {
-                (false, false) => self.alone_loop::<1, false, 2, 1, true, false>(count),
-                (false, true) => self.alone_loop::<1, false, 2, 1, true, true>(count),
-                (true, false) => self.alone_loop::<1, true, 2, 1, true, false>(count),
-                (true, true) => self.alone_loop::<1, true, 2, 1, true, true>(count),
-            },
+            (1, blocked) if axis == 1 && up(1) => {
+                self.alone_axis_loop::<1>(blocked, at_zero(1), viscous, count)
+            }
+            (1, blocked) if axis == 2 && up(2) => {
+                self.alone_axis_loop::<2>(blocked, at_zero(2), viscous, count)
+            }
             (1, false) => self.alone_loop_of::<1, false>(viscous, count),
             (1, true) => self.alone_loop_of::<1, true>(viscous, count),
             (2, false) => self.alone_loop_of::<2, false>(viscous, count),
             (2, true) => self.alone_loop_of::<2, true>(viscous, count),
             _ => unreachable!("`alone` admits at most two walls"),
+        }
+    }
+
+    /// The loop for one wall of normal +e_K.
+    #[inline(always)]
+    fn alone_axis_loop<const K: usize>(&mut self, blocked: bool, at_zero: bool, viscous: bool, count: u64) {
+        match (blocked, at_zero, viscous) {
+            (false, false, false) => self.alone_loop::<1, false, K, 1, false, false>(count),
+            (false, false, true) => self.alone_loop::<1, false, K, 1, false, true>(count),
+            (false, true, false) => self.alone_loop::<1, false, K, 1, true, false>(count),
+            (false, true, true) => self.alone_loop::<1, false, K, 1, true, true>(count),
+            (true, false, false) => self.alone_loop::<1, true, K, 1, false, false>(count),
+            (true, false, true) => self.alone_loop::<1, true, K, 1, false, true>(count),
+            (true, true, false) => self.alone_loop::<1, true, K, 1, true, false>(count),
+            (true, true, true) => self.alone_loop::<1, true, K, 1, true, true>(count),
         }
     }
 

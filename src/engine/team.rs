@@ -171,8 +171,16 @@ pub(super) struct Team {
     /// A piece that panicked: the pass still counts it done (no one waits for it forever) and the
     /// leader raises the panic once the pass is over.
     panic: Mutex<Option<Box<dyn std::any::Any + Send>>>,
-    /// Whether the pieces and waits are timed (into the nanosecond counters below, see `Sharing`).
+    /// Whether the pieces and waits are timed (into `clocks`, see `Sharing`).
     timed: bool,
+    clocks: Clocks,
+}
+
+/// A timed team's nanosecond counters, on cache lines of their own: a piece's count does not
+/// take the line the claims and the spinning threads read.
+#[derive(Default)]
+#[repr(align(128))]
+struct Clocks {
     waited: AtomicU64,
     led: AtomicU64,
     helped: AtomicU64,
@@ -190,9 +198,7 @@ impl Team {
             finished: AtomicBool::new(false),
             panic: Mutex::new(None),
             timed,
-            waited: AtomicU64::new(0),
-            led: AtomicU64::new(0),
-            helped: AtomicU64::new(0),
+            clocks: Clocks::default(),
         };
         let helpers = rayon::current_num_threads().saturating_sub(1);
         rayon::scope(|s| {
@@ -209,9 +215,9 @@ impl Team {
     pub(super) fn sharing(&self) -> Sharing {
         let seconds = |n: &AtomicU64| n.load(SeqCst) as f64 * 1e-9;
         Sharing {
-            waited: seconds(&self.waited),
-            leader: seconds(&self.led),
-            helpers: seconds(&self.helped),
+            waited: seconds(&self.clocks.waited),
+            leader: seconds(&self.clocks.led),
+            helpers: seconds(&self.clocks.helped),
         }
     }
 
@@ -220,7 +226,7 @@ impl Team {
             let start = self.timed.then(Instant::now);
             (0..pieces).for_each(piece);
             if let Some(start) = start {
-                self.led.fetch_add(nanos(start), Relaxed);
+                self.clocks.led.fetch_add(nanos(start), Relaxed);
             }
             return;
         }
@@ -244,7 +250,7 @@ impl Team {
             std::hint::spin_loop();
         }
         if let Some(idle) = idle {
-            self.waited.fetch_add(nanos(idle), Relaxed);
+            self.clocks.waited.fetch_add(nanos(idle), Relaxed);
         }
         let panic = self.panic.lock().unwrap_or_else(|e| e.into_inner()).take();
         if let Some(payload) = panic {
@@ -277,7 +283,11 @@ impl Team {
                     }
                     if let Some(start) = start {
                         // Counted before the piece is: the leader reads them once all are done.
-                        let by = if front { &self.led } else { &self.helped };
+                        let by = if front {
+                            &self.clocks.led
+                        } else {
+                            &self.clocks.helped
+                        };
                         by.fetch_add(nanos(start), Relaxed);
                     }
                     self.done.fetch_add(1, SeqCst);
@@ -361,26 +371,33 @@ mod tests {
     fn a_timed_team_accounts_for_the_time_of_its_pieces() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         let nap = std::time::Duration::from_millis(2);
+        let naps = |n: f64| n * nap.as_secs_f64();
         for timed in [true, false] {
             let start = Instant::now();
-            let sharing = pool.install(|| {
+            let (shared, single) = pool.install(|| {
                 Team::with(timed, |team| {
                     Par::Team(team).for_each(24, &|_| std::thread::sleep(nap));
+                    let shared = team.sharing();
+                    // A pass of one piece runs on the leader, with nothing to wait for.
                     Par::Team(team).for_each(1, &|_| std::thread::sleep(nap));
-                    team.sharing()
+                    (shared, team.sharing() - shared)
                 })
             });
             let wall = start.elapsed().as_secs_f64();
             if !timed {
-                assert_eq!(sharing, Sharing::default());
+                assert_eq!((shared, single), (Sharing::default(), Sharing::default()));
                 continue;
             }
             // Every piece's nap is counted once, on the thread that ran it; none beyond the wall
             // time of the two threads.
-            let pieces = sharing.leader + sharing.helpers;
-            assert!(pieces >= 25.0 * nap.as_secs_f64(), "{sharing:?}");
-            assert!(pieces + sharing.waited <= 2.0 * wall, "{sharing:?} in {wall} s");
-            assert!(sharing.waited >= 0.0 && sharing.leader > 0.0, "{sharing:?}");
+            let pieces = shared.leader + shared.helpers;
+            assert!(
+                pieces >= naps(24.0) && pieces < naps(24.0) + wall,
+                "{shared:?} in {wall} s"
+            );
+            assert!(pieces + shared.waited <= 2.0 * wall, "{shared:?} in {wall} s");
+            assert!(single.leader >= naps(1.0), "{single:?}");
+            assert_eq!((single.helpers, single.waited), (0.0, 0.0), "{single:?}");
         }
     }
 

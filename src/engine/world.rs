@@ -121,7 +121,8 @@ pub struct PhaseTimes {
     pub second_half: f64,
     /// Rebuilds of the neighbour list within `neighbors`.
     pub rebuilds: u64,
-    /// How the passes of `first_half`, of the forces (`walls`, `neighbors` and `pairs`) and of
+    /// How the passes of `first_half`, of the forces (the parallel passes of `neighbors` and
+    /// `pairs`; the walls and the list's rebuilds run on the leader, outside any piece) and of
     /// `second_half` were shared between the threads (zeros on one thread).
     pub sharing: [Sharing; 3],
 }
@@ -264,7 +265,7 @@ impl<L: ContactLaw> World<L> {
     fn advance(&mut self, par: Par) {
         let dt = self.params.dt;
         let start = clock(&self.timing);
-        let shared = par.sharing();
+        let shared = self.add_sharing(0, par, None);
         self.first_half(dt, par);
         lap(&mut self.timing, start, |t| &mut t.first_half);
         let shared = self.add_sharing(0, par, shared);
@@ -278,13 +279,15 @@ impl<L: ContactLaw> World<L> {
         self.time = self.steps as f64 * dt;
     }
 
-    /// Adds the sharing since `before` to phase `k` when timing; returns the sharing now.
-    fn add_sharing(&mut self, k: usize, par: Par, before: Sharing) -> Sharing {
+    /// When timing: adds the sharing since `before` (if any) to phase `k` and returns the sharing
+    /// now. Nothing is read without timing.
+    fn add_sharing(&mut self, k: usize, par: Par, before: Option<Sharing>) -> Option<Sharing> {
+        let t = self.timing.as_mut()?;
         let now = par.sharing();
-        if let Some(t) = self.timing.as_mut() {
+        if let Some(before) = before {
             t.sharing[k] += now - before;
         }
-        now
+        Some(now)
     }
 
     /// Advances until `time` is reached (to within half a step).
