@@ -705,9 +705,10 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                         "rebuilds": p.rebuilds,
                     })),
                     // Per pass of the step (first half; forces: the list's check and the pairs,
-                    // the walls and rebuilds being the leader's outside any piece; second half), seconds of the fastest repeat: the leader waiting at the passes' ends
-                    // for a helper's last piece, and the time in pieces of the leader and the
-                    // helpers. Equal shares and little waiting: the passes split; unequal shares: one
+                    // the walls and rebuilds being the leader's outside any piece; second half),
+                    // seconds of the fastest repeat: the leader waiting at the passes' ends for a
+                    // helper's last piece, and the time in pieces of the leader and the helpers.
+                    // Equal shares and little waiting: the passes split; unequal shares: one
                     // thread ran slower than the other.
                     "threads_s": phases.filter(|_| pool.current_num_threads() > 1).map(|p| {
                         let pass = |s: &crate::engine::Sharing| json!({

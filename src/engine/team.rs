@@ -282,7 +282,7 @@ impl Team {
                             .get_or_insert(payload);
                     }
                     if let Some(start) = start {
-                        // Counted before the piece is: the leader reads them once all are done.
+                        // Added before the piece counts as done: the leader reads them after all are.
                         let by = if front {
                             &self.clocks.led
                         } else {
