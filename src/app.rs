@@ -512,8 +512,16 @@ pub fn list(paths: &[PathBuf], full: bool) -> u8 {
     }
 }
 
-/// Repeats of a benchmark; the fastest is reported.
-const BENCH_REPEATS: usize = 5;
+/// Most repeats of a benchmark (`--repeats`); the fastest is reported.
+const MAX_BENCH_REPEATS: usize = 100;
+
+fn check_repeats(bench: &str, repeats: usize) -> bool {
+    let ok = (1..=MAX_BENCH_REPEATS).contains(&repeats);
+    if !ok {
+        eprintln!("error: bench {bench}: --repeats {repeats}: allowed 1 to {MAX_BENCH_REPEATS}");
+    }
+    ok
+}
 
 /// A benchmark's case, read from the text built into the binary, as its concrete spec.
 fn bench_spec<T: Clone + 'static>(name: &str, text: &str) -> Option<T> {
@@ -530,7 +538,10 @@ fn bench_spec<T: Clone + 'static>(name: &str, text: &str) -> Option<T> {
 const BENCH_INCLINE: &str = include_str!("../cases/incline-sphere-artigaut2019.toml");
 
 /// `demverify bench incline`: steps of one sphere on one wall, one thread.
-pub fn bench_incline(steps: u64) -> u8 {
+pub fn bench_incline(steps: u64, repeats: usize) -> u8 {
+    if !check_repeats("incline", repeats) {
+        return EXIT_INPUT;
+    }
     let spec = match bench_spec::<cases::incline::InclineSpec>(
         "cases/incline-sphere-artigaut2019.toml",
         BENCH_INCLINE,
@@ -538,7 +549,7 @@ pub fn bench_incline(steps: u64) -> u8 {
         Some(s) => s,
         None => return EXIT_INPUT,
     };
-    let wall = cases::incline::time_steps(&spec, 20.0, steps, BENCH_REPEATS);
+    let wall = cases::incline::time_steps(&spec, 20.0, steps, repeats);
     say!(
         "{}",
         json!({
@@ -547,7 +558,7 @@ pub fn bench_incline(steps: u64) -> u8 {
             "steps": steps,
             "threads": 1,
             "wall_s": wall,
-            "repeats": BENCH_REPEATS,
+            "repeats": repeats,
             "particle_steps_per_s": steps as f64 / wall,
         })
     );
@@ -589,7 +600,10 @@ fn peak_rss() -> Option<u64> {
 /// `demverify bench fcc`: one axisymmetric test of Knight's material at μ = 0.3; the shear phase
 /// (the stress and the servo every step, sampling every 1/10 of it) is timed, and the whole run
 /// (lattice, neighbour list, consolidation) is reported beside it.
-pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<usize>) -> u8 {
+pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<usize>, repeats: usize) -> u8 {
+    if !check_repeats("fcc", repeats) {
+        return EXIT_INPUT;
+    }
     let mut spec = match bench_spec::<cases::fcc::FccSpec>("cases/fcc-triaxial-knight2014.toml", BENCH_FCC) {
         Some(s) => s,
         None => return EXIT_INPUT,
@@ -636,14 +650,14 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
         timestep_fraction: None,
         confining_stress: None,
     };
-    // The best of five: the machine's other load only ever slows a run down.
+    // The best of the repeats: the machine's other load only ever slows a run down.
     let (mut wall, mut whole) = (f64::INFINITY, f64::INFINITY);
     let mut phases = None;
     let mut fastest = None;
     let mut first_peak = None;
     let mut sleeps = None;
     let mut result = None;
-    for _ in 0..BENCH_REPEATS {
+    for _ in 0..repeats {
         let start = Instant::now();
         let before = thread_sleeps();
         let r = pool.install(|| cases::fcc::simulate_timed(&spec, &run, &ProgressBar::hidden(), true));
@@ -690,7 +704,7 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                     "steps": steps,
                     "threads": pool.current_num_threads(),
                     "wall_s": wall,
-                    "repeats": BENCH_REPEATS,
+                    "repeats": repeats,
                     "particle_steps_per_s": (particles * steps) as f64 / wall,
                     "whole_run_s": whole,
                     // Seconds per phase of the fastest repeat; `other` is the stress, the servo, the health checks

@@ -120,6 +120,9 @@ enum Bench {
     Incline {
         #[arg(long, default_value_t = 20_000_000)]
         steps: u64,
+        /// Runs timed, the fastest reported (1 to 100).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
     },
     /// The shear phase of Knight's FCC material (servo, stress every step), k × k × L spheres.
     Fcc {
@@ -132,6 +135,9 @@ enum Bench {
         /// Threads of the force loop (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
+        /// Runs timed, the fastest reported (1 to 100).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
     },
 }
 
@@ -258,8 +264,8 @@ fn main() -> ExitCode {
         }
         Command::List { paths, full } => app::list(&paths, full),
         Command::Bench {
-            which: Bench::Incline { steps },
-        } => app::bench_incline(steps),
+            which: Bench::Incline { steps, repeats },
+        } => app::bench_incline(steps, repeats),
         Command::Bench {
             which:
                 Bench::Fcc {
@@ -267,12 +273,13 @@ fn main() -> ExitCode {
                     layers,
                     steps,
                     threads,
+                    repeats,
                 },
         } => {
             if let Err(code) = threads.map_or(Ok(()), check_threads) {
                 return code;
             }
-            app::bench_fcc(per_layer, layers, steps, threads)
+            app::bench_fcc(per_layer, layers, steps, threads, repeats)
         }
     };
     ExitCode::from(code)

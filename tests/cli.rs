@@ -450,3 +450,48 @@ fn a_closed_stdout_does_not_stop_a_run_before_its_report() {
     assert_eq!(status.code(), Some(0));
     assert!(out.join("results.json").is_file() && out.join("index.html").is_file());
 }
+
+#[test]
+fn bench_reports_its_repeats_and_refuses_none() {
+    let out = demverify()
+        .args([
+            "bench",
+            "fcc",
+            "--per-layer",
+            "3",
+            "--layers",
+            "4",
+            "--steps",
+            "5",
+            "--threads",
+            "1",
+        ])
+        .args(["--repeats", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(line["repeats"], 2);
+    assert_eq!(line["particles"], 36);
+    assert!(line["particle_steps_per_s"].as_f64().unwrap() > 0.0);
+    for which in [
+        &["incline"][..],
+        &["fcc", "--per-layer", "3", "--layers", "4"][..],
+    ] {
+        let out = demverify()
+            .arg("bench")
+            .args(which)
+            .args(["--repeats", "0"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--repeats 0: allowed 1 to 100"), "{err}");
+        assert!(out.stdout.is_empty());
+    }
+}
