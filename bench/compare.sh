@@ -14,7 +14,7 @@
 # round. A cell shows the median figure of the rounds and the median of the rounds' ratios, with
 # their range: two programs timed minutes apart would otherwise compare two machines.
 #
-# QUICK=1 leaves out the 432,000-sphere rows (half of the script's 12 minutes on a 2-core Zen 5);
+# QUICK=1 leaves out the 432,000-sphere rows (about 7 of the script's 12 minutes on a 2-core Zen 5);
 # SIZES picks rows (below). Each FCC run takes ten samples of its shear: 300 steps at 432,000
 # spheres keep the sampling as small a share of the steps as at the other sizes.
 set -euo pipefail
