@@ -74,8 +74,10 @@ pub struct Inputs<'a, L> {
     pub states: &'a [PointState],
     pub spins: &'a [Vector3<f64>],
     /// The radius of every particle when they all have one: the worst overlap ratio is then the
-    /// deepest overlap over it, a running maximum per lane (a tenth of the pair loop's time
-    /// went to comparing ratios and keeping each lane's pair). The pair is named again only
+    /// deepest overlap over it, read from a running minimum of the squared centre distances per
+    /// lane (a tenth of the pair loop's time went to comparing ratios and keeping each lane's
+    /// pair; the masked overlaps' running maximum that followed cost 3–4 % of it, on the
+    /// contact's chain after the root). The pair is named again only
     /// for a chunk past `MAX_OVERLAP_RATIO` (the one reader of the particle, `check_health`);
     /// other chunks give their first particle.
     pub common_radius: Option<f64>,
@@ -180,8 +182,9 @@ struct Sums {
     /// The pair (index in the chunk) of each lane's worst overlap: a lane counter, where the
     /// particle index would be a gather.
     worst_pair: [usize; W],
-    /// Each lane's deepest overlap, with a common radius (instead of the three above).
-    deepest: [f64; W],
+    /// Each lane's smallest squared distance between centres, with a common radius (instead of
+    /// the three above): the deepest overlap is read from it once, at the chunk's end.
+    nearest: [f64; W],
 }
 
 #[inline(always)]
@@ -205,7 +208,7 @@ where
         worst: [0.0; W],
         worst_radius: [1.0; W],
         worst_pair: [0; W],
-        deepest: [0.0; W],
+        nearest: [f64::INFINITY; W],
     };
     // One bounds check for the chunk: the loaders then read the records unchecked.
     let highest = pairs.iter().fold(0u32, |m, &[i, j]| m.max(i).max(j));
@@ -246,10 +249,15 @@ where
         }
     }
     if let Some(radius) = inputs.common_radius {
-        let deepest = sums
-            .deepest
+        let nearest = sums
+            .nearest
             .iter()
-            .fold(0.0f64, |m, &d| if d > m { d } else { m });
+            .fold(f64::INFINITY, |m, &d| if d < m { d } else { m });
+        // fl(reach − fl(√d²)) never grows with d², so this is the largest of the touching pairs'
+        // overlaps, bit for bit (pairs apart have d² ≥ reach², so no overlap above zero; lanes
+        // past a short block repeat a pair of it), and zero with none touching.
+        let overlap = (radius + radius) - nearest.sqrt();
+        let deepest = if overlap > 0.0 { overlap } else { 0.0 };
         let ratio = deepest / radius;
         let particle = if ratio > MAX_OVERLAP_RATIO {
             deepest_pair(inputs, pairs, deepest)
@@ -309,6 +317,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     // All ones where the pair touches: a select by a mask of the lanes' own width (bools, a byte
     // each, were packed and unpacked at every use).
     let mut touching = [0u64; W];
+    let mut squared = [0.0; W];
     let mut dist = [0.0; W];
     let mut inv_len = [0.0; W];
     let mut geo = Lanes::<W> {
@@ -329,6 +338,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             mad(branch[1][l], branch[1][l], branch[2][l] * branch[2][l]),
         );
         touching[l] = 0u64.wrapping_sub(u64::from(d2 < reach * reach && l < count));
+        squared[l] = d2;
         dist[l] = d2.sqrt();
         // 1/|l| as |l| / l², so the division runs beside the root instead of after it (the
         // normal heads the contact's longest chain of dependent operations).
@@ -355,16 +365,17 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     // common radius's running maximum placed after it ran 10 % slower, from spills). Each lane
     // array is stored whole: a lane kept in place compiles to a masked store, slow on AMD.
     if inputs.common_radius.is_some() {
-        let mut deepest = [0.0; W];
+        // On the squared distances, which come before the root: off the contact's chain, and no
+        // mask (see `chunk`).
+        let mut nearest = [0.0; W];
         for l in 0..W {
-            let overlap = masked(geo.overlap[l], touching[l]);
-            deepest[l] = if overlap > sums.deepest[l] {
-                overlap
+            nearest[l] = if squared[l] < sums.nearest[l] {
+                squared[l]
             } else {
-                sums.deepest[l]
+                sums.nearest[l]
             };
         }
-        sums.deepest = deepest;
+        sums.nearest = nearest;
     } else {
         // δ/r > δw/rw compared without dividing (the divider is the bottleneck).
         let (mut worst, mut worst_radius, mut worst_pair) = ([0.0; W], [0.0; W], [0usize; W]);
