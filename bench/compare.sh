@@ -98,7 +98,8 @@ for size in sizes:
     row(f"FCC {n}, {steps} steps, 1 thread / 1 rank", rounds, "one", ["fast", "mindlin", "remap_v"])
     if n >= 16000:
         row(f"FCC {n}, 2 threads / 2 ranks", rounds, "two", ["", "", "remap_v2"])
-        print(f"|   our 2 threads against our 1 thread at {n} | {cell(rounds, 'one', 'two').split(' ', 1)[1]} | | | |")
+        ratios = [r["two"][0] / r["one"][0] for r in rounds]
+        print(f"|   our 2 threads against our 1 thread at {n} | {statistics.median(ratios):.2f}x, {min(ratios):.2f}–{max(ratios):.2f} | | | |")
         mem = " | ".join(f"{r[key][1] / n:.0f}" for r in rounds[:1] for key in ["one", "fast", "mindlin", "remap_v"])
         print(f"|   peak memory at {n}, 1 thread / 1 rank (bytes per sphere) | {mem} |", flush=True)
 PY
