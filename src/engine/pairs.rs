@@ -362,7 +362,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         }
     }
     // The worst overlap before the contact law, so that no geometry stays live across it (a
-    // common radius's running maximum placed after it ran 10 % slower, from spills). Each lane
+    // common radius's running extreme placed after it ran 10 % slower, from spills). Each lane
     // array is stored whole: a lane kept in place compiles to a masked store, slow on AMD.
     if inputs.common_radius.is_some() {
         // On the squared distances, which come before the root: off the contact's chain, and no
