@@ -2,6 +2,7 @@
 
 use nalgebra::Vector3;
 
+use super::cell::Images;
 use super::contact::ContactLaw;
 use super::neighbors::NeighborList;
 use super::particles::PointState;
@@ -37,7 +38,8 @@ macro_rules! each_particle {
                 let one = $one;
                 let mut most = 0.0f64;
                 for k in 0..m {
-                    most = most.max(one((piece * PIECE + k, ($(each_particle!(@one $kind $name, k),)+))));
+                    let value = one((piece * PIECE + k, ($(each_particle!(@one $kind $name, k),)+)));
+                    most = each_particle!(@larger value, most);
                 }
                 largest.set(piece, most);
             });
@@ -46,11 +48,15 @@ macro_rules! each_particle {
             let one = $one;
             let mut most = 0.0f64;
             for i in 0..n {
-                most = most.max(one((i, ($(each_particle!(@one $kind $name, i),)+))));
+                let value = one((i, ($(each_particle!(@one $kind $name, i),)+)));
+                most = each_particle!(@larger value, most);
             }
             most
         }
     }};
+    // `most.max(value)` for a `most` that is never NaN (it starts at zero): one `maxsd`, where
+    // `f64::max`'s NaN rule added three operations to the loop's carried chain.
+    (@larger $value:ident, $most:ident) => { if $value > $most { $value } else { $most } };
     (@len $first:expr $(, $rest:expr)*) => { $first.len() };
     (@slice mut $a:expr, $n:ident) => { &mut $a[..$n] };
     (@slice ref $a:expr, $n:ident) => { &$a[..$n] };
@@ -299,6 +305,17 @@ impl<L: ContactLaw> World<L> {
             }
         };
         let checked = built.is_some();
+        // A cell periodic on every axis (the FCC's) is read by value, its half lengths computed
+        // once: through `Cell` the pass reloaded the flags and lengths at every particle (a
+        // tenth of it). Each pass is written once, for the two forms of `wrap` and `moved`.
+        let images = frame.and_then(Images::of);
+        let wrap_by_cell = |position: &mut Vector3<f64>| {
+            if let Some(c) = frame {
+                *position = position.component_mul(&factor);
+                c.wrap(position);
+            }
+        };
+        let moved_by_cell = |x: &Vector3<f64>, x0: &Vector3<f64>| NeighborList::moved(x, x0, &scale, frame);
         if blocked {
             // Spins and torques stay zero: the pass reads and writes only what translates.
             if !self.scratch.turning_cleared {
@@ -306,61 +323,65 @@ impl<L: ContactLaw> World<L> {
                 p.torque.fill(Vector3::zeros());
                 self.scratch.turning_cleared = true;
             }
-            let worst = each_particle!(
-                par,
-                |(_, (x, v, s, f, im, x0)): (usize, TranslationDrift)| {
-                    let wrap = |position: &mut Vector3<f64>| {
-                        if let Some(c) = frame {
-                            *position = position.component_mul(&factor);
-                            c.wrap(position);
-                        }
-                    };
-                    let position = drift_blocked(x, v, s, f, *im, h, lead, dt, gravity, wrap);
-                    if checked {
-                        NeighborList::moved(&position, x0, &scale, frame)
-                    } else {
-                        0.0
-                    }
-                },
-                x: mut p.position,
-                v: mut p.velocity,
-                s: mut p.at_contact,
-                f: mut p.force,
-                im: ref p.inv_mass,
-                x0: ref reference,
-            );
+            macro_rules! drift_pass {
+                ($wrap:expr, $moved:expr) => {
+                    each_particle!(
+                        par,
+                        |(_, (x, v, s, f, im, x0)): (usize, TranslationDrift)| {
+                            let position = drift_blocked(x, v, s, f, *im, h, lead, dt, gravity, $wrap);
+                            if checked {
+                                $moved(&position, x0)
+                            } else {
+                                0.0
+                            }
+                        },
+                        x: mut p.position,
+                        v: mut p.velocity,
+                        s: mut p.at_contact,
+                        f: mut p.force,
+                        im: ref p.inv_mass,
+                        x0: ref reference,
+                    )
+                };
+            }
+            let worst = match images {
+                Some(c) => drift_pass!(c.wrapping(factor), c.moved(scale)),
+                None => drift_pass!(wrap_by_cell, moved_by_cell),
+            };
             self.scratch.moved = checked.then_some(worst);
             return;
         }
         self.scratch.turning_cleared = false;
-        let worst = each_particle!(
-            par,
-            |(_, (x, v, w, a, s, spin, f, t, im, ii, x0)): (usize, ParticleRefs)| {
-                let wrap = |position: &mut Vector3<f64>| {
-                    if let Some(c) = frame {
-                        *position = position.component_mul(&factor);
-                        c.wrap(position);
-                    }
-                };
-                drift_turning((&mut *x, v, w, a, s, spin, f, t), *im, *ii, h, lead, dt, gravity, wrap);
-                if checked {
-                    NeighborList::moved(x, x0, &scale, frame)
-                } else {
-                    0.0
-                }
-            },
-            x: mut p.position,
-            v: mut p.velocity,
-            w: mut p.angular_velocity,
-            a: mut p.rotation,
-            s: mut p.at_contact,
-            spin: mut p.spin_at_contact,
-            f: mut p.force,
-            t: mut p.torque,
-            im: ref p.inv_mass,
-            ii: ref p.inv_inertia,
-            x0: ref reference,
-        );
+        macro_rules! drift_pass {
+            ($wrap:expr, $moved:expr) => {
+                each_particle!(
+                    par,
+                    |(_, (x, v, w, a, s, spin, f, t, im, ii, x0)): (usize, ParticleRefs)| {
+                        drift_turning((&mut *x, v, w, a, s, spin, f, t), *im, *ii, h, lead, dt, gravity, $wrap);
+                        if checked {
+                            $moved(x, x0)
+                        } else {
+                            0.0
+                        }
+                    },
+                    x: mut p.position,
+                    v: mut p.velocity,
+                    w: mut p.angular_velocity,
+                    a: mut p.rotation,
+                    s: mut p.at_contact,
+                    spin: mut p.spin_at_contact,
+                    f: mut p.force,
+                    t: mut p.torque,
+                    im: ref p.inv_mass,
+                    ii: ref p.inv_inertia,
+                    x0: ref reference,
+                )
+            };
+        }
+        let worst = match images {
+            Some(c) => drift_pass!(c.wrapping(factor), c.moved(scale)),
+            None => drift_pass!(wrap_by_cell, moved_by_cell),
+        };
         self.scratch.moved = checked.then_some(worst);
     }
 
