@@ -392,15 +392,24 @@ fn a_large_sample_steps_to_the_same_bits_on_any_number_of_threads() {
         for threads in [2, 3] {
             let other = run(threads);
             let what = format!("{threads} threads against 1, rotations blocked: {blocked}");
-            assert_eq!(one.particles.position, other.particles.position, "{what}");
-            assert_eq!(one.particles.velocity, other.particles.velocity, "{what}");
+            // Bits, not values: a zero's sign too (one thread adds the cross pairs itself).
+            let bits = |v: &[Vector3<f64>]| v.iter().map(|x| x.map(f64::to_bits)).collect::<Vec<_>>();
+            let p = (&one.particles, &other.particles);
+            assert_eq!(bits(&p.0.position), bits(&p.1.position), "{what}");
+            assert_eq!(bits(&p.0.velocity), bits(&p.1.velocity), "{what}");
+            assert_eq!(bits(&p.0.angular_velocity), bits(&p.1.angular_velocity), "{what}");
+            assert_eq!(bits(&p.0.force), bits(&p.1.force), "{what}");
+            assert_eq!(bits(&p.0.torque), bits(&p.1.torque), "{what}");
             assert_eq!(
-                one.particles.angular_velocity, other.particles.angular_velocity,
+                bits(&one.neighbors.history),
+                bits(&other.neighbors.history),
                 "{what}"
             );
-            assert_eq!(one.particles.force, other.particles.force, "{what}");
-            assert_eq!(one.neighbors.history, other.neighbors.history, "{what}");
-            assert_eq!(one.sums.virial, other.sums.virial, "{what}");
+            assert_eq!(
+                one.sums.virial.map(f64::to_bits),
+                other.sums.virial.map(f64::to_bits),
+                "{what}"
+            );
         }
     }
 }

@@ -81,14 +81,18 @@ type ParticleRefs<'a> = (
     &'a Vector3<f64>,
 );
 
-/// The last touches on a particle's force once the pair loop is done: its cross-block pairs, local
-/// damping (against the velocity at the force time), and the plane constraint of disks.
+/// The cross-block pairs' force and torque slots.
+type CrossSlots<'a> = (&'a [Vector3<f64>], &'a [[Vector3<f64>; 2]]);
+
+/// The last touches on a particle's force once the pair loop is done: its cross-block pairs (from
+/// their slots, unless the pair loop added them itself: `None`), local damping (against the
+/// velocity at the force time), and the plane constraint of disks.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn finish_forces(
     i: usize,
     list: &NeighborList,
-    slots: (&[Vector3<f64>], &[[Vector3<f64>; 2]]),
+    slots: Option<CrossSlots>,
     blocked: bool,
     alpha: f64,
     planar: bool,
@@ -99,7 +103,9 @@ fn finish_forces(
     // On copies, stored once and returned: a whole-vector load after stores of its components
     // waits for them.
     let (mut fa, mut ta) = (*f, *t);
-    add_cross(i, list, slots.0, slots.1, blocked, &mut fa, &mut ta);
+    if let Some((forces, torques)) = slots {
+        add_cross(i, list, forces, torques, blocked, &mut fa, &mut ta);
+    }
     damp_and_plane(alpha, planar, &state.velocity, &mut fa, &mut ta);
     *f = fa;
     *t = ta;
@@ -395,17 +401,15 @@ impl<L: ContactLaw> World<L> {
             self.params.dimension == Dimension::Two,
         );
         let p = &mut self.particles;
-        let (list, forces, torques) = (
-            &self.neighbors,
-            &self.scratch.pair_force,
-            &self.scratch.pair_torque,
-        );
+        let list = &self.neighbors;
+        let slots = (!self.scratch.cross_applied)
+            .then_some((&self.scratch.pair_force[..], &self.scratch.pair_torque[..]));
         if blocked {
             each_particle!(
                 par,
                 |(i, (v, f, s, im)): (usize, TranslationKick)| {
                     let mut t = Vector3::zeros();
-                    let (force, _) = finish_forces(i, list, (forces, torques), true, alpha, planar, s, f, &mut t);
+                    let (force, _) = finish_forces(i, list, slots, true, alpha, planar, s, f, &mut t);
                     *v += force * (h * im);
                     0.0
                 },
@@ -419,7 +423,7 @@ impl<L: ContactLaw> World<L> {
         each_particle!(
             par,
             |(i, (v, w, f, t, s, im, ii)): (usize, KickRefs)| {
-                let (force, torque) = finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
+                let (force, torque) = finish_forces(i, list, slots, blocked, alpha, planar, s, f, t);
                 *v += force * (h * im);
                 if !blocked {
                     *w += torque * (h * ii);
@@ -460,18 +464,16 @@ impl<L: ContactLaw> World<L> {
         self.compute_forces(2.0 * h, Par::Rayon);
         let (alpha, planar) = (self.params.local_damping, self.params.dimension == Dimension::Two);
         let p = &mut self.particles;
-        let (list, forces, torques) = (
-            &self.neighbors,
-            &self.scratch.pair_force,
-            &self.scratch.pair_torque,
-        );
+        let list = &self.neighbors;
+        let slots = (!self.scratch.cross_applied)
+            .then_some((&self.scratch.pair_force[..], &self.scratch.pair_torque[..]));
         for (i, (f, (t, s))) in p
             .force
             .iter_mut()
             .zip(p.torque.iter_mut().zip(&p.at_contact))
             .enumerate()
         {
-            finish_forces(i, list, (forces, torques), blocked, alpha, planar, s, f, t);
+            finish_forces(i, list, slots, blocked, alpha, planar, s, f, t);
         }
     }
 }

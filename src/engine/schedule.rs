@@ -178,8 +178,52 @@ impl<L: ContactLaw> World<L> {
         let (inner_pairs, cross_pairs) = list.pairs.split_at(cross_start);
         let (mut inner_history, cross_history) = list.history.split_at_mut(cross_start);
         let (mut inner_out, cross_out) = self.scratch.pair_out.split_at_mut(cross_start);
-        let mut work = Vec::with_capacity(list.interior.len());
         let block = list.block;
+        if !par.is_parallel() {
+            // One thread: the blocks, then the cross pairs straight into their particles, in list
+            // order. Those are the additions `add_cross` makes from the slots, in its order (each
+            // particle's inner pairs first, then its cross pairs by list position), so the bits
+            // are those of any thread count, without the slots' stores and their gather.
+            let mut sums = Vec::with_capacity(list.pairs.len().div_ceil(PAIR_CHUNK) + list.interior.len());
+            for (b, (force, torque)) in p
+                .force
+                .chunks_mut(block)
+                .zip(p.torque.chunks_mut(block))
+                .enumerate()
+            {
+                let range = list.interior[b]..list.interior[b + 1];
+                let (history, rest) = std::mem::take(&mut inner_history).split_at_mut(range.len());
+                inner_history = rest;
+                let (out, rest) = std::mem::take(&mut inner_out).split_at_mut(range.len());
+                inner_out = rest;
+                let pairs = &inner_pairs[range];
+                sums.extend(block_item::<L, BLOCKED, DIAG, STIFF>(
+                    &inputs,
+                    b * block,
+                    pairs,
+                    history,
+                    out,
+                    (force, torque),
+                ));
+            }
+            let chunks = cross_pairs
+                .chunks(PAIR_CHUNK)
+                .zip(cross_history.chunks_mut(PAIR_CHUNK))
+                .zip(cross_out.chunks_mut(PAIR_CHUNK));
+            for ((pairs, history), out) in chunks {
+                sums.push(cross_straight::<L, BLOCKED, DIAG, STIFF>(
+                    &inputs,
+                    pairs,
+                    history,
+                    out,
+                    (&mut p.force, &mut p.torque),
+                ));
+            }
+            self.scratch.cross_applied = true;
+            return sums;
+        }
+        self.scratch.cross_applied = false;
+        let mut work = Vec::with_capacity(list.interior.len());
         for (b, (force, torque)) in p
             .force
             .chunks_mut(block)
@@ -304,6 +348,31 @@ fn block_item<L: ContactLaw, const BLOCKED: bool, const DIAG: bool, const STIFF:
             })
         })
         .collect()
+}
+
+/// One chunk of cross pairs added straight into their particles: what `add_cross` adds from the
+/// slots, zeros for pairs apart included (−0 + 0 is +0), in the same order.
+fn cross_straight<L: ContactLaw, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+    inputs: &Inputs<L>,
+    pairs: &[[u32; 2]],
+    history: &mut [Vector3<f64>],
+    out: &mut [PairOut],
+    (force, torque): (&mut [Vector3<f64>], &mut [Vector3<f64>]),
+) -> ChunkSums {
+    run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, |k, c| {
+        let [i, j] = pairs[k];
+        let (i, j) = (i as usize, j as usize);
+        let (f, t) = match c {
+            Some(c) => (c.force, c.torque),
+            None => (Vector3::zeros(), [Vector3::zeros(); 2]),
+        };
+        force[i] += f;
+        force[j] -= f;
+        if !BLOCKED {
+            torque[i] += t[0];
+            torque[j] += t[1];
+        }
+    })
 }
 
 /// One chunk of cross pairs, each written to its slots (the torque slots are empty while

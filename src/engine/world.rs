@@ -158,6 +158,9 @@ pub(super) struct Scratch {
     /// and j; what the particles sum.
     pub(super) pair_force: Vec<Vector3<f64>>,
     pub(super) pair_torque: Vec<[Vector3<f64>; 2]>,
+    /// The last pair loop added the cross-block pairs' forces straight into the particles (on
+    /// one thread): the slots above are then not read.
+    pub(super) cross_applied: bool,
     /// Per listed pair, what sampling reads (overlap, normal force, sliding); filled only at force
     /// evaluations with `Requests::diagnostics`.
     pub(super) pair_out: Vec<PairOut>,
