@@ -1,5 +1,6 @@
 //! How the pair loop is scheduled over the threads: blocks of particles with their inner pairs,
-//! the pairs across blocks through per-pair slots, and the sums in a fixed order.
+//! the pairs across blocks through per-pair slots (straight in on one thread), and the sums in a
+//! fixed order.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -157,7 +158,8 @@ impl<L: ContactLaw> World<L> {
     /// The pair loop for one combination of what is wanted; returns the sums of each chunk of
     /// `PAIR_CHUNK` pairs, in list order. Blocks of particles run in parallel, each adding its
     /// inner pairs straight into its particles; the pairs across blocks then go through per-pair
-    /// slots that each particle sums in list order. The same order on any number of threads.
+    /// slots that each particle sums in list order (on one thread they are added straight in, in
+    /// that order). The same order on any number of threads.
     fn pair_loop<const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         &mut self,
         dt: f64,
