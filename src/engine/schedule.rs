@@ -33,6 +33,38 @@ enum Work<'a> {
     },
 }
 
+impl Work<'_> {
+    /// The item's pairs: its chunks' sums, in list order.
+    fn run<L: ContactLaw, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+        self,
+        inputs: &Inputs<L>,
+    ) -> Vec<ChunkSums> {
+        match self {
+            Work::Block {
+                base,
+                pairs,
+                history,
+                out,
+                force,
+                torque,
+            } => block_item::<L, BLOCKED, DIAG, STIFF>(inputs, base, pairs, history, out, (force, torque)),
+            Work::Cross {
+                pairs,
+                history,
+                forces,
+                torques,
+                out,
+            } => vec![cross_item::<L, BLOCKED, DIAG, STIFF>(
+                inputs,
+                pairs,
+                history,
+                out,
+                (forces, torques),
+            )],
+        }
+    }
+}
+
 /// Adds particle `i`'s cross-block pair forces (from their slots, in list order) to its force and
 /// torque.
 #[inline(always)]
@@ -181,50 +213,6 @@ impl<L: ContactLaw> World<L> {
         let (mut inner_history, cross_history) = list.history.split_at_mut(cross_start);
         let (mut inner_out, cross_out) = self.scratch.pair_out.split_at_mut(cross_start);
         let block = list.block;
-        if !par.is_parallel() {
-            // One thread: the blocks, then the cross pairs straight into their particles, in list
-            // order. Those are the additions `add_cross` makes from the slots, in its order (each
-            // particle's inner pairs first, then its cross pairs by list position), so the bits
-            // are those of any thread count, without the slots' stores and their gather.
-            let mut sums = Vec::with_capacity(list.pairs.len().div_ceil(PAIR_CHUNK) + list.interior.len());
-            for (b, (force, torque)) in p
-                .force
-                .chunks_mut(block)
-                .zip(p.torque.chunks_mut(block))
-                .enumerate()
-            {
-                let range = list.interior[b]..list.interior[b + 1];
-                let (history, rest) = std::mem::take(&mut inner_history).split_at_mut(range.len());
-                inner_history = rest;
-                let (out, rest) = std::mem::take(&mut inner_out).split_at_mut(range.len());
-                inner_out = rest;
-                let pairs = &inner_pairs[range];
-                sums.extend(block_item::<L, BLOCKED, DIAG, STIFF>(
-                    &inputs,
-                    b * block,
-                    pairs,
-                    history,
-                    out,
-                    (force, torque),
-                ));
-            }
-            let chunks = cross_pairs
-                .chunks(PAIR_CHUNK)
-                .zip(cross_history.chunks_mut(PAIR_CHUNK))
-                .zip(cross_out.chunks_mut(PAIR_CHUNK));
-            for ((pairs, history), out) in chunks {
-                sums.push(cross_straight::<L, BLOCKED, DIAG, STIFF>(
-                    &inputs,
-                    pairs,
-                    history,
-                    out,
-                    (&mut p.force, &mut p.torque),
-                ));
-            }
-            self.scratch.cross_applied = true;
-            return sums;
-        }
-        self.scratch.cross_applied = false;
         let mut work = Vec::with_capacity(list.interior.len());
         for (b, (force, torque)) in p
             .force
@@ -246,6 +234,32 @@ impl<L: ContactLaw> World<L> {
                 torque,
             });
         }
+        if !par.is_parallel() {
+            // One thread: the blocks, then the cross pairs straight into their particles, in list
+            // order. Those are the additions `add_cross` makes from the slots, in its order (each
+            // particle's inner pairs first, then its cross pairs by list position), so the bits
+            // are those of any thread count, without the slots' stores and their gather.
+            let mut sums = Vec::with_capacity(list.pairs.len().div_ceil(PAIR_CHUNK) + work.len());
+            for item in work {
+                sums.extend(item.run::<L, BLOCKED, DIAG, STIFF>(&inputs));
+            }
+            let chunks = cross_pairs
+                .chunks(PAIR_CHUNK)
+                .zip(cross_history.chunks_mut(PAIR_CHUNK))
+                .zip(cross_out.chunks_mut(PAIR_CHUNK));
+            for ((pairs, history), out) in chunks {
+                sums.push(cross_straight::<L, BLOCKED, DIAG, STIFF>(
+                    &inputs,
+                    pairs,
+                    history,
+                    out,
+                    (&mut p.force, &mut p.torque),
+                ));
+            }
+            self.scratch.cross_applied = true;
+            return sums;
+        }
+        self.scratch.cross_applied = false;
         let m = cross_pairs.len();
         if self.scratch.pair_force.len() != m {
             self.scratch.pair_force = vec![Vector3::zeros(); m];
@@ -292,31 +306,7 @@ impl<L: ContactLaw> World<L> {
         let work = Handoff::new(work);
         par.for_each(items, &|claim| {
             let k = order[claim];
-            let item_sums = match work.take(k) {
-                Work::Block {
-                    base,
-                    pairs,
-                    history,
-                    out,
-                    force,
-                    torque,
-                } => {
-                    block_item::<L, BLOCKED, DIAG, STIFF>(inputs, base, pairs, history, out, (force, torque))
-                }
-                Work::Cross {
-                    pairs,
-                    history,
-                    forces,
-                    torques,
-                    out,
-                } => vec![cross_item::<L, BLOCKED, DIAG, STIFF>(
-                    inputs,
-                    pairs,
-                    history,
-                    out,
-                    (forces, torques),
-                )],
-            };
+            let item_sums = work.take(k).run::<L, BLOCKED, DIAG, STIFF>(inputs);
             sums.set(k, item_sums);
         });
         sums.into_ordered().flatten().collect()
