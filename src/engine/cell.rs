@@ -104,7 +104,7 @@ impl Cell {
 
 /// A cell periodic on every axis as the per-particle passes read it: by value, with the half
 /// lengths computed once. The same operations as `Cell::wrap` and `Cell::branch`, so the same
-/// bits; each shift is a select, and the far-off case is out of line.
+/// bits; the far-off case is out of line.
 #[derive(Clone, Copy, Debug)]
 pub struct Images {
     length: [f64; 3],

@@ -8,7 +8,7 @@ use super::neighbors::NeighborList;
 use super::particles::PointState;
 use super::schedule::add_cross;
 use super::team::{Handoff, Par, Slots};
-use super::world::{Dimension, World};
+use super::world::{Dimension, Scratch, World};
 
 /// Particles from which the per-particle passes run on all threads.
 pub(super) const PARALLEL_MIN: usize = 8192;
@@ -83,6 +83,14 @@ type ParticleRefs<'a> = (
 
 /// The cross-block pairs' force and torque slots.
 type CrossSlots<'a> = (&'a [Vector3<f64>], &'a [[Vector3<f64>; 2]]);
+
+impl Scratch {
+    /// The slots the particles sum their cross-block pairs from, unless the last pair loop added
+    /// those pairs itself.
+    fn cross_slots(&self) -> Option<CrossSlots<'_>> {
+        (!self.cross_applied).then_some((&self.pair_force[..], &self.pair_torque[..]))
+    }
+}
 
 /// The last touches on a particle's force once the pair loop is done: its cross-block pairs (from
 /// their slots, unless the pair loop added them itself: `None`), local damping (against the
@@ -402,8 +410,7 @@ impl<L: ContactLaw> World<L> {
         );
         let p = &mut self.particles;
         let list = &self.neighbors;
-        let slots = (!self.scratch.cross_applied)
-            .then_some((&self.scratch.pair_force[..], &self.scratch.pair_torque[..]));
+        let slots = self.scratch.cross_slots();
         if blocked {
             each_particle!(
                 par,
@@ -465,8 +472,7 @@ impl<L: ContactLaw> World<L> {
         let (alpha, planar) = (self.params.local_damping, self.params.dimension == Dimension::Two);
         let p = &mut self.particles;
         let list = &self.neighbors;
-        let slots = (!self.scratch.cross_applied)
-            .then_some((&self.scratch.pair_force[..], &self.scratch.pair_torque[..]));
+        let slots = self.scratch.cross_slots();
         for (i, (f, (t, s))) in p
             .force
             .iter_mut()
