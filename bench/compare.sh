@@ -5,8 +5,9 @@
 # remap x), fcc-mindlin.in (pair granular's Hertz–Mindlin, the law the cases use) with remap x, and
 # the same with remap v (the setting that gives Thornton's values; see the decks). All with newton
 # on, LAMMPS' faster setting. Two-thread rows set our 2 threads against LAMMPS on 2 MPI ranks.
-# LAMMPS' figure is its "Loop time" (the run, without setup); ours is the shear phase of
-# `bench fcc` (with the stress and the servo every step, which the decks do not compute).
+# LAMMPS' figure is its "Loop time" (the run without setup, timed as a whole: `timer loop`); ours
+# is the shear phase of `bench fcc` (with the stress and the servo every step, which the decks do
+# not compute) or `bench incline`.
 #
 # A shared machine's speed drifts by tens of per cent within minutes, so a row is ROUNDS rounds
 # (default 3, 2 at 432,000 spheres): each round runs every program of the row once, one after the
@@ -69,8 +70,17 @@ print()
 print("| workload | demverify | LAMMPS gran/hertz/history, remap x | LAMMPS granular Hertz–Mindlin, remap x | the same, remap v |")
 print("| --- | --- | --- | --- | --- |")
 count = int(os.environ.get("ROUNDS", "3"))
-rounds = [{"ours": ours("incline", "--steps", "2000000"), "lammps": lammps(1, "incline.in", steps=2000000)} for _ in range(count)]
-row("1 sphere on a plane, 2e6 steps", rounds, "ours", ["lammps"])
+# The deck is undamped; ours runs the same law (--restitution 1) and, for reference, Table 1's damped one.
+rounds = [
+    {
+        "ours": ours("incline", "--steps", "2000000", "--restitution", "1"),
+        "damped": ours("incline", "--steps", "2000000"),
+        "lammps": lammps(1, "incline.in", steps=2000000),
+    }
+    for _ in range(count)
+]
+row("1 sphere on a plane, undamped as the deck, 2e6 steps", rounds, "ours", ["lammps"])
+row("  the same with Table 1's damping (e = 0.051), against the undamped deck", rounds, "damped", ["lammps"])
 
 sizes = ["8 8 4000 4 4", "20 40 1000 10 20", "30 60 300 15 30", "60 120 300 30 60"]
 if os.environ.get("QUICK") == "1":

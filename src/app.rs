@@ -537,24 +537,46 @@ fn bench_spec<T: Clone + 'static>(name: &str, text: &str) -> Option<T> {
 /// The Table 1 sphere of the seed, rolling at φ = 20°, for the incline benchmark.
 const BENCH_INCLINE: &str = include_str!("../cases/incline-sphere-artigaut2019.toml");
 
-/// `demverify bench incline`: steps of one sphere on one wall, one thread.
-pub fn bench_incline(steps: u64, repeats: usize) -> u8 {
+/// `demverify bench incline`: steps of one sphere on one wall, one thread, with Table 1's
+/// restitution or `restitution`.
+pub fn bench_incline(steps: u64, restitution: Option<f64>, repeats: usize) -> u8 {
     if !check_repeats("incline", repeats) {
         return EXIT_INPUT;
     }
-    let spec = match bench_spec::<cases::incline::InclineSpec>(
+    let mut spec = match bench_spec::<cases::incline::InclineSpec>(
         "cases/incline-sphere-artigaut2019.toml",
         BENCH_INCLINE,
     ) {
         Some(s) => s,
         None => return EXIT_INPUT,
     };
+    let cases::common::ContactSpec::HertzMindlin {
+        restitution: ref mut e,
+        ..
+    } = spec.contact
+    else {
+        unreachable!("Table 1 is Hertz–Mindlin")
+    };
+    if let Some(wanted) = restitution {
+        let allowed = cases::common::RESTITUTION;
+        if !allowed.contains(wanted) {
+            eprintln!(
+                "error: bench incline: --restitution {wanted}: allowed {}",
+                allowed.describe()
+            );
+            return EXIT_INPUT;
+        }
+        *e = wanted;
+    }
+    let restitution = *e;
     let wall = cases::incline::time_steps(&spec, 20.0, steps, repeats);
     say!(
         "{}",
         json!({
             "bench": "incline",
             "particles": 1,
+            "restitution": restitution,
+            "damped": restitution < 1.0,
             "steps": steps,
             "threads": 1,
             "wall_s": wall,

@@ -120,6 +120,10 @@ enum Bench {
     Incline {
         #[arg(long, default_value_t = 20_000_000)]
         steps: u64,
+        /// The contact's coefficient of restitution, above 0 and at most 1 (default: Table 1's
+        /// 0.051). 1 is the undamped law, what a peer deck without damping computes.
+        #[arg(long, allow_negative_numbers = true)]
+        restitution: Option<f64>,
         /// Runs timed, the fastest reported (1 to 100).
         #[arg(long, default_value_t = 5)]
         repeats: usize,
@@ -264,8 +268,13 @@ fn main() -> ExitCode {
         }
         Command::List { paths, full } => app::list(&paths, full),
         Command::Bench {
-            which: Bench::Incline { steps, repeats },
-        } => app::bench_incline(steps, repeats),
+            which:
+                Bench::Incline {
+                    steps,
+                    restitution,
+                    repeats,
+                },
+        } => app::bench_incline(steps, restitution, repeats),
         Command::Bench {
             which:
                 Bench::Fcc {

@@ -495,3 +495,37 @@ fn bench_reports_its_repeats_and_refuses_none() {
         assert!(out.stdout.is_empty());
     }
 }
+
+#[test]
+fn bench_incline_takes_a_restitution_in_its_range() {
+    let run = |extra: &[&str]| {
+        demverify()
+            .args(["bench", "incline", "--steps", "1000", "--repeats", "1"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    for (extra, restitution, damped) in [(&[][..], 0.051, true), (&["--restitution", "1"][..], 1.0, false)] {
+        let out = run(extra);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let line: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(line["restitution"], restitution);
+        assert_eq!(line["damped"], damped);
+        assert_eq!(line["steps"], 1000);
+    }
+    for bad in ["0", "1.5", "NaN", "-0.2"] {
+        let out = run(&["--restitution", bad]);
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&format!("--restitution {bad}: allowed a number in (0, 1]")),
+            "{err}"
+        );
+        assert!(out.stdout.is_empty());
+    }
+}
