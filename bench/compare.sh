@@ -80,7 +80,7 @@ rounds = [
     for _ in range(count)
 ]
 row("1 sphere on a plane, undamped as the deck, 2e6 steps", rounds, "ours", ["lammps"])
-row("  the same with Table 1's damping (e = 0.051), against the undamped deck", rounds, "damped", ["lammps"])
+row("  ours with Table 1's damping (e = 0.051; no LAMMPS counterpart), against the undamped deck", rounds, "damped", ["lammps"])
 
 sizes = ["8 8 4000 4 4", "20 40 1000 10 20", "30 60 300 15 30", "60 120 300 30 60"]
 if os.environ.get("QUICK") == "1":
