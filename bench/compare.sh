@@ -20,18 +20,22 @@
 # spheres keep the sampling as small a share of the steps as at the other sizes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-command -v lmp >/dev/null || { echo "needs LAMMPS: apt-get install lammps" >&2; exit 2; }
+# LMP names the LAMMPS binary (default: Debian's `lmp`; bench/lammps/build-native.sh builds one for
+# this CPU).
+export LMP="${LMP:-lmp}"
+command -v "$LMP" >/dev/null || { echo "needs LAMMPS: apt-get install lammps (or LMP=path)" >&2; exit 2; }
 cargo build --release --quiet
 exec python3 - <<'PY'
 import json, os, re, statistics, subprocess
 
 BIN = "target/release/demverify"
+LMP = os.environ["LMP"]
 MPI = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", "2"]
 
 
 def lammps(ranks, deck, **var):
     """One LAMMPS run: (particle-steps/s from its Loop time, peak RSS bytes of its largest process)."""
-    run = (MPI if ranks > 1 else []) + ["lmp", "-in", f"bench/lammps/{deck}", "-log", "none", "-echo", "none"]
+    run = (MPI if ranks > 1 else []) + [LMP, "-in", f"bench/lammps/{deck}", "-log", "none", "-echo", "none"]
     for k, v in var.items():
         run += ["-var", k, str(v)]
     out = subprocess.run(["/usr/bin/time", "-f", "rss %M"] + run, capture_output=True, text=True, check=True)
@@ -63,8 +67,8 @@ def row(label, rounds, ours_key, peers):
 
 
 cpu = next(l.split(":", 1)[1].strip() for l in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines() if l.startswith("Model name:"))
-version = re.search(r"Simulator - (.*)", subprocess.run(["lmp", "-h"], capture_output=True, text=True).stdout)
-print(f"CPU: {cpu}, {os.cpu_count()} cores; LAMMPS {version.group(1).strip() if version else '?'}")
+version = re.search(r"Simulator - (.*)", subprocess.run([LMP, "-h"], capture_output=True, text=True).stdout)
+print(f"CPU: {cpu}, {os.cpu_count()} cores; LAMMPS {version.group(1).strip() if version else '?'} ({LMP})")
 print("Each cell: the median of the rounds' figures (particle-steps/s) and of our ratio to it in each round, with its range.")
 print()
 print("| workload | demverify | LAMMPS gran/hertz/history, remap x | LAMMPS granular Hertz–Mindlin, remap x | the same, remap v |")
