@@ -30,6 +30,8 @@ import json, os, re, statistics, subprocess
 
 BIN = "target/release/demverify"
 LMP = os.environ["LMP"]
+# Open MPI 4.1 still binds each rank to a core with --oversubscribe (`--report-bindings`: [B/.] and
+# [./B]); `--bind-to core` timed the same (16,000 spheres, three rounds in turn).
 MPI = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", "2"]
 
 
