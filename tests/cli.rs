@@ -451,6 +451,17 @@ fn a_closed_stdout_does_not_stop_a_run_before_its_report() {
     assert!(out.join("results.json").is_file() && out.join("index.html").is_file());
 }
 
+/// The JSON line of a benchmark that succeeded (its stderr shown if it did not).
+fn bench_line(out: &std::process::Output) -> serde_json::Value {
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn bench_reports_its_repeats_and_refuses_none() {
     let out = demverify()
@@ -469,13 +480,7 @@ fn bench_reports_its_repeats_and_refuses_none() {
         .args(["--repeats", "2"])
         .output()
         .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let line: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let line = bench_line(&out);
     assert_eq!(line["repeats"], 2);
     assert_eq!(line["particles"], 36);
     assert!(line["particle_steps_per_s"].as_f64().unwrap() > 0.0);
@@ -507,13 +512,7 @@ fn bench_incline_takes_a_restitution_in_its_range() {
     };
     for (extra, restitution, damped) in [(&[][..], 0.051, true), (&["--restitution", "1"][..], 1.0, false)] {
         let out = run(extra);
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let line: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let line = bench_line(&out);
         assert_eq!(line["restitution"], restitution);
         assert_eq!(line["damped"], damped);
         assert_eq!(line["steps"], 1000);
