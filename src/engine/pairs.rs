@@ -213,13 +213,28 @@ where
     // One bounds check for the chunk: the loaders then read the records unchecked.
     let highest = pairs.iter().fold(0u32, |m, &[i, j]| m.max(i).max(j));
     assert!(pairs.is_empty() || (highest as usize) < inputs.states.len());
-    let mut start = 0;
-    while start < pairs.len() {
-        let count = (pairs.len() - start).min(W);
-        block::<L, F, G, BLOCKED, DIAG, STIFF>(
-            loader, inputs, pairs, history, out, start, count, &mut sums, &mut emit,
-        );
-        start += count;
+    // One block ahead: the geometry of the next block (its loads, the roots of its distances) is
+    // issued before the contacts of this one, so that the two chains of dependent operations
+    // overlap; a block's instructions alone fill more than the processor's reordering window.
+    if !pairs.is_empty() {
+        let mut buffers = [Geometry::empty(), Geometry::empty()];
+        let (first, second) = buffers.split_at_mut(1);
+        let (mut current, mut ahead) = (&mut first[0], &mut second[0]);
+        geometry::<L, G, BLOCKED>(loader, inputs, pairs, history, 0, &mut sums, current);
+        loop {
+            let next = current.start + current.count;
+            let more = next < pairs.len();
+            if more {
+                geometry::<L, G, BLOCKED>(loader, inputs, pairs, history, next, &mut sums, ahead);
+            }
+            contacts::<L, F, G, BLOCKED, DIAG, STIFF>(
+                loader, inputs, current, history, out, &mut sums, &mut emit,
+            );
+            if !more {
+                break;
+            }
+            std::mem::swap(&mut current, &mut ahead);
+        }
     }
     let mut virial = Matrix3::zeros();
     let mut stiffness = Matrix3::zeros();
@@ -275,26 +290,62 @@ where
     (virial, [stiffness, damping], worst)
 }
 
-/// Pairs `start..start + count` (count ≤ W). Lanes past `count` repeat the last pair and are
-/// dropped.
-#[allow(clippy::too_many_arguments)]
+/// One block's pairs (`start..start + count`, count ≤ W) between its geometry and its contacts.
+/// Lanes past `count` repeat the last pair and are dropped.
+struct Geometry {
+    start: usize,
+    count: usize,
+    /// The branch vector l (minimum image), for the virial.
+    branch: [[f64; W]; 3],
+    radii: [[f64; W]; 2],
+    /// The tangential histories as loaded.
+    history: [[f64; W]; 3],
+    /// All ones where the pair touches: a select by a mask of the lanes' own width (bools, a
+    /// byte each, were packed and unpacked at every use).
+    touching: [u64; W],
+    dist: [f64; W],
+    inv_len: [f64; W],
+    geo: Lanes<W>,
+}
+
+impl Geometry {
+    fn empty() -> Geometry {
+        Geometry {
+            start: 0,
+            count: 0,
+            branch: [[0.0; W]; 3],
+            radii: [[0.0; W]; 2],
+            history: [[0.0; W]; 3],
+            touching: [0; W],
+            dist: [0.0; W],
+            inv_len: [0.0; W],
+            geo: Lanes {
+                overlap: [0.0; W],
+                normal: [[0.0; W]; 3],
+                rel_velocity: [[0.0; W]; 3],
+                eff_radius: [0.0; W],
+                eff_mass: [0.0; W],
+            },
+        }
+    }
+}
+
+/// The geometry of the block of pairs from `start` into `to`, and its worst overlap into `sums`.
 #[inline(always)]
-fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+fn geometry<L, G, const BLOCKED: bool>(
     loader: G,
     inputs: &Inputs<L>,
     pairs: &[[u32; 2]],
-    history: &mut [Vector3<f64>],
-    out: &mut [PairOut],
+    history: &[Vector3<f64>],
     start: usize,
-    count: usize,
     sums: &mut Sums,
-    emit: &mut F,
+    to: &mut Geometry,
 ) where
     L: ContactLaw,
-    F: FnMut(usize, Option<PairContact>),
     G: Loader,
 {
     let frame = &inputs.frame;
+    let count = (pairs.len() - start).min(W);
     let lanes: [[u32; 2]; W] = match pairs[start..].first_chunk::<W>() {
         Some(full) => *full,
         None => std::array::from_fn(|l| pairs[start + l.min(count - 1)]),
@@ -313,9 +364,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         }
     }
     let (ri, rj, mi, mj) = (a[3], b[3], a[7], b[7]);
-    let mut h = loader.history(&history[start..start + count]);
-    // All ones where the pair touches: a select by a mask of the lanes' own width (bools, a byte
-    // each, were packed and unpacked at every use).
+    let h = loader.history(&history[start..start + count]);
     let mut touching = [0u64; W];
     let mut squared = [0.0; W];
     let mut dist = [0.0; W];
@@ -402,7 +451,40 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
             geo.rel_velocity[2][l] += (wi.x * n[1] - wi.y * n[0]) * a - (wj.x * n[1] - wj.y * n[0]) * b;
         }
     }
-    let f = resolve_lanes(inputs.law, &geo, &mut h, inputs.dt);
+    *to = Geometry {
+        start,
+        count,
+        branch,
+        radii: [ri, rj],
+        history: h,
+        touching,
+        dist,
+        inv_len,
+        geo,
+    };
+}
+
+/// The contacts of a block whose geometry is known: forces, sums, histories, then `emit`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn contacts<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
+    loader: G,
+    inputs: &Inputs<L>,
+    block: &Geometry,
+    history: &mut [Vector3<f64>],
+    out: &mut [PairOut],
+    sums: &mut Sums,
+    emit: &mut F,
+) where
+    L: ContactLaw,
+    F: FnMut(usize, Option<PairContact>),
+    G: Loader,
+{
+    let (start, count) = (block.start, block.count);
+    let (geo, touching, dist, inv_len) = (&block.geo, &block.touching, &block.dist, &block.inv_len);
+    let (branch, [ri, rj]) = (&block.branch, &block.radii);
+    let mut h = block.history;
+    let f = resolve_lanes(inputs.law, geo, &mut h, inputs.dt);
     // A frictionless contact never holds a tangential spring: none in the tangent either.
     let frictional = if inputs.law.friction() > 0.0 { 1.0 } else { 0.0 };
     let mut total = [[0.0; W]; 3];
@@ -455,7 +537,7 @@ fn block<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
         }
     }
     // Pairs apart forget their history.
-    loader.store_history(&h, &touching, &mut history[start..start + count]);
+    loader.store_history(&h, touching, &mut history[start..start + count]);
     for l in 0..count {
         let k = start + l;
         let touches = touching[l] != 0;
