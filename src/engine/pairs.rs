@@ -216,7 +216,18 @@ where
     // One block ahead: the geometry of the next block (its loads, the roots of its distances) is
     // issued before the contacts of this one, so that the two chains of dependent operations
     // overlap; a block's instructions alone fill more than the processor's reordering window.
-    if !pairs.is_empty() {
+    // Only with 32 vector registers: in AVX2's 16 the second block's values spilled (15 % slower).
+    if !G::AHEAD {
+        let mut block = Geometry::empty();
+        let mut start = 0;
+        while start < pairs.len() {
+            geometry::<L, G, BLOCKED>(loader, inputs, pairs, history, start, &mut sums, &mut block);
+            contacts::<L, F, G, BLOCKED, DIAG, STIFF>(
+                loader, inputs, &block, history, out, &mut sums, &mut emit,
+            );
+            start += block.count;
+        }
+    } else if !pairs.is_empty() {
         let mut buffers = [Geometry::empty(), Geometry::empty()];
         let (first, second) = buffers.split_at_mut(1);
         let (mut current, mut ahead) = (&mut first[0], &mut second[0]);
@@ -614,6 +625,8 @@ fn deepest_pair<L>(inputs: &Inputs<L>, pairs: &[[u32; 2]], deepest: f64) -> usiz
 /// How a block's lanes are filled from the particle records and the pair histories, and how the
 /// histories go back: only data moves, so every loader gives the same bits.
 pub trait Loader: Copy {
+    /// Whether the pair loop runs one block ahead (see `chunk`).
+    const AHEAD: bool = false;
     /// The records of the pairs' first and second particles, field by field (position, radius,
     /// velocity, mass: `PointState`'s order), lane by lane.
     ///
@@ -713,9 +726,11 @@ impl Avx2 {
 /// whole blocks through `$module::deinterleave3` and `$module::interleave3` (partial blocks as
 /// `Scalar` does).
 macro_rules! vector_loader {
-    ($loader:ident, $module:ident) => {
+    ($loader:ident, $module:ident, $ahead:literal) => {
         #[cfg(target_arch = "x86_64")]
         impl Loader for $loader {
+            const AHEAD: bool = $ahead;
+
             #[inline(always)]
             unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
                 let mut out = [[[0.0; W]; 8]; 2];
@@ -753,8 +768,8 @@ macro_rules! vector_loader {
     };
 }
 
-vector_loader!(Avx512, avx512);
-vector_loader!(Avx2, avx2);
+vector_loader!(Avx512, avx512, true);
+vector_loader!(Avx2, avx2, false);
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
