@@ -436,6 +436,9 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
     let mut moved = [[0.0; W]; 3];
     let mut projected = [[0.0; W]; 3];
     let mut factor = [0.0; W];
+    // The lanes whose factor is NaN, from its condition: `is_nan` on the factors compiled to a
+    // scalar compare of every two lanes and a branch each.
+    let mut asking = 0u32;
     for l in 0..W {
         let h = [history[0][l], history[1][l], history[2][l]];
         // 1/|ξ|² waits only on the history: the division is off the chain that waits on n.
@@ -463,6 +466,7 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
         // turns of a contact in one step, 1 + u/2 + 3u²/8 is that to 3e-16 (NaN marks the lanes
         // that need the root). No history, no factor.
         let u = off_plane * off_plane * inv_h2;
+        asking |= u32::from(h2 > 0.0 && !(u < 1e-5)) << l;
         factor[l] = if h2 > 0.0 {
             if u < 1e-5 {
                 mad(u, mad(0.375, u, 0.5), 1.0)
@@ -476,10 +480,6 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
     // Rare (a contact turning by more than 3e-3 rad in a step): the roots only when a lane asks,
     // from the projection itself. With no projection left (ξ along n) it stands as it is.
     // A lane mask, which a compare and one mask move give; an early-exit search would be scalar.
-    let mut asking = 0u32;
-    for l in 0..W {
-        asking |= u32::from(factor[l].is_nan()) << l;
-    }
     if asking != 0 {
         for l in 0..W {
             if factor[l].is_nan() {

@@ -973,9 +973,13 @@ mod avx512 {
     #[target_feature(enable = "avx512f")]
     #[inline]
     pub unsafe fn interleave3(lanes: &[[f64; W]; 3], kept: &[u64; W], to: *mut f64) {
-        let kept = kept.iter().rev().fold(0u8, |m, &k| (m << 1) | u8::from(k != 0));
-        let c: [__m512d; 3] =
-            std::array::from_fn(|k| _mm512_maskz_mov_pd(kept, unsafe { _mm512_loadu_pd(lanes[k].as_ptr()) }));
+        // Anded with the masks as loaded: a bit mask folded from them took some fifty scalar
+        // instructions a block.
+        let mask = unsafe { _mm512_loadu_si512(kept.as_ptr().cast()) };
+        let c: [__m512d; 3] = std::array::from_fn(|k| {
+            let lane = _mm512_castpd_si512(unsafe { _mm512_loadu_pd(lanes[k].as_ptr()) });
+            _mm512_castsi512_pd(_mm512_and_si512(mask, lane))
+        });
         // Value 8 g + e of the output is component (8 g + e) mod 3 of lane (8 g + e) / 3.
         for g in 0..3 {
             let mut first = [0i64; 8];
