@@ -466,7 +466,10 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
         // turns of a contact in one step, 1 + u/2 + 3u²/8 is that to 3e-16 (NaN marks the lanes
         // that need the root). No history, no factor.
         let u = off_plane * off_plane * inv_h2;
-        asking |= u32::from(h2 > 0.0 && !(u < 1e-5)) << l;
+        // Not `u >= 1e-5`: a NaN u takes the root's path too, as `factor` says.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let turning = h2 > 0.0 && !(u < 1e-5);
+        asking |= u32::from(turning) << l;
         factor[l] = if h2 > 0.0 {
             if u < 1e-5 {
                 mad(u, mad(0.375, u, 0.5), 1.0)
