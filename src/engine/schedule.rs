@@ -326,7 +326,10 @@ fn block_item<L: ContactLaw, const BLOCKED: bool, const DIAG: bool, const STIFF:
     chunks
         .zip(out.chunks_mut(PAIR_CHUNK))
         .map(|((some, history), out)| {
-            run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, |k, c| {
+            let (force, torque) = (&mut *force, &mut *torque);
+            // `move`: the base by value (by reference it was reloaded through a pointer at every
+            // pair).
+            run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, some, history, out, move |k, c| {
                 if let Some(c) = c {
                     let [i, j] = some[k];
                     let (i, j) = (i as usize - base, j as usize - base);
