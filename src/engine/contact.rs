@@ -267,7 +267,7 @@ pub fn resolve<L: ContactLaw>(
         [geo.drift_velocity.z],
     ];
     let mut h = [[history.x], [history.y], [history.z]];
-    let f = resolve_lanes_drifting(law, &lanes, Some(&drift), &mut h, dt);
+    let f = resolve_lanes_drifting::<L, 1, false>(law, &lanes, Some(&drift), &mut h, dt);
     *history = Vector3::new(h[0][0], h[1][0], h[2][0]);
     ContactForce {
         normal: f.normal[0],
@@ -372,19 +372,23 @@ pub fn resolve_axis<L: ContactLaw, const K: usize>(
 /// (both sides of each choice are computed and one is kept), so the lane loops become vector
 /// instructions; the two exceptions are decided once per call: undamped laws skip the viscous
 /// terms, and the Coulomb cap's root and divisions run only when some lane slides.
+/// `BY_CONDITION` picks how the rare turning lanes are found (the same lanes either way): from
+/// their condition, or from the NaN their factor holds. The first is the faster in the AVX-512
+/// build (the second compiled to a scalar compare of every two lanes and a branch each), the
+/// second in the AVX2 build (7 % of its pair loop, ten alternated rounds on the Zen 5).
 #[inline(always)]
-pub fn resolve_lanes<L: ContactLaw, const W: usize>(
+pub fn resolve_lanes<L: ContactLaw, const W: usize, const BY_CONDITION: bool>(
     law: &L,
     geo: &Lanes<W>,
     history: &mut [[f64; W]; 3],
     dt: f64,
 ) -> LaneForces<W> {
-    resolve_lanes_drifting(law, geo, None, history, dt)
+    resolve_lanes_drifting::<L, W, BY_CONDITION>(law, geo, None, history, dt)
 }
 
 /// `resolve_lanes` with the springs advanced by `drift` where given (`resolve`).
 #[inline(always)]
-fn resolve_lanes_drifting<L: ContactLaw, const W: usize>(
+fn resolve_lanes_drifting<L: ContactLaw, const W: usize, const BY_CONDITION: bool>(
     law: &L,
     geo: &Lanes<W>,
     drift: Option<&[[f64; W]; 3]>,
@@ -392,16 +396,16 @@ fn resolve_lanes_drifting<L: ContactLaw, const W: usize>(
     dt: f64,
 ) -> LaneForces<W> {
     if law.viscous() {
-        resolve_lanes_as::<L, W, true>(law, geo, drift, history, dt)
+        resolve_lanes_as::<L, W, true, BY_CONDITION>(law, geo, drift, history, dt)
     } else {
-        resolve_lanes_as::<L, W, false>(law, geo, drift, history, dt)
+        resolve_lanes_as::<L, W, false, BY_CONDITION>(law, geo, drift, history, dt)
     }
 }
 
 // Lane loops index several arrays by the lane: that is what turns them into vector instructions.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
-fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
+fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool, const BY_CONDITION: bool>(
     law: &L,
     geo: &Lanes<W>,
     drift: Option<&[[f64; W]; 3]>,
@@ -436,8 +440,7 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
     let mut moved = [[0.0; W]; 3];
     let mut projected = [[0.0; W]; 3];
     let mut factor = [0.0; W];
-    // The lanes whose factor is NaN, from its condition: `is_nan` on the factors compiled to a
-    // scalar compare of every two lanes and a branch each.
+    // The lanes whose factor is NaN (see `resolve_lanes` for the two ways).
     let mut asking = 0u32;
     for l in 0..W {
         let h = [history[0][l], history[1][l], history[2][l]];
@@ -466,10 +469,12 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
         // turns of a contact in one step, 1 + u/2 + 3u²/8 is that to 3e-16 (NaN marks the lanes
         // that need the root). No history, no factor.
         let u = off_plane * off_plane * inv_h2;
-        // Not `u >= 1e-5`: a NaN u takes the root's path too, as `factor` says.
-        #[allow(clippy::neg_cmp_op_on_partial_ord)]
-        let turning = h2 > 0.0 && !(u < 1e-5);
-        asking |= u32::from(turning) << l;
+        if BY_CONDITION {
+            // Not `u >= 1e-5`: a NaN u takes the root's path too, as `factor` says.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let turning = h2 > 0.0 && !(u < 1e-5);
+            asking |= u32::from(turning) << l;
+        }
         factor[l] = if h2 > 0.0 {
             if u < 1e-5 {
                 mad(u, mad(0.375, u, 0.5), 1.0)
@@ -483,6 +488,11 @@ fn resolve_lanes_as<L: ContactLaw, const W: usize, const VISCOUS: bool>(
     // Rare (a contact turning by more than 3e-3 rad in a step): the roots only when a lane asks,
     // from the projection itself. With no projection left (ξ along n) it stands as it is.
     // A lane mask, which a compare and one mask move give; an early-exit search would be scalar.
+    if !BY_CONDITION {
+        for l in 0..W {
+            asking |= u32::from(factor[l].is_nan()) << l;
+        }
+    }
     if asking != 0 {
         for l in 0..W {
             if factor[l].is_nan() {

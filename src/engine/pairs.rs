@@ -217,7 +217,7 @@ where
     // issued before the contacts of this one, so that the two chains of dependent operations
     // overlap; a block's instructions alone fill more than the processor's reordering window.
     // Only with 32 vector registers: in AVX2's 16 the second block's values spilled (15 % slower).
-    if !G::AHEAD {
+    if !G::WIDE {
         let mut block = Geometry::empty();
         let mut start = 0;
         while start < pairs.len() {
@@ -495,7 +495,11 @@ fn contacts<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     let (geo, touching, dist, inv_len) = (&block.geo, &block.touching, &block.dist, &block.inv_len);
     let (branch, [ri, rj]) = (&block.branch, &block.radii);
     let mut h = block.history;
-    let f = resolve_lanes(inputs.law, geo, &mut h, inputs.dt);
+    let f = if G::WIDE {
+        resolve_lanes::<L, W, true>(inputs.law, geo, &mut h, inputs.dt)
+    } else {
+        resolve_lanes::<L, W, false>(inputs.law, geo, &mut h, inputs.dt)
+    };
     // A frictionless contact never holds a tangential spring: none in the tangent either.
     let frictional = if inputs.law.friction() > 0.0 { 1.0 } else { 0.0 };
     let mut total = [[0.0; W]; 3];
@@ -625,8 +629,9 @@ fn deepest_pair<L>(inputs: &Inputs<L>, pairs: &[[u32; 2]], deepest: f64) -> usiz
 /// How a block's lanes are filled from the particle records and the pair histories, and how the
 /// histories go back: only data moves, so every loader gives the same bits.
 pub trait Loader: Copy {
-    /// Whether the pair loop runs one block ahead (see `chunk`).
-    const AHEAD: bool = false;
+    /// One vector register per lane array, and 32 of them (AVX-512): the pair loop then runs
+    /// one block ahead (see `chunk`) and finds turning lanes by their condition (`resolve_lanes`).
+    const WIDE: bool = false;
     /// The records of the pairs' first and second particles, field by field (position, radius,
     /// velocity, mass: `PointState`'s order), lane by lane.
     ///
@@ -726,10 +731,10 @@ impl Avx2 {
 /// whole blocks through `$module::deinterleave3` and `$module::interleave3` (partial blocks as
 /// `Scalar` does).
 macro_rules! vector_loader {
-    ($loader:ident, $module:ident, $ahead:literal) => {
+    ($loader:ident, $module:ident, $wide:literal) => {
         #[cfg(target_arch = "x86_64")]
         impl Loader for $loader {
-            const AHEAD: bool = $ahead;
+            const WIDE: bool = $wide;
 
             #[inline(always)]
             unsafe fn states(self, states: &[PointState], index: &[[usize; 2]; W]) -> [[[f64; W]; 8]; 2] {
