@@ -380,13 +380,9 @@ fn geometry<L, G, const BLOCKED: bool>(
     let mut squared = [0.0; W];
     let mut dist = [0.0; W];
     let mut inv_len = [0.0; W];
-    let mut geo = Lanes::<W> {
-        overlap: [0.0; W],
-        normal: [[0.0; W]; 3],
-        rel_velocity: [[0.0; W]; 3],
-        eff_radius: [0.0; W],
-        eff_mass: [0.0; W],
-    };
+    // Built in place: every lane of every field is written below (a local copied in at the end
+    // compiled to a call to `memcpy` in some instances of the chunk).
+    let geo = &mut to.geo;
     for l in 0..W {
         for c in 0..3 {
             branch[c][l] = frame.nearest(branch[c][l], c);
@@ -462,17 +458,16 @@ fn geometry<L, G, const BLOCKED: bool>(
             geo.rel_velocity[2][l] += (wi.x * n[1] - wi.y * n[0]) * a - (wj.x * n[1] - wj.y * n[0]) * b;
         }
     }
-    *to = Geometry {
-        start,
-        count,
-        branch,
-        radii: [ri, rj],
-        history: h,
-        touching,
-        dist,
-        inv_len,
-        geo,
-    };
+    // Field by field: a whole `Geometry` assigned was built on the stack and copied in with a
+    // call to `memcpy` (576 bytes, twice a block) in some instances of the chunk.
+    to.start = start;
+    to.count = count;
+    to.branch = branch;
+    to.radii = [ri, rj];
+    to.history = h;
+    to.touching = touching;
+    to.dist = dist;
+    to.inv_len = inv_len;
 }
 
 /// The contacts of a block whose geometry is known: forces, sums, histories, then `emit`.
