@@ -132,8 +132,23 @@ impl Images {
             } else {
                 v
             };
-            x[k] = if (0.0..l).contains(&y) { y } else { far_off(y, l) };
+            x[k] = Images::settle(y, l);
         }
+    }
+
+    /// A coordinate after the wrap's one shift, brought into [0, l) if it is still outside.
+    #[inline(always)]
+    pub(super) fn settle(y: f64, l: f64) -> f64 {
+        if (0.0..l).contains(&y) {
+            y
+        } else {
+            far_off(y, l)
+        }
+    }
+
+    /// The lengths and half lengths.
+    pub(super) fn lengths(&self) -> (Vector3<f64>, Vector3<f64>) {
+        (self.length.into(), self.half.into())
     }
 
     /// The drift's map of a position: stretched by `factor`, then wrapped.

@@ -4,6 +4,7 @@ use nalgebra::Vector3;
 
 use super::cell::Images;
 use super::contact::ContactLaw;
+use super::drift::{Cross, Drift, DriftRun, Kick, KickRun};
 use super::neighbors::NeighborList;
 use super::particles::PointState;
 use super::schedule::add_cross;
@@ -64,6 +65,29 @@ macro_rules! each_particle {
     (@chunks ref $a:ident) => { $a.chunks(PIECE) };
     (@one mut $a:ident, $i:ident) => { &mut $a[$i] };
     (@one ref $a:ident, $i:ident) => { &$a[$i] };
+}
+
+/// Runs `run(first, (slices...))` over runs of consecutive particles (`first` the index of a run's
+/// first particle): the pieces of `each_particle` from `PARALLEL_MIN` particles, spread by `par`,
+/// and one run of all below. `run` returns an f64 and the pass the largest.
+macro_rules! each_run {
+    ($par:expr, $run:expr, $($name:ident: $kind:ident $array:expr),+ $(,)?) => {{
+        let par: Par = $par;
+        let n = each_particle!(@len $($array),+);
+        $(let $name = each_particle!(@slice $kind $array, n);)+
+        let run = $run;
+        if n >= PARALLEL_MIN && par.is_parallel() {
+            const PIECE: usize = PARALLEL_MIN / 4;
+            let count = n.div_ceil(PIECE);
+            $(let mut $name = each_particle!(@chunks $kind $name);)+
+            let pieces = Handoff::new((0..count).map(|_| ($($name.next().expect("a chunk per piece"),)+)));
+            let largest = Slots::new(count);
+            par.for_each(count, &|piece| largest.set(piece, run(piece * PIECE, pieces.take(piece))));
+            largest.into_ordered().fold(0.0f64, f64::max)
+        } else {
+            run(0, ($($name,)+))
+        }
+    }};
 }
 
 /// One particle's state as the first pass takes it.
@@ -359,7 +383,28 @@ impl<L: ContactLaw> World<L> {
                 };
             }
             let worst = match images {
-                Some(c) => drift_pass!(c.wrapping(factor), c.moved(scale)),
+                Some(images) => {
+                    let drift = Drift {
+                        h,
+                        lead,
+                        dt,
+                        gravity,
+                        factor,
+                        scale,
+                        images,
+                        checked,
+                    };
+                    each_run!(
+                        par,
+                        |_, (x, v, s, f, im, x0)| drift.run(DriftRun { x, v, s, f, im, x0 }),
+                        x: mut p.position,
+                        v: mut p.velocity,
+                        s: mut p.at_contact,
+                        f: mut p.force,
+                        im: ref p.inv_mass,
+                        x0: ref reference,
+                    )
+                }
                 None => drift_pass!(wrap_by_cell, moved_by_cell),
             };
             self.scratch.moved = checked.then_some(worst);
@@ -411,6 +456,26 @@ impl<L: ContactLaw> World<L> {
         let p = &mut self.particles;
         let list = &self.neighbors;
         let slots = self.scratch.cross_slots();
+        if blocked && !planar {
+            let kick = Kick { h, alpha };
+            each_run!(
+                par,
+                |first, (v, f, s, im)| {
+                    let cross = slots.map(|(forces, _)| Cross {
+                        offsets: &list.offsets,
+                        entries: &list.entries,
+                        forces,
+                    });
+                    kick.run(first, KickRun { v, f, s, im }, cross);
+                    0.0
+                },
+                v: mut p.velocity,
+                f: mut p.force,
+                s: ref p.at_contact,
+                im: ref p.inv_mass,
+            );
+            return;
+        }
         if blocked {
             each_particle!(
                 par,

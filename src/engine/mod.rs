@@ -4,6 +4,7 @@
 mod alone;
 pub mod cell;
 pub mod contact;
+mod drift;
 pub mod health;
 mod integrate;
 pub mod neighbors;
