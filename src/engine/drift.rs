@@ -10,7 +10,9 @@ use nalgebra::Vector3;
 
 use super::cell::Images;
 use super::integrate::{damp_and_plane, drift_blocked};
+use super::neighbors::NeighborList;
 use super::particles::PointState;
+use super::schedule::add_cross;
 
 /// What is fixed over one pass.
 #[derive(Clone, Copy)]
@@ -200,37 +202,12 @@ pub(super) struct KickRun<'a> {
     pub im: &'a [f64],
 }
 
-/// The cross-block pair forces a particle adds from their slots (`add_cross` with rotations
-/// blocked): `entries[offsets[i]..offsets[i + 1]]` are particle i's, slot k's force added (side 0)
-/// or subtracted (side 1) for entry 2k + side.
+/// The cross-block pair forces the particles add from their slots: `add_cross` with rotations
+/// blocked.
 #[derive(Clone, Copy)]
 pub(super) struct Cross<'a> {
-    pub offsets: &'a [u32],
-    pub entries: &'a [u32],
+    pub list: &'a NeighborList,
     pub forces: &'a [Vector3<f64>],
-}
-
-impl Cross<'_> {
-    /// Particle i's entries.
-    #[inline(always)]
-    fn of(&self, i: usize) -> &[u32] {
-        if self.entries.is_empty() {
-            return &[];
-        }
-        &self.entries[self.offsets[i] as usize..self.offsets[i + 1] as usize]
-    }
-
-    #[inline(always)]
-    fn add(&self, i: usize, f: &mut Vector3<f64>) {
-        for &e in self.of(i) {
-            let k = (e >> 1) as usize;
-            if e & 1 == 0 {
-                *f += self.forces[k];
-            } else {
-                *f -= self.forces[k];
-            }
-        }
-    }
 }
 
 impl Kick {
@@ -253,7 +230,15 @@ impl Kick {
         for i in from..n {
             let mut fa = f[i];
             if let Some(cross) = cross {
-                cross.add(base + i, &mut fa);
+                add_cross(
+                    base + i,
+                    cross.list,
+                    cross.forces,
+                    &[],
+                    true,
+                    &mut fa,
+                    &mut Vector3::zeros(),
+                );
             }
             let mut ta = Vector3::zeros();
             damp_and_plane(self.alpha, false, &s[i].velocity, &mut fa, &mut ta);
@@ -292,7 +277,7 @@ impl Kick {
                 if let Some(cross) = cross {
                     // Three lanes loaded from each slot: the last slot has no fourth.
                     let three = _mm256_setr_epi64x(-1, -1, -1, 0);
-                    for &e in cross.of(base + i) {
+                    for &e in cross.list.cross_entries(base + i) {
                         let k = (e >> 1) as usize;
                         assert!(k < cross.forces.len());
                         let slot = _mm256_maskload_pd(cross.forces.as_ptr().add(k).cast::<f64>(), three);
@@ -518,9 +503,10 @@ mod tests {
             }
             offsets.push(entries.len() as u32);
         }
+        let mut list = NeighborList::default();
+        (list.offsets, list.entries) = (offsets, entries);
         let cross = Cross {
-            offsets: &offsets,
-            entries: &entries,
+            list: &list,
             forces: &slots,
         };
         for alpha in [0.0, 0.2] {

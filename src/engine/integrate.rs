@@ -461,11 +461,7 @@ impl<L: ContactLaw> World<L> {
             each_run!(
                 par,
                 |first, (v, f, s, im)| {
-                    let cross = slots.map(|(forces, _)| Cross {
-                        offsets: &list.offsets,
-                        entries: &list.entries,
-                        forces,
-                    });
+                    let cross = slots.map(|(forces, _)| Cross { list, forces });
                     kick.run(first, KickRun { v, f, s, im }, cross);
                     0.0
                 },

@@ -65,6 +65,15 @@ pub struct NeighborList {
 }
 
 impl NeighborList {
+    /// Particle p's entries of its cross pairs (see `offsets`); none before a list is built.
+    #[inline(always)]
+    pub fn cross_entries(&self, p: usize) -> &[u32] {
+        if self.entries.is_empty() {
+            return &[];
+        }
+        &self.entries[self.offsets[p] as usize..self.offsets[p + 1] as usize]
+    }
+
     /// Index of the first pair across blocks.
     pub fn cross_start(&self) -> usize {
         self.interior.last().copied().unwrap_or(0)

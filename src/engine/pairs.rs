@@ -380,8 +380,9 @@ fn geometry<L, G, const BLOCKED: bool>(
     let mut squared = [0.0; W];
     let mut dist = [0.0; W];
     let mut inv_len = [0.0; W];
-    // Built in place: every lane of every field is written below (a local copied in at the end
-    // compiled to a call to `memcpy` in some instances of the chunk).
+    // Written into `to` in place, field by field: built as a local and assigned whole, it became
+    // a stack temporary copied in with `memcpy` (576 bytes, twice a block) in some instances of
+    // the chunk. Every lane of `geo` is written below.
     let geo = &mut to.geo;
     for l in 0..W {
         for c in 0..3 {
@@ -458,8 +459,6 @@ fn geometry<L, G, const BLOCKED: bool>(
             geo.rel_velocity[2][l] += (wi.x * n[1] - wi.y * n[0]) * a - (wj.x * n[1] - wj.y * n[0]) * b;
         }
     }
-    // Field by field: a whole `Geometry` assigned was built on the stack and copied in with a
-    // call to `memcpy` (576 bytes, twice a block) in some instances of the chunk.
     to.start = start;
     to.count = count;
     to.branch = branch;

@@ -77,10 +77,7 @@ pub(super) fn add_cross(
     f: &mut Vector3<f64>,
     t: &mut Vector3<f64>,
 ) {
-    if list.entries.is_empty() {
-        return;
-    }
-    let mine = &list.entries[list.offsets[i] as usize..list.offsets[i + 1] as usize];
+    let mine = list.cross_entries(i);
     // Register accumulators: adding through memory chains every term on a store.
     let (mut fa, mut ta) = (*f, *t);
     for &e in mine {
