@@ -1,6 +1,7 @@
 //! The two per-particle passes of particles whose rotation is blocked, over a run of particles:
 //! the first in a cell periodic on every axis (the FCC's: `drift_blocked` with `Images::wrapping`
-//! and `Images::moved`), the second in 3D (local damping and the half kick). With AVX2 each
+//! and `Images::moved`), the second (local damping and the half kick; scalar for disks, whose
+//! plane constraint it also applies). With AVX2 each
 //! particle's three components go through one four-lane vector. The operations are those of the
 //! scalar passes, component by component and in their order (a multiply and an add stay two
 //! operations), so the bits are the same; the branches of the wrap, of the nearest image and of
@@ -186,12 +187,14 @@ impl Drift {
     }
 }
 
-/// What is fixed over the second pass of blocked particles in 3D.
+/// What is fixed over the second pass of blocked particles.
 #[derive(Clone, Copy)]
 pub(super) struct Kick {
     pub h: f64,
     /// The local damping coefficient.
     pub alpha: f64,
+    /// Disks: the plane constraint of `damp_and_plane`, which only the scalar pass applies.
+    pub planar: bool,
 }
 
 /// The arrays of the second pass over a run of particles, all of one length.
@@ -216,7 +219,7 @@ impl Kick {
     /// `damp_and_plane` and the half kick.
     pub(super) fn run(&self, base: usize, run: KickRun, cross: Option<Cross>) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if !self.planar && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has just been found to have AVX2.
             return unsafe { self.run_avx2(base, run, cross) };
         }
@@ -241,7 +244,7 @@ impl Kick {
                 );
             }
             let mut ta = Vector3::zeros();
-            damp_and_plane(self.alpha, false, &s[i].velocity, &mut fa, &mut ta);
+            damp_and_plane(self.alpha, self.planar, &s[i].velocity, &mut fa, &mut ta);
             f[i] = fa;
             v[i] += fa * (self.h * im[i]);
         }
@@ -511,7 +514,11 @@ mod tests {
         };
         for alpha in [0.0, 0.2] {
             for with_cross in [false, true] {
-                let kick = Kick { h: 5e-7, alpha };
+                let kick = Kick {
+                    h: 5e-7,
+                    alpha,
+                    planar: false,
+                };
                 let (mut va, mut fa) = (v.clone(), f.clone());
                 let (mut vb, mut fb) = (v.clone(), f.clone());
                 kick.run(

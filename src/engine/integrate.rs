@@ -243,14 +243,6 @@ type TranslationDrift<'a> = (
     &'a Vector3<f64>,
 );
 
-/// What the second pass takes of a particle whose rotation is blocked.
-type TranslationKick<'a> = (
-    &'a mut Vector3<f64>,
-    &'a mut Vector3<f64>,
-    &'a PointState,
-    &'a f64,
-);
-
 /// One particle's state as the second pass takes it.
 type KickRefs<'a> = (
     &'a mut Vector3<f64>,
@@ -456,29 +448,13 @@ impl<L: ContactLaw> World<L> {
         let p = &mut self.particles;
         let list = &self.neighbors;
         let slots = self.scratch.cross_slots();
-        if blocked && !planar {
-            let kick = Kick { h, alpha };
+        if blocked {
+            let kick = Kick { h, alpha, planar };
             each_run!(
                 par,
                 |first, (v, f, s, im)| {
                     let cross = slots.map(|(forces, _)| Cross { list, forces });
                     kick.run(first, KickRun { v, f, s, im }, cross);
-                    0.0
-                },
-                v: mut p.velocity,
-                f: mut p.force,
-                s: ref p.at_contact,
-                im: ref p.inv_mass,
-            );
-            return;
-        }
-        if blocked {
-            each_particle!(
-                par,
-                |(i, (v, f, s, im)): (usize, TranslationKick)| {
-                    let mut t = Vector3::zeros();
-                    let (force, _) = finish_forces(i, list, slots, true, alpha, planar, s, f, &mut t);
-                    *v += force * (h * im);
                     0.0
                 },
                 v: mut p.velocity,
