@@ -745,12 +745,17 @@ pub fn bench_fcc(per_layer: usize, layers: usize, steps: u64, threads: Option<us
                     // seconds of the fastest repeat: the leader waiting at the passes' ends for a
                     // helper's last piece, and the time in pieces of the leader and the helpers.
                     // Equal shares and little waiting: the passes split; unequal shares: one
-                    // thread ran slower than the other.
+                    // thread ran slower than the other. `open`: the passes' time from publication
+                    // to their last piece's end, of which a helper spent `late` before its first
+                    // claim and the rest less its pieces idle at the end (its pieces left none it
+                    // could claim while the leader ran a long one).
                     "threads_s": phases.filter(|_| pool.current_num_threads() > 1).map(|p| {
                         let pass = |s: &crate::engine::Sharing| json!({
                             "waited": s.waited,
                             "leader": s.leader,
                             "helpers": s.helpers,
+                            "open": s.open,
+                            "late": s.late,
                         });
                         json!({
                             "first_half": pass(&p.sharing[0]),

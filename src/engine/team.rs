@@ -119,6 +119,11 @@ pub struct Sharing {
     pub leader: f64,
     /// Time in pieces run by the helpers (all of them).
     pub helpers: f64,
+    /// Time the passes were open (from publication to their last piece's end): each helper is
+    /// idle for this less its share of `helpers`.
+    pub open: f64,
+    /// The helpers' time from a pass's publication to their first claim in it (all of them).
+    pub late: f64,
 }
 
 impl std::ops::Sub for Sharing {
@@ -128,6 +133,8 @@ impl std::ops::Sub for Sharing {
             waited: self.waited - before.waited,
             leader: self.leader - before.leader,
             helpers: self.helpers - before.helpers,
+            open: self.open - before.open,
+            late: self.late - before.late,
         }
     }
 }
@@ -137,6 +144,8 @@ impl std::ops::AddAssign for Sharing {
         self.waited += other.waited;
         self.leader += other.leader;
         self.helpers += other.helpers;
+        self.open += other.open;
+        self.late += other.late;
     }
 }
 
@@ -184,6 +193,11 @@ struct Clocks {
     waited: AtomicU64,
     led: AtomicU64,
     helped: AtomicU64,
+    open: AtomicU64,
+    late: AtomicU64,
+    /// When the current pass was published, in nanoseconds since `epoch`.
+    published: AtomicU64,
+    epoch: OnceLock<Instant>,
 }
 
 impl Team {
@@ -218,6 +232,8 @@ impl Team {
             waited: seconds(&self.clocks.waited),
             leader: seconds(&self.clocks.led),
             helpers: seconds(&self.clocks.helped),
+            open: seconds(&self.clocks.open),
+            late: seconds(&self.clocks.late),
         }
     }
 
@@ -238,11 +254,20 @@ impl Team {
         // (with the generation closed, and no helper inside) before `job` goes out of scope.
         let erased = &job as *const Job<'_> as *mut Job<'static>;
         self.job.store(erased, SeqCst);
+        let published = self.timed.then(|| {
+            let epoch = *self.clocks.epoch.get_or_init(Instant::now);
+            self.clocks.published.store(nanos(epoch), SeqCst);
+            epoch
+        });
         self.word.store(word(generation, 0, pieces as u64), SeqCst);
         self.work(generation, &job, true);
         let idle = self.timed.then(Instant::now);
         while self.done.load(SeqCst) < pieces {
             std::hint::spin_loop();
+        }
+        if let Some(epoch) = published {
+            let open = nanos(epoch).saturating_sub(self.clocks.published.load(SeqCst));
+            self.clocks.open.fetch_add(open, Relaxed);
         }
         self.word.store(word(generation, 0, 0), SeqCst);
         self.job.store(std::ptr::null_mut(), SeqCst);
@@ -261,6 +286,7 @@ impl Team {
     /// Claims and runs pieces of pass `generation`, from the front or the back, until none is left.
     fn work(&self, generation: u64, job: &Job<'_>, front: bool) {
         let mut now = self.word.load(SeqCst);
+        let mut first = !front;
         loop {
             let (f, b) = ends(now);
             if generation_of(now) != generation || f >= b {
@@ -274,6 +300,11 @@ impl Team {
             match self.word.compare_exchange_weak(now, next, SeqCst, SeqCst) {
                 Ok(_) => {
                     let start = self.timed.then(Instant::now);
+                    if let (true, Some(epoch)) = (first, self.clocks.epoch.get().filter(|_| self.timed)) {
+                        let late = nanos(*epoch).saturating_sub(self.clocks.published.load(SeqCst));
+                        self.clocks.late.fetch_add(late, Relaxed);
+                        first = false;
+                    }
                     let run = std::panic::AssertUnwindSafe(|| (job.piece)(claimed as usize));
                     if let Err(payload) = std::panic::catch_unwind(run) {
                         self.panic
