@@ -2,7 +2,7 @@
 
 use demverify::analytic::hertz;
 use demverify::engine::{ContactLaw, Dimension, HertzMindlin, LinearSpring, Wall, World};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 const E: f64 = 6e10;
 const NU: f64 = 0.2;
@@ -339,6 +339,54 @@ fn pair_loop_matches_one_contact_at_a_time() {
             df < 1e-12 && dt < 1e-12,
             "particle {i}: force off by {df:.1e}, torque by {dt:.1e}"
         );
+    }
+}
+
+/// The kinetic tensor that the step's last pass sums (`Requests::kinetic`) has the bits of the one
+/// `stress` sums in a pass of its own, on one thread and two, below and above the size from which
+/// the passes run in pieces; and it is Σ m v ⊗ v.
+#[test]
+fn the_kinetic_tensor_summed_by_the_step_is_the_one_summed_apart() {
+    use demverify::engine::Cell;
+    for n in [13, 21] {
+        let mut world = World::new(Dimension::Three, table1_law(0.5, 0.3), 1e-8);
+        world.params.rotations_blocked = true;
+        world.params.local_damping = 0.1;
+        let spacing = jittered_cube(&mut world, n, 5, 0.0);
+        world.cell = Some(Cell::periodic(Vector3::repeat(n as f64 * spacing)));
+        world.requests.kinetic = true;
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut apart = world.clone();
+            apart.requests.kinetic = false;
+            let (summed, alone, changed) = pool.install(|| {
+                let mut on_the_way = world.clone();
+                on_the_way.steps(3);
+                apart.steps(3);
+                // A velocity changed by hand after a step is in the tensor after the next step.
+                let mut changed = on_the_way.clone();
+                changed.particles.velocity[0].x += 1.0;
+                changed.step();
+                (on_the_way.kinetic_tensor(), apart.kinetic_tensor(), changed)
+            });
+            let bits = |k: Matrix3<f64>| k.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let count = world.particles.len();
+            assert_eq!(bits(summed), bits(alone), "{count} spheres, {threads} threads");
+            let mut direct = Matrix3::zeros();
+            for (v, m) in changed.particles.velocity.iter().zip(&changed.particles.mass) {
+                direct += *m * v * v.transpose();
+            }
+            let k = changed.kinetic_tensor();
+            let off = (k - direct).norm() / direct.norm();
+            assert!(
+                off < 1e-12,
+                "{count} spheres, {threads} threads: off by {off:.1e}"
+            );
+            assert!(summed.norm() > 0.0 && (k - summed).norm() > 1e-3 * summed.norm());
+        }
     }
 }
 

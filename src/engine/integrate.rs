@@ -1,10 +1,11 @@
 //! Velocity Verlet: the two per-particle passes around the force evaluation.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::cell::Images;
 use super::contact::ContactLaw;
 use super::drift::{Cross, Drift, DriftRun, Kick, KickRun};
+use super::kinetic;
 use super::neighbors::NeighborList;
 use super::particles::PointState;
 use super::schedule::add_cross;
@@ -14,7 +15,10 @@ use super::world::{Dimension, Scratch, World};
 /// Particles from which the per-particle passes run on all threads.
 pub(super) const PARALLEL_MIN: usize = 8192;
 
-/// Runs `one((index, (refs...)))` on every particle: in pieces of `PARALLEL_MIN / 4` consecutive
+/// Particles per piece of a parallel per-particle pass (and per chunk of the sums they make).
+pub(super) const PIECE: usize = PARALLEL_MIN / 4;
+
+/// Runs `one((index, (refs...)))` on every particle: in pieces of `PIECE` consecutive
 /// particles spread by `par` from `PARALLEL_MIN` particles, and in a plain loop below. Each array
 /// is passed `mut` (as `&mut`) or `ref` (as `&`). `one` returns an f64 and the pass the largest
 /// (a maximum is the same in any order).
@@ -27,7 +31,6 @@ macro_rules! each_particle {
         // The closure is written out in each loop: one closure called from both would be a call
         // per particle in the plain loop (two call sites, so it is not inlined).
         if n >= PARALLEL_MIN && par.is_parallel() {
-            const PIECE: usize = PARALLEL_MIN / 4;
             let count = n.div_ceil(PIECE);
             $(let mut $name = each_particle!(@chunks $kind $name);)+
             let pieces = Handoff::new((0..count).map(|_| ($($name.next().expect("a chunk per piece"),)+)));
@@ -69,7 +72,7 @@ macro_rules! each_particle {
 
 /// Runs `run(first, (slices...))` over runs of consecutive particles (`first` the index of a run's
 /// first particle): the pieces of `each_particle` from `PARALLEL_MIN` particles, spread by `par`,
-/// and one run of all below. `run` returns an f64 and the pass the largest.
+/// and one run of all below. Returns what each run returned, in the runs' order.
 macro_rules! each_run {
     ($par:expr, $run:expr, $($name:ident: $kind:ident $array:expr),+ $(,)?) => {{
         let par: Par = $par;
@@ -77,15 +80,14 @@ macro_rules! each_run {
         $(let $name = each_particle!(@slice $kind $array, n);)+
         let run = $run;
         if n >= PARALLEL_MIN && par.is_parallel() {
-            const PIECE: usize = PARALLEL_MIN / 4;
             let count = n.div_ceil(PIECE);
             $(let mut $name = each_particle!(@chunks $kind $name);)+
             let pieces = Handoff::new((0..count).map(|_| ($($name.next().expect("a chunk per piece"),)+)));
-            let largest = Slots::new(count);
-            par.for_each(count, &|piece| largest.set(piece, run(piece * PIECE, pieces.take(piece))));
-            largest.into_ordered().fold(0.0f64, f64::max)
+            let results = Slots::new(count);
+            par.for_each(count, &|piece| results.set(piece, run(piece * PIECE, pieces.take(piece))));
+            results.into_ordered().collect::<Vec<_>>()
         } else {
-            run(0, ($($name,)+))
+            vec![run(0, ($($name,)+))]
         }
     }};
 }
@@ -243,6 +245,15 @@ type TranslationDrift<'a> = (
     &'a Vector3<f64>,
 );
 
+/// A run of particles as the second pass of blocked particles takes it.
+type KickSlices<'a> = (
+    &'a mut [Vector3<f64>],
+    &'a mut [Vector3<f64>],
+    &'a [PointState],
+    &'a [f64],
+    &'a [f64],
+);
+
 /// One particle's state as the second pass takes it.
 type KickRefs<'a> = (
     &'a mut Vector3<f64>,
@@ -396,6 +407,8 @@ impl<L: ContactLaw> World<L> {
                         im: ref p.inv_mass,
                         x0: ref reference,
                     )
+                    .into_iter()
+                    .fold(0.0f64, f64::max)
                 }
                 None => drift_pass!(wrap_by_cell, moved_by_cell),
             };
@@ -437,8 +450,9 @@ impl<L: ContactLaw> World<L> {
     }
 
     /// The cross-block pair forces, local damping, the plane constraint of disks, and the second
-    /// half kick, in one pass.
-    pub(super) fn second_half(&mut self, dt: f64, par: Par) {
+    /// half kick, in one pass. With `Requests::kinetic`, particles whose rotation is blocked also
+    /// sum their Σ m v ⊗ v on the way (returned; `None` when not summed).
+    pub(super) fn second_half(&mut self, dt: f64, par: Par) -> Option<Matrix3<f64>> {
         let h = 0.5 * dt;
         let (alpha, blocked, planar) = (
             self.params.local_damping,
@@ -450,19 +464,27 @@ impl<L: ContactLaw> World<L> {
         let slots = self.scratch.cross_slots();
         if blocked {
             let kick = Kick { h, alpha, planar };
-            each_run!(
+            let kinetic = self.requests.kinetic;
+            let parts = each_run!(
                 par,
-                |first, (v, f, s, im)| {
+                |first, (v, f, s, im, m): KickSlices| {
                     let cross = slots.map(|(forces, _)| Cross { list, forces });
-                    kick.run(first, KickRun { v, f, s, im }, cross);
-                    0.0
+                    kick.run(first, KickRun { v: &mut *v, f, s, im }, cross);
+                    // While the run's velocities are still in this core's cache.
+                    let parts: Vec<Matrix3<f64>> = if kinetic {
+                        kinetic::chunks(v, m).collect()
+                    } else {
+                        Vec::new()
+                    };
+                    parts
                 },
                 v: mut p.velocity,
                 f: mut p.force,
                 s: ref p.at_contact,
                 im: ref p.inv_mass,
+                m: ref p.mass,
             );
-            return;
+            return kinetic.then(|| kinetic::total(parts.into_iter().flatten()));
         }
         each_particle!(
             par,
@@ -482,6 +504,7 @@ impl<L: ContactLaw> World<L> {
             im: ref p.inv_mass,
             ii: ref p.inv_inertia,
         );
+        None
     }
 
     /// Forces at the current state: contact state (velocities predicted `h` ahead), walls, pairs,

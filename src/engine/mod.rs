@@ -7,6 +7,7 @@ pub mod contact;
 mod drift;
 pub mod health;
 mod integrate;
+mod kinetic;
 pub mod neighbors;
 pub mod pairs;
 pub mod particles;

@@ -8,7 +8,8 @@ use rayon::prelude::*;
 
 use super::cell::Cell;
 use super::contact::ContactLaw;
-use super::integrate::PARALLEL_MIN;
+use super::integrate::{PARALLEL_MIN, PIECE};
+use super::kinetic;
 use super::neighbors::{NeighborList, ONE_BLOCK};
 use super::particles::{PairOut, Particles};
 use super::team::{Par, Sharing, Team};
@@ -48,6 +49,10 @@ pub struct Requests {
     pub diagnostics: bool,
     /// The affine tangent stiffness (what a stress servo reads).
     pub stiffness: bool,
+    /// Σ m u ⊗ u summed by a step's last pass (particles with blocked rotations), which `stress`
+    /// then reads instead of summing it in a pass of its own: the same bits without the pass.
+    /// A velocity changed by hand after a step is not in it until the next step.
+    pub kinetic: bool,
 }
 
 /// What the last force evaluation summed over the contacts.
@@ -174,6 +179,8 @@ pub(super) struct Scratch {
     pub(super) turning_cleared: bool,
     /// The drift's reference positions while there is no list (zeros; its result is unused).
     pub(super) unbuilt_reference: Vec<Vector3<f64>>,
+    /// Σ m u ⊗ u as the last pass of step `.0` summed it (`Requests::kinetic`).
+    pub(super) kinetic: Option<(u64, Matrix3<f64>)>,
 }
 
 impl<L: ContactLaw> World<L> {
@@ -199,6 +206,7 @@ impl<L: ContactLaw> World<L> {
             requests: Requests {
                 diagnostics: true,
                 stiffness: true,
+                kinetic: false,
             },
             sums: ContactSums {
                 virial: Matrix3::zeros(),
@@ -275,10 +283,11 @@ impl<L: ContactLaw> World<L> {
         self.compute_forces(dt, par);
         let shared = self.add_sharing(1, par, shared);
         let start = clock(&self.timing);
-        self.second_half(dt, par);
+        let kinetic = self.second_half(dt, par);
         lap(&mut self.timing, start, |t| &mut t.second_half);
         self.add_sharing(2, par, shared);
         self.steps += 1;
+        self.scratch.kinetic = kinetic.map(|k| (self.steps, k));
         self.time = self.steps as f64 * dt;
     }
 
@@ -330,30 +339,28 @@ impl<L: ContactLaw> World<L> {
     /// shear components are NaN after a force evaluation without diagnostics (see
     /// `contact_virial`).
     pub fn stress(&self, volume: f64) -> Matrix3<f64> {
-        let p = &self.particles;
-        // Fixed chunks summed in order: the same bits on any number of threads.
-        let part = |(v, m): (&[Vector3<f64>], &[f64])| {
-            let mut k = Matrix3::zeros();
-            for (v, m) in v.iter().zip(m) {
-                k += *m * v * v.transpose();
+        (self.sums.virial + self.kinetic_tensor()) / volume
+    }
+
+    /// Σ m u ⊗ u (kg m²/s²): as this step's last pass summed it, or summed now (`kinetic`).
+    pub fn kinetic_tensor(&self) -> Matrix3<f64> {
+        if let Some((step, k)) = self.scratch.kinetic {
+            if step == self.steps {
+                return k;
             }
-            k
-        };
-        let parts: Vec<Matrix3<f64>> = if p.len() >= PARALLEL_MIN {
-            p.velocity
-                .par_chunks(PARALLEL_MIN / 4)
-                .zip(p.mass.par_chunks(PARALLEL_MIN / 4))
-                .map(part)
-                .collect()
+        }
+        let p = &self.particles;
+        if p.len() >= PARALLEL_MIN {
+            let parts: Vec<Matrix3<f64>> = p
+                .velocity
+                .par_chunks(PIECE)
+                .zip(p.mass.par_chunks(PIECE))
+                .map(|(v, m)| kinetic::chunk(v, m))
+                .collect();
+            kinetic::total(parts)
         } else {
-            p.velocity
-                .chunks(PARALLEL_MIN / 4)
-                .zip(p.mass.chunks(PARALLEL_MIN / 4))
-                .map(part)
-                .collect()
-        };
-        let kinetic: Matrix3<f64> = parts.into_iter().fold(Matrix3::zeros(), |a, b| a + b);
-        (self.sums.virial + kinetic) / volume
+            kinetic::total(kinetic::chunks(&p.velocity, &p.mass))
+        }
     }
 
     /// Contacts touching at the last force evaluation with diagnostics on.

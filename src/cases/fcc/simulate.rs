@@ -279,6 +279,8 @@ pub fn simulate_timed(
     let setup_clock = std::time::Instant::now();
     let mut world = lattice(spec, mu, size, dt);
     let p0 = spec.confining_stress;
+    // The stress is read before every step: its kinetic part comes from the step before.
+    world.requests.kinetic = true;
     world.prepare();
     let setup = setup_clock.elapsed();
     let consolidation_clock = std::time::Instant::now();
