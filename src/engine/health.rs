@@ -70,8 +70,8 @@ impl<L: ContactLaw> World<L> {
         };
         // A branch-free sweep decides whether any particle fails (non-finite state makes `sick`
         // NaN; the ratios are the search's own, so the largest exceeds the limit exactly when
-        // one does): the search for the first, a tenth of the cost of a step where it ran every
-        // tenth step, runs only then.
+        // one does). The search for the first failing particle, about 10 ns a particle (1.5 % of
+        // an FCC step when it ran at every check), runs only then.
         let sweep = |range: std::ops::Range<usize>| {
             let (mut most, mut sick) = (0.0f64, 0.0f64);
             for i in range {

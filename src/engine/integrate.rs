@@ -471,12 +471,11 @@ impl<L: ContactLaw> World<L> {
                     let cross = slots.map(|(forces, _)| Cross { list, forces });
                     kick.run(first, KickRun { v: &mut *v, f, s, im }, cross);
                     // While the run's velocities are still in this core's cache.
-                    let parts: Vec<Matrix3<f64>> = if kinetic {
-                        kinetic::chunks(v, m).collect()
+                    if kinetic {
+                        kinetic::chunks(v, m).collect::<Vec<Matrix3<f64>>>()
                     } else {
                         Vec::new()
-                    };
-                    parts
+                    }
                 },
                 v: mut p.velocity,
                 f: mut p.force,
