@@ -280,18 +280,20 @@ impl Kick {
                 if let Some(cross) = cross {
                     // Three lanes loaded from each slot: the last slot has no fourth.
                     let three = _mm256_setr_epi64x(-1, -1, -1, 0);
-                    for &e in cross.list.cross_entries(base + i) {
-                        let k = (e >> 1) as usize;
-                        assert!(k < cross.forces.len());
+                    let mine = cross.list.cross_slots(base + i);
+                    assert!(mine.end <= cross.forces.len());
+                    if let Some(&at) = cross.list.offsets.get(base + i + AHEAD) {
+                        let line = cross.forces.as_ptr().wrapping_add(at as usize).cast::<i8>();
+                        _mm_prefetch::<_MM_HINT_T0>(line);
+                        _mm_prefetch::<_MM_HINT_T0>(line.wrapping_add(64));
+                    }
+                    for k in mine {
                         let slot = _mm256_maskload_pd(cross.forces.as_ptr().add(k).cast::<f64>(), three);
-                        force = if e & 1 == 0 {
-                            _mm256_add_pd(force, slot)
-                        } else {
-                            _mm256_sub_pd(force, slot)
-                        };
+                        force = _mm256_add_pd(force, slot);
                     }
                 }
                 if self.alpha > 0.0 {
+                    _mm_prefetch::<_MM_HINT_T0>(s.wrapping_add(8 * (i + AHEAD) + 4).cast::<i8>());
                     // f − α |f| sign(v), sign(v) = [v > 0] − [v < 0].
                     let seen = _mm256_loadu_pd(s.add(8 * i + 4));
                     let sign = _mm256_sub_pd(
@@ -315,6 +317,13 @@ impl Kick {
         self.run_scalar(base, run, cross, n - 1);
     }
 }
+
+/// How many particles ahead the kick asks for the lines it will read that the hardware's
+/// prefetch left out of cache on a large sample on two threads (the cross-block slots, the
+/// velocities at the force time): written by the pair loop and the first pass, often on the
+/// other core.
+#[cfg(target_arch = "x86_64")]
+const AHEAD: usize = 16;
 
 /// Lanes (x, y, z, 0).
 #[cfg(target_arch = "x86_64")]
@@ -488,26 +497,25 @@ mod tests {
                 mass: 1.0,
             })
             .collect();
-        // Slots for the particles of a run that starts at particle 40: up to three entries each,
-        // of either side, the last slot among them (its loads have no fourth lane to read).
+        // Slots for the particles of a run that starts at particle 40: up to three each, the
+        // last slot read by the vector loop (which stops one particle short of the run's end), so
+        // that its loads, which have no fourth lane to read, are tried.
         let base = 40;
-        let slots: Vec<Vector3<f64>> = (0..97)
+        let (mut offsets, mut count) = (vec![0u32], 0);
+        for i in 0..base + n {
+            count += match base + n - i {
+                1 => 0,
+                2 => 2,
+                _ => (i * 7) % 4,
+            };
+            offsets.push(count as u32);
+        }
+        let slots: Vec<Vector3<f64>> = (0..count)
             .map(|_| Vector3::from_fn(|_, _| uniform(-1e-4, 1e-4)))
             .collect();
-        let (mut offsets, mut entries) = (vec![0u32], Vec::new());
-        for i in 0..base + n {
-            for e in 0..(i * 7) % 4 {
-                let k = if i == base + n - 2 {
-                    96
-                } else {
-                    (i * 13 + e * 5) % 97
-                };
-                entries.push((2 * k + (i + e) % 2) as u32);
-            }
-            offsets.push(entries.len() as u32);
-        }
+        // The kick reads only the offsets; a list without cross pairs has no slots to read.
         let mut list = NeighborList::default();
-        (list.offsets, list.entries) = (offsets, entries);
+        (list.offsets, list.slots) = (offsets, vec![[0, 0]; count / 2]);
         let cross = Cross {
             list: &list,
             forces: &slots,

@@ -108,7 +108,7 @@ type ParticleRefs<'a> = (
 );
 
 /// The cross-block pairs' force and torque slots.
-type CrossSlots<'a> = (&'a [Vector3<f64>], &'a [[Vector3<f64>; 2]]);
+type CrossSlots<'a> = (&'a [Vector3<f64>], &'a [Vector3<f64>]);
 
 impl Scratch {
     /// The slots the particles sum their cross-block pairs from, unless the last pair loop added

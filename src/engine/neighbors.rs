@@ -14,7 +14,7 @@ pub const BLOCK: usize = 4096;
 /// Blocks a large sample is cut into: enough for a few threads each (the runs of cross pairs fill
 /// in between), few enough that a block spans several layers of a lattice whose layers are
 /// thousands of spheres wide (with 4,096-sphere blocks, 432,000 spheres of 3,600 per layer had
-/// most pairs across blocks, each through a slot and a gather).
+/// most pairs across blocks, each through two slots).
 const BLOCKS: usize = 32;
 
 /// Samples up to this size are one block: their pair loop is too short to share out.
@@ -52,10 +52,12 @@ pub struct NeighborList {
     pub interior: Vec<usize>,
     /// Particles per block (`block_size` of the sample when the list was built).
     pub block: usize,
-    /// For particle p, `entries[offsets[p]..offsets[p+1]]` lists 2 × k + (0 if p is the pair's i,
-    /// 1 if its j) for the cross pairs k (counted from `cross_start`), in list order.
+    /// Particle p's cross pairs own the slots `offsets[p]..offsets[p + 1]`, one per pair in list
+    /// order: the slots are in particle order, so the second pass streams them.
     pub offsets: Vec<u32>,
-    pub entries: Vec<u32>,
+    /// For cross pair k (counted from `cross_start`), the slots of its i and of its j: a
+    /// permutation of `0..2 × cross pairs`, so that the pair loop's writes never meet.
+    pub(super) slots: Vec<[u32; 2]>,
     reference: Vec<Vector3<f64>>,
     reference_lengths: Vector3<f64>,
     built: bool,
@@ -65,13 +67,13 @@ pub struct NeighborList {
 }
 
 impl NeighborList {
-    /// Particle p's entries of its cross pairs (see `offsets`); none before a list is built.
+    /// Particle p's cross-pair slots (see `offsets`); none before a list is built.
     #[inline(always)]
-    pub fn cross_entries(&self, p: usize) -> &[u32] {
-        if self.entries.is_empty() {
-            return &[];
+    pub fn cross_slots(&self, p: usize) -> std::ops::Range<usize> {
+        if self.slots.is_empty() {
+            return 0..0;
         }
-        &self.entries[self.offsets[p] as usize..self.offsets[p + 1] as usize]
+        self.offsets[p] as usize..self.offsets[p + 1] as usize
     }
 
     /// Index of the first pair across blocks.
@@ -286,7 +288,7 @@ impl NeighborList {
                 Err(_) => Vector3::zeros(),
             })
             .collect();
-        // Per-particle entry lists of the cross pairs, in list order.
+        // Each particle's slots of its cross pairs, in list order.
         let cross_start = counts[blocks];
         let cross = &ordered[cross_start..];
         let mut offsets = vec![0u32; n + 1];
@@ -298,21 +300,23 @@ impl NeighborList {
             offsets[i + 1] += offsets[i];
         }
         let mut next = offsets.clone();
-        let mut entries = vec![0u32; 2 * cross.len()];
-        for (k, p) in cross.iter().enumerate() {
-            for (side, &owner) in p.iter().enumerate() {
-                let owner = owner as usize;
-                entries[next[owner] as usize] = 2 * k as u32 + side as u32;
-                next[owner] += 1;
-            }
-        }
+        let slots: Vec<[u32; 2]> = cross
+            .iter()
+            .map(|p| {
+                p.map(|owner| {
+                    let slot = next[owner as usize];
+                    next[owner as usize] += 1;
+                    slot
+                })
+            })
+            .collect();
         counts.truncate(blocks + 1);
         self.block = block;
         self.pairs = ordered;
         self.history = history;
         self.interior = counts;
         self.offsets = offsets;
-        self.entries = entries;
+        self.slots = slots;
         self.reference = positions.to_vec();
         self.reference_lengths = cell.map(|c| c.lengths).unwrap_or_else(|| Vector3::repeat(1.0));
         self.built = true;
@@ -384,7 +388,7 @@ mod tests {
         direct.pairs.clone_from(&expected);
         assert!(positions.len() > 64);
         assert_eq!(fast.pairs, expected);
-        assert!(fast.entries.is_empty(), "one block: no pair goes across");
+        assert!(fast.slots.is_empty(), "one block: no pair goes across");
     }
 
     #[test]
@@ -430,7 +434,21 @@ mod tests {
         assert!(cross
             .iter()
             .all(|p| p[0] as usize / block != p[1] as usize / block));
-        assert_eq!(list.entries.len(), 2 * cross.len());
+        // Each slot once, each particle's in list order.
+        assert_eq!(list.slots.len(), cross.len());
+        let mut owner = vec![usize::MAX; 2 * cross.len()];
+        for (k, (p, s)) in cross.iter().zip(&list.slots).enumerate() {
+            for side in 0..2 {
+                let at = s[side] as usize;
+                assert_eq!(owner[at], usize::MAX, "slot {at} taken twice");
+                owner[at] = k;
+                assert!(list.cross_slots(p[side] as usize).contains(&at));
+            }
+        }
+        for p in 0..positions.len() {
+            let mine = &owner[list.cross_slots(p)];
+            assert!(mine.windows(2).all(|w| w[0] < w[1]), "particle {p}: {mine:?}");
+        }
         let mut all = list.pairs.clone();
         all.sort_unstable();
         let mut direct = Vec::new();

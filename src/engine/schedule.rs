@@ -27,10 +27,42 @@ enum Work<'a> {
     Cross {
         pairs: &'a [[u32; 2]],
         history: &'a mut [Vector3<f64>],
-        forces: &'a mut [Vector3<f64>],
-        torques: &'a mut [[Vector3<f64>; 2]],
         out: &'a mut [PairOut],
+        slots: &'a [[u32; 2]],
+        forces: Scatter<'a>,
+        torques: Scatter<'a>,
     },
+}
+
+/// Slot arrays every thread's runs of cross pairs write into at once: each pair writes only its
+/// own two slots (the list's `slots` are a permutation), so no two writes meet.
+#[derive(Clone, Copy)]
+struct Scatter<'a> {
+    at: *mut Vector3<f64>,
+    len: usize,
+    _slots: std::marker::PhantomData<&'a mut [Vector3<f64>]>,
+}
+
+// SAFETY: the writes go to distinct slots (see `Scatter`) of an array borrowed for 'a.
+unsafe impl Send for Scatter<'_> {}
+unsafe impl Sync for Scatter<'_> {}
+
+impl<'a> Scatter<'a> {
+    fn new(slots: &'a mut [Vector3<f64>]) -> Self {
+        Scatter {
+            at: slots.as_mut_ptr(),
+            len: slots.len(),
+            _slots: std::marker::PhantomData,
+        }
+    }
+
+    #[inline(always)]
+    fn put(&self, slot: u32, value: Vector3<f64>) {
+        let slot = slot as usize;
+        assert!(slot < self.len, "cross slot {slot} of {}", self.len);
+        // SAFETY: in bounds; no other write goes to this slot (see `Scatter`).
+        unsafe { self.at.add(slot).write(value) }
+    }
 }
 
 impl Work<'_> {
@@ -51,44 +83,40 @@ impl Work<'_> {
             Work::Cross {
                 pairs,
                 history,
+                out,
+                slots,
                 forces,
                 torques,
-                out,
             } => vec![cross_item::<L, BLOCKED, DIAG, STIFF>(
                 inputs,
                 pairs,
                 history,
                 out,
+                slots,
                 (forces, torques),
             )],
         }
     }
 }
 
-/// Adds particle `i`'s cross-block pair forces (from their slots, in list order) to its force and
-/// torque.
+/// Adds particle `i`'s cross-block pair forces and torques (from its slots, in list order) to its
+/// force and torque. A j's slot holds −f: x + (−y) is x − y to the bit.
 #[inline(always)]
 pub(super) fn add_cross(
     i: usize,
     list: &NeighborList,
     forces: &[Vector3<f64>],
-    torques: &[[Vector3<f64>; 2]],
+    torques: &[Vector3<f64>],
     blocked: bool,
     f: &mut Vector3<f64>,
     t: &mut Vector3<f64>,
 ) {
-    let mine = list.cross_entries(i);
     // Register accumulators: adding through memory chains every term on a store.
     let (mut fa, mut ta) = (*f, *t);
-    for &e in mine {
-        let (k, side) = ((e >> 1) as usize, (e & 1) as usize);
-        if side == 0 {
-            fa += forces[k];
-        } else {
-            fa -= forces[k];
-        }
+    for k in list.cross_slots(i) {
+        fa += forces[k];
         if !blocked {
-            ta += torques[k][side];
+            ta += torques[k];
         }
     }
     *f = fa;
@@ -257,38 +285,31 @@ impl<L: ContactLaw> World<L> {
             return sums;
         }
         self.scratch.cross_applied = false;
-        let m = cross_pairs.len();
+        let m = 2 * cross_pairs.len();
         if self.scratch.pair_force.len() != m {
             self.scratch.pair_force = vec![Vector3::zeros(); m];
         }
         // No torque slots while rotations are blocked (48 bytes a cross pair, never read).
         let torque_slots = if BLOCKED { 0 } else { m };
         if self.scratch.pair_torque.len() != torque_slots {
-            self.scratch.pair_torque = vec![[Vector3::zeros(); 2]; torque_slots];
+            self.scratch.pair_torque = vec![Vector3::zeros(); torque_slots];
         }
         // The cross pairs join the same parallel loop, one chunk per work item.
-        let mut torque_chunks = self.scratch.pair_torque.chunks_mut(PAIR_CHUNK);
+        let forces = Scatter::new(&mut self.scratch.pair_force);
+        let torques = Scatter::new(&mut self.scratch.pair_torque);
         let pieces = cross_pairs
             .chunks(PAIR_CHUNK)
             .zip(cross_history.chunks_mut(PAIR_CHUNK))
-            .zip(self.scratch.pair_force.chunks_mut(PAIR_CHUNK))
-            .map(|((pairs, history), forces)| {
-                let torques = if BLOCKED {
-                    &mut [][..]
-                } else {
-                    torque_chunks.next().expect("a torque chunk per chunk")
-                };
-                ((pairs, history), forces, torques)
-            })
             .zip(cross_out.chunks_mut(PAIR_CHUNK))
-            .map(|((a, forces, torques), out)| (((a, forces), torques), out));
-        for ((((pairs, history), forces), torques), out) in pieces {
+            .zip(list.slots.chunks(PAIR_CHUNK));
+        for (((pairs, history), out), slots) in pieces {
             work.push(Work::Cross {
                 pairs,
                 history,
+                out,
+                slots,
                 forces,
                 torques,
-                out,
             });
         }
         let inputs = &inputs;
@@ -367,27 +388,29 @@ fn cross_straight<L: ContactLaw, const BLOCKED: bool, const DIAG: bool, const ST
     })
 }
 
-/// One chunk of cross pairs, each written to its slots (the torque slots are empty while
-/// rotations are blocked).
+/// One chunk of cross pairs, each written to its i's slot and its j's (`slots`): f and −f, and the
+/// torques on each (no torque slots while rotations are blocked).
 fn cross_item<L: ContactLaw, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
     inputs: &Inputs<L>,
     pairs: &[[u32; 2]],
     history: &mut [Vector3<f64>],
     out: &mut [PairOut],
-    (forces, torques): (&mut [Vector3<f64>], &mut [[Vector3<f64>; 2]]),
+    slots: &[[u32; 2]],
+    (forces, torques): (Scatter, Scatter),
 ) -> ChunkSums {
-    run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, |k, c| match c {
-        Some(c) => {
-            forces[k] = c.force;
-            if !BLOCKED {
-                torques[k] = c.torque;
-            }
-        }
-        None => {
-            forces[k] = Vector3::zeros();
-            if !BLOCKED {
-                torques[k] = [Vector3::zeros(); 2];
-            }
+    assert_eq!(slots.len(), pairs.len(), "two slots a cross pair");
+    run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, |k, c| {
+        let [si, sj] = slots[k];
+        // Zeros for pairs apart: −0 on j's side, as −f would be.
+        let (f, t) = match c {
+            Some(c) => (c.force, c.torque),
+            None => (Vector3::zeros(), [Vector3::zeros(); 2]),
+        };
+        forces.put(si, f);
+        forces.put(sj, -f);
+        if !BLOCKED {
+            torques.put(si, t[0]);
+            torques.put(sj, t[1]);
         }
     })
 }

@@ -159,10 +159,10 @@ pub(super) fn clock(timing: &Option<PhaseTimes>) -> Option<std::time::Instant> {
 /// The stepper's own buffers and flags.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Scratch {
-    /// Per listed pair, in the list's order: the force on i (zero when apart) and the torques on i
-    /// and j; what the particles sum.
+    /// Per cross-block pair, two slots in the particles' order (the list's `slots`): the force
+    /// and torque on i, and on j (zero when apart); what the particles sum.
     pub(super) pair_force: Vec<Vector3<f64>>,
-    pub(super) pair_torque: Vec<[Vector3<f64>; 2]>,
+    pub(super) pair_torque: Vec<Vector3<f64>>,
     /// The last pair loop added the cross-block pairs' forces straight into the particles (on
     /// one thread): the slots above are then not read.
     pub(super) cross_applied: bool,
