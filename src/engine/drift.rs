@@ -323,7 +323,7 @@ impl Kick {
 /// velocities at the force time): written by the pair loop and the first pass, often on the
 /// other core.
 #[cfg(target_arch = "x86_64")]
-const AHEAD: usize = 16;
+const AHEAD: usize = 32;
 
 /// Lanes (x, y, z, 0).
 #[cfg(target_arch = "x86_64")]
