@@ -284,11 +284,14 @@ fn pair_loop_matches_one_contact_at_a_time() {
     pool(1).install(|| world.prepare());
     pool(2).install(|| on_two.prepare());
     assert!(world.neighbors.cross_start() < world.neighbors.pairs.len());
+    // To the bit: `==` would let +0 stand for −0.
+    let bits = |v: &[Vector3<f64>]| v.iter().map(|x| x.map(f64::to_bits)).collect::<Vec<_>>();
     assert_eq!(
-        world.particles.force, on_two.particles.force,
+        bits(&world.particles.force),
+        bits(&on_two.particles.force),
         "1 and 2 threads, same bits"
     );
-    assert_eq!(world.particles.torque, on_two.particles.torque);
+    assert_eq!(bits(&world.particles.torque), bits(&on_two.particles.torque));
 
     let p = &world.particles;
     let count = p.len();

@@ -513,9 +513,9 @@ mod tests {
         let slots: Vec<Vector3<f64>> = (0..count)
             .map(|_| Vector3::from_fn(|_, _| uniform(-1e-4, 1e-4)))
             .collect();
-        // The kick reads only the offsets; a list without cross pairs has no slots to read.
+        // The kick reads only the offsets.
         let mut list = NeighborList::default();
-        (list.offsets, list.slots) = (offsets, vec![[0, 0]; count / 2]);
+        list.offsets = offsets;
         let cross = Cross {
             list: &list,
             forces: &slots,

@@ -56,7 +56,8 @@ pub struct NeighborList {
     /// order: the slots are in particle order, so the second pass streams them.
     pub offsets: Vec<u32>,
     /// For cross pair k (counted from `cross_start`), the slots of its i and of its j: a
-    /// permutation of `0..2 × cross pairs`, so that the pair loop's writes never meet.
+    /// permutation of `0..2 × cross pairs`, so that the pair loop's writes from any thread never
+    /// meet. Written by `build` alone.
     pub(super) slots: Vec<[u32; 2]>,
     reference: Vec<Vector3<f64>>,
     reference_lengths: Vector3<f64>,
@@ -70,7 +71,7 @@ impl NeighborList {
     /// Particle p's cross-pair slots (see `offsets`); none before a list is built.
     #[inline(always)]
     pub fn cross_slots(&self, p: usize) -> std::ops::Range<usize> {
-        if self.slots.is_empty() {
+        if self.offsets.is_empty() {
             return 0..0;
         }
         self.offsets[p] as usize..self.offsets[p + 1] as usize
@@ -291,6 +292,11 @@ impl NeighborList {
         // Each particle's slots of its cross pairs, in list order.
         let cross_start = counts[blocks];
         let cross = &ordered[cross_start..];
+        // Slots are counted in u32: a wrap would give two pairs one slot.
+        assert!(
+            2 * cross.len() <= u32::MAX as usize,
+            "too many pairs across blocks"
+        );
         let mut offsets = vec![0u32; n + 1];
         for p in cross {
             offsets[p[0] as usize + 1] += 1;
@@ -445,10 +451,18 @@ mod tests {
                 assert!(list.cross_slots(p[side] as usize).contains(&at));
             }
         }
+        assert_eq!(list.offsets[positions.len()] as usize, 2 * cross.len());
+        let mut most = 0;
         for p in 0..positions.len() {
             let mine = &owner[list.cross_slots(p)];
+            assert!(
+                mine.iter().all(|&k| cross[k].contains(&(p as u32))),
+                "particle {p}"
+            );
             assert!(mine.windows(2).all(|w| w[0] < w[1]), "particle {p}: {mine:?}");
+            most = most.max(mine.len());
         }
+        assert!(most >= 2, "some particle has several pairs across blocks");
         let mut all = list.pairs.clone();
         all.sort_unstable();
         let mut direct = Vec::new();

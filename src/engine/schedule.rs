@@ -45,7 +45,6 @@ struct Scatter<'a> {
 
 // SAFETY: the writes go to distinct slots (see `Scatter`) of an array borrowed for 'a.
 unsafe impl Send for Scatter<'_> {}
-unsafe impl Sync for Scatter<'_> {}
 
 impl<'a> Scatter<'a> {
     fn new(slots: &'a mut [Vector3<f64>]) -> Self {
@@ -297,11 +296,13 @@ impl<L: ContactLaw> World<L> {
         // The cross pairs join the same parallel loop, one chunk per work item.
         let forces = Scatter::new(&mut self.scratch.pair_force);
         let torques = Scatter::new(&mut self.scratch.pair_torque);
+        let slots = &list.slots;
+        assert_eq!(slots.len(), cross_pairs.len(), "two slots a cross pair");
         let pieces = cross_pairs
             .chunks(PAIR_CHUNK)
             .zip(cross_history.chunks_mut(PAIR_CHUNK))
             .zip(cross_out.chunks_mut(PAIR_CHUNK))
-            .zip(list.slots.chunks(PAIR_CHUNK));
+            .zip(slots.chunks(PAIR_CHUNK));
         for (((pairs, history), out), slots) in pieces {
             work.push(Work::Cross {
                 pairs,
