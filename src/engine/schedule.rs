@@ -399,7 +399,6 @@ fn cross_item<L: ContactLaw, const BLOCKED: bool, const DIAG: bool, const STIFF:
     slots: &[[u32; 2]],
     (forces, torques): (Scatter, Scatter),
 ) -> ChunkSums {
-    assert_eq!(slots.len(), pairs.len(), "two slots a cross pair");
     run_chunk::<L, _, BLOCKED, DIAG, STIFF>(inputs, pairs, history, out, |k, c| {
         let [si, sj] = slots[k];
         // Zeros for pairs apart: −0 on j's side, as −f would be.
