@@ -388,3 +388,37 @@ fn a_rolling_run_above_its_step_limit_is_refused() {
         assert!(c.passed && c.error() < 1e-6, "{c:?}");
     }
 }
+
+/// Five bounces of restitution 0.6 from 2 cm: the run ends a tenth of the drop's fall time past
+/// the last apex, by which the sphere has landed again. The first landing is read from the series
+/// up to the first apex, so the later contact neither stops the judging nor enters it.
+#[test]
+fn a_bounce_series_that_ends_in_a_later_contact_is_judged() {
+    let text = r#"
+id = "bounce-into-contact"
+kind = "impact"
+title = "Five low bounces"
+reference = "test"
+[particle]
+diameter = 5e-3
+density = 4000.0
+[material]
+youngs_modulus = 3.8e11
+poisson_ratio = 0.23
+friction = 0.092
+[bounce]
+height = 0.02
+nominal = [0.6]
+linear_stiffness = 2e5
+bounces = 5
+[numerics]
+contact_steps = 1000
+"#;
+    let (_, outcome, checks) = run(text);
+    let force = outcome.runs[0].series.column("normal_force").unwrap();
+    assert!(*force.last().unwrap() > 0.0, "the series ends in contact");
+    let overlap = checks.iter().find(|c| c.quantity == "max_overlap").unwrap();
+    assert!(overlap.passed, "{overlap:?}");
+    assert_eq!(checks.iter().filter(|c| c.quantity == "apex_height").count(), 5);
+    assert!(checks.iter().all(|c| c.passed), "{checks:?}");
+}

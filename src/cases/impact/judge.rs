@@ -173,6 +173,18 @@ pub fn measure_rolling(series: &Series, radius: f64) -> Result<(f64, f64, f64), 
     Ok((t, c.vx[n], c.spin[n]))
 }
 
+/// The rows of a series up to `time` (all of them without a time column, which `measure` then
+/// names).
+fn until(series: &Series, time: f64) -> Series {
+    let Some(t) = series.index("time") else {
+        return series.clone();
+    };
+    Series {
+        columns: series.columns.clone(),
+        rows: series.rows.iter().take_while(|r| r[t] <= time).cloned().collect(),
+    }
+}
+
 /// The apexes of a bouncing series after its first contact: each a local maximum of the height
 /// z − r = −overlap in free flight, refined by the parabola through it and its neighbours (exact for
 /// a flight under gravity alone).
@@ -337,8 +349,10 @@ pub fn judge(spec: &ImpactSpec, outcome: &Outcome) -> Result<Vec<Check>, String>
                 ));
             }
             let jump = dashpot_jump(spec, &kind);
-            // The first landing (DEM01): the deepest overlap of the first contact.
-            let first = measure(&run.series).map_err(|e| at(run, e))?;
+            // The first landing (DEM01): the deepest overlap of the first contact, read from the
+            // series up to the first apex (a series may end in a later contact).
+            let first = measure(&until(&run.series, found.first().map_or(f64::INFINITY, |a| a.0)))
+                .map_err(|e| at(run, e))?;
             let value = t.peak + jump;
             checks.push(
                 compare(
