@@ -422,3 +422,43 @@ contact_steps = 1000
     assert_eq!(checks.iter().filter(|c| c.quantity == "apex_height").count(), 5);
     assert!(checks.iter().all(|c| c.passed), "{checks:?}");
 }
+
+/// A soft sphere (E = 10 MPa) launched sliding at 0.05 m/s: its tangential spring takes 85 µs to
+/// reach the friction cap, and the slide lasts 1.4 % longer than 2 v₀/(7 μ g). The judge's slip time
+/// includes that start-up and the run meets it; the rigid slide is beyond the tolerance.
+#[test]
+fn a_soft_sphere_slides_longer_by_its_springs_start_up() {
+    let text = r#"
+id = "soft-roll"
+kind = "impact"
+title = "A soft sphere slides to rolling"
+reference = "test"
+[particle]
+diameter = 0.02
+density = 1200.0
+[material]
+youngs_modulus = 1e7
+poisson_ratio = 0.45
+friction = 0.8
+[rolling]
+speeds = [0.05]
+gravity = 9.81
+restitution = 0.9
+[numerics]
+contact_steps = 2000
+"#;
+    let (_, _, checks) = run(text);
+    let slip = checks.iter().find(|c| c.quantity == "slip_time").unwrap();
+    assert!(slip.passed, "{slip:?}");
+    let rigid = 2.0 * 0.05 / (7.0 * 0.8 * 9.81);
+    assert!(
+        slip.analytic / rigid - 1.0 > 0.01,
+        "{} against {rigid}",
+        slip.analytic
+    );
+    assert!(
+        (slip.simulated / rigid - 1.0).abs() > 10.0 * slip.tolerance,
+        "the rigid slide fails"
+    );
+    assert!(checks.iter().all(|c| c.passed), "{checks:?}");
+}

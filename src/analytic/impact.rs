@@ -156,20 +156,96 @@ pub struct SlipToRoll {
     pub friction: f64,
     pub gravity: f64,
     pub inertia_factor: f64,
+    /// The tangential spring the friction builds up in (`None`: rigid, the full μ M g at once).
+    pub start_up: Option<StartUp>,
+}
+
+/// The stuck tangential contact a sliding sphere starts from: F = k_t ξ + γ_t ξ̇ with ξ̇ the slip,
+/// until F reaches μ M g.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartUp {
+    /// k_t (N/m) and γ_t (N s/m) at the resting overlap.
+    pub stiffness: f64,
+    pub damping: f64,
+    /// The sphere's mass (kg).
+    pub mass: f64,
 }
 
 impl SlipToRoll {
-    /// The slip s = u − ω r falls at μ g (1 + 1/k): t_s = s₀ / (μ g (1 + 1/k)), 2 u₀/(7 μ g) for a
-    /// solid sphere launched without spin.
+    /// The slip s = u − ω r falls at μ g (1 + 1/k) once the friction is at its cap:
+    /// s₀ / (μ g (1 + 1/k)), 2 u₀/(7 μ g) for a solid sphere launched without spin, when the cap is
+    /// there at once. A spring first holds the slip as a damped oscillator of mass M/(1 + 1/k),
+    /// M' s̈ = −(k_t ξ + γ_t ṡ), until its force reaches μ M g at t_c; the slip then falls linearly
+    /// and ends at t_c + M' s(t_c)/(μ M g) (at the first zero of s if the spring stops it first).
+    /// Soft contacts at low speed slide measurably longer: 1.4 % at 0.05 m/s on E = 10 MPa.
     pub fn slip_time(&self) -> f64 {
+        let rigid = self.rigid_slip_time();
+        let Some(spring) = self.start_up else {
+            return rigid;
+        };
+        let s0 = (self.speed - self.spin * self.radius).abs();
+        let cap = self.friction * spring.mass * self.gravity;
+        let (k, c) = (spring.stiffness, spring.damping);
+        let mass = spring.mass / (1.0 + 1.0 / self.inertia_factor);
+        if !(k.is_finite() && k > 0.0) || c * s0 >= cap || s0 == 0.0 {
+            return rigid;
+        }
+        // (ξ, s) over a step of RK4, s the slip.
+        let step = |(x, v): (f64, f64), h: f64| {
+            let a = |x: f64, v: f64| -(k * x + c * v) / mass;
+            let (k1x, k1v) = (v, a(x, v));
+            let (k2x, k2v) = (v + 0.5 * h * k1v, a(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
+            let (k3x, k3v) = (v + 0.5 * h * k2v, a(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+            let (k4x, k4v) = (v + h * k3v, a(x + h * k3x, v + h * k3v));
+            (
+                x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
+                v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+            )
+        };
+        // Where the stick ends: the force at the cap, or the slip gone (within the round-off that
+        // `measure_rolling` reads as rolling; an overdamped spring never quite stops it).
+        let ended = |(x, v): (f64, f64)| k * x + c * v >= cap || v <= 1e-9 * s0;
+        let scale = (mass / k)
+            .sqrt()
+            .min(if c > 0.0 { mass / c } else { f64::INFINITY });
+        let h = scale / 4096.0;
+        let (mut t, mut state) = (0.0, (0.0, s0));
+        for _ in 0..100_000_000u64 {
+            let next = step(state, h);
+            if ended(next) {
+                break;
+            }
+            (state, t) = (next, t + h);
+        }
+        // The end within the last step, by bisection on its length.
+        let (mut lo, mut hi) = (0.0, h);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if ended(step(state, mid)) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let (x, v) = step(state, hi);
+        if k * x + c * v >= cap && v > 0.0 {
+            t + hi + mass * v / cap
+        } else {
+            t + hi
+        }
+    }
+
+    /// `slip_time` with the cap there at once.
+    pub fn rigid_slip_time(&self) -> f64 {
         let slip = self.speed - self.spin * self.radius;
         slip.abs() / (self.friction * self.gravity * (1.0 + 1.0 / self.inertia_factor))
     }
 
-    /// The rolling speed, u₀ − μ g t_s with the friction against the slip (5 u₀ / 7 from rest).
+    /// The rolling speed, u₀ − μ g t_s with the friction against the slip and t_s the rigid slip
+    /// time (5 u₀ / 7 from rest): the friction's impulse M' s₀ ends the slip whatever the spring.
     pub fn rolling_speed(&self) -> f64 {
         let slip = self.speed - self.spin * self.radius;
-        self.speed - slip.signum() * self.friction * self.gravity * self.slip_time()
+        self.speed - slip.signum() * self.friction * self.gravity * self.rigid_slip_time()
     }
 }
 
@@ -521,6 +597,7 @@ mod tests {
             friction: 0.2,
             gravity: 9.81,
             inertia_factor: 0.4,
+            start_up: None,
         };
         assert!((s.slip_time() - 2.0 * 2.0 / (7.0 * 0.2 * 9.81)).abs() < 1e-12);
         assert!((s.rolling_speed() - 5.0 * 2.0 / 7.0).abs() < 1e-12);
@@ -531,6 +608,59 @@ mod tests {
         let w =
             back.spin + back.friction * back.gravity / (back.inertia_factor * back.radius) * back.slip_time();
         assert!((v - w * back.radius).abs() < 1e-12, "rolls at the end");
+    }
+
+    /// An undamped spring holds the slip as x = (s₀/Ω) sin Ωt (Ω² = k_t/M'): its force k_t x reaches
+    /// the cap at asin(cap Ω/(k_t s₀))/Ω, or the spring stops the slip at a quarter period first.
+    #[test]
+    fn the_spring_start_up_is_the_oscillator_in_closed_form() {
+        let rigid = SlipToRoll {
+            speed: 0.05,
+            spin: 0.0,
+            radius: 0.01,
+            friction: 0.8,
+            gravity: 9.81,
+            inertia_factor: 0.4,
+            start_up: None,
+        };
+        let mass = 5e-3;
+        let reduced = mass / (1.0 + 1.0 / 0.4);
+        let cap = 0.8 * mass * 9.81;
+        for stiffness in [5e3, 2e2, 20.0] {
+            let soft = SlipToRoll {
+                start_up: Some(StartUp {
+                    stiffness,
+                    damping: 0.0,
+                    mass,
+                }),
+                ..rigid
+            };
+            let omega = (stiffness / reduced).sqrt();
+            let reach = cap * omega / (stiffness * 0.05);
+            let exact = if reach < 1.0 {
+                let tc = reach.asin() / omega;
+                tc + reduced * 0.05 * (omega * tc).cos() / cap
+            } else {
+                std::f64::consts::FRAC_PI_2 / omega
+            };
+            let got = soft.slip_time();
+            assert!(
+                (got / exact - 1.0).abs() < 1e-9,
+                "k_t {stiffness}: {got} against {exact}"
+            );
+            assert!(got > rigid.slip_time(), "a spring slides longer");
+            assert_eq!(soft.rolling_speed(), rigid.rolling_speed());
+        }
+        // A dashpot at the cap from the start: the rigid slide, to the bit.
+        let damped = SlipToRoll {
+            start_up: Some(StartUp {
+                stiffness: 5e3,
+                damping: cap / 0.05,
+                mass,
+            }),
+            ..rigid
+        };
+        assert_eq!(damped.slip_time(), rigid.slip_time());
     }
 
     #[test]

@@ -398,9 +398,8 @@ pub fn judge(spec: &ImpactSpec, outcome: &Outcome) -> Result<Vec<Check>, String>
             }
             continue;
         }
-        if let RunKind::Rolling { speed, gravity, .. } = kind {
+        if let Some(theory) = spec.slip_to_roll(&kind) {
             let (slip_time, v, w) = measure_rolling(&run.series, spec.radius()).map_err(|e| at(run, e))?;
-            let theory = spec.slip_to_roll(speed, gravity);
             let rule = why("rolling", t.rolling, &basis_rolling);
             let rolling = theory.rolling_speed();
             checks.push(compare(

@@ -749,11 +749,13 @@ pub fn basis_tangential(v: f64, lever: f64) -> String {
 }
 pub fn basis_rolling(v: f64) -> String {
     format!(
-        "While the sphere slides the friction μ M g is constant and velocity Verlet integrates it exactly; \
-         the start-up of the tangential spring (μ M g / k_t over the slip speed, nanoseconds) and the \
-         ringing of the stuck spring once it rolls (of order μ g/Ω against the rolling speed, damped by \
-         the dashpot) are what a correct code differs by. A sphere rolling with a disk's inertia stops \
-         slipping 17 % later and rolls 7 % slower; {} separates them.",
+        "While the sphere slides the friction μ M g is constant and velocity Verlet integrates it exactly. \
+         The slip time's reference includes the start-up of the tangential spring (k_t and γ_t at the \
+         resting overlap, integrated to round-off until the spring reaches the cap): nanoseconds on a \
+         stiff wall, 1.4 % of the slide at 0.05 m/s on E = 10 MPa. The ringing of the stuck spring once \
+         it rolls (of order μ g/Ω against the rolling speed, damped by the dashpot) is what a correct \
+         code differs by. A sphere rolling with a disk's inertia stops slipping 17 % later and rolls 7 % \
+         slower; {} separates them.",
         tol(v)
     )
 }

@@ -419,10 +419,12 @@ fn rolling_figure(spec: &ImpactSpec, outcome: &Outcome) -> Option<Figure> {
     let mut curves = Vec::new();
     let radius = spec.radius();
     for (k, run) in outcome.runs.iter().enumerate() {
-        let Some(RunKind::Rolling { speed, gravity, .. }) = kind_of(spec, run) else {
+        let Some(kind @ RunKind::Rolling { speed, gravity, .. }) = kind_of(spec, run) else {
             continue;
         };
-        let theory = spec.slip_to_roll(speed, gravity);
+        let Some(theory) = spec.slip_to_roll(&kind) else {
+            continue;
+        };
         let (Some(t), Some(v), Some(w)) = (
             run.series.column("time"),
             run.series.column("velocity_x"),
@@ -430,20 +432,25 @@ fn rolling_figure(spec: &ImpactSpec, outcome: &Outcome) -> Option<Figure> {
         ) else {
             continue;
         };
-        let ts = theory.slip_time();
-        let a = spec.friction * gravity;
+        // Straight lines back from the end of the slip, exact once the spring has reached the
+        // cap (its start-up, a small part of the slide, is left out of the drawing).
+        let (ts, rolling, a) = (
+            theory.slip_time(),
+            theory.rolling_speed(),
+            spec.friction * gravity,
+        );
         let u = |t: f64| {
             if t < ts {
-                speed - a * t
+                (rolling + a * (ts - t)).min(speed)
             } else {
-                theory.rolling_speed()
+                rolling
             }
         };
         let rw = |t: f64| {
             if t < ts {
-                2.5 * a * t
+                (rolling - 2.5 * a * (ts - t)).max(0.0)
             } else {
-                theory.rolling_speed()
+                rolling
             }
         };
         curves.push(line(

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use serde_json::json;
 
 use super::*;
-use crate::analytic::impact::SlipToRoll;
+use crate::analytic::impact::{SlipToRoll, StartUp};
 use crate::engine::{ContactLaw, Dimension, HertzMindlin, LinearSpring, Wall, World};
 use crate::outcome::Run;
 
@@ -122,15 +122,30 @@ impl ImpactSpec {
         2.0 * std::f64::consts::PI * (self.mass() / sn).sqrt()
     }
 
-    pub fn slip_to_roll(&self, speed: f64, gravity: f64) -> SlipToRoll {
-        SlipToRoll {
+    /// The slip to rolling of a rolling run (`None` for another run), its tangential spring taken
+    /// from the run's law at the resting overlap.
+    pub fn slip_to_roll(&self, run: &RunKind) -> Option<SlipToRoll> {
+        let RunKind::Rolling { speed, gravity, .. } = *run else {
+            return None;
+        };
+        let (overlap, r, m) = (self.resting_overlap(gravity), self.radius(), self.mass());
+        let c = match self.law(run) {
+            Law::Hertz(law) => law.coefficients(overlap, r, m),
+            Law::Linear(law) => law.coefficients(overlap, r, m),
+        };
+        Some(SlipToRoll {
             speed,
             spin: 0.0,
-            radius: self.radius(),
+            radius: r,
             friction: self.friction,
             gravity,
             inertia_factor: 0.4,
-        }
+            start_up: Some(StartUp {
+                stiffness: c.tangential_stiffness,
+                damping: c.tangential_damping,
+                mass: m,
+            }),
+        })
     }
 
     pub fn setup(&self, run: &RunKind) -> Setup {
@@ -156,10 +171,10 @@ impl ImpactSpec {
                     contact_rows: apexes.len() as f64 * (steps + 2.0),
                 }
             }
-            RunKind::Rolling { speed, gravity, .. } => {
+            RunKind::Rolling { gravity, .. } => {
                 let period = self.resting_period(gravity);
                 let dt = period / (steps * ROLLING_STEP_FRACTION);
-                let slip = self.slip_to_roll(speed, gravity).slip_time();
+                let slip = self.slip_to_roll(run).expect("a rolling run").slip_time();
                 let end_time = (1.5 * slip).max(slip + 50.0 * period);
                 Setup {
                     dt,
