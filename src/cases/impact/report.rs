@@ -484,7 +484,7 @@ fn rolling_figure(spec: &ImpactSpec, outcome: &Outcome) -> Option<Figure> {
         id: "slip-to-roll".into(),
         title: "A sphere launched sliding: speed and spin until it rolls".into(),
         caption: format!(
-            "Friction μ M g slows the centre at μ g and spins the sphere up at (5/2) μ g / r until v = r ω, after t_s = 2 v₀ / (7 μ g), at 5/7 of the launch speed (g = {} m/s²).",
+            "Friction μ M g slows the centre at μ g and spins the sphere up at (5/2) μ g / r until v = r ω, after t_s (2 v₀ / (7 μ g) plus the tangential spring's start-up; the lines run back from the end of the slip), at 5/7 of the launch speed (g = {} m/s²).",
             sig(r.gravity, 4)
         ),
         x: Axis::linear("time", "s"),
