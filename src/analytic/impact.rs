@@ -190,18 +190,8 @@ impl SlipToRoll {
         if !(k.is_finite() && k > 0.0) || c * s0 >= cap || s0 == 0.0 {
             return rigid;
         }
-        // (ξ, s) over a step of RK4, s the slip.
-        let step = |(x, v): (f64, f64), h: f64| {
-            let a = |x: f64, v: f64| -(k * x + c * v) / mass;
-            let (k1x, k1v) = (v, a(x, v));
-            let (k2x, k2v) = (v + 0.5 * h * k1v, a(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
-            let (k3x, k3v) = (v + 0.5 * h * k2v, a(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
-            let (k4x, k4v) = (v + h * k3v, a(x + h * k3x, v + h * k3v));
-            (
-                x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
-                v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
-            )
-        };
+        // (ξ, s) over a step, s the slip.
+        let step = |state: (f64, f64), h: f64| rk4(&|x, v| -(k * x + c * v) / mass, state, h);
         // Where the stick ends: the force at the cap, or the slip gone (within the round-off that
         // `measure_rolling` reads as rolling; an overdamped spring never quite stops it).
         let ended = |(x, v): (f64, f64)| k * x + c * v >= cap || v <= 1e-9 * s0;
@@ -278,8 +268,12 @@ fn scaled_force(d: f64, x: f64, xdot: f64) -> f64 {
     1.25 * x.powf(1.5) + d * SCALED_DASHPOT * x.powf(0.25) * xdot
 }
 
-fn rk4_scaled(d: f64, (x, v): (f64, f64), h: f64) -> (f64, f64) {
-    let a = |x: f64, v: f64| -scaled_force(d, x, v).max(0.0);
+fn rk4_scaled(d: f64, state: (f64, f64), h: f64) -> (f64, f64) {
+    rk4(&|x, v| -scaled_force(d, x, v).max(0.0), state, h)
+}
+
+/// One step of classical RK4 for x'' = a(x, x').
+fn rk4(a: &dyn Fn(f64, f64) -> f64, (x, v): (f64, f64), h: f64) -> (f64, f64) {
     let (k1x, k1v) = (v, a(x, v));
     let (k2x, k2v) = (v + 0.5 * h * k1v, a(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
     let (k3x, k3v) = (v + 0.5 * h * k2v, a(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
