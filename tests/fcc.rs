@@ -689,3 +689,64 @@ fn a_frictionless_lattice_is_held_in_true_triaxial() {
         .count();
     assert_eq!(exact, 2, "both runs are judged against the exact reference");
 }
+
+/// Contact dashpots in true triaxial: a sliding contact's spring takes up its dashpot's force, so
+/// the servo must not count that force as one it releases. Counted so, the lateral stresses ran
+/// away once every contact slid (σxx off by 28 % of p0 at b = 0, μ = 0.45, where the lattice is
+/// the axisymmetric one); now they hold as without dashpots, and the peaks meet the exact
+/// reference of the damped law.
+#[test]
+fn a_damped_true_triaxial_lattice_holds_its_stresses_through_sliding() {
+    let text = r#"
+id = "fcc-damped-true-triaxial"
+kind = "fcc-triaxial"
+title = "glass FCC with contact dashpots, true triaxial"
+reference = "test"
+
+[particle]
+diameter = 0.001
+density = 2500.0
+
+[contact]
+model = "hertz-mindlin"
+youngs_modulus = 7e10
+poisson_ratio = 0.25
+restitution = 0.5
+
+[sample]
+per_layer = 4
+layers = 4
+boundary = "periodic"
+
+[loading]
+confining_stress = 5e4
+strain_rate = 0.5
+axial_strain = 0.002
+modes = ["true_triaxial"]
+b = [0.0, 0.2]
+
+[sweep]
+friction = [0.3, 0.45]
+
+[numerics]
+rayleigh_fraction = 0.2
+"#;
+    let case = cases::parse(Path::new("fcc-damped-true-triaxial.toml"), text).unwrap();
+    let outcome = case.run(&ProgressBar::hidden()).unwrap();
+    let checks = case.judge(&outcome).unwrap();
+    for quantity in [
+        "servo_stress_error",
+        "b_at_peak",
+        "peak_stress_ratio_exact",
+        "stress_ratio_path_exact",
+    ] {
+        let found: Vec<_> = checks.iter().filter(|c| c.quantity == quantity).collect();
+        assert_eq!(found.len(), 4, "{quantity}");
+        for c in found {
+            assert!(c.passed, "{c:#?}");
+            if quantity == "servo_stress_error" {
+                assert!(c.simulated < 3e-4, "{c:#?}");
+            }
+        }
+    }
+}

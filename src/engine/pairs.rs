@@ -542,7 +542,30 @@ fn contacts<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
                 masked(c.normal_damping, touching[l]),
                 masked(c.tangential_damping, touching[l]),
             );
-            affine_sum(&mut sums.damping, l, &n2, dist[l], cn, ct);
+            let t = [0, 1, 2].map(|k| f.tangential[k][l]);
+            let magnitude = mad(t[0], t[0], mad(t[1], t[1], t[2] * t[2])).sqrt();
+            if f.sliding[l] && touching[l] != 0 && magnitude > 0.0 {
+                // A sliding contact's spring takes up its dashpot's force (the cap sets ξ to
+                // hold all of it), so across the slip the dashpot is a spring of γ/Δt that
+                // keeps what it took; along it, a dashpot only if the slip reverses and nothing
+                // while it goes on (kept: the upper bound). Counted as a released dashpot on
+                // every axis, the servo read the dashpots' stress as going when it stayed, and
+                // the lattice's lateral axes lost their stress once all its contacts slid.
+                let s = t.map(|x| x / magnitude);
+                let n = [0, 1, 2].map(|k| geo.normal[k][l]);
+                let w = [
+                    n[1] * s[2] - n[2] * s[1],
+                    n[2] * s[0] - n[0] * s[2],
+                    n[0] * s[1] - n[1] * s[0],
+                ];
+                let along = [0, 1, 2].map(|k| s[k] * n[k] * dist[l]);
+                let across = [0, 1, 2].map(|k| w[k] * n[k] * dist[l]);
+                affine_sum(&mut sums.damping, l, &n2, dist[l], cn, 0.0);
+                rank_one(&mut sums.damping, l, &along, ct);
+                rank_one(&mut sums.stiffness, l, &across, ct / inputs.dt);
+            } else {
+                affine_sum(&mut sums.damping, l, &n2, dist[l], cn, ct);
+            }
         }
     }
     // Pairs apart forget their history.
@@ -589,6 +612,17 @@ fn masked(x: f64, mask: u64) -> f64 {
 /// One contact's −l² ((k_n − k_t) n_a² n_b² + k_t δ_ab n_a²) onto lane `l` of the six symmetric
 /// sums, from l n_a² per component.
 #[inline(always)]
+/// `affine_sum` of a stiffness `k` acting along one direction t of the contact: the six
+/// symmetric terms k g_a g_b, g_a = t_a n_a l.
+fn rank_one(s: &mut [[f64; W]; 6], l: usize, g: &[f64; 3], k: f64) {
+    s[0][l] = mad(k * g[0], g[0], s[0][l]);
+    s[1][l] = mad(k * g[1], g[1], s[1][l]);
+    s[2][l] = mad(k * g[2], g[2], s[2][l]);
+    s[3][l] = mad(k * g[0], g[1], s[3][l]);
+    s[4][l] = mad(k * g[0], g[2], s[4][l]);
+    s[5][l] = mad(k * g[1], g[2], s[5][l]);
+}
+
 fn affine_sum(s: &mut [[f64; W]; 6], l: usize, n2: &[f64; 3], dist: f64, kn: f64, kt: f64) {
     let cross = kn - kt;
     s[0][l] += mad(cross * n2[0], n2[0], n2[0] * (kt * dist));

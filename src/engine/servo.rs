@@ -17,7 +17,11 @@ use nalgebra::{Matrix3, Vector3};
 /// the rate within the step: with the cell's affine damping D (`damping`) the step solves
 /// (C + D/Δt) Δε = g_p e + g_i Σ e + D Δε_last/Δt, whose last term is the dashpots' stress of the
 /// last step. Left out, a servo of gain 0.9 goes unstable once D/Δt exceeds 0.6 C (a lattice of
-/// restitution 0.9 at a fifth of the Rayleigh step lost its cell in consolidation).
+/// restitution 0.9 at a fifth of the Rayleigh step lost its cell in consolidation). A sliding
+/// contact's spring takes up its dashpot's force, so that force is not released: across the slip
+/// its dashpot enters C as a spring γt/Δt, along it D keeps γt (released if the slip reverses).
+/// With every dashpot counted as released, the servo read a stress that stayed as one that went
+/// and the lateral stresses of a damped true-triaxial lattice ran away once all its contacts slid.
 #[derive(Clone, Debug)]
 pub struct StressServo {
     /// Fraction of the stress error removed per step, g_p.
