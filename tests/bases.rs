@@ -89,7 +89,27 @@ fn every_applied_tolerance_is_in_its_stated_reason() {
     assert!(composed > 5, "{composed}");
     // The disk's case file sets four tolerances, each with its reason, which the report shows.
     assert!(html.contains("The case file sets 5e-3 (the default is 1e-3): ks = 1e9 N"));
-    assert!(html.contains("The case file sets 3e-3 (the default is 2e-3): At 100 kPa"));
+    // Between walls the rigid peak adds the periodic lattice's departure, run by run.
+    let otsubo = results["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "fcc-walls-otsubo2016")
+        .unwrap();
+    let rigid: Vec<&Value> = otsubo["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["quantity"] == "peak_stress_ratio")
+        .collect();
+    assert_eq!(rigid.len(), 3);
+    for c in rigid {
+        let basis = c["basis"].as_str().unwrap();
+        assert!(
+            basis.contains("Here: the periodic lattice's departure"),
+            "{basis}"
+        );
+    }
 }
 
 #[test]
@@ -189,8 +209,8 @@ fn every_reason_a_case_file_gives_is_shown_and_every_value_stated() {
         .unwrap()
         .replace("id = \"fcc-walls-otsubo2016\"", "id = \"walls-overridden\"")
         .replace(
-            "[tolerances]\n",
-            "[tolerances]\nservo = { value = 1e-3, reason = \"SERVO-REASON\" }\nexact = { value = 2e-5, reason = \"EXACT-REASON\" }\n",
+            "[notes]\n",
+            "[tolerances]\nservo = { value = 1e-3, reason = \"SERVO-REASON\" }\nexact = { value = 2e-5, reason = \"EXACT-REASON\" }\n\n[notes]\n",
         );
     let disk = std::fs::read_to_string("cases/incline-disk-kebray1995.toml")
         .unwrap()

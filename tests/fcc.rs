@@ -750,3 +750,71 @@ rayleigh_fraction = 0.2
         }
     }
 }
+
+/// Between walls the rigid check admits the compliance of the contacts as the periodic lattice's
+/// exact reference measures it at the interior's lateral stress: a soft column peaks 1.8 % below
+/// Thornton, which that lattice predicts to 1e-5, and a peak 5e-3 lower still fails.
+#[test]
+fn a_soft_column_between_walls_meets_thornton_by_the_lattice_s_compliance() {
+    let text = r#"
+id = "fcc-soft-walls"
+kind = "fcc-triaxial"
+title = "soft FCC column between walls"
+reference = "test"
+
+[particle]
+diameter = 0.01
+density = 1100.0
+
+[contact]
+model = "hertz-mindlin"
+shear_modulus = 3e7
+poisson_ratio = 0.45
+
+[sample]
+per_layer = 4
+layers = 8
+boundary = "walls-z"
+
+[loading]
+confining_stress = 1e4
+strain_rate = 0.05
+axial_strain = 0.02
+modes = ["axisymmetric"]
+
+[sweep]
+friction = [0.2]
+
+[numerics]
+rayleigh_fraction = 0.2
+local_damping = 0.2
+"#;
+    let case = cases::parse(Path::new("fcc-soft-walls.toml"), text).unwrap();
+    let mut outcome = case.run(&ProgressBar::hidden()).unwrap();
+    let rigid = |checks: &[demverify::check::Check]| {
+        checks
+            .iter()
+            .find(|c| c.quantity == "peak_stress_ratio")
+            .unwrap()
+            .clone()
+    };
+    let check = rigid(&case.judge(&outcome).unwrap());
+    assert!(check.passed, "{check:#?}");
+    assert!(check.rel_error.unwrap() > 0.015, "{check:#?}");
+    let detail = check.detail.as_ref().unwrap();
+    let lattice = detail["lattice_peak"].as_f64().unwrap();
+    assert!((lattice / check.simulated - 1.0).abs() < 1e-4, "{check:#?}");
+    assert!(detail["interior_sxx_pa"].as_f64().unwrap() > 1.1e4, "{check:#?}");
+    for run in &mut outcome.runs {
+        let (szz, ratio) = (
+            run.series.index("szz").unwrap(),
+            run.series.index("stress_ratio").unwrap(),
+        );
+        for row in &mut run.series.rows {
+            row[szz] *= 1.0 - 5e-3;
+            row[ratio] *= 1.0 - 5e-3;
+        }
+    }
+    let lower = rigid(&case.judge(&outcome).unwrap());
+    assert!(!lower.passed, "{lower:#?}");
+}

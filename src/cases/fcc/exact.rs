@@ -148,6 +148,28 @@ pub fn reference(spec: &FccSpec, run: &RunSpec) -> Option<Result<Reference, Stri
     })())
 }
 
+/// The peak σzz/σxx of the periodic lattice under a run's loading (its material, mode, rate and
+/// step) at the lateral stress `confining`, whatever the run's boundary: between walls the column's
+/// interior is that lattice, and its departure from the rigid peak is what the compliance of the
+/// contacts costs there too.
+pub fn lattice_peak(spec: &FccSpec, run: &RunSpec, confining: f64) -> Result<f64, String> {
+    let seen = run.spec(spec);
+    let rate = run.strain_rate(&seen);
+    let increment = rate * run.timestep(&seen);
+    let strain = seen.axial_strain * (1.0 + 1e-3) + 2.0 * increment;
+    let path = affine::stress_path_until(
+        &lattice(&seen, run.mu),
+        confining,
+        conditions(run),
+        rate,
+        strain,
+        increment,
+        run.ramp_steps(&seen) as usize,
+        f64::INFINITY,
+    )?;
+    Ok(affine::peak(&path).expect("a path has its start").ratio())
+}
+
 /// The run's recorded cell through the contact law: σxx, σyy, σzz at every sample (or every
 /// other one, `stride` 2), from the first sample's cell with no tangential displacement
 /// (isotropic consolidation leaves none). `None` when the series has no cell lengths.

@@ -290,8 +290,8 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             // report tests, not a value to grade against.
             if b.is_none_or(|b| b < thornton::b_max(mu)) {
                 // The compliant lattice departs from the rigid one (its normals tilt, its friction
-                // turns): by what the exact reference shows at the peak where there is one, else by
-                // the geometry correction's growth with δ/d ∝ p0^(2/3).
+                // turns): by what the exact reference shows at the peak, the periodic lattice's
+                // between walls.
                 let (allowed, detail, rule, terms) = match &reference {
                     Some(r) => {
                         let compliance = (r.ratio_at(strain[peak]) / rigid - 1.0).abs();
@@ -309,18 +309,32 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                         )
                     }
                     None => {
-                        let stress = this.confining_stress.unwrap_or(spec.confining_stress);
-                        let scale = (stress / spec.confining_stress).powf(2.0 / 3.0).max(1.0);
-                        let allowed = tol.peak_rigid * scale;
+                        // The servo holds the whole column's lateral stress; the interior, which
+                        // the ratio is read on, carries more once its in-layer contacts open (the
+                        // end layers touch a wall, not four spheres), and δ/d ∝ p^(2/3) with it.
+                        let confining = run
+                            .series
+                            .column("sxx")
+                            .and_then(|s| s.get(peak).copied())
+                            .filter(|p| p.is_finite() && *p > 0.0)
+                            .unwrap_or(this.spec(spec).confining_stress);
+                        let lattice = super::exact::lattice_peak(spec, &this, confining)
+                            .map_err(|e| format!("run `{}`: the lattice's peak: {e}", run.label))?;
+                        let compliance = (lattice / rigid - 1.0).abs();
+                        let allowed = tol.peak_rigid + compliance;
                         (
                             allowed,
-                            json!({"case_tolerance": tol.peak_rigid, "stress_scale": scale}),
+                            json!({
+                                "case_tolerance": tol.peak_rigid,
+                                "compliance": compliance,
+                                "lattice_peak": lattice,
+                                "interior_sxx_pa": confining,
+                            }),
                             tol.stated("peak_rigid", tol.peak_rigid, basis_rigid_walls),
                             format!(
-                                "{} × ({} / {})^(2/3) = {}",
+                                "the periodic lattice's departure {} plus {} = {}",
+                                fmt_tol(compliance),
                                 fmt_tol(tol.peak_rigid),
-                                crate::report::format::sig(stress, 3),
-                                crate::report::format::sig(spec.confining_stress, 3),
                                 fmt_tol(allowed)
                             ),
                         )

@@ -311,8 +311,11 @@ pub fn basis_rigid_walls(v: f64) -> String {
     format!(
         "Thornton's value is for rigid spheres; compliant contacts tilt the inter-layer normals away \
          from 45° by an angle of order δ/d, amplified by the denominator sin θ − μ cos θ. Between walls \
-         there is no exact lattice reference, so the case states the tolerance, {}, grown with \
-         δ/d ∝ p0^(2/3) for a confining-stress study run above the case's p0.",
+         the column's interior is the lattice: the exact reference of the periodic lattice under the \
+         run's material, loading and step, at the lateral stress the interior carries at the peak (not \
+         the p0 held on the whole sample, whose end layers touch a wall instead of four spheres), measures that \
+         departure (each check says by how much), and the tolerance is that departure plus {} for what \
+         the boundary and a code may add.",
         tol(v)
     )
 }
