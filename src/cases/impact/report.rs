@@ -453,6 +453,15 @@ fn rolling_figure(spec: &ImpactSpec, outcome: &Outcome) -> Option<Figure> {
                 rolling
             }
         };
+        // A soft sphere rolls on for 50 resting periods after a short slide (what settles its
+        // spring): drawn to 3 t_s, the slide stays visible.
+        let shown = t
+            .iter()
+            .take_while(|&&t| t <= 3.0 * ts)
+            .count()
+            .max(2)
+            .min(t.len());
+        let t = &t[..shown];
         curves.push(line(
             &format!("v, {} m/s", sig(speed, 3)),
             2 * k % 12,
@@ -484,7 +493,7 @@ fn rolling_figure(spec: &ImpactSpec, outcome: &Outcome) -> Option<Figure> {
         id: "slip-to-roll".into(),
         title: "A sphere launched sliding: speed and spin until it rolls".into(),
         caption: format!(
-            "Friction μ M g slows the centre at μ g and spins the sphere up at (5/2) μ g / r until v = r ω, after t_s (2 v₀ / (7 μ g) plus the tangential spring's start-up; the lines run back from the end of the slip), at 5/7 of the launch speed (g = {} m/s²).",
+            "Friction μ M g slows the centre at μ g and spins the sphere up at (5/2) μ g / r until v = r ω, after t_s (2 v₀ / (7 μ g) plus the tangential spring's start-up; the lines run back from the end of the slip), at 5/7 of the launch speed (g = {} m/s²); each run is drawn to 3 t_s at most.",
             sig(r.gravity, 4)
         ),
         x: Axis::linear("time", "s"),
