@@ -818,3 +818,67 @@ local_damping = 0.2
     let lower = rigid(&case.judge(&outcome).unwrap());
     assert!(!lower.passed, "{lower:#?}");
 }
+
+/// A loading too fast for the servo at the onset of sliding fails its check and says where and
+/// what to change; at half the rate the error halves and passes.
+#[test]
+fn a_servo_error_from_a_fast_loading_says_where_and_what_lowers_it() {
+    let text = |rate: &str| {
+        format!(
+            r#"
+id = "fcc-fast"
+kind = "fcc-triaxial"
+title = "a loading too fast for the servo"
+reference = "test"
+
+[particle]
+diameter = 2.54e-3
+density = 2500.0
+
+[contact]
+model = "hertz-mindlin"
+youngs_modulus = 2.9e10
+poisson_ratio = 0.15
+
+[sample]
+per_layer = 6
+layers = 6
+boundary = "periodic"
+
+[loading]
+confining_stress = 1e5
+strain_rate = {rate}
+axial_strain = 0.003
+modes = ["axisymmetric"]
+
+[sweep]
+friction = [0.1]
+
+[numerics]
+rayleigh_fraction = 0.3
+"#
+        )
+    };
+    let servo = |rate: &str| {
+        let case = cases::parse(Path::new("fcc-fast.toml"), &text(rate)).unwrap();
+        let outcome = case.run(&ProgressBar::hidden()).unwrap();
+        case.judge(&outcome)
+            .unwrap()
+            .into_iter()
+            .find(|c| c.quantity == "servo_stress_error")
+            .unwrap()
+    };
+    let fast = servo("1.0");
+    assert!(!fast.passed, "{fast:#?}");
+    let finding = fast.detail.as_ref().unwrap()["finding"].as_str().unwrap();
+    assert!(
+        finding.contains("where contacts begin or cease to slide") && finding.contains("loading.strain_rate"),
+        "{finding}"
+    );
+    let slower = servo("0.5");
+    assert!(slower.passed, "{slower:#?}");
+    assert!(
+        (slower.simulated / fast.simulated - 0.5).abs() < 0.05,
+        "{fast:#?} {slower:#?}"
+    );
+}

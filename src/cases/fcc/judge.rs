@@ -484,7 +484,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
             // lattice's, past its peak) moves the stress faster than any servo of the cell.
             let held = homogeneous_until(run, limit).max(1).min(servo.len());
             let worst = servo[..held].iter().map(|e| e.abs()).fold(0.0, f64::max);
-            checks.push(Check::compare(
+            let check = Check::compare(
                 "servo_stress_error",
                 "1",
                 params.clone(),
@@ -492,7 +492,39 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 0.0,
                 Tolerance::absolute(tol.servo),
                 tol.stated("servo", tol.servo, |v| basis_servo(v, tol.peak_rigid)),
-            ));
+            );
+            checks.push(if check.passed {
+                check
+            } else {
+                let at = servo[..held]
+                    .iter()
+                    .position(|e| e.abs() == worst)
+                    .unwrap_or(0);
+                // Where the contacts start or stop sliding the lattice's tangent changes within a
+                // step and a servo catches up over several: the error there scales with the
+                // strain per step (this engine's: 9.3e-4, 4.6e-4, 2.3e-4 at 1, 0.5, 0.25 /s).
+                let changed = |i: usize| i > 0 && i < sliding.len() && sliding[i] != sliding[i - 1];
+                let onset = changed(at) || changed(at + 1);
+                let seen = this.spec(spec);
+                let (rate, step) = (this.strain_rate(&seen), this.timestep(&seen));
+                let finding = format!(
+                    "σxx strays from p0 by {} of p0 at ε_zz = {:.3e}{}, beyond the {} allowed; a servo's error \
+                     where the contacts' state changes grows with the strain per step, {:.2e} here ({} /s \
+                     at Δt = {:.3e} s): a lower loading.strain_rate keeps it smaller",
+                    fmt_tol(worst),
+                    strain[at],
+                    if onset {
+                        ", where contacts begin or cease to slide"
+                    } else {
+                        ""
+                    },
+                    fmt_tol(tol.servo),
+                    rate * step,
+                    crate::report::format::sig(rate, 3),
+                    step,
+                );
+                check.with_detail(json!({"finding": finding, "worst_strain": strain[at]}))
+            });
             if let Some(reference) = &reference {
                 let exact_detail = |extra: Value| {
                     json!({
