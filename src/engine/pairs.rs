@@ -609,9 +609,6 @@ fn masked(x: f64, mask: u64) -> f64 {
     f64::from_bits(x.to_bits() & mask)
 }
 
-/// One contact's −l² ((k_n − k_t) n_a² n_b² + k_t δ_ab n_a²) onto lane `l` of the six symmetric
-/// sums, from l n_a² per component.
-#[inline(always)]
 /// `affine_sum` of a stiffness `k` acting along one direction t of the contact: the six
 /// symmetric terms k g_a g_b, g_a = t_a n_a l.
 fn rank_one(s: &mut [[f64; W]; 6], l: usize, g: &[f64; 3], k: f64) {
@@ -623,6 +620,9 @@ fn rank_one(s: &mut [[f64; W]; 6], l: usize, g: &[f64; 3], k: f64) {
     s[5][l] = mad(k * g[1], g[2], s[5][l]);
 }
 
+/// One contact's −l² ((k_n − k_t) n_a² n_b² + k_t δ_ab n_a²) onto lane `l` of the six symmetric
+/// sums, from l n_a² per component.
+#[inline(always)]
 fn affine_sum(s: &mut [[f64; W]; 6], l: usize, n2: &[f64; 3], dist: f64, kn: f64, kt: f64) {
     let cross = kn - kt;
     s[0][l] += mad(cross * n2[0], n2[0], n2[0] * (kt * dist));
