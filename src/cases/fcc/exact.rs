@@ -106,20 +106,9 @@ pub fn reference(spec: &FccSpec, run: &RunSpec) -> Option<Result<Reference, Stri
     if spec.boundary != Boundary::Periodic {
         return None;
     }
-    let seen = run.spec(spec);
-    let lattice = lattice(&seen, run.mu);
-    // The run's own rate and step at its p0 (a confining-stress study's lower p0 strains slower).
-    let rate = run.strain_rate(&seen);
-    let increment = rate * run.timestep(&seen);
-    // A little beyond the run's strain: its last sample is at most a step past it.
-    let strain = seen.axial_strain * (1.0 + 1e-3) + 2.0 * increment;
-    let p0 = seen.confining_stress;
-    // The run's own steps: its loading ramp, then the run's strain per step (the fine path ramps
-    // over the same strain in twice the steps).
-    let ramp = run.ramp_steps(&seen) as usize;
-    let path = |inc: f64, ramp: usize, until: f64| {
-        affine::stress_path_until(&lattice, p0, conditions(run), rate, strain, inc, ramp, until)
-    };
+    let loading = Loading::of(spec, run);
+    let (increment, ramp) = (loading.increment, loading.ramp);
+    let path = |inc: f64, ramp: usize, until: f64| loading.path(run, loading.p0, inc, ramp, until);
     Some((|| {
         let coarse = path(increment, ramp, f64::INFINITY)?;
         let top = affine::peak(&coarse).expect("a path has its start").axial_strain;
@@ -153,21 +142,63 @@ pub fn reference(spec: &FccSpec, run: &RunSpec) -> Option<Result<Reference, Stri
 /// interior is that lattice, and its departure from the rigid peak is what the compliance of the
 /// contacts costs there too.
 pub fn lattice_peak(spec: &FccSpec, run: &RunSpec, confining: f64) -> Result<f64, String> {
-    let seen = run.spec(spec);
-    let rate = run.strain_rate(&seen);
-    let increment = rate * run.timestep(&seen);
-    let strain = seen.axial_strain * (1.0 + 1e-3) + 2.0 * increment;
-    let path = affine::stress_path_until(
-        &lattice(&seen, run.mu),
-        confining,
-        conditions(run),
-        rate,
-        strain,
-        increment,
-        run.ramp_steps(&seen) as usize,
-        f64::INFINITY,
-    )?;
+    let loading = Loading::of(spec, run);
+    let path = loading.path(run, confining, loading.increment, loading.ramp, f64::INFINITY)?;
     Ok(affine::peak(&path).expect("a path has its start").ratio())
+}
+
+/// A run's loading as the reference integrates it.
+struct Loading {
+    lattice: Lattice,
+    p0: f64,
+    rate: f64,
+    /// The run's strain per step.
+    increment: f64,
+    /// How far the path goes.
+    strain: f64,
+    /// The steps of the run's loading ramp.
+    ramp: usize,
+}
+
+impl Loading {
+    fn of(spec: &FccSpec, run: &RunSpec) -> Loading {
+        let seen = run.spec(spec);
+        // The run's own rate and step at its p0 (a confining-stress study's lower p0 strains
+        // slower).
+        let rate = run.strain_rate(&seen);
+        let increment = rate * run.timestep(&seen);
+        Loading {
+            lattice: lattice(&seen, run.mu),
+            p0: seen.confining_stress,
+            rate,
+            increment,
+            // A little beyond the run's strain: its last sample is at most a step past it.
+            strain: seen.axial_strain * (1.0 + 1e-3) + 2.0 * increment,
+            // The run's own steps: its loading ramp, then the run's strain per step (a finer
+            // path ramps over the same strain in more steps).
+            ramp: run.ramp_steps(&seen) as usize,
+        }
+    }
+
+    fn path(
+        &self,
+        run: &RunSpec,
+        p0: f64,
+        increment: f64,
+        ramp: usize,
+        until: f64,
+    ) -> Result<Vec<PathPoint>, String> {
+        affine::stress_path_until(
+            &self.lattice,
+            p0,
+            conditions(run),
+            self.rate,
+            self.strain,
+            increment,
+            ramp,
+            until,
+        )
+    }
 }
 
 /// The run's recorded cell through the contact law: σxx, σyy, σzz at every sample (or every
