@@ -751,6 +751,68 @@ rayleigh_fraction = 0.2
     }
 }
 
+/// With contact dashpots the recorded cell no longer fixes the stress once contacts slide (a
+/// sliding contact's spring keeps its dashpot's share at the step it slides): Barreto's lattice
+/// with e = 0.1 departed from its recorded cell by up to 1.5e-3 of p0 there and failed
+/// `stress_strain_driven` in 7 of 14 runs. The comparison stops at the first sliding sample, where
+/// the law through the record still matches to 1e-7 of p0, and the exact reference (at the run's
+/// own steps) judges the whole path.
+#[test]
+fn a_damped_lattice_is_driven_by_its_record_until_its_contacts_slide() {
+    let text = r#"
+id = "fcc-damped-barreto"
+kind = "fcc-triaxial"
+title = "Barreto's lattice with heavy contact dashpots"
+reference = "test"
+
+[particle]
+diameter = 7.5e-4
+density = 2560.0
+
+[contact]
+model = "hertz-mindlin"
+shear_modulus = 2.8688e10
+poisson_ratio = 0.20
+restitution = 0.1
+
+[sample]
+per_layer = 4
+layers = 8
+boundary = "periodic"
+
+[loading]
+confining_stress = 1e5
+strain_rate = 0.5
+axial_strain = 0.002
+modes = ["plane_strain", "true_triaxial"]
+b = [0.1, 0.5]
+
+[sweep]
+friction = [0.1]
+
+[numerics]
+rayleigh_fraction = 0.2
+"#;
+    let case = cases::parse(Path::new("fcc-damped-barreto.toml"), text).unwrap();
+    let outcome = case.run(&ProgressBar::hidden()).unwrap();
+    let checks = case.judge(&outcome).unwrap();
+    let driven: Vec<_> = checks
+        .iter()
+        .filter(|c| c.quantity == "stress_strain_driven")
+        .collect();
+    assert_eq!(driven.len(), 3);
+    for c in driven {
+        assert!(c.passed && c.simulated < 1e-7, "{c:#?}");
+        let detail = c.detail.as_ref().unwrap();
+        let from = detail["dashpots_sliding_from_sample"].as_u64().unwrap();
+        assert_eq!(detail["samples_compared"].as_u64(), Some(from), "{c:#?}");
+        assert!((2..20).contains(&from), "{c:#?}");
+    }
+    for c in checks.iter().filter(|c| c.quantity == "stress_ratio_path_exact") {
+        assert!(c.passed, "{c:#?}");
+    }
+}
+
 /// Between walls the rigid check admits the compliance of the contacts as the periodic lattice's
 /// exact reference measures it at the interior's lateral stress: a soft column peaks 1.8 % below
 /// Thornton, which that lattice predicts to 1e-5, and a peak 5e-3 lower still fails.

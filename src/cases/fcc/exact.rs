@@ -244,6 +244,28 @@ pub struct Driven {
     pub interpolation: f64,
     pub sample: usize,
     pub component: &'static str,
+    /// How many samples were compared.
+    pub compared: usize,
+    /// With contact dashpots, the first sample at which a contact slides, where the comparison
+    /// stops (see `strain_driven_deviation`).
+    pub sliding_from: Option<usize>,
+}
+
+/// Where a viscous law's comparison stops: the first sample at which a contact slides. A sliding
+/// contact's spring takes up its dashpot's share of the capped force at the step it slides, so
+/// once contacts slide (and later stick again, or a family joins them) the stress depends on the
+/// strain rates of steps between samples, which the record does not hold: at 200 samples,
+/// Barreto's lattice with e = 0.1 departed from its recorded cell by up to 1.5e-3 of p0 there,
+/// in 7 of 14 runs beyond the interpolation bound, which does not converge with the sample
+/// density. Before any contact slides the springs follow the path's shape and the dashpots the
+/// sample's own rate, both in the record. `None` for no limit; `Err(())` for a viscous series
+/// with no sliding fraction to find it by.
+fn viscous_limit(spec: &FccSpec, run: &RunSpec, series: &Series) -> Result<Option<usize>, ()> {
+    if run.spec(spec).restitution >= 1.0 {
+        return Ok(None);
+    }
+    let sliding = series.column("sliding_fraction").ok_or(())?;
+    Ok(sliding.iter().position(|&s| s > 0.0))
 }
 
 pub fn strain_driven_deviation(
@@ -255,6 +277,7 @@ pub fn strain_driven_deviation(
     if spec.boundary != Boundary::Periodic {
         return None;
     }
+    let sliding_from = viscous_limit(spec, run, series).ok()?;
     let full = strain_driven(spec, run, series, 1)?;
     let half = strain_driven(spec, run, series, 2)?;
     let p0 = run.spec(spec).confining_stress;
@@ -263,12 +286,20 @@ pub fn strain_driven_deviation(
         series.column("syy")?,
         series.column("szz")?,
     ];
-    let n = homogeneous.min(full.len());
+    let n = homogeneous
+        .min(full.len())
+        .min(sliding_from.unwrap_or(usize::MAX));
+    // Nothing to compare before the first sample past the start.
+    if n < 2 {
+        return None;
+    }
     let mut out = Driven {
         deviation: 0.0,
         interpolation: 0.0,
         sample: 0,
         component: "sxx",
+        compared: n,
+        sliding_from: sliding_from.filter(|&s| s < homogeneous.min(full.len())),
     };
     for i in 0..n {
         for (c, name) in ["sxx", "syy", "szz"].into_iter().enumerate() {

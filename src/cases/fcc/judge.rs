@@ -591,7 +591,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     .then(|| super::exact::strain_driven_deviation(spec, &this, &run.series, homogeneous))
                     .flatten();
                 if let Some(driven) = driven {
-                    checks.push(added(
+                    let mut check = added(
                         Check::compare(
                             "stress_strain_driven",
                             "1",
@@ -605,11 +605,20 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                             "interpolation_bound": driven.interpolation,
                             "worst_sample": driven.sample,
                             "worst_component": driven.component,
+                            "samples_compared": driven.compared,
+                            "dashpots_sliding_from_sample": driven.sliding_from,
                         })),
                         tol.strain_driven,
                         driven.interpolation,
                         "for the interpolation between samples",
-                    ));
+                    );
+                    if let Some(first) = driven.sliding_from {
+                        check.basis.push_str(&format!(
+                            " Compared over samples 0–{}: contacts slide from sample {first} on.",
+                            first - 1
+                        ));
+                    }
+                    checks.push(check);
                 }
             }
             if let Some(mismatch) = wall_stress_mismatch(&this.spec(spec), &this, &run.series) {

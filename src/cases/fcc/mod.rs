@@ -423,7 +423,11 @@ pub fn basis_strain_driven(v: f64) -> String {
          force computation from the control. Between samples the path is interpolated (cubic in the \
          layer spacing); since the friction's history depends on the path's shape, that costs an error \
          which the same comparison at half the sample density bounds (the error falls at least in \
-         proportion to the sample spacing). {} of p0 is added for the quasi-static error of the run.",
+         proportion to the sample spacing). With contact dashpots the comparison stops at the first \
+         sample where a contact slides: a sliding contact's spring keeps its dashpot's share of the \
+         force at the step it slides, so from there on the stress depends on the strain rates \
+         between samples, which the record does not hold (the exact reference, run at the run's own \
+         steps, judges the whole path). {} of p0 is added for the quasi-static error of the run.",
         tol(v)
     )
 }
