@@ -808,9 +808,34 @@ rayleigh_fraction = 0.2
         assert_eq!(detail["samples_compared"].as_u64(), Some(from), "{c:#?}");
         assert!((2..20).contains(&from), "{c:#?}");
     }
-    for c in checks.iter().filter(|c| c.quantity == "stress_ratio_path_exact") {
-        assert!(c.passed, "{c:#?}");
+    let exact: Vec<_> = checks
+        .iter()
+        .filter(|c| c.quantity == "stress_ratio_path_exact")
+        .collect();
+    assert_eq!(exact.len(), 3);
+    assert!(exact.iter().all(|c| c.passed), "{exact:#?}");
+    // The limit is what passes them: the same runs with their contacts declared sliding only at
+    // their last sample are compared over nearly the whole path, and depart from their record
+    // (b = 0.1: 5.3e-4 of p0 against a bound of 2.9e-4).
+    let mut late = outcome.clone();
+    for run in &mut late.runs {
+        let k = run.series.index("sliding_fraction").unwrap();
+        let last = run.series.rows.len() - 1;
+        for (i, row) in run.series.rows.iter_mut().enumerate() {
+            row[k] = if i == last { 1.0 } else { 0.0 };
+        }
     }
+    let whole = case.judge(&late).unwrap();
+    // (Runs whose judged part then has no sliding are refused before this check.)
+    let whole: Vec<_> = whole
+        .iter()
+        .filter(|c| c.quantity == "stress_strain_driven")
+        .collect();
+    assert!(!whole.is_empty());
+    assert!(
+        whole.iter().any(|c| !c.passed && c.simulated > 1e-4),
+        "{whole:#?}"
+    );
 }
 
 /// Between walls the rigid check admits the compliance of the contacts as the periodic lattice's

@@ -259,12 +259,15 @@ pub struct Driven {
 /// in 7 of 14 runs beyond the interpolation bound, which does not converge with the sample
 /// density. Before any contact slides the springs follow the path's shape and the dashpots the
 /// sample's own rate, both in the record. `None` for no limit; `Err(())` for a viscous series
-/// with no sliding fraction to find it by.
+/// with no sliding fraction to find it by (a graded code that gave none has NaN there).
 fn viscous_limit(spec: &FccSpec, run: &RunSpec, series: &Series) -> Result<Option<usize>, ()> {
     if run.spec(spec).restitution >= 1.0 {
         return Ok(None);
     }
     let sliding = series.column("sliding_fraction").ok_or(())?;
+    if sliding.iter().any(|s| s.is_nan()) {
+        return Err(());
+    }
     Ok(sliding.iter().position(|&s| s > 0.0))
 }
 
@@ -286,11 +289,11 @@ pub fn strain_driven_deviation(
         series.column("syy")?,
         series.column("szz")?,
     ];
-    let n = homogeneous
-        .min(full.len())
-        .min(sliding_from.unwrap_or(usize::MAX));
-    // Nothing to compare before the first sample past the start.
-    if n < 2 {
+    let judged = homogeneous.min(full.len());
+    let sliding_from = sliding_from.filter(|&s| s < judged);
+    let n = sliding_from.unwrap_or(judged);
+    // Cut by sliding before any sample past the start: no path left to compare.
+    if sliding_from.is_some() && n < 2 {
         return None;
     }
     let mut out = Driven {
@@ -299,7 +302,7 @@ pub fn strain_driven_deviation(
         sample: 0,
         component: "sxx",
         compared: n,
-        sliding_from: sliding_from.filter(|&s| s < homogeneous.min(full.len())),
+        sliding_from,
     };
     for i in 0..n {
         for (c, name) in ["sxx", "syy", "szz"].into_iter().enumerate() {
