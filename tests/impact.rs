@@ -389,6 +389,42 @@ fn a_rolling_run_above_its_step_limit_is_refused() {
     }
 }
 
+/// A soft sphere rolling at 2 m/s, its step set by its slow resting period, would move by 0.061 of
+/// its radius a step (|v| + |ω| r reaches 10/7 of its speed once it rolls): the health check
+/// stopped it mid-run and the whole case was lost. Such a file is refused before it runs, naming
+/// the speed and the step count that resolves it; at that count the run is clean.
+#[test]
+fn a_run_faster_than_its_steps_resolve_is_refused_before_it_runs() {
+    let text = r#"
+id = "soft-fast-roll"
+kind = "impact"
+title = "A rubber-like sphere rolling fast"
+reference = "test"
+[particle]
+diameter = 0.02
+density = 1200.0
+[material]
+youngs_modulus = 1e7
+poisson_ratio = 0.45
+friction = 0.5
+wall = "same"
+[rolling]
+speeds = [0.05, 2.0]
+gravity = 9.81
+restitution = 0.1
+[numerics]
+contact_steps = 300
+"#;
+    let err = parse(text).unwrap_err();
+    assert!(
+        err.contains("rolling.speeds") && err.contains("rolling_2ms") && err.contains("≥ 365"),
+        "{err}"
+    );
+    let (_, _, checks) = run(&text.replace("contact_steps = 300", "contact_steps = 365"));
+    assert!(!checks.is_empty());
+    assert!(checks.iter().all(|c| c.passed), "{checks:?}");
+}
+
 /// Five bounces of restitution 0.6 from 2 cm: the run ends a tenth of the drop's fall time past
 /// the last apex, by which the sphere has landed again. The first landing is read from the series
 /// up to the first apex, so the later contact neither stops the judging nor enters it.

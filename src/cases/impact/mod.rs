@@ -977,6 +977,23 @@ impl ImpactSpec {
                     ),
                 ));
             }
+            // The health check stops a run whose sphere moves by more than an admissible overlap in
+            // a step: refused here, before any run is lost.
+            let moved = spec.top_speed(&run) * s.dt / spec.radius();
+            if moved >= crate::engine::MAX_OVERLAP_RATIO {
+                let needed = (spec.contact_steps * moved / crate::engine::MAX_OVERLAP_RATIO).ceil();
+                return Err(v.err(
+                    s.speed_field,
+                    format!(
+                        "{}: the sphere would move by {} of its radius in a step ({} s at contact_steps = {}), above the {} whose contacts are resolved (allowed: a slower run, or numerics.contact_steps ≥ {needed})",
+                        run.label(),
+                        crate::spec::short(moved),
+                        crate::spec::short(s.dt),
+                        spec.contact_steps,
+                        crate::engine::MAX_OVERLAP_RATIO,
+                    ),
+                ));
+            }
             if let Some(limit) = spec.rolling_step_limit(&run) {
                 if s.dt >= limit.dt || limit.dt.is_nan() {
                     let needed = (spec.contact_steps * s.dt / limit.dt).ceil();

@@ -111,6 +111,30 @@ impl ImpactSpec {
         }
     }
 
+    /// The most a run's sphere moves at its surface, |v| + |ω| r (m/s), as the health check
+    /// measures a step against the radius: a bounce lands at √(2 g h); a rolling sphere ends at
+    /// 5/7 of its speed with ω r as large (10/7 in all); an oblique impact keeps |v| ≤ v0 and
+    /// turns at most 5/7 of its tangential speed into ω r; a spinning one's friction takes more
+    /// from ω r than it gives v; each sphere of a pair moves at half the approach speed.
+    pub fn top_speed(&self, run: &RunKind) -> f64 {
+        match *run {
+            RunKind::Bounce { .. } => self
+                .bounce
+                .as_ref()
+                .map_or(0.0, |b| (2.0 * b.gravity * b.height).sqrt()),
+            RunKind::Rolling { speed, .. } => speed * 10.0 / 7.0,
+            RunKind::Oblique {
+                incidence_deg, speed, ..
+            } => speed * (1.0 + 5.0 / 7.0 * incidence_deg.to_radians().sin()),
+            RunKind::Spinning { spin, speed, .. } => speed + spin.abs() * self.radius(),
+            RunKind::Normal {
+                partner: Partner::Sphere,
+                speed,
+            } => 0.5 * speed,
+            _ => Self::normal_speed(run),
+        }
+    }
+
     /// The static overlap of the rolling sphere, M g = (4/3) E* √r δ^{3/2}.
     pub fn resting_overlap(&self, gravity: f64) -> f64 {
         hertz::static_overlap(self.mass() * gravity, self.wall_moduli().0, self.radius())
