@@ -398,19 +398,23 @@ pub fn stress_path_until(
 }
 
 /// The lattice driven through given spacings (a run's recorded cell, sample by sample) at the
-/// recorded stretching rates, each interval cut into `substeps` parts: the stresses the contact
+/// recorded stretching rates, interval i (from sample i − 1) cut into `substeps[i]` parts: the stresses the contact
 /// law gives on that path, from `start`'s tangential displacements.
 ///
 /// The friction's history depends on the path's shape, not only on its ends: between samples the
-/// layer spacing moves linearly and the in-layer spacings follow the cubic through the four
-/// nearest samples, as functions of it (chords instead cost 2e-6 of p0 at 10 steps per sample,
-/// 2e-4 at 100, in plane strain).
+/// layer spacing moves linearly and the in-layer spacings follow, as functions of it, the cubic
+/// with the recorded slopes at both ends (`slopes`), or where the rates do not give them the
+/// cubic through the four nearest samples (chords instead cost 2e-6 of p0 at 10 steps per
+/// sample, 2e-4 at 100, in plane strain). The end slopes keep a corner in one interval out of
+/// its neighbours', which the four-sample cubic bends. An interval marked in `kinked` (the
+/// contacts' state changed in it) is followed along the tangents at its ends, see `tangents`.
 pub fn strain_path(
     lattice: &Lattice,
     start: &State,
     spacings: &[[f64; 3]],
     rates: &[[f64; 3]],
-    substeps: usize,
+    kinked: &[bool],
+    substeps: &[usize],
 ) -> Vec<Response> {
     let mut state = State {
         spacing: spacings.first().copied().unwrap_or(start.spacing),
@@ -425,13 +429,34 @@ pub fn strain_path(
         let (ra, rb) = (rates[i - 1], rates[i]);
         let lo = stencil(spacings, i, lattice.spring);
         let near: Vec<[f64; 3]> = spacings[lo..(lo + 4).min(n)].to_vec();
+        let corners = [0, 1].map(|k| {
+            kinked
+                .get(i)
+                .copied()
+                .unwrap_or(false)
+                .then(|| tangents(a, b, ra, rb, k))
+                .flatten()
+        });
         let mut response = first;
+        let substeps = substeps.get(i).copied().unwrap_or(1).max(1);
         for s in 1..=substeps {
             let f = s as f64 / substeps as f64;
             let h = a[2] + (b[2] - a[2]) * f;
             let lateral = |k: usize| -> f64 {
                 if s == substeps {
                     return b[k];
+                }
+                if let Some(corner) = corners[k] {
+                    return corner.at(h);
+                }
+                if let Some([ma, mb]) = slopes(a, b, ra, rb, k) {
+                    let d = b[2] - a[2];
+                    let t = (h - a[2]) / d;
+                    let (t2, t3) = (t * t, t * t * t);
+                    return (2.0 * t3 - 3.0 * t2 + 1.0) * a[k]
+                        + (t3 - 2.0 * t2 + t) * d * ma
+                        + (-2.0 * t3 + 3.0 * t2) * b[k]
+                        + (t3 - t2) * d * mb;
                 }
                 if near.len() < 4 || near.windows(2).any(|w| w[0][2] == w[1][2]) {
                     return a[k] + (b[k] - a[k]) * f;
@@ -448,7 +473,11 @@ pub fn strain_path(
                     .sum()
             };
             let at = [lateral(0), lateral(1), h];
-            let rate = [0, 1, 2].map(|k| ra[k] + (rb[k] - ra[k]) * f);
+            let rate = [0, 1, 2].map(|k| match corners.get(k).copied().flatten() {
+                Some(corner) if corner.before(h) => ra[k],
+                Some(_) => rb[k],
+                None => ra[k] + (rb[k] - ra[k]) * f,
+            });
             let (next, r) = lattice.advance(&state, at, rate);
             state = next;
             response = r;
@@ -456,6 +485,64 @@ pub fn strain_path(
         out.push(response);
     }
     out
+}
+
+/// An in-layer spacing's path through an interval as the two lines along its ends' recorded
+/// slopes, meeting inside it.
+#[derive(Clone, Copy, Debug)]
+struct Corner {
+    /// Layer spacing at the start, at the corner, and the slopes ds/dh before and after it.
+    start: f64,
+    at: f64,
+    value: f64,
+    before: f64,
+    after: f64,
+}
+
+impl Corner {
+    fn before(&self, h: f64) -> bool {
+        (h - self.at) * (self.start - self.at) > 0.0
+    }
+
+    fn at(&self, h: f64) -> f64 {
+        let slope = if self.before(h) { self.before } else { self.after };
+        self.value + slope * (h - self.at)
+    }
+}
+
+/// Where the contacts start or stop sliding between two samples the servo answers within a few
+/// steps, and the in-layer spacings turn there: a corner no cubic through the samples follows,
+/// which bends the stuck contacts' tangential history (a true-triaxial run with b = 0.9, μ =
+/// 0.05, 500 steps per sample: 1.6e-4 of p0 off at the first sliding sample with the cubic). The
+/// recorded rates give each end's slope, ds_k/dh = s_k ε̇_k / (h ε̇_z), and the two tangents meet
+/// where the ends' values put the turn. `None` (the cubic then) where the layer's rates are not
+/// both recorded and comparable, or the tangents do not meet inside the interval.
+fn tangents(a: [f64; 3], b: [f64; 3], ra: [f64; 3], rb: [f64; 3], k: usize) -> Option<Corner> {
+    let [before, after] = slopes(a, b, ra, rb, k)?;
+    if before == after {
+        return None;
+    }
+    let at = (b[k] - a[k] + before * a[2] - after * b[2]) / (before - after);
+    let inside = (at - a[2]) * (b[2] - at) > 0.0;
+    inside.then(|| Corner {
+        start: a[2],
+        at,
+        value: a[k] + before * (at - a[2]),
+        before,
+        after,
+    })
+}
+
+/// ds_k/dh at the two ends of an interval from the recorded rates, `None` where the layer's rates
+/// are not both recorded and comparable (a sample of the loading ramp's start has no layer rate
+/// to take a slope from).
+fn slopes(a: [f64; 3], b: [f64; 3], ra: [f64; 3], rb: [f64; 3], k: usize) -> Option<[f64; 2]> {
+    let (rza, rzb) = (ra[2], rb[2]);
+    if rza * rzb <= 0.0 || !(0.5..=2.0).contains(&(rza / rzb)) || a[2] == b[2] {
+        return None;
+    }
+    let m = [a[k] * ra[k] / (a[2] * rza), b[k] * rb[k] / (b[2] * rzb)];
+    m.iter().all(|m| m.is_finite()).then_some(m)
 }
 
 /// The first of the four samples whose cubic interpolates the interval [i − 1, i] of
@@ -719,12 +806,39 @@ mod tests {
     }
 
     #[test]
+    fn the_tangents_at_an_intervals_ends_find_its_corner() {
+        // s(h) turns at h = 0.9996 from slope 0.2 to −0.5 (h falls from 1 to 0.9990).
+        let (turn, m1, m2) = (0.9996, 0.2, -0.5);
+        let s = |h: f64| {
+            if h > turn {
+                1.0 + m1 * (h - 1.0)
+            } else {
+                1.0 + m1 * (turn - 1.0) + m2 * (h - turn)
+            }
+        };
+        let (ha, hb, rz) = (1.0, 0.999, -0.03);
+        // ε̇_k = (ds/dh) h ε̇_z / s at each end.
+        let a = [s(ha), s(ha), ha];
+        let b = [s(hb), s(hb), hb];
+        let ra = [m1 * ha * rz / a[0], m1 * ha * rz / a[1], rz];
+        let rb = [m2 * hb * rz / b[0], m2 * hb * rz / b[1], rz];
+        let corner = tangents(a, b, ra, rb, 0).expect("the tangents meet inside");
+        assert!((corner.at - turn).abs() < 1e-12, "{corner:?}");
+        for h in [0.9999, 0.9997, 0.9995, 0.9991] {
+            assert!((corner.at(h) - s(h)).abs() < 1e-12, "{h}");
+        }
+        // Parallel tangents, or a ramp's first sample without a layer rate: no corner.
+        assert!(tangents(a, b, ra, ra, 0).is_none());
+        assert!(tangents(a, b, [0.0; 3], rb, 0).is_none());
+    }
+
+    #[test]
     fn a_strain_path_through_the_stress_paths_spacings_gives_its_stresses() {
         let lattice = knight(0.3);
         let path = stress_path(&lattice, 1e5, Conditions::PlaneStrain, f64::INFINITY, 2e-3, 1e-6).unwrap();
         let spacings: Vec<[f64; 3]> = path.iter().map(|p| p.state.spacing).collect();
         let rates = vec![[0.0; 3]; spacings.len()];
-        let again = strain_path(&lattice, &path[0].state, &spacings, &rates, 1);
+        let again = strain_path(&lattice, &path[0].state, &spacings, &rates, &[], &[]);
         for (p, r) in path.iter().zip(&again) {
             for k in 0..3 {
                 assert!((p.response.stress[k] - r.stress[k]).abs() < 1e-9 * 1e5);

@@ -204,7 +204,13 @@ impl Loading {
 /// The run's recorded cell through the contact law: σxx, σyy, σzz at every sample (or every
 /// other one, `stride` 2), from the first sample's cell with no tangential displacement
 /// (isotropic consolidation leaves none). `None` when the series has no cell lengths.
-fn strain_driven(spec: &FccSpec, run: &RunSpec, series: &Series, stride: usize) -> Option<Vec<[f64; 3]>> {
+fn strain_driven(
+    spec: &FccSpec,
+    run: &RunSpec,
+    series: &Series,
+    stride: usize,
+    corners: bool,
+) -> Option<Vec<[f64; 3]>> {
     let k = run.size.0 as f64;
     let (lx, ly, h) = (
         series.column("lx")?,
@@ -219,18 +225,45 @@ fn strain_driven(spec: &FccSpec, run: &RunSpec, series: &Series, stride: usize) 
     let picked: Vec<usize> = (0..lx.len()).step_by(stride).collect();
     let spacings: Vec<[f64; 3]> = picked.iter().map(|&i| [lx[i] / k, ly[i] / k, h[i]]).collect();
     let rates: Vec<[f64; 3]> = picked.iter().map(|&i| rates[i]).collect();
+    // Intervals over which the share of sliding contacts changed (none for a record without it).
+    let kinked: Vec<bool> = match series.column("sliding_fraction") {
+        Some(sliding) if corners && !sliding.iter().any(|s| s.is_nan()) => {
+            let mut kinked = vec![false];
+            kinked.extend(
+                picked
+                    .windows(2)
+                    .map(|w| sliding[w[0]..=w[1]].windows(2).any(|p| p[0] != p[1])),
+            );
+            kinked
+        }
+        _ => Vec::new(),
+    };
     let start = affine::State {
         spacing: *spacings.first()?,
         history: [[0.0; 3]; 6],
     };
-    // Sub-steps of about the run's strain per step between samples.
-    let per_sample = (run.spec(spec).steps() as usize * stride / lx.len().max(1)).max(1);
+    // Sub-steps of about the run's strain per step between samples (a record may hold extra
+    // samples between its regular ones, where the contacts' state changes).
+    let strain = series.column("axial_strain")?;
+    let steps = run.spec(spec).steps() as f64;
+    let end = strain.last().copied().unwrap_or(0.0);
+    let substeps: Vec<usize> = std::iter::once(0)
+        .chain(picked.windows(2).map(|w| {
+            let share = if end > 0.0 {
+                (strain[w[1]] - strain[w[0]]) / end
+            } else {
+                0.0
+            };
+            (steps * share).round().max(1.0) as usize
+        }))
+        .collect();
     let responses = affine::strain_path(
         &lattice(&run.spec(spec), run.mu),
         &start,
         &spacings,
         &rates,
-        per_sample,
+        &kinked,
+        &substeps,
     );
     Some(responses.iter().map(|r| r.stress).collect())
 }
@@ -242,6 +275,9 @@ pub struct Driven {
     /// The same reference at half the sample density, against the full one: a bound on what
     /// interpolating between samples costs, / p0.
     pub interpolation: f64,
+    /// The same reference with the intervals where contacts start or stop sliding followed
+    /// smoothly instead of along their corners, against the full one, / p0.
+    pub spread: f64,
     pub sample: usize,
     pub component: &'static str,
     /// How many samples were compared.
@@ -281,8 +317,9 @@ pub fn strain_driven_deviation(
         return None;
     }
     let sliding_from = viscous_limit(spec, run, series).ok()?;
-    let full = strain_driven(spec, run, series, 1)?;
-    let half = strain_driven(spec, run, series, 2)?;
+    let full = strain_driven(spec, run, series, 1, true)?;
+    let half = strain_driven(spec, run, series, 2, true)?;
+    let smooth = strain_driven(spec, run, series, 1, false)?;
     let p0 = run.spec(spec).confining_stress;
     let simulated = [
         series.column("sxx")?,
@@ -299,6 +336,7 @@ pub fn strain_driven_deviation(
     let mut out = Driven {
         deviation: 0.0,
         interpolation: 0.0,
+        spread: 0.0,
         sample: 0,
         component: "sxx",
         compared: n,
@@ -314,6 +352,7 @@ pub fn strain_driven_deviation(
                 let e = (half[i / 2][c] - full[i][c]).abs() / p0;
                 out.interpolation = out.interpolation.max(e);
             }
+            out.spread = out.spread.max((smooth[i][c] - full[i][c]).abs() / p0);
         }
     }
     Some(out)

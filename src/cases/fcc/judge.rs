@@ -598,19 +598,21 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                             params.clone(),
                             driven.deviation,
                             0.0,
-                            Tolerance::absolute(tol.strain_driven + driven.interpolation),
+                            Tolerance::absolute(tol.strain_driven + driven.interpolation + driven.spread),
                             tol.stated("strain_driven", tol.strain_driven, basis_strain_driven),
                         )
                         .with_detail(json!({
                             "interpolation_bound": driven.interpolation,
+                            "corner_spread": driven.spread,
                             "worst_sample": driven.sample,
                             "worst_component": driven.component,
                             "samples_compared": driven.compared,
                             "dashpots_sliding_from_sample": driven.sliding_from,
                         })),
                         tol.strain_driven,
-                        driven.interpolation,
-                        "for the interpolation between samples",
+                        driven.interpolation + driven.spread,
+                        "for the interpolation between samples (half the samples, and the corners where \
+                         contacts start or stop sliding)",
                     );
                     if let Some(first) = driven.sliding_from {
                         check.basis.push_str(&format!(

@@ -420,10 +420,15 @@ pub fn basis_strain_driven(v: f64) -> String {
     format!(
         "The run's recorded cell (in-layer and layer spacings, stretching rates), fed through the \
          contact law, gives the stresses the run must carry whatever its servo did: this isolates the \
-         force computation from the control. Between samples the path is interpolated (cubic in the \
-         layer spacing); since the friction's history depends on the path's shape, that costs an error \
+         force computation from the control. Between samples the path is interpolated in the layer \
+         spacing, by the cubic with the recorded slopes at both ends (Hermite's) where the rates are \
+         recorded; since the friction's history depends on the path's shape, that costs an error \
          which the same comparison at half the sample density bounds (the error falls at least in \
-         proportion to the sample spacing). With contact dashpots the comparison stops at the first \
+         proportion to the sample spacing). Where contacts start or stop sliding between two samples \
+         the servo turns the path within a few steps: that interval follows the tangents at its ends \
+         to where they meet, and what the same replay with the interval taken smooth gives instead \
+         is added to the bound, since the record does not say which is nearer (this engine records \
+         an extra sample where the count of sliding contacts changes). With contact dashpots the comparison stops at the first \
          sample where a contact slides: a sliding contact's spring keeps its dashpot's share of the \
          force at the step it slides, so from there on the stress depends on the strain rates \
          between samples, which the record does not hold (the exact reference, run at the run's own \
