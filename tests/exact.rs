@@ -14,10 +14,22 @@ use indicatif::ProgressBar;
 
 const HUANG: &str = "cases/fcc-triaxial-huang2014.toml";
 
-fn huang() -> (Box<dyn cases::Case>, Outcome) {
-    let file = cases::load(Path::new(HUANG)).unwrap();
+fn load_and_run(path: &Path) -> (Box<dyn cases::Case>, Outcome) {
+    let file = cases::load(path).unwrap();
     let outcome = file.spec.run(&ProgressBar::hidden()).unwrap();
     (file.spec, outcome)
+}
+
+fn huang() -> (Box<dyn cases::Case>, Outcome) {
+    load_and_run(Path::new(HUANG))
+}
+
+/// A case file's text, loaded and run.
+fn run_text(text: &str) -> (Box<dyn cases::Case>, Outcome) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    load_and_run(&path)
 }
 
 fn of<'a>(checks: &'a [Check], quantity: &str) -> Vec<&'a Check> {
@@ -150,12 +162,8 @@ friction = [0.25, 0.35]
 rayleigh_fraction = 0.2
 local_damping = 0.2
 "#;
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("glass.toml");
-    std::fs::write(&path, text).unwrap();
-    let file = cases::load(&path).unwrap();
-    let outcome = file.spec.run(&ProgressBar::hidden()).unwrap();
-    let checks = file.spec.judge(&outcome).unwrap();
+    let (case, outcome) = run_text(text);
+    let checks = case.judge(&outcome).unwrap();
     let mut failed = String::new();
     for c in checks.iter().filter(|c| !c.passed) {
         writeln!(
@@ -181,4 +189,84 @@ local_damping = 0.2
             c.params
         );
     }
+}
+
+/// Contacts that start sliding between two samples turn the lateral path within a few steps, a
+/// corner the samples cut: an undamped true-triaxial lattice (b = 0.9, μ = 0.05, 200 samples)
+/// departed from a four-sample cubic through its record by 1.6e-4 of p0 there, beyond the
+/// half-density bound of 1.1e-4, while 400 and 800 samples converged to it (1.9e-5, 4.9e-6). The
+/// run records an extra sample where its sliding contacts change, the replay follows the recorded
+/// slopes and the corner, and the check passes; a stress off by 2e-4 of p0 from the first sliding
+/// sample on still fails it.
+#[test]
+fn a_record_through_the_onset_of_sliding_is_replayed_along_its_corner() {
+    let text = r#"
+id = "fcc-undamped-true-triaxial"
+kind = "fcc-triaxial"
+title = "undamped FCC, true triaxial near plane strain"
+reference = "test"
+
+[particle]
+diameter = 0.01
+density = 3000.0
+
+[contact]
+model = "hertz-mindlin"
+youngs_modulus = 2e10
+poisson_ratio = 0.0
+restitution = 1.0
+
+[sample]
+per_layer = 4
+layers = 4
+boundary = "periodic"
+
+[loading]
+confining_stress = 2e5
+strain_rate = 0.03
+axial_strain = 0.006
+modes = ["true_triaxial"]
+b = [0.9]
+
+[sweep]
+friction = [0.05]
+
+[numerics]
+rayleigh_fraction = 0.2
+local_damping = 0.2
+"#;
+    let (case, mut outcome) = run_text(text);
+    let checks = case.judge(&outcome).unwrap();
+    assert!(
+        common::failures(&checks).is_empty(),
+        "{:#?}",
+        common::failures(&checks)
+    );
+    let driven = of(&checks, "stress_strain_driven")[0];
+    assert!(driven.abs_error < 0.5 * driven.tolerance, "{driven:#?}");
+    // The extra sample: the onset of sliding sits closer to a neighbour than the regular spacing.
+    let series = &outcome.runs[0].series;
+    let (strain, sliding) = (
+        series.column("axial_strain").unwrap(),
+        series.column("sliding_fraction").unwrap(),
+    );
+    let onset = sliding.iter().position(|&s| s > 0.0).unwrap();
+    let mut all: Vec<f64> = strain.windows(2).map(|w| w[1] - w[0]).collect();
+    all.sort_by(f64::total_cmp);
+    let regular = all[all.len() / 2];
+    let gaps = [
+        strain[onset] - strain[onset - 1],
+        strain[onset + 1] - strain[onset],
+    ];
+    assert!(
+        gaps.iter().any(|&g| g < 0.9 * regular),
+        "{gaps:?} against {regular}"
+    );
+    let syy = outcome.runs[0].series.index("syy").unwrap();
+    for row in &mut outcome.runs[0].series.rows[onset..] {
+        row[syy] += 2e-4 * 2e5;
+    }
+    let bent = case.judge(&outcome).unwrap();
+    let driven = of(&bent, "stress_strain_driven")[0];
+    assert!(!driven.passed, "{driven:#?}");
 }

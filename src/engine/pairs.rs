@@ -23,7 +23,9 @@ pub const W: usize = 8;
 /// What one chunk of pairs adds up: virial (its off-diagonal terms only with diagnostics), affine
 /// stiffness and damping, worst overlap (ratio to the smaller radius, and a particle of that
 /// pair: see `Inputs::common_radius` for when it is named).
-pub type ChunkSums = (Matrix3<f64>, [Matrix3<f64>; 2], (f64, usize));
+/// The virial, the stiffness and damping sums, the worst overlap ratio and its particle, and the
+/// count of sliding contacts (the last two only where asked: the stiffness's evaluations count).
+pub type ChunkSums = (Matrix3<f64>, [Matrix3<f64>; 2], (f64, usize), u64);
 
 /// The periodic frame as the pair loop reads it: a non-periodic axis (or no cell) has infinite
 /// length and no strain rate, so the minimum-image test never fires on it.
@@ -185,6 +187,8 @@ struct Sums {
     /// Each lane's smallest squared distance between centres, with a common radius (instead of
     /// the three above): the deepest overlap is read from it once, at the chunk's end.
     nearest: [f64; W],
+    /// Sliding contacts of each lane (with the stiffness).
+    sliding: [f64; W],
 }
 
 #[inline(always)]
@@ -209,6 +213,7 @@ where
         worst_radius: [1.0; W],
         worst_pair: [0; W],
         nearest: [f64::INFINITY; W],
+        sliding: [0.0; W],
     };
     // One bounds check for the chunk: the loaders then read the records unchecked.
     let highest = pairs.iter().fold(0u32, |m, &[i, j]| m.max(i).max(j));
@@ -298,7 +303,12 @@ where
             damping[(b, a)] = damping[(a, b)];
         }
     }
-    (virial, [stiffness, damping], worst)
+    let sliding = if STIFF {
+        sums.sliding.iter().sum::<f64>() as u64
+    } else {
+        0
+    };
+    (virial, [stiffness, damping], worst, sliding)
 }
 
 /// One block's pairs (`start..start + count`, count ≤ W) between its geometry and its contacts.
@@ -527,6 +537,7 @@ fn contacts<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
                 masked(f.tangential_stiffness[l] * frictional, touching[l]),
             );
             affine_sum(&mut sums.stiffness, l, &n2, dist[l], kn, kt);
+            sums.sliding[l] += masked(if f.sliding[l] { 1.0 } else { 0.0 }, touching[l]);
         }
     }
     if STIFF && inputs.law.viscous() {
@@ -1128,6 +1139,7 @@ mod tests {
             .collect();
         all.push(sums.2 .0);
         all.push(sums.2 .1 as f64);
+        all.push(sums.3 as f64);
         all.extend(history.iter().flat_map(|h| h.iter().copied()));
         for (k, c) in emitted {
             all.push(*k as f64);

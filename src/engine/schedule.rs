@@ -185,12 +185,16 @@ impl<L: ContactLaw> World<L> {
             }
         }
         let mut pair_virial = Matrix3::zeros();
-        for (virial, [stiffness, damping], w) in sums {
+        if self.requests.stiffness {
+            self.sums.sliding = 0;
+        }
+        for (virial, [stiffness, damping], w, sliding) in sums {
             pair_virial += virial;
             self.sums.virial += virial;
             if self.requests.stiffness {
                 self.sums.stiffness += stiffness;
                 self.sums.damping += damping;
+                self.sums.sliding += sliding;
             }
             if w.0 > worst.0 {
                 *worst = w;

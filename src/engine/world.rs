@@ -80,6 +80,8 @@ pub struct ContactSums {
     /// set to zero (the engine never resets it): a running maximum read without a pass over the
     /// pairs.
     pub peak_pair_overlap_ratio: f64,
+    /// Pair contacts sliding at the last evaluation with `Requests::stiffness`.
+    pub sliding: u64,
 }
 
 /// A set of particles, walls and one contact law, advanced by velocity Verlet.
@@ -213,6 +215,7 @@ impl<L: ContactLaw> World<L> {
                 stiffness: Matrix3::zeros(),
                 damping: Matrix3::zeros(),
                 peak_pair_overlap_ratio: 0.0,
+                sliding: 0,
             },
             scratch: Scratch::default(),
             timing: None,

@@ -370,6 +370,11 @@ pub fn simulate_timed(
         world.timing = Some(PhaseTimes::default());
     }
     world.sums.peak_pair_overlap_ratio = 0.0;
+    // An extra sample where the count of sliding contacts changes (read at the stiffness's
+    // steps), at most one between regular samples: the servo turns the lateral path there within
+    // a few steps, a corner the regular samples cut (see `affine::strain_path`).
+    let (mut sliding_seen, mut extra_at, mut extra_taken): (Option<u64>, Option<u64>, bool) =
+        (None, None, false);
     let consolidation = consolidation_clock.elapsed();
     let shear_clock = std::time::Instant::now();
     for step in 0..=steps {
@@ -388,7 +393,14 @@ pub fn simulate_timed(
             max_servo_error = max_servo_error.max(servo_error.abs());
             interval_servo_error = interval_servo_error.max(servo_error.abs());
         }
-        if step % every == 0 || step == steps {
+        let regular = step % every == 0 || step == steps;
+        if regular {
+            extra_taken = false;
+        }
+        if regular || extra_at == Some(step) {
+            if !regular {
+                (extra_at, extra_taken) = (None, true);
+            }
             let cell = world.cell.as_ref().expect("periodic");
             let strain = 1.0 - cell.lengths.z / lz0;
             let mut rate = cell.strain_rate;
@@ -465,7 +477,9 @@ pub fn simulate_timed(
             world
                 .check_health()
                 .map_err(|e| unstable(format!("unstable at axial strain {strain:.3e}"), e))?;
-            budget.add(every.saturating_mul(particles));
+            if regular {
+                budget.add(every.saturating_mul(particles));
+            }
         }
         if step == steps {
             break;
@@ -500,10 +514,19 @@ pub fn simulate_timed(
             world.cell.as_mut().expect("periodic").lengths.z = gap;
         }
         // The servo's stiffness changes slowly: refresh it every few steps (and at every sample).
-        let sample_next = (step + 1) % every == 0 || step + 1 == steps;
+        let sample_next = (step + 1) % every == 0 || step + 1 == steps || extra_at == Some(step + 1);
         world.requests.stiffness = step % STIFFNESS_EVERY == 0 || sample_next;
         world.requests.diagnostics = sample_next || step % every == 0;
         world.step();
+        if world.requests.stiffness && !walls {
+            let now = world.sums.sliding;
+            let changed = sliding_seen.is_some_and(|before| before != now);
+            // Two steps on: the next step's forces then carry the sample's diagnostics.
+            if changed && !extra_taken && extra_at.is_none() && step + 2 < steps && (step + 2) % every != 0 {
+                extra_at = Some(step + 2);
+            }
+            sliding_seen = Some(now);
+        }
         if step.is_multiple_of(HEALTH_EVERY) {
             world
                 .check_health()
