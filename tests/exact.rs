@@ -270,3 +270,85 @@ local_damping = 0.2
     let driven = of(&bent, "stress_strain_driven")[0];
     assert!(!driven.passed, "{driven:#?}");
 }
+
+/// A damped lattice (e = 0.5, μ = 0.45, b = 0.9) whose peak comes where a second contact family
+/// starts sliding: its regular samples left the homogeneous motion between the last one on the
+/// rise and the reference's peak, so no peak was judged; the extra sample at the change holds the
+/// peak, with the servo still catching up there (6.8e-5 of p0), and the peak checks admit twice
+/// that error (a σxx off by e moves σzz/σxx by at most 2e). A ratio off by twice that allowance at
+/// the peak still fails.
+#[test]
+fn a_peak_where_a_contact_family_starts_sliding_is_judged_at_its_own_sample() {
+    let text = r#"
+id = "fcc-damped-second-family"
+kind = "fcc-triaxial"
+title = "damped FCC, true triaxial, a second family sliding at the peak"
+reference = "test"
+
+[particle]
+diameter = 0.01
+density = 3000.0
+
+[contact]
+model = "hertz-mindlin"
+youngs_modulus = 2e10
+poisson_ratio = 0.0
+restitution = 0.5
+
+[sample]
+per_layer = 4
+layers = 4
+boundary = "periodic"
+
+[loading]
+confining_stress = 2e5
+strain_rate = 0.03
+axial_strain = 0.006
+modes = ["true_triaxial"]
+b = [0.9]
+
+[sweep]
+friction = [0.45]
+
+[numerics]
+rayleigh_fraction = 0.2
+local_damping = 0.2
+"#;
+    let (case, mut outcome) = run_text(text);
+    let checks = case.judge(&outcome).unwrap();
+    assert!(
+        common::failures(&checks).is_empty(),
+        "{:#?}",
+        common::failures(&checks)
+    );
+    let exact = of(&checks, "peak_stress_ratio_exact")[0];
+    let at = exact.detail.as_ref().unwrap()["extra"]["axial_strain"]
+        .as_f64()
+        .unwrap();
+    let series = &outcome.runs[0].series;
+    let (strain, sliding, servo) = (
+        series.column("axial_strain").unwrap(),
+        series.column("sliding_fraction").unwrap(),
+        series.column("servo_error").unwrap(),
+    );
+    let peak = strain.iter().position(|&e| e == at).unwrap();
+    assert_ne!(
+        sliding[peak],
+        sliding[peak - 1],
+        "the peak sample is where a family joins"
+    );
+    let allowed = 1e-5 + 2.0 * servo[peak].abs();
+    assert!(
+        (exact.tolerance - allowed).abs() < 1e-12 && allowed > 2e-5,
+        "{exact:#?}"
+    );
+    assert!(
+        exact.basis.contains("for the servo's error at the peak sample"),
+        "{}",
+        exact.basis
+    );
+    let column = series.index("stress_ratio").unwrap();
+    outcome.runs[0].series.rows[peak][column] *= 1.0 + 2.0 * allowed;
+    let bent = case.judge(&outcome).unwrap();
+    assert!(!of(&bent, "peak_stress_ratio_exact")[0].passed);
+}

@@ -356,18 +356,34 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     check.composed(&terms)
                 });
             }
-            let added = |check: Check, case: f64, extra: f64, what: &str| {
-                if fmt_tol(case + extra) == fmt_tol(case) {
-                    check
-                } else {
-                    check.composed(&format!(
-                        "{} plus {} {what} = {}",
-                        fmt_tol(case),
-                        fmt_tol(extra),
-                        fmt_tol(case + extra)
-                    ))
+            // A tolerance of the case's own plus what the sample's conditions add, each stated.
+            let added = |check: Check, case: f64, extras: &[(f64, &str)]| {
+                let total = case + extras.iter().map(|e| e.0).sum::<f64>();
+                if fmt_tol(total) == fmt_tol(case) {
+                    return check;
                 }
+                let terms: Vec<String> = extras
+                    .iter()
+                    .filter(|e| fmt_tol(case + e.0) != fmt_tol(case))
+                    .map(|(v, what)| format!("plus {} {what}", fmt_tol(*v)))
+                    .collect();
+                check.composed(&format!("{} {} = {}", fmt_tol(case), terms.join(" "), fmt_tol(total)))
             };
+            // A σxx off by e moves σzz/σxx (and σyy/σxx) by at most 2e (see `basis_exact`): where
+            // the contacts' state changes the peak sample can fall inside the servo's catching up.
+            // Between walls the servo holds the whole column, not the interior the ratio is read on.
+            let servo_now = run
+                .series
+                .column("servo_error")
+                .filter(|_| spec.boundary == Boundary::Periodic);
+            let servo_at = |i: usize| {
+                2.0 * servo_now
+                    .as_ref()
+                    .and_then(|e| e.get(i).copied())
+                    .filter(|e| e.is_finite())
+                    .map_or(0.0, f64::abs)
+            };
+            let at_peak = (servo_at(peak), "for the servo's error at the peak sample");
             checks.push(added(
                 Check::compare(
                     "peak_stress_ratio_corrected",
@@ -375,17 +391,18 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     params.clone(),
                     ratio[peak],
                     corrected[peak],
-                    rel(tol.peak_corrected + turning(peak)),
+                    rel(tol.peak_corrected + turning(peak) + at_peak.0),
                     tol.stated("peak_corrected", tol.peak_corrected, |v| {
                         basis_corrected(v, tol.servo)
                     }),
                 )
-                .with_detail(
-                    json!({"case_tolerance": tol.peak_corrected, "friction_turning": turning(peak)}),
-                ),
+                .with_detail(json!({
+                    "case_tolerance": tol.peak_corrected,
+                    "friction_turning": turning(peak),
+                    "servo_at_peak": at_peak.0,
+                })),
                 tol.peak_corrected,
-                turning(peak),
-                "for the friction's turn",
+                &[(turning(peak), "for the friction's turn"), at_peak],
             ));
             // The sliding plateau: the samples after the peak with every inter-layer contact sliding,
             // while the lattice is still homogeneous (one that has bifurcated carries kinetic energy).
@@ -399,7 +416,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     (on_plateau.iter().map(|&i| d(i) * d(i)).sum::<f64>() / on_plateau.len() as f64).sqrt()
                 };
                 let deviation = rms(&|i| ratio[i] / corrected[i] - 1.0);
-                let turned = rms(&turning);
+                let (turned, servoed) = (rms(&turning), rms(&servo_at));
                 checks.push(added(
                     Check::compare(
                         "plateau_deviation",
@@ -407,13 +424,19 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                         params.clone(),
                         deviation,
                         0.0,
-                        Tolerance::absolute(tol.plateau + turned),
+                        Tolerance::absolute(tol.plateau + turned + servoed),
                         tol.stated("plateau", tol.plateau, basis_plateau),
                     )
-                    .with_detail(json!({"case_tolerance": tol.plateau, "friction_turning": turned})),
+                    .with_detail(json!({
+                        "case_tolerance": tol.plateau,
+                        "friction_turning": turned,
+                        "servo_error": servoed,
+                    })),
                     tol.plateau,
-                    turned,
-                    "for the friction's turn (rms)",
+                    &[
+                        (turned, "for the friction's turn (rms)"),
+                        (servoed, "for the samples' servo error (rms)"),
+                    ],
                 ));
             }
             if mode == Mode::PlaneStrain {
@@ -429,23 +452,30 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                         params.clone(),
                         inter[peak],
                         corrected_inter[peak],
-                        rel(tol.intermediate + turned),
+                        rel(tol.intermediate + turned + at_peak.0),
                         tol.stated("intermediate", tol.intermediate, basis_intermediate),
                     )
-                    .with_detail(json!({"case_tolerance": tol.intermediate, "friction_turning": turned})),
+                    .with_detail(json!({
+                        "case_tolerance": tol.intermediate,
+                        "friction_turning": turned,
+                        "servo_at_peak": at_peak.0,
+                    })),
                     tol.intermediate,
-                    turned,
-                    "for the friction's turn",
+                    &[(turned, "for the friction's turn"), at_peak],
                 ));
                 if let Some(x) = exact_inter {
-                    checks.push(Check::compare(
-                        "intermediate_stress_ratio_exact",
-                        "1",
-                        params.clone(),
-                        inter[peak],
-                        x,
-                        rel(tol.exact),
-                        tol.stated("exact", tol.exact, basis_exact),
+                    checks.push(added(
+                        Check::compare(
+                            "intermediate_stress_ratio_exact",
+                            "1",
+                            params.clone(),
+                            inter[peak],
+                            x,
+                            rel(tol.exact + at_peak.0),
+                            tol.stated("exact", tol.exact, basis_exact),
+                        ),
+                        tol.exact,
+                        &[at_peak],
                     ));
                 }
             }
@@ -534,17 +564,22 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                         "extra": extra,
                     })
                 };
-                let at_peak = reference.ratio_at(strain[peak]);
-                checks.push(
+                let exact_peak = reference.ratio_at(strain[peak]);
+                let check = added(
                     Check::compare(
                         "peak_stress_ratio_exact",
                         "1",
                         params.clone(),
                         ratio[peak],
-                        at_peak,
-                        rel(tol.exact),
+                        exact_peak,
+                        rel(tol.exact + at_peak.0),
                         tol.stated("exact", tol.exact, basis_exact),
-                    )
+                    ),
+                    tol.exact,
+                    &[at_peak],
+                );
+                checks.push(
+                    check
                     .with_detail(exact_detail(json!({
                         "axial_strain": strain[peak],
                         // What the deformed-cell value leaves out, from both sides.
@@ -610,9 +645,11 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                             "dashpots_sliding_from_sample": driven.sliding_from,
                         })),
                         tol.strain_driven,
-                        driven.interpolation + driven.spread,
-                        "for the interpolation between samples (half the samples, and the corners where \
-                         contacts start or stop sliding)",
+                        &[(
+                            driven.interpolation + driven.spread,
+                            "for the interpolation between samples (half the samples, and the corners \
+                             where contacts start or stop sliding)",
+                        )],
                     );
                     if let Some(first) = driven.sliding_from {
                         check.basis.push_str(&format!(
