@@ -245,16 +245,17 @@ fn strain_driven(
     // Sub-steps of about the run's strain per step between samples (a record may hold extra
     // samples between its regular ones, where the contacts' state changes).
     let strain = series.column("axial_strain")?;
-    let steps = run.spec(spec).steps() as f64;
-    let end = strain.last().copied().unwrap_or(0.0);
+    let seen = run.spec(spec);
+    let (steps, total) = (seen.steps() as f64, seen.axial_strain);
+    let uniform = (steps as usize * stride / lx.len().max(1)).max(1);
     let substeps: Vec<usize> = std::iter::once(0)
         .chain(picked.windows(2).map(|w| {
-            let share = if end > 0.0 {
-                (strain[w[1]] - strain[w[0]]) / end
+            let n = (steps * (strain[w[1]] - strain[w[0]]).abs() / total).round();
+            if n.is_finite() {
+                n.max(1.0) as usize
             } else {
-                0.0
-            };
-            (steps * share).round().max(1.0) as usize
+                uniform
+            }
         }))
         .collect();
     let responses = affine::strain_path(

@@ -364,7 +364,7 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 }
                 let terms: Vec<String> = extras
                     .iter()
-                    .filter(|e| fmt_tol(case + e.0) != fmt_tol(case))
+                    .filter(|e| e.0 > 0.0)
                     .map(|(v, what)| format!("plus {} {what}", fmt_tol(*v)))
                     .collect();
                 check.composed(&format!("{} {} = {}", fmt_tol(case), terms.join(" "), fmt_tol(total)))
@@ -473,7 +473,8 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                             x,
                             rel(tol.exact + at_peak.0),
                             tol.stated("exact", tol.exact, basis_exact),
-                        ),
+                        )
+                        .with_detail(json!({"servo_at_peak": at_peak.0})),
                         tol.exact,
                         &[at_peak],
                     ));
@@ -578,10 +579,12 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     tol.exact,
                     &[at_peak],
                 );
+                let servo_detail = at_peak.0;
                 checks.push(
                     check
                     .with_detail(exact_detail(json!({
                         "axial_strain": strain[peak],
+                        "servo_at_peak": servo_detail,
                         // What the deformed-cell value leaves out, from both sides.
                         "friction_slip_angle_deg": {
                             "reference": reference.misalignment_at(strain[peak]).to_degrees(),
@@ -595,8 +598,13 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                 );
                 // Along the path, what the sample's own servo error does not explain.
                 let servo_now = col("servo_error")?;
+                // A fluctuating motion of kinetic energy q times the elastic moves the stress by
+                // about √q of itself: each check against the homogeneous solution stops where that
+                // reaches its own tolerance (past the bifurcation of a plane-strain lattice the
+                // energy climbs through HOMOGENEOUS's 1e-9, √ = 3e-5, within a sample or two).
+                let quiet = |t: f64| homogeneous_until(run, limit.min(t * t)).min(homogeneous);
                 let (mut excess, mut at) = (0.0f64, 0usize);
-                for i in 0..homogeneous.min(ratio.len()) {
+                for i in 0..quiet(tol.exact).min(ratio.len()) {
                     let d = (ratio[i] / reference.ratio_at(strain[i]) - 1.0).abs() - 2.0 * servo_now[i].abs();
                     if d > excess {
                         (excess, at) = (d, i);
@@ -623,7 +631,9 @@ pub fn judge(spec: &FccSpec, outcome: &Outcome) -> Result<Vec<Check>, String> {
                     .and_then(Value::as_array)
                     .is_some_and(|d| d.iter().any(|x| x.as_str().is_some_and(|x| x.starts_with("lx "))));
                 let driven = own_cell
-                    .then(|| super::exact::strain_driven_deviation(spec, &this, &run.series, homogeneous))
+                    .then(|| {
+                        super::exact::strain_driven_deviation(spec, &this, &run.series, quiet(tol.strain_driven))
+                    })
                     .flatten();
                 if let Some(driven) = driven {
                     let mut check = added(

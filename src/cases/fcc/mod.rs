@@ -325,9 +325,9 @@ pub fn basis_corrected(v: f64, servo: f64) -> String {
          normals from the actual spacings, sliding directions from the actual strain rates, in-layer x \
          contacts open), only the discretisation of the loading and the servo's error at the peak sample \
          remain; at the peak the servo has usually settled far inside the {} it is held to over the \
-         shear, and {} admits what is left. Where a contact family starts sliding at the peak sample \
-         the servo is still catching up there, and twice its error at the sample is added (a σxx off \
-         by e moves σzz/σxx by at most 2e). The mechanism assumes the \
+         shear, and {} admits what is left. In a periodic cell twice the servo's error at the peak \
+         sample is added (a σxx off by e moves σzz/σxx by at most 2e): where a contact family starts \
+         sliding at that sample the servo is still catching up. The mechanism assumes the \
          friction aligned with the sliding direction; where that direction differs from the elastic \
          one (plane strain, true triaxial) the friction turns into it over a slip of about μ f / k_t \
          and the peak falls inside that turn. The exact reference measures what that costs at the \
@@ -412,9 +412,11 @@ pub fn basis_exact(v: f64) -> String {
          run and it then differ only by the servo's error at that sample (a σxx off by e moves σzz/σxx \
          by at most 2e, the lattice's cross stiffness being below its direct one), the reference's \
          interpolation between its steps and the stress of the inertial number (about I², 1e-8). {} \
-         admits those at the peak, where the servo has usually settled; where it has not (a contact \
-         family starting to slide at the peak sample) twice the sample's servo error is added, and \
-         along the whole path the check takes what exceeds twice the sample's own servo error. What the step itself costs against the \
+         admits those at the peak, where the servo has usually settled; twice the peak sample's servo \
+         error is added for where it has not (a contact family starting to slide at that sample), \
+         and along the whole path the check takes what exceeds twice the sample's own servo error, \
+         over the samples whose fluctuating kinetic energy q (over the elastic) keeps √q, the stress \
+         it may move, under the tolerance. What the step itself costs against the \
          continuous law (halving it) is stated beside the check, not charged to the run.",
         tol(v)
     )
