@@ -969,3 +969,56 @@ rayleigh_fraction = 0.3
         "{fast:#?} {slower:#?}"
     );
 }
+
+/// Soft contacts at a high p0 (E 1 GPa, 3 MPa: the spheres overlap by 4 % of their radius before
+/// the shear) reach the 5 % the Hertz law is run to in plane strain: the run stops there, and the
+/// error says so and names the fields that keep the contacts within it.
+#[test]
+fn contacts_pressed_beyond_the_hertz_range_stop_the_run_with_the_fields_that_avoid_it() {
+    let text = r#"
+id = "fcc-soft-high-pressure"
+kind = "fcc-triaxial"
+title = "soft FCC at 3 MPa"
+reference = "test"
+
+[particle]
+diameter = 0.01
+density = 2500.0
+
+[contact]
+model = "hertz-mindlin"
+youngs_modulus = 1e9
+poisson_ratio = 0.3
+
+[sample]
+per_layer = 4
+layers = 4
+boundary = "periodic"
+
+[loading]
+confining_stress = 3e6
+strain_rate = 0.07
+axial_strain = 0.15
+modes = ["plane_strain"]
+
+[sweep]
+friction = [0.3]
+
+[numerics]
+rayleigh_fraction = 0.2
+local_damping = 0.0
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("soft.toml");
+    std::fs::write(&path, text).unwrap();
+    let file = cases::load(&path).unwrap();
+    let err = file.spec.run(&ProgressBar::hidden()).unwrap_err();
+    let reason = err.reason();
+    assert!(
+        reason.starts_with("stopped at step")
+            && reason.contains("loading.confining_stress")
+            && reason.contains("contact.youngs_modulus")
+            && reason.contains("0.0396 of the radius before the shear"),
+        "{reason}"
+    );
+}

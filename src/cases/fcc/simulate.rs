@@ -274,7 +274,25 @@ pub fn simulate_timed(
         instability,
     };
     let fail = |reason: String| stop(reason, None);
-    let unstable = |context: String, e| stop(context, Some(e));
+    let unstable = |context: String, e: crate::engine::Instability| match e {
+        // Not a numerical instability: the contacts left the range the Hertz law is run to.
+        crate::engine::Instability::Overlap { .. } => {
+            let seen = run.spec(spec);
+            stop(
+                format!(
+                    "{}, where the contacts left the range the Hertz law is run to (at p0 = {} Pa they overlap by \
+                     {:.4} of the radius before the shear, and the shear loads the axial ones further): a lower \
+                     loading.confining_stress, or stiffer contacts (contact.youngs_modulus or shear_modulus), keeps \
+                     them within it",
+                    context.replacen("unstable", "stopped", 1),
+                    crate::spec::short(seen.confining_stress),
+                    seen.isotropic_contact().1 / seen.radius(),
+                ),
+                Some(e),
+            )
+        }
+        _ => stop(context, Some(e)),
+    };
     let dt = run.timestep(spec);
     let setup_clock = std::time::Instant::now();
     let mut world = lattice(spec, mu, size, dt);
@@ -522,7 +540,15 @@ pub fn simulate_timed(
             let now = world.sums.sliding;
             let changed = sliding_seen.is_some_and(|before| before != now);
             // Two steps on: the next step's forces then carry the sample's diagnostics.
-            if changed && !extra_taken && extra_at.is_none() && step + 2 < steps && (step + 2) % every != 0 {
+            // A regular sample at the next step records the change itself.
+            let regular_next = (step + 1) % every == 0 || step + 1 == steps;
+            if changed
+                && !regular_next
+                && !extra_taken
+                && extra_at.is_none()
+                && step + 2 < steps
+                && (step + 2) % every != 0
+            {
                 extra_at = Some(step + 2);
             }
             sliding_seen = Some(now);
