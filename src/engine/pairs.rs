@@ -87,6 +87,8 @@ pub struct Inputs<'a, L> {
     /// the same bits as each pair's own, without its division.
     pub common_effective: Option<(f64, f64)>,
     pub dt: f64,
+    /// Count the sliding contacts (at stiffness evaluations): `ContactSums::sliding`.
+    pub count_sliding: bool,
 }
 
 /// R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj), from one division.
@@ -187,8 +189,8 @@ struct Sums {
     /// Each lane's smallest squared distance between centres, with a common radius (instead of
     /// the three above): the deepest overlap is read from it once, at the chunk's end.
     nearest: [f64; W],
-    /// Sliding contacts of each lane (with the stiffness).
-    sliding: [f64; W],
+    /// Sliding contacts (with the stiffness).
+    sliding: u64,
 }
 
 #[inline(always)]
@@ -213,7 +215,7 @@ where
         worst_radius: [1.0; W],
         worst_pair: [0; W],
         nearest: [f64::INFINITY; W],
-        sliding: [0.0; W],
+        sliding: 0,
     };
     // One bounds check for the chunk: the loaders then read the records unchecked.
     let highest = pairs.iter().fold(0u32, |m, &[i, j]| m.max(i).max(j));
@@ -303,12 +305,7 @@ where
             damping[(b, a)] = damping[(a, b)];
         }
     }
-    let sliding = if STIFF {
-        sums.sliding.iter().sum::<f64>() as u64
-    } else {
-        0
-    };
-    (virial, [stiffness, damping], worst, sliding)
+    (virial, [stiffness, damping], worst, sums.sliding)
 }
 
 /// One block's pairs (`start..start + count`, count ≤ W) between its geometry and its contacts.
@@ -537,8 +534,16 @@ fn contacts<L, F, G, const BLOCKED: bool, const DIAG: bool, const STIFF: bool>(
                 masked(f.tangential_stiffness[l] * frictional, touching[l]),
             );
             affine_sum(&mut sums.stiffness, l, &n2, dist[l], kn, kt);
-            sums.sliding[l] += masked(if f.sliding[l] { 1.0 } else { 0.0 }, touching[l]);
         }
+    }
+    if STIFF && inputs.count_sliding {
+        // Apart from the lanes' floating-point sums, and only where asked (a run counts every
+        // few stiffness evaluations).
+        let mut count = 0u64;
+        for l in 0..W {
+            count += u64::from(f.sliding[l] && touching[l] != 0);
+        }
+        sums.sliding += count;
     }
     if STIFF && inputs.law.viscous() {
         // The dashpots' stress at a strain rate has the springs' form. Their coefficients again,
@@ -1111,6 +1116,7 @@ mod tests {
             common_radius: None,
             common_effective: None,
             dt: 1e-2,
+            count_sliding: true,
         };
         let mut out = vec![PairOut::default(); pairs.len()];
         let mut emitted = Vec::new();
@@ -1167,6 +1173,7 @@ mod tests {
                 common_radius,
                 common_effective: common_radius.map(|r| effective(r, r, mass, mass)),
                 dt: 1e-2,
+                count_sliding: true,
             };
             let mut history = history[..pairs.len()].to_vec();
             let mut out = vec![PairOut::default(); pairs.len()];

@@ -185,7 +185,8 @@ impl<L: ContactLaw> World<L> {
             }
         }
         let mut pair_virial = Matrix3::zeros();
-        if self.requests.stiffness {
+        let counted = self.requests.stiffness && self.requests.sliding;
+        if counted {
             self.sums.sliding = 0;
         }
         for (virial, [stiffness, damping], w, sliding) in sums {
@@ -194,6 +195,8 @@ impl<L: ContactLaw> World<L> {
             if self.requests.stiffness {
                 self.sums.stiffness += stiffness;
                 self.sums.damping += damping;
+            }
+            if counted {
                 self.sums.sliding += sliding;
             }
             if w.0 > worst.0 {
@@ -234,6 +237,7 @@ impl<L: ContactLaw> World<L> {
             common_radius: p.common_radius(),
             common_effective: p.common_size().map(|(r, m)| effective(r, r, m, m)),
             dt,
+            count_sliding: self.requests.sliding,
         };
         let list = &mut self.neighbors;
         let cross_start = list.cross_start();

@@ -53,6 +53,8 @@ pub struct Requests {
     /// then reads instead of summing it in a pass of its own: the same bits without the pass.
     /// A velocity changed by hand after a step is not in it until the next step.
     pub kinetic: bool,
+    /// With `stiffness`: count the sliding pair contacts (`ContactSums::sliding`).
+    pub sliding: bool,
 }
 
 /// What the last force evaluation summed over the contacts.
@@ -80,7 +82,8 @@ pub struct ContactSums {
     /// set to zero (the engine never resets it): a running maximum read without a pass over the
     /// pairs.
     pub peak_pair_overlap_ratio: f64,
-    /// Pair contacts sliding at the last evaluation with `Requests::stiffness`.
+    /// Pair contacts sliding at the last evaluation with `Requests::stiffness` and
+    /// `Requests::sliding`.
     pub sliding: u64,
 }
 
@@ -209,6 +212,7 @@ impl<L: ContactLaw> World<L> {
                 diagnostics: true,
                 stiffness: true,
                 kinetic: false,
+                sliding: false,
             },
             sums: ContactSums {
                 virial: Matrix3::zeros(),

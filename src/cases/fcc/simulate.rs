@@ -64,6 +64,10 @@ pub fn lattice(spec: &FccSpec, mu: f64, size: (usize, usize), dt: f64) -> World<
 const HEALTH_EVERY: u64 = 10;
 /// Steps between refreshes of the servo's stiffness during shear.
 const STIFFNESS_EVERY: u64 = 8;
+/// Steps between counts of the sliding contacts (with the stiffness). Every fourth stiffness
+/// step was too late: a damped lattice's peak (e 0.5, μ 0.45, b 0.9), where a second family
+/// starts sliding, then fell after its homogeneous motion ended, and no peak was judged.
+const SLIDING_EVERY: u64 = STIFFNESS_EVERY;
 /// Consecutive steps within 1e-9 of p0 that end the isotropic consolidation.
 const SETTLED_STEPS: u32 = 50;
 
@@ -388,7 +392,7 @@ pub fn simulate_timed(
         world.timing = Some(PhaseTimes::default());
     }
     world.sums.peak_pair_overlap_ratio = 0.0;
-    // An extra sample where the count of sliding contacts changes (read at the stiffness's
+    // An extra sample where the count of sliding contacts changes (read every `SLIDING_EVERY`
     // steps), at most one between regular samples: the servo turns the lateral path there within
     // a few steps, a corner the regular samples cut (see `affine::strain_path`).
     let (mut sliding_seen, mut extra_at, mut extra_taken): (Option<u64>, Option<u64>, bool) =
@@ -534,9 +538,10 @@ pub fn simulate_timed(
         // The servo's stiffness changes slowly: refresh it every few steps (and at every sample).
         let sample_next = (step + 1) % every == 0 || step + 1 == steps || extra_at == Some(step + 1);
         world.requests.stiffness = step % STIFFNESS_EVERY == 0 || sample_next;
+        world.requests.sliding = step % SLIDING_EVERY == 0 && !walls;
         world.requests.diagnostics = sample_next || step % every == 0;
         world.step();
-        if world.requests.stiffness && !walls {
+        if world.requests.sliding {
             let now = world.sums.sliding;
             let changed = sliding_seen.is_some_and(|before| before != now);
             // Two steps on: the next step's forces then carry the sample's diagnostics.
