@@ -200,42 +200,8 @@ local_damping = 0.2
 /// sample on still fails it.
 #[test]
 fn a_record_through_the_onset_of_sliding_is_replayed_along_its_corner() {
-    let text = r#"
-id = "fcc-undamped-true-triaxial"
-kind = "fcc-triaxial"
-title = "undamped FCC, true triaxial near plane strain"
-reference = "test"
-
-[particle]
-diameter = 0.01
-density = 3000.0
-
-[contact]
-model = "hertz-mindlin"
-youngs_modulus = 2e10
-poisson_ratio = 0.0
-restitution = 1.0
-
-[sample]
-per_layer = 4
-layers = 4
-boundary = "periodic"
-
-[loading]
-confining_stress = 2e5
-strain_rate = 0.03
-axial_strain = 0.006
-modes = ["true_triaxial"]
-b = [0.9]
-
-[sweep]
-friction = [0.05]
-
-[numerics]
-rayleigh_fraction = 0.2
-local_damping = 0.2
-"#;
-    let (case, mut outcome) = run_text(text);
+    let text = true_triaxial_lattice(1.0, 0.05);
+    let (case, mut outcome) = run_text(&text);
     let checks = case.judge(&outcome).unwrap();
     assert!(
         common::failures(&checks).is_empty(),
@@ -279,42 +245,8 @@ local_damping = 0.2
 /// the peak still fails.
 #[test]
 fn a_peak_where_a_contact_family_starts_sliding_is_judged_at_its_own_sample() {
-    let text = r#"
-id = "fcc-damped-second-family"
-kind = "fcc-triaxial"
-title = "damped FCC, true triaxial, a second family sliding at the peak"
-reference = "test"
-
-[particle]
-diameter = 0.01
-density = 3000.0
-
-[contact]
-model = "hertz-mindlin"
-youngs_modulus = 2e10
-poisson_ratio = 0.0
-restitution = 0.5
-
-[sample]
-per_layer = 4
-layers = 4
-boundary = "periodic"
-
-[loading]
-confining_stress = 2e5
-strain_rate = 0.03
-axial_strain = 0.006
-modes = ["true_triaxial"]
-b = [0.9]
-
-[sweep]
-friction = [0.45]
-
-[numerics]
-rayleigh_fraction = 0.2
-local_damping = 0.2
-"#;
-    let (case, mut outcome) = run_text(text);
+    let text = true_triaxial_lattice(0.5, 0.45);
+    let (case, mut outcome) = run_text(&text);
     let checks = case.judge(&outcome).unwrap();
     assert!(
         common::failures(&checks).is_empty(),
@@ -351,4 +283,45 @@ local_damping = 0.2
     outcome.runs[0].series.rows[peak][column] *= 1.0 + 2.0 * allowed;
     let bent = case.judge(&outcome).unwrap();
     assert!(!of(&bent, "peak_stress_ratio_exact")[0].passed);
+}
+
+/// A 4×4×4 lattice of our own (E 2e10 Pa, ν 0, 200 kPa) in true triaxial at b = 0.9, 0.03 /s.
+fn true_triaxial_lattice(restitution: f64, mu: f64) -> String {
+    format!(
+        r#"
+id = "fcc-true-triaxial-b09"
+kind = "fcc-triaxial"
+title = "FCC, true triaxial near plane strain"
+reference = "test"
+
+[particle]
+diameter = 0.01
+density = 3000.0
+
+[contact]
+model = "hertz-mindlin"
+youngs_modulus = 2e10
+poisson_ratio = 0.0
+restitution = {restitution:?}
+
+[sample]
+per_layer = 4
+layers = 4
+boundary = "periodic"
+
+[loading]
+confining_stress = 2e5
+strain_rate = 0.03
+axial_strain = 0.006
+modes = ["true_triaxial"]
+b = [0.9]
+
+[sweep]
+friction = [{mu:?}]
+
+[numerics]
+rayleigh_fraction = 0.2
+local_damping = 0.2
+"#
+    )
 }
