@@ -201,13 +201,7 @@ local_damping = 0.2
 #[test]
 fn a_record_through_the_onset_of_sliding_is_replayed_along_its_corner() {
     let text = true_triaxial_lattice(1.0, 0.05);
-    let (case, mut outcome) = run_text(&text);
-    let checks = case.judge(&outcome).unwrap();
-    assert!(
-        common::failures(&checks).is_empty(),
-        "{:#?}",
-        common::failures(&checks)
-    );
+    let (case, mut outcome, checks) = run_passing(&text);
     let driven = of(&checks, "stress_strain_driven")[0];
     assert!(driven.abs_error < 0.5 * driven.tolerance, "{driven:#?}");
     // The extra sample: the onset of sliding sits closer to a neighbour than the regular spacing.
@@ -246,13 +240,7 @@ fn a_record_through_the_onset_of_sliding_is_replayed_along_its_corner() {
 #[test]
 fn a_peak_where_a_contact_family_starts_sliding_is_judged_at_its_own_sample() {
     let text = true_triaxial_lattice(0.5, 0.45);
-    let (case, mut outcome) = run_text(&text);
-    let checks = case.judge(&outcome).unwrap();
-    assert!(
-        common::failures(&checks).is_empty(),
-        "{:#?}",
-        common::failures(&checks)
-    );
+    let (case, mut outcome, checks) = run_passing(&text);
     let exact = of(&checks, "peak_stress_ratio_exact")[0];
     let at = exact.detail.as_ref().unwrap()["extra"]["axial_strain"]
         .as_f64()
@@ -283,6 +271,18 @@ fn a_peak_where_a_contact_family_starts_sliding_is_judged_at_its_own_sample() {
     outcome.runs[0].series.rows[peak][column] *= 1.0 + 2.0 * allowed;
     let bent = case.judge(&outcome).unwrap();
     assert!(!of(&bent, "peak_stress_ratio_exact")[0].passed);
+}
+
+/// A case file's text run and judged, every check passing.
+fn run_passing(text: &str) -> (Box<dyn cases::Case>, Outcome, Vec<Check>) {
+    let (case, outcome) = run_text(text);
+    let checks = case.judge(&outcome).unwrap();
+    assert!(
+        common::failures(&checks).is_empty(),
+        "{:#?}",
+        common::failures(&checks)
+    );
+    (case, outcome, checks)
 }
 
 /// A 4×4×4 lattice of our own (E 2e10 Pa, ν 0, 200 kPa) in true triaxial at b = 0.9, 0.03 /s.
